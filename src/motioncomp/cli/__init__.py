@@ -1,0 +1,1 @@
+"""Thin tyro layer over the library."""

@@ -1,0 +1,5 @@
+"""CLI commands for this stage of the pipeline (filled in by its issue)."""
+
+from __future__ import annotations
+
+COMMANDS: dict = {}

@@ -1,0 +1,114 @@
+"""The variance-preserving noise schedule, built by ``diffusers`` and exposed as plain tensors.
+
+Forward process: x_t = sqrt(ᾱ_t) x0 + sqrt(1 - ᾱ_t) ε, for t = 0 … T-1 (diffusers' indexing:
+t = 0 is the least noisy level). Conversions between the ε-prediction, the x0 estimate and the
+score ∇ log p_t(x) = -ε / sqrt(1 - ᾱ_t) live here, so every sampler uses the same formulas.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import torch
+from diffusers import DDPMScheduler
+
+from motioncomp.errors import MotioncompError
+
+BETA_SCHEDULES = ("squaredcos_cap_v2", "linear", "scaled_linear")
+
+
+@dataclass(frozen=True)
+class ScheduleConfig:
+    """Everything that defines the schedule; stored in checkpoints and compared on composition."""
+
+    num_train_timesteps: int = 100
+    beta_schedule: str = "squaredcos_cap_v2"
+    beta_start: float = 1e-4  # used by the linear schedules only
+    beta_end: float = 0.02
+
+    def to_dict(self) -> dict:
+        """Plain-dict form for ``config.json``."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ScheduleConfig":
+        """Inverse of :meth:`to_dict`; unknown keys are an error."""
+        try:
+            return cls(**d)
+        except TypeError as e:
+            raise MotioncompError(f"invalid schedule config {d}: {e}") from None
+
+
+class Schedule:
+    """ᾱ_t, β_t and the ε ↔ x0 ↔ score conversions for one :class:`ScheduleConfig`."""
+
+    def __init__(self, config: ScheduleConfig = ScheduleConfig()):
+        if config.beta_schedule not in BETA_SCHEDULES:
+            raise MotioncompError(f"unknown beta schedule '{config.beta_schedule}' (valid: {', '.join(BETA_SCHEDULES)})")
+        if config.num_train_timesteps < 2:
+            raise MotioncompError(f"num_train_timesteps must be >= 2, got {config.num_train_timesteps}")
+        self.config = config
+        sched = self.diffusers_scheduler()
+        self.betas: torch.Tensor = sched.betas.to(torch.float64)
+        self.alphas: torch.Tensor = 1.0 - self.betas
+        self.alphas_cumprod: torch.Tensor = sched.alphas_cumprod.to(torch.float64)
+
+    @property
+    def T(self) -> int:
+        """Number of diffusion steps."""
+        return self.config.num_train_timesteps
+
+    def diffusers_scheduler(self, cls: type = DDPMScheduler, **overrides) -> DDPMScheduler:
+        """A fresh diffusers scheduler (``DDPMScheduler``, ``DDIMScheduler``, ...) on this schedule."""
+        c = self.config
+        kwargs = dict(
+            num_train_timesteps=c.num_train_timesteps,
+            beta_schedule=c.beta_schedule,
+            beta_start=c.beta_start,
+            beta_end=c.beta_end,
+            prediction_type="epsilon",
+        )
+        kwargs.update(overrides)
+        return cls(**kwargs)
+
+    def _coef(self, values: torch.Tensor, t: torch.Tensor, like: torch.Tensor) -> torch.Tensor:
+        """values[t] reshaped to broadcast against ``like`` (batch dim first)."""
+        t = torch.as_tensor(t, device=values.device).long()
+        v = values[t].to(device=like.device, dtype=like.dtype)
+        if v.ndim == 0:
+            return v
+        return v.reshape(v.shape + (1,) * (like.ndim - v.ndim))
+
+    def add_noise(self, x0: torch.Tensor, eps: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        """x_t = sqrt(ᾱ_t) x0 + sqrt(1 - ᾱ_t) ε."""
+        a = self._coef(self.alphas_cumprod, t, x0)
+        return a.sqrt() * x0 + (1 - a).sqrt() * eps
+
+    def eps_to_x0(self, x_t: torch.Tensor, eps: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        """x0 = (x_t - sqrt(1 - ᾱ_t) ε) / sqrt(ᾱ_t)."""
+        a = self._coef(self.alphas_cumprod, t, x_t)
+        return (x_t - (1 - a).sqrt() * eps) / a.sqrt()
+
+    def x0_to_eps(self, x_t: torch.Tensor, x0: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        """ε = (x_t - sqrt(ᾱ_t) x0) / sqrt(1 - ᾱ_t)."""
+        a = self._coef(self.alphas_cumprod, t, x_t)
+        return (x_t - a.sqrt() * x0) / (1 - a).sqrt()
+
+    def eps_to_score(self, eps: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        """score = -ε / sqrt(1 - ᾱ_t)."""
+        a = self._coef(self.alphas_cumprod, t, eps)
+        return -eps / (1 - a).sqrt()
+
+    def score_to_eps(self, score: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        """ε = -sqrt(1 - ᾱ_t) score."""
+        a = self._coef(self.alphas_cumprod, t, score)
+        return -score * (1 - a).sqrt()
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Schedule) and other.config == self.config
+
+    def __hash__(self) -> int:
+        return hash(self.config)
+
+    def __repr__(self) -> str:
+        return f"Schedule({self.config})"

@@ -1,0 +1,10 @@
+"""Test set-up: find the offline FR3 model and render without a display."""
+
+import os
+from pathlib import Path
+
+_ROOT = Path(__file__).resolve().parents[1]
+_SHARED = _ROOT.parent / "shared" / "menagerie"
+if "MENAGERIE_ROOT" not in os.environ and _SHARED.is_dir():
+    os.environ["MENAGERIE_ROOT"] = str(_SHARED)
+os.environ.setdefault("MUJOCO_GL", "egl")
