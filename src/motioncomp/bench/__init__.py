@@ -1,0 +1,1 @@
+"""Benchmark functions, one module per pipeline stage; `motioncomp bench` collects them."""
