@@ -1,0 +1,62 @@
+"""`motioncomp evaluate` end to end on trajectory files."""
+
+import json
+
+import numpy as np
+import pytest
+
+from motioncomp.cli.main import main
+from motioncomp.io import TrajectorySet, save_trajectories
+from motioncomp.metrics import mmd_config, mmd_ee, mmd_fk
+from motioncomp.metrics.evaluate import evaluate_sets
+from motioncomp.robot.fr3 import home_qpos
+
+
+def paths(seed, n, states=9):
+    rng = np.random.default_rng(seed)
+    s = np.linspace(0, 1, states)[None, :, None]
+    return home_qpos() + rng.normal(0, 0.1, (n, 1, 7)) + s * rng.normal(0, 0.3, (n, 1, 7))
+
+
+def test_evaluate_round_trip(tmp_path, capsys):
+    X, Y = paths(0, 12), paths(1, 10)
+    save_trajectories(tmp_path / "a.npz", TrajectorySet(q=X))
+    save_trajectories(tmp_path / "b", TrajectorySet(q=Y, meta={"spec": "synthetic"}))  # a dataset dir
+    out = tmp_path / "res" / "eval.json"
+    main(["evaluate", str(tmp_path / "a.npz"), str(tmp_path / "b"), "--gamma", "2", "--bootstrap", "30",
+          "--seed", "4", "--json", str(out)])
+    printed = capsys.readouterr().out
+    assert "MMD-FK" in printed and "independent" in printed and "CI" in printed
+    res = json.loads(out.read_text())
+    assert res["value"] == pytest.approx(mmd_fk(X, Y, gamma=2.0), abs=1e-12)
+    assert res["mmd_ee"] == pytest.approx(mmd_ee(X, Y, gamma=2.0), abs=1e-12)
+    assert res["mmd_config"] == pytest.approx(mmd_config(X, Y, gamma=2.0), abs=1e-12)
+    assert res["gamma"] == 2.0 and res["m"] == 12 and res["n"] == 10 and res["states"] == 9
+    assert res["control_points"] == ["fr3_link3", "fr3_link4", "fr3_link5", "fr3_link7", "attachment_site"]
+    assert res["protocol"] == "independent" and res["shared_q0_fraction"] == 0.0
+    ci = res["ci"]
+    assert ci["n_boot"] == 30 and ci["seed"] == 4 and ci["level"] == 0.95
+    assert ci["low"] <= res["value"] <= ci["high"]
+    assert f"{res['value']:.6f}" in printed
+
+
+def test_paired_protocol_and_no_bootstrap():
+    X, Y = paths(2, 8), paths(3, 8)
+    Y[:, 0] = X[np.random.default_rng(0).permutation(8), 0]
+    res = evaluate_sets(TrajectorySet(q=X), TrajectorySet(q=Y))
+    assert res["protocol"] == "paired" and res["shared_q0_fraction"] == 1.0 and res["ci"] is None
+
+
+@pytest.mark.parametrize("problem", ["missing", "too_few"])
+def test_bad_input_exits_2_with_one_line(tmp_path, capsys, problem):
+    good = tmp_path / "good.npz"
+    save_trajectories(good, TrajectorySet(q=paths(4, 5)))
+    other = tmp_path / "nope.npz"
+    if problem == "too_few":
+        save_trajectories(other, TrajectorySet(q=paths(5, 1)))
+    with pytest.raises(SystemExit) as exc:
+        main(["evaluate", str(good), str(other)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("motioncomp: error:") and "\n" not in err
+    assert ("nope.npz" in err) if problem == "missing" else ("at least 2" in err)
