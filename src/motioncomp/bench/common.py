@@ -1,0 +1,65 @@
+"""Shared benchmark machinery: medians of repeated timings, the matmul peak, machine facts."""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import time
+from typing import Callable
+
+import torch
+
+
+def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int = 1) -> dict:
+    """Run ``fn`` ``warmup`` times, then time it ``repeats`` times; median/min/max seconds."""
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return {"median_s": statistics.median(times), "min_s": min(times), "max_s": max(times), "repeats": repeats}
+
+
+def matmul_peak_gflops(n: int = 1024, repeats: int = 7, device: str | torch.device = "cpu") -> dict:
+    """Achieved fp32 GFLOP/s of an n x n matmul on ``device``: the ceiling for training ratios."""
+    device = torch.device(device)
+    a = torch.randn(n, n, device=device)
+    b = torch.randn(n, n, device=device)
+    sync = torch.cuda.synchronize if device.type == "cuda" else (lambda: None)
+
+    def run():
+        for _ in range(4):
+            a @ b
+        sync()
+
+    t = median_time(run, repeats=repeats, warmup=2)
+    flops = 4 * 2 * n**3
+    return {"gflops": flops / t["median_s"] / 1e9, "n": n, "threads": torch.get_num_threads(), **t}
+
+
+def machine_info() -> dict:
+    """Processor, core count, torch version and threads, and the accelerator if any."""
+    info = {
+        "machine": platform.machine(),
+        "processor": _cpu_name(),
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "torch": torch.__version__,
+        "torch_threads": torch.get_num_threads(),
+    }
+    if torch.cuda.is_available():
+        info["gpu"] = torch.cuda.get_device_name(0)
+    return info
+
+
+def _cpu_name() -> str:
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
