@@ -1,0 +1,205 @@
+"""Demonstration generator: sample a spec, track it with differential IK, reject and resample.
+
+Demonstration ``i`` draws everything (its mixture label, initial state, primitive parameters and
+any retries) from its own generator ``default_rng(SeedSequence(seed).spawn(n)[i])``, so the
+output depends only on ``seed`` and ``n``, not on the number of worker processes.
+
+A demonstration is rejected, and redrawn with the same label, when its end-effector position
+error exceeds ``max_error`` anywhere, or when it leaves the joint limits minus the IK margin.
+With given initial states (``q0``) only the primitive parameters are redrawn.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+import multiprocessing
+import sys
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+import motioncomp
+from motioncomp.errors import MotioncompError
+from motioncomp.io import TrajectorySet, load_trajectories
+from motioncomp.data.spec import Spec, parse_spec
+from motioncomp.robot import workspace
+from motioncomp.robot.fr3 import DOF, EE_SITE, MODEL_ENTRY, ROBOT_NAME
+from motioncomp.robot.ik import DiffIK, IKConfig
+
+DEFAULT_DT = 1.0 / 20.0
+DEFAULT_HORIZON = 64
+MAX_ERROR = 5e-3  # m
+MAX_ATTEMPTS = 50  # per demonstration
+
+
+@dataclass
+class Demo:
+    """One accepted demonstration and how many draws were rejected before it."""
+
+    q: np.ndarray  # (L+1, 7)
+    ee: np.ndarray  # (L+1, 3)
+    label: int
+    params: np.ndarray  # (P,)
+    max_error: float  # m
+    rejected: int
+
+
+def make_demo(
+    spec: Spec, rng: np.random.Generator, ik: DiffIK, horizon: int, q0: np.ndarray | None = None,
+    max_error: float = MAX_ERROR, max_attempts: int = MAX_ATTEMPTS,
+) -> Demo:
+    """Draw and track one demonstration of ``spec`` (from ``q0`` if given, else a random start)."""
+    label = spec.sample_label(rng)
+    s = np.arange(1, horizon + 1) / horizon
+    for attempt in range(max_attempts):
+        start = workspace.random_initial_state(rng, ik) if q0 is None else q0
+        params = spec.sample_params(label, rng)
+        p0, _ = ik.pose(start)
+        res = ik.track(start, p0 + spec.displacement(s, label, params))
+        if res.max_error <= max_error and res.within_limits:
+            return Demo(res.q, res.ee, label, params, res.max_error, attempt)
+    where = "the given q0" if q0 is not None else "random initial states"
+    raise MotioncompError(
+        f"could not track '{spec.names[label]}' within {max_error * 1e3:g} mm and the joint limits "
+        f"from {where} in {max_attempts} attempts"
+    )
+
+
+# -- worker processes: one DiffIK per process --------------------------------------------------
+_WORKER: dict = {}
+
+
+def _init_worker(spec_text: str, ik_config: IKConfig, horizon: int, max_error: float, max_attempts: int) -> None:
+    _WORKER.update(spec=parse_spec(spec_text), ik=DiffIK(ik_config), horizon=horizon,
+                   max_error=max_error, max_attempts=max_attempts)
+
+
+def _work(job: tuple[np.random.SeedSequence, np.ndarray | None]) -> Demo:
+    seq, q0 = job
+    w = _WORKER
+    return make_demo(w["spec"], np.random.default_rng(seq), w["ik"], w["horizon"], q0, w["max_error"], w["max_attempts"])
+
+
+def _start_method() -> str:
+    # fork reuses the parsed MjModel (loading the FR3 meshes takes seconds); spawn elsewhere
+    return "fork" if sys.platform == "linux" else "spawn"
+
+
+def _check_q0(q0: np.ndarray, ik: DiffIK) -> np.ndarray:
+    q0 = np.asarray(q0, dtype=np.float64)
+    if q0.ndim != 2 or q0.shape[1] != DOF or len(q0) == 0:
+        raise MotioncompError(f"q0 must have shape (n, {DOF}) with n >= 1, got {q0.shape}")
+    if not np.isfinite(q0).all():
+        raise MotioncompError("q0 contains NaN or inf")
+    bad = [i for i, q in enumerate(q0) if not ik.within_limits(q)]
+    if bad:
+        raise MotioncompError(
+            f"q0 rows {bad[:5]}{'...' if len(bad) > 5 else ''} lie outside the joint limits minus the "
+            f"{ik.config.limit_margin} rad margin"
+        )
+    return q0
+
+
+def load_initial_states(path: Path) -> np.ndarray:
+    """Initial joint states (n, 7) from a ``.npy`` array, or ``q[:, 0]`` of a trajectory set (dir or ``.npz``)."""
+    path = Path(path)
+    if not path.exists():
+        raise MotioncompError(f"q0 file not found: {path}")
+    if path.suffix == ".npy":
+        try:
+            q0 = np.load(path, allow_pickle=False)
+        except (ValueError, OSError, EOFError) as e:
+            raise MotioncompError(f"cannot read q0 file {path}: {e}") from None
+        if q0.ndim == 1:
+            q0 = q0[None]
+        if q0.ndim != 2 or q0.shape[1] != DOF:
+            raise MotioncompError(f"q0 file {path} must hold an array of shape (n, {DOF}), got {q0.shape}")
+        return np.asarray(q0, dtype=np.float64)
+    return load_trajectories(path).q0.copy()
+
+
+def generate_demonstrations(
+    spec: str | Spec, n: int | None = None, seed: int = 0, q0: np.ndarray | None = None,
+    dt: float = DEFAULT_DT, horizon: int = DEFAULT_HORIZON, progress: bool = True, workers: int = 1,
+    max_error: float = MAX_ERROR, max_attempts: int = MAX_ATTEMPTS, ik_config: IKConfig | None = None,
+) -> TrajectorySet:
+    """Generate ``n`` demonstrations of ``spec`` (or one per row of ``q0`` (n, 7)) as a :class:`TrajectorySet`.
+
+    ``q`` (n, horizon+1, 7) starts at the initial states; ``ee`` is the achieved end-effector
+    path, ``label`` the mixture part, ``params`` the primitive parameters (NaN-padded). ``meta``
+    records the robot, dt, horizon, spec, seed, version, tracking errors and rejections.
+    """
+    spec = parse_spec(spec) if isinstance(spec, str) else spec
+    if horizon < 1:
+        raise MotioncompError(f"horizon must be >= 1, got {horizon}")
+    if not dt > 0:
+        raise MotioncompError(f"dt must be > 0, got {dt}")
+    if workers < 1:
+        raise MotioncompError(f"workers must be >= 1, got {workers}")
+    ik_config = IKConfig(dt=dt) if ik_config is None else replace(ik_config, dt=dt)
+    ik = DiffIK(ik_config)
+    if q0 is not None:
+        q0 = _check_q0(q0, ik)
+        if n is not None and n != len(q0):
+            raise MotioncompError(f"n={n} does not match the {len(q0)} initial states in q0")
+        n = len(q0)
+    if n is None or n <= 0:
+        raise MotioncompError(f"n must be a positive number of demonstrations, got {n}")
+    seqs = np.random.SeedSequence(seed).spawn(n)
+    jobs = [(seqs[i], None if q0 is None else q0[i]) for i in range(n)]
+    bar = tqdm(total=n, desc=f"generate {spec.canonical}", unit="demo", disable=not progress)
+    demos: list[Demo] = []
+    if workers == 1:
+        for seq, q in jobs:
+            demos.append(make_demo(spec, np.random.default_rng(seq), ik, horizon, q, max_error, max_attempts))
+            bar.update()
+    else:
+        ctx = multiprocessing.get_context(_start_method())
+        init = (spec.canonical, ik_config, horizon, max_error, max_attempts)
+        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=init) as pool:
+            for demo in pool.map(_work, jobs, chunksize=max(1, n // (8 * workers))):
+                demos.append(demo)
+                bar.update()
+    bar.close()
+    return _assemble(spec, demos, seed, dt, horizon, q0 is not None, max_error, ik_config)
+
+
+def _assemble(spec: Spec, demos: list[Demo], seed: int, dt: float, horizon: int, given_q0: bool,
+              max_error: float, ik_config: IKConfig) -> TrajectorySet:
+    errors = np.array([d.max_error for d in demos])
+    labels = np.array([d.label for d in demos], dtype=np.int64)
+    rejected = np.array([d.rejected for d in demos])
+    n, total = len(demos), len(demos) + int(rejected.sum())
+    meta = {
+        "robot": {"name": ROBOT_NAME, "model": MODEL_ENTRY, "ee_site": EE_SITE, "dof": DOF},
+        "dt": dt,
+        "L": horizon,
+        "n": n,
+        "spec": spec.canonical,
+        "spec_description": spec.describe(),
+        "label_names": spec.names,
+        "param_names": spec.param_names,
+        "seed": seed,
+        "version": motioncomp.__version__,
+        "initial_states": "given (--q0)" if given_q0 else {
+            "start_box_m": [list(r) for r in workspace.START_BOX],
+            "orientation": "home (gripper down) turned by a rotation vector uniform in +-noise per axis",
+            "orientation_noise_rad": float(workspace.ORIENTATION_NOISE),
+        },
+        "ik": {"method": "mink differential IK (FrameTask + PostureTask, daqp)", **ik_config.__dict__},
+        "max_error_m": max_error,
+        "tracking_error_m": {"mean": float(errors.mean()), "p95": float(np.percentile(errors, 95)),
+                             "max": float(errors.max())},
+        "per_demo_max_error_m": errors.tolist(),
+        "rejections": {
+            "count": int(rejected.sum()),
+            "rate": float(rejected.sum() / total),
+            "per_part": {name: int(rejected[labels == i].sum()) for i, name in enumerate(spec.names)},
+        },
+    }
+    return TrajectorySet(
+        q=np.stack([d.q for d in demos]), ee=np.stack([d.ee for d in demos]), label=labels,
+        params=np.stack([d.params for d in demos]), meta=meta,
+    )
