@@ -11,16 +11,23 @@ from typing import Callable
 import torch
 
 
-def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int = 1) -> dict:
-    """Run ``fn`` ``warmup`` times, then time it ``repeats`` times; median/min/max seconds."""
-    for _ in range(warmup):
-        fn()
+def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int | Callable[[], object] = 1) -> dict:
+    """Run ``fn`` ``warmup`` times (or call ``warmup`` once), then time ``repeats`` calls.
+
+    Returns ``median_s``, ``min_s``, ``max_s``, ``repeats`` and the individual ``times``.
+    """
+    if callable(warmup):
+        warmup()
+    else:
+        for _ in range(warmup):
+            fn()
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return {"median_s": statistics.median(times), "min_s": min(times), "max_s": max(times), "repeats": repeats}
+    return {"median_s": statistics.median(times), "min_s": min(times), "max_s": max(times), "repeats": repeats,
+            "times": times}
 
 
 def matmul_peak_gflops(n: int = 1024, repeats: int = 7, device: str | torch.device = "cpu") -> dict:

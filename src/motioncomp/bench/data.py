@@ -6,10 +6,9 @@ Plain functions returning dicts; ``motioncomp bench`` collects them. Timings are
 
 from __future__ import annotations
 
-import statistics
-import time
-
 import numpy as np
+
+from motioncomp.bench.common import median_time
 
 from motioncomp.data.generate import generate_demonstrations
 from motioncomp.data.primitives import primitive_names
@@ -18,13 +17,8 @@ GENERATE_TARGET_S = 10.0  # issue 2: 250 demonstrations of L = 64 in under 10 s 
 
 
 def _median_time(fn, repeats: int) -> tuple[float, list[float]]:
-    fn()  # warm-up
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times), times
+    t = median_time(fn, repeats=repeats, warmup=1)  # the warm-up also loads the FR3 model
+    return t["median_s"], t["times"]
 
 
 def bench_ik_step(steps: int = 2000, repeats: int = 5) -> dict:

@@ -1,5 +1,38 @@
-"""CLI commands for this stage of the pipeline (filled in by its issue)."""
+"""``motioncomp bench``: the speed benchmarks, written to BENCHMARKS.md."""
 
 from __future__ import annotations
 
-COMMANDS: dict = {}
+from pathlib import Path
+from typing import Literal
+
+
+def bench(
+    quick: bool = False,
+    out: Path = Path("BENCHMARKS.md"),
+    json: Path | None = None,
+    device: Literal["cpu", "cuda", "auto"] = "cpu",
+    reproduce_dir: Path = Path("runs/paper"),
+) -> None:
+    """Measure FK, IK, MMD-FK, training and (composed) sampling speed against the project's targets.
+
+    Every figure is a median of several runs after warm-up, and every ratio is measured in the
+    same run (the matmul peak, the single-policy cost). A new dated section is added to the top
+    of OUT; earlier sections are kept. The end-to-end `reproduce` stage times are read from
+    REPRODUCE_DIR/results.json, not rerun.
+
+    Args:
+        quick: Fewer repeats and smaller sizes (a few minutes instead of ~15).
+        out: Markdown file to add the results to.
+        json: Also write every raw number to this JSON file.
+        device: Where to run the network benchmarks (auto: cuda if available).
+        reproduce_dir: Output folder of the last `motioncomp reproduce` run.
+    """
+    from motioncomp.bench.run import run_benchmarks, write_benchmarks
+    from motioncomp.device import resolve_device
+
+    result = run_benchmarks(quick=quick, device=str(resolve_device(device)), reproduce_dir=reproduce_dir)
+    write_benchmarks(result, out, json)
+    print(f"wrote {out}")
+
+
+COMMANDS = {"bench": bench}

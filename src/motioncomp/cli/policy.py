@@ -1,5 +1,81 @@
-"""CLI commands for this stage of the pipeline (filled in by its issue)."""
+"""``train`` and ``sample``: diffusion policies from demonstration datasets."""
 
 from __future__ import annotations
 
-COMMANDS: dict = {}
+from pathlib import Path
+from typing import Annotated, Literal, Optional
+
+import tyro
+
+
+def train(
+    data_dir: Annotated[Path, tyro.conf.arg(metavar="DATA_DIR"), tyro.conf.Positional],
+    out: Path,
+    preset: Literal["cpu", "paper", "tiny"] = "cpu",
+    steps: Optional[int] = None,
+    batch_size: Optional[int] = None,
+    lr: Optional[float] = None,
+    seed: int = 0,
+    device: str = "auto",
+    threads: Optional[int] = None,
+    resume: bool = False,
+    progress: bool = True,
+) -> None:
+    """Train a diffusion policy on DATA_DIR (a dataset dir or trajectory .npz) into the run dir OUT.
+
+    Args:
+        data_dir: Demonstrations, as written by `motioncomp generate`.
+        out: Run directory: model.safetensors (EMA), config.json, train_state.pt, log.jsonl.
+        preset: Model size and training defaults (cpu: the 2-core default; paper: DiT-S; tiny: tests).
+        steps: Total optimisation steps (default: the preset's); with --resume, the new total.
+        batch_size: Batch size (default: the preset's).
+        lr: Peak learning rate (default: the preset's).
+        seed: Seed of initialisation, batches and noise.
+        device: auto (cuda, then mps, then cpu), cpu, cuda, cuda:1, mps.
+        threads: CPU threads for torch (default: all cores; 1 is faster on a busy shared machine).
+        resume: Continue the run in OUT from its last save.
+        progress: Show a progress bar.
+    """
+    from motioncomp.diffusion.train import TrainConfig, train_policy
+
+    config = TrainConfig(preset=preset, steps=steps, batch_size=batch_size, lr=lr, seed=seed, device=device,
+                         threads=threads)
+    summary = train_policy(data_dir, out, config, resume=resume, progress=progress)
+    print(f"trained {summary['run_dir']}: step {summary['step']}, loss {summary['loss']:.4f}, "
+          f"val loss {summary['val_loss']:.4f}, {summary['samples_per_s']:.0f} samples/s")
+
+
+def sample(
+    run_dir: Annotated[Path, tyro.conf.arg(metavar="RUN_DIR"), tyro.conf.Positional],
+    out: Path,
+    obs: str = "home",
+    n: int = 100,
+    sampler: Literal["ddpm", "ddim"] = "ddpm",
+    steps: Optional[int] = None,
+    eta: float = 0.0,
+    seed: int = 0,
+    device: str = "auto",
+    progress: bool = True,
+) -> None:
+    """Sample N trajectories from the policy in RUN_DIR and save them as a trajectory-set .npz.
+
+    Args:
+        run_dir: A run directory written by `motioncomp train`.
+        out: Output .npz (q (N, L+1, 7) with q0 first, ee (N, L+1, 3), meta).
+        obs: Initial states: home, data:DIR (DIR's held-out demonstrations), or FILE.npy ((m, 7) or (7,)).
+        n: Number of trajectories.
+        sampler: ddpm (ancestral, all T steps by default) or ddim (trailing spacing).
+        steps: Number of reverse steps (default: all T for ddpm, 10 for ddim).
+        eta: DDIM noise (0 = deterministic).
+        seed: Seed of the sampler's noise (and of the q0 subset for data:/FILE obs).
+        device: auto, cpu, cuda, mps.
+        progress: Show a progress bar.
+    """
+    from motioncomp.sampling.rollout import sample_to_file
+
+    path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, eta=eta, seed=seed,
+                      device=device, progress=progress)
+    print(f"wrote {n} samples to {path}")
+
+
+COMMANDS = {"train": train, "sample": sample}

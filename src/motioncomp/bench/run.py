@@ -1,0 +1,127 @@
+"""``motioncomp bench``: every speed measurement of the project in one run, written to BENCHMARKS.md.
+
+Sections: the fp32 matmul peak (the ceiling for the training ratio), FK and IK, training,
+sampling and composition, MMD-FK, and the end-to-end ``reproduce`` timings read from the last
+run's ``results.json`` (not rerun). ``quick`` shrinks sizes and repeats for a look in minutes.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import time
+from pathlib import Path
+
+import torch
+
+from motioncomp.bench.common import machine_info, matmul_peak_gflops, median_time
+from motioncomp.bench.markdown import prepend_section, render_rows
+from motioncomp.io import atomic_write_json
+
+COMPOSED_250_TARGET_S = 8.0
+EVAL_RATIO_TARGET = 1.15
+TRAIN_PEAK_TARGET = 0.45
+REPRODUCE_TARGET_S = 20 * 60
+
+
+def bench_composed_250(n: int = 250, preset: str = "cpu", repeats: int = 3, device: str = "cpu") -> dict:
+    """Seconds for ``n`` composed trajectories of 2 policies with ddpm-100 (target: 250 in < 8 s)."""
+    from motioncomp.bench.sampling import random_policies
+    from motioncomp.sampling.composition import Composition
+    from motioncomp.sampling.samplers import sample
+
+    comp = Composition(random_policies(2, preset, device=device), [0.5, 0.5], "blend")
+    obs = torch.zeros(n, 7, device=device)
+    t = median_time(lambda: sample(comp, n, obs=obs, generator=torch.Generator().manual_seed(0)), repeats=repeats)
+    return {"n": n, "median_s": t["median_s"], "times": t["times"], "target_s": COMPOSED_250_TARGET_S}
+
+
+def reproduce_timings(run_dir: Path) -> dict | None:
+    """Per-stage wall times recorded by the last ``motioncomp reproduce`` in ``run_dir``, if any."""
+    path = Path(run_dir) / "results.json"
+    if not path.is_file():
+        return None
+    meta = json.loads(path.read_text()).get("meta", {})
+    return {"preset": meta.get("preset"), "timings": meta.get("timings", {}), "total_s": meta.get("total_s")}
+
+
+def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce_dir: Path = Path("runs/paper"),
+                   log=print) -> dict:
+    """Run every benchmark; returns a JSON-able dict (see the module docstring)."""
+    from motioncomp.bench.data import bench_generate
+    from motioncomp.bench.metrics import bench_fk, bench_mmd
+    from motioncomp.bench.sampling import bench_eval_cost, bench_sampling
+    from motioncomp.bench.training import bench_training
+
+    reps = 3 if quick else 5
+    out: dict = {"date": datetime.datetime.now().isoformat(timespec="seconds"), "quick": quick,
+                 "machine": machine_info(), "device": device}
+    steps = [
+        ("peak", lambda: matmul_peak_gflops(device=device)),
+        ("fk", lambda: bench_fk(repeats=reps)),
+        ("generate", lambda: bench_generate(n=250, repeats=2 if quick else 3)),
+        ("mmd", lambda: bench_mmd(repeats=reps)),
+        ("training_cpu", lambda: bench_training("cpu", repeats=reps)),
+        ("eval_cost", lambda: bench_eval_cost(n=100, device=device, repeats=9 if quick else 15)),
+        ("composed_250", lambda: bench_composed_250(repeats=reps, device=device)),
+        ("sampling", lambda: bench_sampling(n=50 if quick else 100, device=device, repeats=2 if quick else 3,
+                                            experts=(1, 2) if quick else (1, 2, 3))),
+    ]
+    if device != "cpu" and torch.cuda.is_available():
+        steps.append(("training_paper", lambda: bench_training("paper", repeats=reps)))
+    for name, fn in steps:
+        t0 = time.perf_counter()
+        log(f"[bench] {name} ...")
+        out[name] = fn()
+        log(f"[bench] {name} done in {time.perf_counter() - t0:.1f} s")
+    out["reproduce"] = reproduce_timings(reproduce_dir)
+    return out
+
+
+def summary_rows(r: dict) -> list[tuple[str, str, str, str]]:
+    """The headline rows of BENCHMARKS.md: quantity, value, target, met."""
+    ok = lambda b: "yes" if b else "**no**"  # noqa: E731
+    rows = [("fp32 matmul peak", f"{r['peak']['gflops']:.1f} GFLOP/s ({r['peak']['threads']} threads)", "–", "–")]
+    fk = r["fk"]["points_configs_per_s"]
+    rows.append(("FK control points", f"{fk / 1e3:.0f}k configs/s", ">= 200k/s on one core", ok(fk >= 2e5)))
+    g = r["generate"]["median_s"]
+    rows.append(("generate 250 demos (L=64)", f"{g:.2f} s", "< 10 s", ok(g < 10)))
+    mmd_s = r["mmd"]["mmd_fk_median_s"]
+    rows.append(("MMD-FK 1000 x 1000", f"{mmd_s:.2f} s", "< 2 s", ok(mmd_s < 2)))
+    tr = r["training_cpu"]
+    rows.append(("training, cpu preset", f"{tr['samples_per_s']:.0f} samples/s, {tr['train_gflops']:.1f} GFLOP/s "
+                 f"= {100 * tr['fraction_of_peak']:.0f}% of peak", ">= 45% of peak",
+                 ok(tr["fraction_of_peak"] >= TRAIN_PEAK_TARGET)))
+    rows.append(("training, cpu preset, full run (projected)", f"{tr['projected_train_s']:.0f} s", "<= 300 s",
+                 ok(tr["projected_train_s"] <= 300)))
+    ec = r["eval_cost"]
+    for k in (2, 3):
+        ratio = ec[f"N{k}_models_ratio"]
+        rows.append((f"composed eval cost, N={k}", f"{ratio:.2f} x N x single", f"<= {EVAL_RATIO_TARGET}",
+                     ok(ratio <= EVAL_RATIO_TARGET)))
+    c = r["composed_250"]["median_s"]
+    rows.append(("250 composed trajectories, 2 policies, ddpm-100", f"{c:.1f} s", "< 8 s", ok(c < COMPOSED_250_TARGET_S)))
+    for key, v in r["sampling"]["trajectories_per_s"].items():
+        rows.append((f"sampling {key}", f"{v:.1f} traj/s", "–", "–"))
+    rep = r.get("reproduce")
+    if rep and rep.get("total_s"):
+        rows.append((f"reproduce --preset {rep['preset']}", f"{rep['total_s'] / 60:.1f} min", "< 20 min (quick)",
+                     ok(rep["total_s"] < REPRODUCE_TARGET_S) if rep["preset"] == "quick" else "–"))
+    return rows
+
+
+def write_benchmarks(result: dict, out: Path = Path("BENCHMARKS.md"), json_path: Path | None = None) -> None:
+    """Prepend a dated section with the summary table to ``out``; optionally dump the raw dict as JSON."""
+    mi = result["machine"]
+    title = f"## {result['date']} — {mi['processor']}, {mi['cores']} cores, torch {mi['torch']}"
+    if "gpu" in mi:
+        title += f", {mi['gpu']}"
+    lines = [title, "", f"Device: {result['device']}; quick: {result['quick']}; python {mi['python']}.", "",
+             render_rows(summary_rows(result))]
+    rep = result.get("reproduce")
+    if rep and rep.get("timings"):
+        lines += ["", "`reproduce` stages (from the last run's results.json):", "", "| stage | s |", "|---|---|"]
+        lines += [f"| {k} | {v:.1f} |" for k, v in rep["timings"].items()]
+    prepend_section(out, "\n".join(lines))
+    if json_path is not None:
+        atomic_write_json(json_path, result)

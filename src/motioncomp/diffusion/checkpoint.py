@@ -1,0 +1,111 @@
+"""The run directory of a policy: weights, config and the training state for ``--resume``.
+
+- ``model.safetensors``: the EMA weights, which sampling uses;
+- ``config.json``: model sizes and preset, schedule, representation, horizon, dof, robot, dataset
+  metadata, training settings, step and package version;
+- ``train_state.pt``: raw weights, EMA, optimizer, step and RNG state (``torch.save``);
+- ``log.jsonl``: one JSON object per logged step (train loss, periodic validation loss).
+
+Every file is written to a temp file and renamed, so a kill at any moment leaves the previous
+save intact. The training state is written first: if a kill separates it from the weights, resume
+starts from the older of the two, losing only the steps since it.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save
+
+from motioncomp import __version__
+from motioncomp.diffusion.eps_model import EpsModel
+from motioncomp.diffusion.policy import Policy
+from motioncomp.diffusion.representation import Representation
+from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
+from motioncomp.errors import MotioncompError
+from motioncomp.io import atomic_write_bytes, atomic_write_json, read_json
+from motioncomp.model.dit import DiT1D, DiTConfig
+
+WEIGHTS_FILE = "model.safetensors"
+CONFIG_FILE = "config.json"
+STATE_FILE = "train_state.pt"
+LOG_FILE = "log.jsonl"
+FORMAT = "motioncomp-policy/1"
+
+
+def save_weights(run_dir: Path, model: torch.nn.Module, config: dict) -> None:
+    """Write the (EMA) weights and ``config.json`` atomically, weights first."""
+    run_dir = Path(run_dir)
+    tensors = {k: v.detach().to("cpu").contiguous() for k, v in model.state_dict().items()}
+    atomic_write_bytes(run_dir / WEIGHTS_FILE, save(tensors, metadata={"step": str(config.get("step", 0))}))
+    atomic_write_json(run_dir / CONFIG_FILE, {"format": FORMAT, "version": __version__, **config})
+
+
+def save_train_state(run_dir: Path, state: dict) -> None:
+    """``torch.save`` the training state to memory, then write it atomically."""
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    atomic_write_bytes(Path(run_dir) / STATE_FILE, buf.getvalue())
+
+
+def load_train_state(run_dir: Path) -> dict:
+    """The training state saved by :func:`save_train_state`; one-line error if missing or corrupt."""
+    path = Path(run_dir) / STATE_FILE
+    if not path.is_file():
+        raise MotioncompError(f"nothing to resume: no {STATE_FILE} in {run_dir}")
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as e:  # pickle, zip and EOF errors all mean the same thing here
+        raise MotioncompError(f"corrupt training state {path}: {type(e).__name__}: {e}") from None
+
+
+def read_config(run_dir: Path) -> dict:
+    """``config.json`` of a run, checked to be a motioncomp policy."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise MotioncompError(f"no run directory at {run_dir}")
+    config = read_json(run_dir / CONFIG_FILE)
+    if not isinstance(config, dict) or config.get("format") != FORMAT:
+        raise MotioncompError(f"{run_dir / CONFIG_FILE} is not a motioncomp policy config (format {FORMAT})")
+    for key in ("model", "schedule", "representation"):
+        if key not in config:
+            raise MotioncompError(f"{run_dir / CONFIG_FILE} lacks '{key}'")
+    return config
+
+
+def build_model(config: dict) -> EpsModel:
+    """A fresh ε-model with the sizes, schedule and parameterisation in ``config``."""
+    schedule = Schedule(ScheduleConfig.from_dict(config["schedule"]))
+    return EpsModel(DiT1D(DiTConfig.from_dict(config["model"])), schedule, config.get("parameterisation", "direct"))
+
+
+def load_state_dict(path: Path) -> dict[str, torch.Tensor]:
+    """Tensors of a safetensors file, checked to be finite; one-line errors."""
+    if not path.is_file():
+        raise MotioncompError(f"no weights at {path}")
+    try:
+        tensors = load_file(path)
+    except (SafetensorError, OSError, ValueError) as e:
+        raise MotioncompError(f"corrupt weights file {path}: {e}") from None
+    for name, t in tensors.items():
+        if t.is_floating_point() and not torch.isfinite(t).all():
+            raise MotioncompError(f"weights file {path} has NaN or inf in '{name}'")
+    return tensors
+
+
+def load_policy(run_dir: Path, device: str | torch.device = "cpu") -> Policy:
+    """The EMA policy of a run directory, on ``device``; one-line errors for missing/corrupt/NaN files."""
+    run_dir = Path(run_dir)
+    config = read_config(run_dir)
+    model = build_model(config)
+    tensors = load_state_dict(run_dir / WEIGHTS_FILE)
+    try:
+        model.load_state_dict(tensors, strict=True)
+    except RuntimeError as e:
+        first = str(e).strip().splitlines()
+        raise MotioncompError(f"weights in {run_dir} do not match config.json: {' '.join(first[:2])}") from None
+    representation = Representation.from_dict(config["representation"])
+    return Policy(model.to(device), Schedule(ScheduleConfig.from_dict(config["schedule"])), representation, config, device)

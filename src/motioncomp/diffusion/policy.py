@@ -1,0 +1,67 @@
+"""A trained diffusion policy: DiT + schedule + representation, following the Denoiser protocol."""
+
+from __future__ import annotations
+
+import torch
+
+from motioncomp.diffusion.representation import Representation
+from motioncomp.diffusion.schedule import Schedule
+from motioncomp.errors import MotioncompError
+
+
+class Policy:
+    """ε(x, t | q0) of one trained checkpoint.
+
+    ``obs`` passed to :meth:`eps` is the raw initial state q0 in radians, (B, dof) or (1, dof);
+    :meth:`cond` maps it to the model's conditioning with the representation's fixed normalisation
+    (centred on the robot's home pose), which is the same for every policy of a family.
+    """
+
+    def __init__(self, model: torch.nn.Module, schedule: Schedule, representation: Representation,
+                 config: dict, device: torch.device | str = "cpu"):
+        self.model = model.eval().requires_grad_(False)
+        self.schedule = schedule
+        self.representation = representation
+        self.config = config
+        self.device = torch.device(device)
+        mc = model.config
+        self.event_shape: tuple[int, int] = (mc.horizon, mc.dof)
+        self.clip_range: float = representation.clip_range
+        self.signature: dict = {
+            "horizon": mc.horizon,
+            "dof": mc.dof,
+            "robot": config.get("robot"),
+            "schedule": schedule.config.to_dict(),
+            "representation": representation.to_dict(),
+        }
+
+    def cond(self, obs: torch.Tensor) -> torch.Tensor:
+        """The model's conditioning for raw q0: (q0 - q_home) / obs_scale, (B, dof) float32 on the policy's device."""
+        obs = torch.as_tensor(obs, device=self.device)
+        if obs.ndim != 2 or obs.shape[1] != self.representation.dof:
+            raise MotioncompError(f"obs must be q0 of shape (B, {self.representation.dof}), got {tuple(obs.shape)}")
+        return self.representation.normalise_obs(obs.to(torch.float64)).to(torch.float32)
+
+    @torch.no_grad()
+    def eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
+        """Predicted noise for x (B, L, dof) at steps t (B,) (or a scalar) given q0 ``obs``."""
+        if obs is None:
+            raise MotioncompError("a policy needs obs = q0 (B, dof)")
+        x = x.to(device=self.device, dtype=torch.float32)
+        B = x.shape[0]
+        t = torch.as_tensor(t, device=self.device).long().reshape(-1)
+        if t.numel() == 1:
+            t = t.expand(B)
+        c = self.cond(obs)
+        if c.shape[0] == 1 and B > 1:
+            c = c.expand(B, -1)
+        return self.model(x, t, c)
+
+    def to(self, device: torch.device | str) -> "Policy":
+        """Move the model to ``device`` (in place) and return self."""
+        self.device = torch.device(device)
+        self.model.to(self.device)
+        return self
+
+    def __repr__(self) -> str:
+        return f"Policy(preset={self.config.get('preset')!r}, horizon={self.event_shape[0]}, step={self.config.get('step')})"

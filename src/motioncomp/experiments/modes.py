@@ -1,0 +1,173 @@
+"""Fig. 4 / Fig. 5 / Table III: interpolating a multi-modal policy with a circle isolates one mode.
+
+Fig. 4 blends (reach+x|reach+y) with circle-yz (centre toward +y); Fig. 5 blends
+(reach+x|reach-y) with circle-xy@-y. The paper attributes the mode that survives to
+"directional similarity" between the reach and the circle's centre direction. To test that,
+each experiment is also run with the circle's centre on the other side (circle-yz@-y,
+circle-xy@+y): the hypothesis predicts the mode whose direction is most aligned with the centre
+(largest cosine), so mirroring the centre should change the mode.
+
+For each variant and method (each sampler, and ``interpolate-config``): the fraction of samples
+nearer to each mode's ground-truth superposition (1-nearest neighbour on start-relative
+end-effector paths, :func:`~motioncomp.experiments.measures.nearest_reference`), and MMD-FK to
+each. Ground truths are the superpositions scaled by the blend weights (mode*w & circle*(1-w),
+where Table II finds blends land) and the full superpositions (mode & circle) the issue names.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from motioncomp.experiments.claims import claim, pct, show
+from motioncomp.experiments.figures import path_panels
+from motioncomp.experiments.measures import MMDTable, nearest_reference
+from motioncomp.experiments.stages import Study
+from motioncomp.metrics import DEFAULT_GAMMA
+
+INTERP = "interpolate-config"
+ISOLATED, NOT_ISOLATED = 0.7, 0.5  # fraction nearer one mode: >= isolates, <= does not, between: inconclusive
+
+EXPERIMENTS = {
+    "fig4": {"title": "Fig. 4 / Table III: (reach+x|reach+y) blended with circle-yz",
+             "multi": "reach+x|reach+y", "circles": ("circle-yz", "circle-yz@-y")},
+    "fig5": {"title": "Fig. 5 / Table III: (reach+x|reach-y) blended with circle-xy@-y",
+             "multi": "reach+x|reach-y", "circles": ("circle-xy@-y", "circle-xy@+y")},
+}
+_UNIT = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
+
+
+def direction(name: str) -> np.ndarray:
+    """Unit vector of a reach (``reach+y``) or of a circle's centre direction (``circle-yz@-y``, default +first axis)."""
+    m = re.search(r"@([+-])([xyz])$", name) or re.match(r"reach([+-])([xyz])$", name)
+    if m is None:
+        plane = re.match(r"circle-([xyz])[xyz]$", name)
+        if plane is None:
+            raise ValueError(f"no direction in '{name}'")
+        return _UNIT[plane.group(1)]
+    return (1.0 if m.group(1) == "+" else -1.0) * _UNIT[m.group(2)]
+
+
+def predicted_mode(modes: list[str], circle: str) -> str:
+    """The mode the directional-similarity hypothesis predicts: the largest cosine to the centre direction."""
+    c = direction(circle)
+    return max(modes, key=lambda m: float(direction(m) @ c))
+
+
+def superposition(mode: str, circle: str, weights: tuple[float, float] | None) -> str:
+    """``mode*w1&circle*w2`` (scaled by the blend weights) or ``mode&circle`` when ``weights`` is None."""
+    if weights is None:
+        return f"{mode}&{circle}"
+    return f"{mode}*{weights[0]:g}&{circle}*{weights[1]:g}"
+
+
+def plan(study: Study, name: str) -> str:
+    """Plan the stages of ``fig4`` or ``fig5``; returns the key of its evaluation stage."""
+    p, exp = study.preset, EXPERIMENTS[name]
+    multi, circles = exp["multi"], exp["circles"]
+    modes = multi.split("|")
+    w = tuple(float(v) / sum(p.mode_weights) for v in p.mode_weights)
+    keys = {"policy multi": study.samples(f"policy {multi}", [multi], [1.0], "product", "ddpm")}
+    wanted = {}
+    for circle in circles:
+        keys[f"policy {circle}"] = study.samples(f"policy {circle}", [circle], [1.0], "product", "ddpm")
+        for s in p.samplers:
+            keys[f"{circle} {s}"] = study.samples(f"{name} {circle}", [multi, circle], w, "blend", s)
+        keys[f"{circle} {INTERP}"] = study.interpolate(f"{name} {circle}", [multi, circle], w)
+        for mode in modes:
+            for form, scale in (("scaled", w), ("full", None)):
+                spec = superposition(mode, circle, scale)
+                keys[f"{circle} {mode} {form}"] = study.ground_truth(spec, 0)
+                keys[f"{circle} {mode} {form} (2nd draw)"] = study.ground_truth(spec, 1)
+        wanted[circle] = {s: keys[f"{circle} {s}"] for s in p.samplers}
+    videos = study.videos(name, wanted)
+    cfg = {"gamma": DEFAULT_GAMMA, "n_boot": p.n_boot, "seed": study.seed("mmd", name), "weights": list(w),
+           "samplers": list(p.samplers), "figure_paths": p.figure_paths, "thresholds": [ISOLATED, NOT_ISOLATED]}
+    return study.result(name, cfg, keys, videos, lambda ctx, sets, files: _evaluate(ctx, sets, files, name, cfg))
+
+
+def _verdict(fraction: float) -> bool | None:
+    return True if fraction >= ISOLATED else (False if fraction <= NOT_ISOLATED else None)
+
+
+def _evaluate(ctx, sets, video_files, name, cfg) -> dict:
+    exp = EXPERIMENTS[name]
+    multi, circles, modes = exp["multi"], exp["circles"], exp["multi"].split("|")
+    mmd = MMDTable(sets, cfg["gamma"], cfg["n_boot"], cfg["seed"])
+    methods = [*cfg["samplers"], INTERP]
+    rows, floor_rows, data, figures = [], [], {}, []
+    for circle in circles:
+        pred = predicted_mode(modes, circle)
+        data[circle] = {"predicted_mode": pred, "methods": {}, "floors": {}}
+        for mode in modes:
+            for form in ("scaled", "full"):
+                k = f"{circle} {mode} {form}"
+                fl = data[circle]["floors"][f"{mode} {form}"] = mmd(k, k + " (2nd draw)")
+                floor_rows.append([superposition(mode, circle, tuple(cfg["weights"]) if form == "scaled" else None),
+                                   fl])
+        for m in methods:
+            s = f"{circle} {m}"
+            near = {form: nearest_reference(sets[s], {mode: [sets[f"{circle} {mode} {form}"],
+                                                             sets[f"{circle} {mode} {form} (2nd draw)"]]
+                                                      for mode in modes}) for form in ("scaled", "full")}
+            dist = {f"{mode} {form}": mmd(s, f"{circle} {mode} {form}") for form in ("scaled", "full") for mode in modes}
+            data[circle]["methods"][m] = {"nearest": near, "mmd": dist}
+            rows.append([circle, m, *(near["scaled"]["fraction"][mode] for mode in modes),
+                         near["full"]["fraction"][pred], *(dist[f"{mode} scaled"] for mode in modes),
+                         *(dist[f"{mode} full"] for mode in modes)])
+        panels = [(f"policy {multi}", sets["policy multi"]), (f"policy {circle}", sets[f"policy {circle}"])]
+        panels += [(f"blend {cfg['weights'][0]:g}/{cfg['weights'][1]:g} ({m})", sets[f"{circle} {m}"]) for m in methods]
+        panels += [(f"ground truth {superposition(mode, circle, tuple(cfg['weights']))}", sets[f"{circle} {mode} scaled"])
+                   for mode in modes]
+        figures.append(ctx.rel(path_panels(ctx.dir / f"paths_{circle.replace('@', '_')}.png", panels,
+                                           f"{exp['title']} — {circle}", cfg["figure_paths"])))
+
+    claims = []
+    main, mirror = circles
+    for m in cfg["samplers"]:
+        fr = {c: data[c]["methods"][m]["nearest"]["scaled"]["fraction"][data[c]["predicted_mode"]] for c in circles}
+        for c in circles:
+            claims.append(claim(
+                f"blend with {c} ({m}) isolates {data[c]['predicted_mode']}, the mode most aligned with the "
+                "circle's centre direction", _verdict(fr[c]),
+                f"{pct(fr[c])} of samples nearer {data[c]['predicted_mode']} "
+                f"(isolated: >= {pct(ISOLATED)}, not: <= {pct(NOT_ISOLATED)})."))
+        both = [_verdict(fr[c]) for c in circles]
+        changed = data[main]["predicted_mode"] != data[mirror]["predicted_mode"]
+        claims.append(claim(
+            f"directional similarity picks the mode ({m}): mirroring the circle's centre changes the isolated mode",
+            (False if False in both else (None if None in both else True)) if changed else None,
+            f"{main}: {pct(fr[main])} nearer {data[main]['predicted_mode']}; {mirror}: {pct(fr[mirror])} nearer "
+            f"{data[mirror]['predicted_mode']}."))
+    for c in circles:
+        f_int = max(data[c]["methods"][INTERP]["nearest"]["scaled"]["fraction"].values())
+        claims.append(claim(
+            f"interpolate-config with {c} does not isolate a mode (the paper's argument against it)",
+            f_int < ISOLATED,
+            f"its largest fraction nearer one mode is {pct(f_int)}; MMD-FK to the predicted mode "
+            f"{show(data[c]['methods'][INTERP]['mmd'][data[c]['predicted_mode'] + ' scaled'])}."))
+
+    wa, wb = cfg["weights"]
+    columns = ["circle", "method", *(f"nearer {m} (scaled)" for m in modes), "nearer predicted (full)",
+               *(f"MMD-FK to {m} (scaled)" for m in modes), *(f"MMD-FK to {m} (full)" for m in modes)]
+    predicted = ", ".join(f"{c}: {data[c]['predicted_mode']}" for c in circles)
+    return {
+        "title": exp["title"],
+        "text": (f"Blend weights {wa:g} (multi-modal policy) / {wb:g} (circle), samples at the held-out initial "
+                 "states. 'nearer' fractions: each sample is assigned to the mode whose ground-truth superposition "
+                 "holds its nearest neighbour by mean squared start-relative end-effector path distance. MMD-FK is "
+                 f"paired with a 95% bootstrap interval, gamma = {cfg['gamma']:g} /m^2 (absolute values depend on "
+                 "gamma, L and the control points). Scaled ground truths: mode*w & circle*(1-w); full: mode & circle."),
+        "tables": [
+            {"title": "Mode isolation", "columns": columns, "rows": rows,
+             "note": f"All MMD-FK paired. predicted = the mode most aligned with the circle's centre direction: "
+                     f"{predicted}."},
+            {"title": "Noise floors of the ground truths (two draws, paired)", "columns": ["ground truth", "MMD-FK"],
+             "rows": floor_rows},
+        ],
+        "figures": figures,
+        "videos": video_files,
+        "claims": claims,
+        "data": data,
+    }

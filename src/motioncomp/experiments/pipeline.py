@@ -1,0 +1,189 @@
+"""Cached stages: each writes one directory, and is skipped when its recorded config still matches.
+
+A :class:`Stage` owns the directory ``root/key``. Its identity is a hash of its config (a
+JSON-able dict of everything that determines the output) and of the hashes of the stages it
+depends on, so a change upstream invalidates everything downstream. After a stage succeeds,
+``stage.json`` records the hash, the config, a summary and the seconds it took; a later run with
+the same hash reuses the directory as it is. While a stage runs, ``.pending.json`` holds its hash:
+after an interruption a ``resumable`` stage (training) is handed its partial output back when the
+hash matches, any other stage is started from an empty directory.
+
+Configs hold settings, not code: a change to the library does not invalidate finished data or
+training (remove their directories to redo them); evaluation stages, which are cheap, also hash
+the source of their evaluating modules and rerun when it changes.
+
+Every stage start and finish is appended to ``root/stages.jsonl``, and a line per stage, with
+the overall count, goes to the log: ``[3/17] train reach+x ...``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+from motioncomp.errors import MotioncompError
+from motioncomp.io import _json_default, atomic_write_json
+
+STAGE_FILE = "stage.json"
+PENDING_FILE = ".pending.json"
+LOG_FILE = "stages.jsonl"
+
+
+def config_hash(obj: Any) -> str:
+    """A short stable hash of a JSON-able object (keys sorted)."""
+    text = json.dumps(obj, sort_keys=True, default=_json_default, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@dataclass
+class StageContext:
+    """What a running stage sees: its directory, whether it resumes, and its dependencies' outputs."""
+
+    dir: Path
+    root: Path
+    resume: bool
+    progress: bool
+    summaries: dict[str, dict]
+
+    def path(self, key: str) -> Path:
+        """The directory of stage ``key``."""
+        return self.root / key
+
+    def summary(self, key: str) -> dict:
+        """The summary that stage ``key`` returned (read from its ``stage.json``)."""
+        return self.summaries[key]
+
+    def rel(self, path: Path) -> str:
+        """``path`` relative to the root (how the report refers to files)."""
+        return str(Path(path).relative_to(self.root))
+
+
+@dataclass
+class Stage:
+    """One cached unit of work writing ``root/key``; ``run(ctx)`` returns a JSON-able summary."""
+
+    key: str
+    label: str
+    config: dict
+    run: Callable[[StageContext], dict | None]
+    deps: tuple[str, ...] = ()
+    resumable: bool = False
+    meta: dict = field(default_factory=dict)  # free-form, not hashed (e.g. which experiment uses it)
+
+
+def _read(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
+class Pipeline:
+    """Runs stages in order under ``root``, reusing those whose hash matches their record."""
+
+    def __init__(self, root: Path, progress: bool = True, log: Callable[[str], None] | None = None):
+        self.root = Path(root)
+        self.progress = progress
+        self.log = log if log is not None else (lambda s: print(s, file=sys.stderr, flush=True))
+        self.stages: dict[str, Stage] = {}
+        self.status: dict[str, str] = {}
+
+    # -- planning ------------------------------------------------------------------------------
+    def add(self, stage: Stage) -> str:
+        """Register ``stage`` (idempotent for an identical config); returns its key."""
+        old = self.stages.get(stage.key)
+        if old is not None:
+            if config_hash(old.config) != config_hash(stage.config) or old.deps != stage.deps:
+                raise MotioncompError(f"stage '{stage.key}' planned twice with different configs")
+            return stage.key
+        missing = [d for d in stage.deps if d not in self.stages]
+        if missing:
+            raise MotioncompError(f"stage '{stage.key}' depends on unplanned stages {missing}")
+        if any(stage.key.startswith(k + "/") or k.startswith(stage.key + "/") for k in self.stages):
+            raise MotioncompError(f"stage '{stage.key}' would nest inside another stage's directory")
+        self.stages[stage.key] = stage
+        return stage.key
+
+    def hash(self, key: str) -> str:
+        """The hash of stage ``key``: its config plus its dependencies' hashes."""
+        st = self.stages[key]
+        return config_hash({"config": st.config, "deps": {d: self.hash(d) for d in st.deps}})
+
+    def closure(self, keys: Iterable[str]) -> list[str]:
+        """``keys`` and everything they depend on, in planning order."""
+        need: set[str] = set()
+
+        def visit(k: str) -> None:
+            if k not in need:
+                need.add(k)
+                for d in self.stages[k].deps:
+                    visit(d)
+
+        for k in keys:
+            visit(k)
+        return [k for k in self.stages if k in need]
+
+    def record(self, key: str) -> dict | None:
+        """The ``stage.json`` of ``key`` if it exists AND matches the current hash, else None."""
+        rec = _read(self.root / key / STAGE_FILE)
+        return rec if rec is not None and rec.get("hash") == self.hash(key) else None
+
+    # -- running -------------------------------------------------------------------------------
+    def _append_log(self, **entry) -> None:
+        self.root.mkdir(parents=True, exist_ok=True)
+        with open(self.root / LOG_FILE, "a") as f:
+            f.write(json.dumps({"time": round(time.time(), 3), **entry}, default=_json_default) + "\n")
+
+    def run(self, keys: Iterable[str] | None = None, start: int = 0, total: int | None = None) -> dict[str, dict]:
+        """Run (or reuse) the stages ``keys`` (default: all) and their dependencies; returns the records.
+
+        Progress lines count from ``start + 1`` to ``total`` (default: the number of stages run).
+        """
+        order = self.closure(self.stages if keys is None else keys)
+        total = start + len(order) if total is None else total
+        records: dict[str, dict] = {}
+        summaries: dict[str, dict] = {}
+        for i, key in enumerate(order, start=start + 1):
+            st = self.stages[key]
+            h = self.hash(key)
+            tag = f"[{i}/{total}] {st.label}"
+            rec = self.record(key)
+            if rec is not None:
+                self.status[key] = "reused"
+                self.log(f"{tag}: reused")
+                self._append_log(stage=key, status="reused", hash=h)
+            else:
+                rec = self._execute(st, h, tag, summaries)
+            records[key] = rec
+            summaries[key] = rec.get("summary") or {}
+        return records
+
+    def _execute(self, st: Stage, h: str, tag: str, summaries: dict[str, dict]) -> dict:
+        d = self.root / st.key
+        pending = _read(d / PENDING_FILE)
+        resume = st.resumable and pending is not None and pending.get("hash") == h
+        if d.exists() and not resume:
+            shutil.rmtree(d)
+        d.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(d / PENDING_FILE, {"hash": h, "key": st.key})
+        self.log(f"{tag} ..." + (" (resuming)" if resume else ""))
+        self._append_log(stage=st.key, status="started", hash=h, resume=resume)
+        t0 = time.perf_counter()
+        ctx = StageContext(dir=d, root=self.root, resume=resume, progress=self.progress,
+                           summaries={k: summaries[k] for k in st.deps if k in summaries})
+        summary = st.run(ctx) or {}
+        seconds = time.perf_counter() - t0
+        rec = {"key": st.key, "label": st.label, "hash": h, "config": st.config, "deps": list(st.deps),
+               "summary": summary, "seconds": round(seconds, 3), "finished": time.strftime("%Y-%m-%dT%H:%M:%S")}
+        atomic_write_json(d / STAGE_FILE, rec)
+        (d / PENDING_FILE).unlink(missing_ok=True)
+        self.status[st.key] = "ran"
+        self.log(f"{tag}: done in {seconds:.1f} s")
+        self._append_log(stage=st.key, status="ran", hash=h, seconds=round(seconds, 3))
+        return rec

@@ -1,0 +1,96 @@
+"""Sizes of the reproduction: how many demonstrations, how long to train, how many samples.
+
+- ``smoke``: tiny everything (the ``tiny`` model, a few dozen training steps, 8 evaluation
+  states, 2 Langevin steps per level). Numbers are meaningless; it exercises every stage in
+  about a minute and is what the test suite runs.
+- ``quick``: the default, for a 2-core CPU. 250 demonstrations per policy as in the paper, the
+  ``cpu`` model preset with a shortened training budget (800 steps instead of its 1500; see
+  ``QUICK_TRAINING``),
+  100 held-out initial states per composition, a 50-level sampling grid, a lighter annealed
+  ULA (see ``QUICK_ULA``) and one sample per sampler in each video.
+- ``paper``: the DiT-S ``paper`` model preset with long training and the samplers' full default
+  settings, 250 evaluation states; meant for a GPU.
+
+Every preset runs the same experiments; only sizes differ. Stage configs include every field
+that changes an output, so switching presets in one output directory recomputes what differs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from motioncomp.errors import MotioncompError
+
+# Training budget of the quick preset, MEASUREMENT (policy reach+x|reach+y, samples at 100 held-out initial states
+# on a 50-level grid, paired MMD-FK to demonstrations drawn there, whose floor is -0.005; demos move 20.1 cm):
+#   eps-prediction, 1000 steps: MMD-FK 0.050-0.071, 24.8 cm;  2000 steps: 0.022-0.036, 22.6 cm
+#   v-prediction (the cpu preset's default since), 800 steps: 0.0015, 19.6 cm; 208 s on the busy machine, 1 thread
+# so 800 steps (about 2 min per policy on a free 2-core machine) keep 7 policies inside the time budget.
+QUICK_TRAINING = 800
+
+# Annealed ULA on the 2-core CPU. MEASUREMENT: A·B product of the quick preset's reach+x|reach+y and reach+x|reach-y
+# policies at 100 held-out initial states (+X demos there move 19.6 cm; paired floor of MMD-FK to +X -0.007;
+# seconds on the shared 2-core machine, 1 thread, so only their ratios mean much):
+#                                               eps-prediction, 1000 steps      v-prediction, 800 steps
+#   ddpm, T = 100 levels                         9.6 cm   0.181    29 s         15.5 cm   0.025    13 s
+#   ula K=2, 50-level grid, t < 50 (default)    15.7 cm   0.029    23 s         16.8 cm   0.012    11 s
+#   ula K=4, 50-level grid                      18.8 cm  -0.005    37 s         17.2 cm   0.010    16 s
+#   ula K=10, 50-level grid                        -        -       -           17.0 cm   0.013    32 s
+#   ula defaults (K=10, c=4, T=100, t < 50)     20.3 cm  -0.005   125 s         17.0 cm   0.013    63 s
+# K=4 on the 50-level grid does as well as the defaults at a quarter of their cost: that is QUICK_ULA.
+QUICK_ULA = {"mcmc_steps": 4}
+
+
+@dataclass(frozen=True)
+class ReproducePreset:
+    """Everything that sizes one run of ``reproduce``."""
+
+    name: str
+    n_demos: int  # demonstrations per training dataset
+    model_preset: str  # motioncomp.model.presets name
+    train_steps: int
+    n_eval: int  # held-out initial states = samples per composition
+    batch_size: int | None = None  # None: the model preset's
+    samplers: tuple[str, ...] = ("ddpm", "ula")
+    sampling_steps: int | None = None  # levels of the reverse chain (None: all T)
+    ula: dict = field(default_factory=dict)  # options for the ula sampler (empty: its defaults)
+    table2_weights: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0)
+    mode_weights: tuple[float, float] = (0.5, 0.5)  # fig4/fig5 blend (multi-modal policy, circle)
+    toy_n: int = 100  # samples per weighting in the 2-D toy
+    n_boot: int = 200  # bootstrap replicates per MMD-FK
+    video_samples: int = 2  # composed samples per sampler in each video
+    video_size: tuple[int, int] = (240, 176)  # multiples of 8 (H.264 macro blocks)
+    video_stride: int = 2  # render every k-th state
+    videos_per_experiment: int | None = None  # None: one video per composed policy
+    figure_paths: int = 40  # paths drawn per panel
+    gen_workers: int = 1  # processes for demonstration generation (output does not depend on it)
+    seed: int = 0
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+PRESETS: dict[str, ReproducePreset] = {
+    "smoke": ReproducePreset(
+        "smoke", n_demos=16, model_preset="tiny", train_steps=30, n_eval=8, batch_size=16, sampling_steps=20,
+        ula={"mcmc_steps": 2}, toy_n=100, n_boot=50, video_samples=1, video_size=(64, 48), video_stride=32,
+        videos_per_experiment=1, figure_paths=8,
+    ),
+    "quick": ReproducePreset(
+        "quick", n_demos=250, model_preset="cpu", train_steps=QUICK_TRAINING, n_eval=100, sampling_steps=50,
+        ula=dict(QUICK_ULA), gen_workers=2, video_samples=1, video_size=(192, 144), video_stride=4,
+    ),
+    "paper": ReproducePreset(
+        "paper", n_demos=250, model_preset="paper", train_steps=30_000, n_eval=250, toy_n=100, n_boot=500,
+        video_samples=3, video_size=(320, 240), video_stride=1, gen_workers=4,
+    ),
+}
+
+
+def get_preset(name: str) -> ReproducePreset:
+    """The preset called ``name``; a one-line error lists the valid names."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise MotioncompError(f"unknown reproduce preset '{name}' (valid: {', '.join(PRESETS)})") from None

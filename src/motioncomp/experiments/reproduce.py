@@ -1,0 +1,162 @@
+"""``reproduce``: the paper's whole study as one cached pipeline, ending in a report.
+
+Stages, in order: held-out initial states, each dataset, each policy, samples and compositions,
+ground truths at the held-out initial states, videos, one evaluation per experiment (its numbers,
+figures and claims in ``results/<exp>/result.json``), and the report: ``results.json``,
+``report.md`` and ``report.html`` in the output directory. Every stage is reused when its
+recorded config still matches (see :mod:`motioncomp.experiments.pipeline`), so a second run, or
+a run after an interruption, only does what is missing; training resumes where it stopped.
+
+Experiments: ``toy2d`` (Fig. 2), ``table1``, ``table2``, ``fig4`` and ``fig5`` (with Table III;
+``table3`` selects both). ``only`` runs a subset; the report then holds every experiment whose
+results are up to date in the output directory.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from motioncomp.errors import MotioncompError
+from motioncomp.experiments import fig2, modes, table1, table2
+from motioncomp.experiments.pipeline import Pipeline, Stage, StageContext
+from motioncomp.experiments.presets import get_preset
+from motioncomp.experiments.stages import RESULT_FILE, Study, source_hash
+from motioncomp.io import atomic_write_json, read_json
+
+EXPERIMENTS = ("toy2d", "table1", "table2", "fig4", "fig5")
+ALIASES = {"table3": ("fig4", "fig5"), "fig2": ("toy2d",), "all": EXPERIMENTS}
+REPORT_FILES = ("results.json", "report.md", "report.html")
+PLANNERS = {"toy2d": fig2.plan, "table1": table1.plan, "table2": table2.plan,
+            "fig4": lambda s: modes.plan(s, "fig4"), "fig5": lambda s: modes.plan(s, "fig5")}
+# Stage-key prefixes and how the report's timing table groups them.
+TIMING_GROUPS = (("eval/", "initial states"), ("data/", "generate datasets"), ("policies/", "train policies"),
+                 ("gt/", "ground truths"), ("samples/", "sample and compose"), ("toy2d/", "toy2d"),
+                 ("videos/", "videos"), ("results/", "evaluate"))
+
+
+def select_experiments(only: str | None) -> list[str]:
+    """The experiments named by ``only`` (comma-separated names or aliases; None: all), in study order."""
+    if only is None:
+        return list(EXPERIMENTS)
+    chosen: set[str] = set()
+    for name in (n.strip() for n in only.split(",")):
+        if name in EXPERIMENTS:
+            chosen.add(name)
+        elif name in ALIASES:
+            chosen.update(ALIASES[name])
+        else:
+            valid = ", ".join([*EXPERIMENTS, *ALIASES])
+            raise MotioncompError(f"unknown experiment '{name}' for --only (valid: {valid})")
+    return [e for e in EXPERIMENTS if e in chosen]
+
+
+def plan_study(pipeline: Pipeline, preset: str, device: str) -> tuple[Study, dict[str, str]]:
+    """Plan every experiment of the study into ``pipeline``; returns the study and each experiment's result key."""
+    study = Study(pipeline, get_preset(preset), device)
+    study.initial_states()
+    return study, {name: PLANNERS[name](study) for name in EXPERIMENTS}
+
+
+def _timings(pipeline: Pipeline, keys: list[str]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for key in keys:
+        rec = pipeline.record(key)
+        group = next((g for prefix, g in TIMING_GROUPS if key.startswith(prefix)), "other")
+        out[group] = out.get(group, 0.0) + (rec["seconds"] if rec else 0.0)
+    out["total (compute, all stages)"] = sum(out.values())
+    return {k: round(v, 1) for k, v in out.items()}
+
+
+def _seeds(pipeline: Pipeline, keys: list[str]) -> dict[str, int]:
+    return {k: pipeline.stages[k].config["seed"] for k in keys if "seed" in pipeline.stages[k].config}
+
+
+def _report_stage(pipeline: Pipeline, study: Study, results: dict[str, str], machine: dict) -> Stage:
+    from motioncomp.metrics import DEFAULT_GAMMA
+
+    from motioncomp.diffusion.train import TrainConfig
+
+    p = study.preset
+    parameterisation = getattr(TrainConfig(), "parameterisation", "eps")
+    hashes = {name: pipeline.hash(key) for name, key in results.items()}
+    used = pipeline.closure(results.values())
+    timings = _timings(pipeline, used)
+    meta = {
+        "preset": p.name, "model preset": p.model_preset, "demonstrations per policy": p.n_demos,
+        "training steps per policy": p.train_steps, "network output": f"{parameterisation}-prediction", "held-out initial states (samples per composition)": p.n_eval,
+        "samplers": ", ".join(p.samplers), "sampling steps": p.sampling_steps or "T (all levels)",
+        "ULA options": ", ".join(f"{k}={v}" for k, v in p.ula.items()) or "sampler defaults",
+        "gamma (1/m^2)": DEFAULT_GAMMA,
+        "MMD protocol": "paired: every ground truth and noise floor drawn at the samples' own initial states",
+        "bootstrap": f"{p.n_boot} replicates, 95% percentile intervals",
+        "seeds": f"base seed {p.seed}; every stage's seed is derived from it and its name (meta.stage_seeds)",
+        "note": "absolute MMD-FK values depend on gamma, the horizon L and the control points; "
+                "compare directions with the paper",
+        "experiments": ", ".join(results),
+        "machine": f"{machine.get('processor')}, {machine.get('cores')} cores, torch {machine.get('torch')}, "
+                   f"device {machine.get('device')}",
+        "preset_config": p.to_dict(), "stage_seeds": _seeds(pipeline, used), "machine_info": machine,
+        "timings": timings, "total_s": timings["total (compute, all stages)"],
+    }
+    from motioncomp.experiments import report
+
+    cfg = {"experiments": hashes, "meta": meta, "code": source_hash(report)}
+
+    def run(ctx: StageContext) -> dict:
+        from motioncomp.experiments.report import write_report
+
+        exps = {name: read_json(ctx.path(key) / RESULT_FILE) for name, key in results.items()}
+        doc = {"meta": meta, "experiments": exps}
+        atomic_write_json(ctx.root / "results.json", doc)
+        md, html = write_report(doc, ctx.root)
+        return {"results": "results.json", "report_md": md.name, "report_html": html.name}
+
+    return Stage("report", "write report", cfg, run)  # no deps: the results' hashes are in its config
+
+
+def reproduce(preset: str = "quick", out: str | Path = "runs/paper", only: str | None = None,
+              device: str = "auto", progress: bool = True, threads: int | None = None, log=None) -> dict:
+    """Run (or resume) the study with ``preset`` into ``out``; returns paths, per-stage status and seconds.
+
+    ``only`` restricts the run to some experiments (comma-separated: toy2d, table1, table2, fig4,
+    fig5, or table3 for fig4+fig5). ``threads`` sets torch's CPU threads for the run (restored
+    afterwards; None keeps torch's default). On a busy shared machine 1 thread is several times
+    faster than 2, because idle-spinning intra-op threads compete with other processes.
+    ``log`` receives the per-stage progress lines (default stderr).
+    """
+    import torch
+
+    if threads is not None and threads <= 0:
+        raise MotioncompError(f"threads must be > 0, got {threads}")
+    chosen = select_experiments(only)
+    before = torch.get_num_threads()
+    if threads is not None:
+        torch.set_num_threads(threads)
+    try:
+        return _reproduce(preset, Path(out), chosen, device, progress, log)
+    finally:
+        torch.set_num_threads(before)
+
+
+def _reproduce(preset: str, out: Path, chosen: list[str], device: str, progress: bool, log) -> dict:
+    from motioncomp.bench.common import machine_info
+    from motioncomp.device import resolve_device
+
+    t0 = time.perf_counter()
+    dev = str(resolve_device(device))
+    pipeline = Pipeline(out, progress=progress, log=log)
+    study, result_keys = plan_study(pipeline, preset, dev)
+    keys = [result_keys[e] for e in chosen]
+    total = len(pipeline.closure(keys)) + 1
+    pipeline.run(keys, total=total)
+    fresh = {e: k for e, k in result_keys.items() if pipeline.record(k) is not None}
+    machine = {k: v for k, v in machine_info().items() if k != "torch_threads"} | {"device": dev}
+    report = pipeline.add(_report_stage(pipeline, study, fresh, machine))
+    # The report is reused only if its inputs match and its files are still there.
+    if any(not (out / f).is_file() for f in REPORT_FILES):
+        (out / report / "stage.json").unlink(missing_ok=True)
+    pipeline.run([report], start=total - 1, total=total)
+    return {"out": str(out), "results": str(out / "results.json"), "report_md": str(out / "report.md"),
+            "report_html": str(out / "report.html"), "experiments": list(fresh), "stages": dict(pipeline.status),
+            "seconds": time.perf_counter() - t0}

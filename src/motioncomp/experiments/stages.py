@@ -1,0 +1,232 @@
+"""The shared stages of the study: initial states, datasets, policies, ground truths, samples, videos.
+
+:class:`Study` plans them into a :class:`~motioncomp.experiments.pipeline.Pipeline`; each
+experiment asks it for what it needs (``study.policy("reach+x")``, ``study.samples(...)``) and
+gets back a stage key, and stages asked for twice are planned once. Seeds are derived from the
+preset's seed and the stage's name (:func:`derive_seed`), so they do not depend on which
+experiments run, and each is recorded in its stage's config.
+
+Protocol: every policy trains on demonstrations from the generator's random initial states (one
+start distribution for all). Compositions are sampled at ``n_eval`` FRESH initial states from
+that same distribution (``eval/q0``), and every ground truth is generated from exactly those
+states (``generate_demonstrations(spec, q0=...)``), draw 0 and draw 1 with different seeds, so
+sample-vs-ground-truth and the noise floor (draw 0 vs draw 1) are both *paired* comparisons.
+"""
+
+from __future__ import annotations
+
+import re
+import zlib
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from motioncomp.experiments.pipeline import Pipeline, Stage, StageContext
+from motioncomp.experiments.presets import ReproducePreset
+from motioncomp.io import load_trajectories, save_trajectories
+
+Q0_KEY = "eval/q0"
+SET_FILE = "set.npz"
+Q0_FILE = "q0.npy"
+RESULT_FILE = "result.json"
+
+
+def slug(text: str) -> str:
+    """A file-name-safe version of a spec: ``reach+x|reach+y`` -> ``reach+x_or_reach+y``."""
+    for a, b in (("|", "_or_"), ("&", "_and_"), ("*", "x"), ("@", "_at"), (":", "w"), (" ", "")):
+        text = text.replace(a, b)
+    return re.sub(r"[^A-Za-z0-9+\-_.]", "_", text)
+
+
+def derive_seed(base: int, *parts: str) -> int:
+    """A seed for the named stage: ``base * 1_000_003 + crc32(name)``, stable across runs and plans."""
+    return (int(base) * 1_000_003 + zlib.crc32("/".join(parts).encode())) % 2**31
+
+
+def source_hash(*modules) -> str:
+    """A hash of the source files of ``modules``: evaluation stages rerun (cheaply) when their code changes."""
+    import hashlib
+    import inspect
+
+    h = hashlib.sha256()
+    for m in modules:
+        h.update(Path(inspect.getfile(m)).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def load_set(ctx_or_root, key: str):
+    """The trajectory set written by stage ``key`` (its ``set.npz``)."""
+    root = ctx_or_root.root if isinstance(ctx_or_root, StageContext) else Path(ctx_or_root)
+    return load_trajectories(root / key / SET_FILE)
+
+
+class Study:
+    """Plans the shared stages for one preset into ``pipeline``."""
+
+    def __init__(self, pipeline: Pipeline, preset: ReproducePreset, device: str = "cpu"):
+        self.pipeline, self.preset, self.device = pipeline, preset, device
+
+    def seed(self, *parts: str) -> int:
+        return derive_seed(self.preset.seed, *parts)
+
+    # -- initial states, data, policies ----------------------------------------------------------
+    def initial_states(self) -> str:
+        """``n_eval`` fresh initial states from the shared start distribution (``q0.npy``)."""
+        n, seed = self.preset.n_eval, self.seed("eval-q0")
+
+        def run(ctx: StageContext) -> dict:
+            import io
+
+            from motioncomp.io import atomic_write_bytes
+            from motioncomp.robot.workspace import random_initial_states
+
+            buf = io.BytesIO()
+            np.save(buf, random_initial_states(n, np.random.default_rng(seed)))
+            atomic_write_bytes(ctx.dir / Q0_FILE, buf.getvalue())
+            return {"n": n, "seed": seed}
+
+        return self.pipeline.add(Stage(Q0_KEY, f"draw {n} held-out initial states", {"n": n, "seed": seed}, run))
+
+    def dataset(self, spec: str) -> str:
+        """The training demonstrations of ``spec`` (a dataset dir), from random initial states."""
+        p = self.preset
+        cfg = {"spec": spec, "n": p.n_demos, "seed": self.seed("data", spec)}
+
+        def run(ctx: StageContext) -> dict:
+            from motioncomp.data.generate import generate_demonstrations
+
+            ts = generate_demonstrations(spec, cfg["n"], seed=cfg["seed"], progress=ctx.progress, workers=p.gen_workers)
+            save_trajectories(ctx.dir, ts)
+            return {"n": len(ts), "seed": cfg["seed"], "rejection_rate": ts.meta["rejections"]["rate"],
+                    "tracking_error_max_m": ts.meta["tracking_error_m"]["max"]}
+
+        return self.pipeline.add(Stage(f"data/{slug(spec)}", f"generate {spec}", cfg, run))
+
+    def policy(self, spec: str) -> str:
+        """A policy (run dir) trained on :meth:`dataset` of ``spec``; training resumes after interruption."""
+        import dataclasses
+
+        from motioncomp.diffusion.train import TrainConfig
+        from motioncomp.model.presets import get_preset
+
+        p = self.preset
+        data = self.dataset(spec)
+        tc = TrainConfig(preset=p.model_preset, steps=p.train_steps, batch_size=p.batch_size,
+                         seed=self.seed("train", spec))
+        cfg = {k: v for k, v in tc.to_dict().items() if k not in ("device", "threads")}
+        cfg["model_preset"] = dataclasses.asdict(get_preset(p.model_preset))  # sizes, not just the name
+
+        def run(ctx: StageContext) -> dict:
+            from motioncomp.diffusion.checkpoint import CONFIG_FILE, STATE_FILE
+            from motioncomp.diffusion.train import train_policy
+
+            resume = ctx.resume and (ctx.dir / STATE_FILE).is_file() and (ctx.dir / CONFIG_FILE).is_file()
+            out = train_policy(ctx.path(data), ctx.dir, dataclasses.replace(tc, device=self.device),
+                               resume=resume, progress=ctx.progress)
+            return {k: out[k] for k in ("step", "loss", "val_loss", "seconds", "samples_per_s")} | {"seed": tc.seed}
+
+        return self.pipeline.add(Stage(f"policies/{slug(spec)}", f"train {spec}", cfg, run, deps=(data,),
+                                       resumable=True))
+
+    # -- ground truths and samples at the held-out initial states -----------------------------------
+    def ground_truth(self, spec: str, draw: int = 0) -> str:
+        """Demonstrations of ``spec`` generated from exactly the held-out initial states (draw 0 or 1)."""
+        q0 = self.initial_states()
+        cfg = {"spec": spec, "draw": draw, "seed": self.seed("gt", spec, str(draw))}
+
+        def run(ctx: StageContext) -> dict:
+            from motioncomp.data.generate import generate_demonstrations
+
+            q = np.load(ctx.path(q0) / Q0_FILE)
+            ts = generate_demonstrations(spec, q0=q, seed=cfg["seed"], progress=ctx.progress,
+                                         workers=self.preset.gen_workers)
+            save_trajectories(ctx.dir / SET_FILE, ts)
+            return {"n": len(ts), "seed": cfg["seed"], "rejection_rate": ts.meta["rejections"]["rate"]}
+
+        return self.pipeline.add(Stage(f"gt/{slug(spec)}/draw{draw}", f"ground truth {spec} (draw {draw})", cfg,
+                                       run, deps=(q0,)))
+
+    def samples(self, name: str, specs: Sequence[str], weights: Sequence[float], mode: str, sampler: str) -> str:
+        """Samples at the held-out initial states from the composition of the policies of ``specs``.
+
+        ``sampler`` is ddpm, ddim, ula or ``interpolate-config`` (the joint-space baseline, which
+        averages independent ddpm samples and needs ``mode="blend"``). One policy with weight 1 is
+        that policy's own samples. ``name`` names the output directory.
+        """
+        p = self.preset
+        q0 = self.initial_states()
+        runs = [self.policy(s) for s in specs]
+        options = dict(p.ula) if sampler == "ula" else {}
+        cfg = {"specs": list(specs), "weights": [float(w) for w in weights], "mode": mode, "sampler": sampler,
+               "steps": p.sampling_steps, "ula": options, "n": p.n_eval, "seed": self.seed("samples", name, sampler)}
+
+        def run(ctx: StageContext) -> dict:
+            from motioncomp.sampling.compose import compose_policies
+
+            ts = compose_policies([ctx.path(r) for r in runs], cfg["weights"], mode=mode, sampler=sampler,
+                                  n=cfg["n"], obs=str(ctx.path(q0) / Q0_FILE), seed=cfg["seed"], steps=cfg["steps"],
+                                  ula=options or None, device=self.device, progress=ctx.progress)
+            ts.meta["specs"] = list(specs)
+            save_trajectories(ctx.dir / SET_FILE, ts)
+            return {"n": len(ts), "seed": cfg["seed"]}
+
+        label = f"{'sample' if sampler != 'interpolate-config' else 'baseline'} {name} ({sampler})"
+        return self.pipeline.add(Stage(f"samples/{slug(name)}/{sampler}", label, cfg, run, deps=(q0, *runs)))
+
+    def interpolate(self, name: str, specs: Sequence[str], weights: Sequence[float]) -> str:
+        """The ``interpolate-config`` baseline at the held-out initial states (see :meth:`samples`)."""
+        return self.samples(name, specs, weights, "blend", "interpolate-config")
+
+    # -- videos ----------------------------------------------------------------------------------
+    def videos(self, exp: str, wanted: dict[str, dict[str, str]]) -> list[str]:
+        """:meth:`video` for each (name -> sample keys) in ``wanted``, up to ``preset.videos_per_experiment``."""
+        items = list(wanted.items())[: self.preset.videos_per_experiment]
+        return [self.video(exp, name, keys) for name, keys in items]
+
+    def video(self, exp: str, name: str, sample_keys: dict[str, str]) -> str:
+        """An MP4 tiling the first ``video_samples`` samples of each set in ``sample_keys`` (label -> key)."""
+        p = self.preset
+        cfg = {"sets": dict(sample_keys), "k": p.video_samples, "size": list(p.video_size), "stride": p.video_stride}
+        file = f"{slug(name)}.mp4"
+
+        def run(ctx: StageContext) -> dict:
+            from motioncomp.viz.video import write_video
+
+            q = np.concatenate([load_set(ctx, k).q[: p.video_samples] for k in sample_keys.values()])
+            q = q[:, :: p.video_stride]
+            w, h = p.video_size
+            write_video(ctx.dir / file, q, fps=20.0 / p.video_stride, width=w, height=h)
+            return {"file": ctx.rel(ctx.dir / file), "tiles": [f"{lab} #{i}" for lab in sample_keys
+                                                              for i in range(p.video_samples)]}
+
+        return self.pipeline.add(Stage(f"videos/{exp}/{slug(name)}", f"video {exp} {name}", cfg, run,
+                                       deps=tuple(sample_keys.values())))
+
+    # -- an experiment's evaluation ------------------------------------------------------------------
+    def result(self, exp: str, config: dict, sets: dict[str, str], videos: Sequence[str], evaluate,
+               extra: Sequence[str] = ()) -> str:
+        """The stage that evaluates experiment ``exp`` into ``results/<exp>/result.json`` (plus figures).
+
+        ``sets`` maps names to trajectory-set stages; ``evaluate(ctx, loaded_sets, video_files)``
+        returns the report entry (see ``motioncomp.experiments.report``). ``extra`` are further
+        stages the evaluation reads by itself (``ctx.path(key)``).
+        """
+        import inspect
+
+        from motioncomp.experiments import claims, figures, measures
+        from motioncomp.io import atomic_write_json
+
+        code = source_hash(inspect.getmodule(evaluate), measures, claims, figures)
+        cfg = {**config, "sets": dict(sets), "videos": list(videos), "code": code}
+
+        def run(ctx: StageContext) -> dict:
+            loaded = {name: load_set(ctx, key) for name, key in sets.items()}
+            files = [ctx.summary(v)["file"] for v in videos]
+            entry = evaluate(ctx, loaded, files)
+            entry.setdefault("videos", files)
+            atomic_write_json(ctx.dir / RESULT_FILE, entry)
+            return {"result": ctx.rel(ctx.dir / RESULT_FILE)}
+
+        deps = tuple(dict.fromkeys([*sets.values(), *videos, *extra]))
+        return self.pipeline.add(Stage(f"results/{exp}", f"evaluate {exp}", cfg, run, deps=deps))

@@ -1,0 +1,153 @@
+"""Table II: blending two single-primitive policies, reach+x and circle-yz, with weight w on reach.
+
+For w in ``preset.table2_weights`` and each sampler: MMD-FK of the blend to ground truths of
+reach+x and of circle-yz, and (our addition; the paper had no ground truth here) to the scaled
+superposition reach+x*w & circle-yz*(1-w) and to the full spiral reach+x & circle-yz, each
+beside its paired noise floor. Baselines: each policy's own rollouts against its demonstrations
+(the paper's 0.01 and 0.017), and ``interpolate-config`` (joint-space average of independent
+samples) at every w.
+"""
+
+from __future__ import annotations
+
+from motioncomp.experiments.claims import ci_overlap, claim, show
+from motioncomp.experiments.figures import mmd_vs_weight, path_panels
+from motioncomp.experiments.measures import MMDTable, is_monotone
+from motioncomp.experiments.stages import Study
+from motioncomp.metrics import DEFAULT_GAMMA
+
+NAME = "table2"
+TITLE = "Table II: blending single-primitive policies (reach+x with circle-yz)"
+R, C = "reach+x", "circle-yz"
+SPIRAL = f"{R}&{C}"
+PAPER = {"ddpm": (0.1662, 0.1393), "ula": (0.1674, 0.1394)}  # MMD-FK to reach, to circle (w = 0.5)
+PAPER_BASELINE = {R: 0.01, C: 0.017}
+INTERP = "interpolate-config"
+
+
+def scaled_spec(w: float) -> str:
+    """The ground truth of a blend at weight w: reach+x*w & circle-yz*(1-w) (a single primitive at 0 or 1)."""
+    if w >= 1.0:
+        return R
+    if w <= 0.0:
+        return C
+    return f"{R}*{w:g}&{C}*{1.0 - w:g}"
+
+
+def plan(study: Study) -> str:
+    """Plan Table II's stages; returns the key of its evaluation stage."""
+    p = study.preset
+    weights = [float(w) for w in p.table2_weights]
+    keys = {"policy reach": study.samples(f"policy {R}", [R], [1.0], "product", "ddpm"),
+            "policy circle": study.samples(f"policy {C}", [C], [1.0], "product", "ddpm")}
+    for tag, spec in (("reach", R), ("circle", C), ("spiral", SPIRAL), *((f"scaled {w:g}", scaled_spec(w))
+                                                                         for w in weights)):
+        keys[tag] = study.ground_truth(spec, 0)
+        keys[f"{tag} (2nd draw)"] = study.ground_truth(spec, 1)
+    for w in weights:
+        for s in p.samplers:
+            keys[f"{s} {w:g}"] = study.samples(f"table2 w={w:g}", [R, C], [w, 1.0 - w], "blend", s)
+        keys[f"{INTERP} {w:g}"] = study.interpolate(f"table2 w={w:g}", [R, C], [w, 1.0 - w])
+    blends = [w for w in weights if 0.0 < w < 1.0]
+    blends.sort(key=lambda w: abs(w - 0.5))  # the middle blend first (the one kept when videos are limited)
+    videos = study.videos(NAME, {f"blend w={w:g}": {s: keys[f"{s} {w:g}"] for s in p.samplers} for w in blends})
+    cfg = {"gamma": DEFAULT_GAMMA, "n_boot": p.n_boot, "seed": study.seed("mmd", NAME), "paper": PAPER,
+           "paper_baseline": PAPER_BASELINE, "weights": weights, "samplers": list(p.samplers),
+           "figure_paths": p.figure_paths}
+    return study.result(NAME, cfg, keys, videos, lambda ctx, sets, files: _evaluate(ctx, sets, files, cfg))
+
+
+def _evaluate(ctx, sets, video_files, cfg) -> dict:
+    mmd = MMDTable(sets, cfg["gamma"], cfg["n_boot"], cfg["seed"])
+    weights, methods = cfg["weights"], [*cfg["samplers"], INTERP]
+    targets = {"to reach": lambda w: "reach", "to circle": lambda w: "circle",
+               "to scaled superposition": lambda w: f"scaled {w:g}", "to full spiral": lambda w: "spiral"}
+    floors = {"to scaled superposition": [mmd(f"scaled {w:g}", f"scaled {w:g} (2nd draw)") for w in weights],
+              "to full spiral": [mmd("spiral", "spiral (2nd draw)")] * len(weights),
+              "to reach": [mmd("reach", "reach (2nd draw)")] * len(weights),
+              "to circle": [mmd("circle", "circle (2nd draw)")] * len(weights)}
+    series = {m: {t: [mmd(f"{m} {w:g}", f(w)) for w in weights] for t, f in targets.items()} for m in methods}
+    rows = []
+    for m in methods:
+        for i, w in enumerate(weights):
+            s = series[m]
+            paper = PAPER[m] if (m in PAPER and w == 0.5) else (None, None)
+            rows.append([m, w, s["to reach"][i], s["to circle"][i],
+                         s["to scaled superposition"][i], floors["to scaled superposition"][i],
+                         s["to full spiral"][i], floors["to full spiral"][i], *paper])
+    base = {R: mmd("policy reach", "reach"), C: mmd("policy circle", "circle")}
+    base_floor = {R: floors["to reach"][0], C: floors["to circle"][0]}
+    separation = mmd("reach", "circle")
+    base_rows = [[f"{spec} rollouts vs demos", base[spec], base_floor[spec], PAPER_BASELINE[spec]] for spec in (R, C)]
+    base_rows.append(["reach+x demos vs circle-yz demos", separation, None, None])
+
+    mid = min(weights, key=lambda w: abs(w - 0.5))
+    figures = [ctx.rel(path_panels(
+        ctx.dir / "paths.png",
+        [(f"policy {R}", sets["policy reach"]), (f"policy {C}", sets["policy circle"])]
+        + [(f"blend w={mid:g} ({m})", sets[f"{m} {mid:g}"]) for m in methods]
+        + [(f"ground truth {R}*{mid:g}&{C}*{1 - mid:g}", sets[f"scaled {mid:g}"])],
+        f"Table II, w = {mid:g}", cfg["figure_paths"])),
+        ctx.rel(mmd_vs_weight(ctx.dir / "mmd_vs_w.png", weights, series, floors,
+                              "MMD-FK of reach+x / circle-yz blends against w"))]
+
+    claims = []
+    for m in cfg["samplers"]:
+        to_r = [v["value"] for v in series[m]["to reach"]]
+        to_c = [v["value"] for v in series[m]["to circle"]]
+        claims.append(claim(
+            f"blends ({m}) move monotonically with w: MMD-FK to reach falls and to circle rises as w grows",
+            is_monotone(to_r, increasing=False) and is_monotone(to_c, increasing=True),
+            f"w = {', '.join(f'{w:g}' for w in weights)}: to reach {', '.join(f'{v:.4g}' for v in to_r)}; "
+            f"to circle {', '.join(f'{v:.4g}' for v in to_c)}."))
+        inner = [i for i, w in enumerate(weights) if 0 < w < 1]
+        sc = [series[m]["to scaled superposition"][i]["value"] for i in inner]
+        sp = [series[m]["to full spiral"][i]["value"] for i in inner]
+        fl = [floors["to scaled superposition"][i]["value"] for i in inner]
+        claims.append(claim(
+            f"blends ({m}) land nearer the scaled superposition w·reach ⊕ (1-w)·circle than the full spiral",
+            all(a < b for a, b in zip(sc, sp)) if inner else None,
+            "; ".join(f"w={weights[i]:g}: {a:.4g} vs {b:.4g}" for i, a, b in zip(inner, sc, sp)) + "."))
+        claims.append(claim(
+            f"blends ({m}) lie within 0.01 of the scaled superposition's noise floor (our prototype's finding)",
+            all(a - f <= 0.01 for a, f in zip(sc, fl)) if inner else None,
+            "; ".join(f"w={weights[i]:g}: {a:.4g} (floor {f:.4g})" for i, a, f in zip(inner, sc, fl)) + "."))
+    for spec in (R, C):
+        bar = base_floor[spec]["value"] + 0.5 * separation["value"]
+        claims.append(claim(
+            f"{spec} rollouts reproduce their demonstrations (paper: {PAPER_BASELINE[spec]})",
+            base[spec]["value"] <= bar,
+            f"MMD-FK {show(base[spec])}, floor {show(base_floor[spec])}; bar = floor + half the reach/circle "
+            f"separation ({separation['value']:.4g}) = {bar:.4g}."))
+    if {"ddpm", "ula"} <= set(cfg["samplers"]) and 0.5 in weights:
+        i = weights.index(0.5)
+        pairs = [(series["ula"][t][i], series["ddpm"][t][i]) for t in ("to reach", "to circle")]
+        claims.append(claim(
+            "at w = 0.5 ULA and reverse diffusion give the same MMD-FK to reach and to circle "
+            "(paper: 0.1674 vs 0.1662, 0.1394 vs 0.1393)",
+            all(ci_overlap(u, d) for u, d in pairs),
+            "; ".join(f"{t}: ULA {show(u)} vs ddpm {show(d)}" for t, (u, d) in zip(("to reach", "to circle"), pairs))
+            + " (holds when the intervals overlap)."))
+
+    return {
+        "title": TITLE,
+        "text": ("Blends p_reach^w · p_circle^(1-w) sampled at the held-out initial states. Every MMD-FK is paired "
+                 "(ground truths drawn at the samples' initial states) with a 95% bootstrap interval, gamma = "
+                 f"{cfg['gamma']:g} /m^2; absolute values depend on gamma, L and the control points. The scaled "
+                 "superposition and full-spiral ground truths are our addition; the paper had none."),
+        "tables": [
+            {"title": "Blends against w", "columns": ["method", "w (reach)", "MMD-FK to reach", "MMD-FK to circle",
+                                                     "to scaled superposition", "floor (scaled)", "to full spiral",
+                                                     "floor (spiral)", "paper to reach", "paper to circle"],
+             "rows": rows, "note": "All MMD-FK paired. Paper values are for w = 0.5. interpolate-config averages "
+                                   "independent ddpm samples of the two policies in joint space."},
+            {"title": "Baselines: rollouts against demonstrations", "columns": ["comparison", "MMD-FK",
+                                                                              "noise floor", "paper"],
+             "rows": base_rows, "note": "All paired."},
+        ],
+        "figures": figures,
+        "videos": video_files,
+        "claims": claims,
+        "data": {"series": series, "floors": floors, "baselines": base, "baseline_floors": base_floor,
+                 "separation": separation},
+    }

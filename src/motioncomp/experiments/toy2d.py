@@ -1,0 +1,147 @@
+"""The 2-D toy of the paper's Fig. 2: composing two Gaussians' diffusion models by weighted sums of scores.
+
+Experts: N((5,5), s1² I) and N((-5,-5), s2² I), either analytic (exact ε at every level,
+:class:`~motioncomp.experiments.analytic.GaussianMixtureDenoiser`) or learned small MLPs
+(:func:`~motioncomp.experiments.toy_mlp.train_toy_denoiser`). For each weighting (w1, w2) the
+composition targets p1^w1 p2^w2 (normalised weights in ``blend`` mode), a Gaussian whose mean and
+covariance :func:`~motioncomp.experiments.analytic.gaussian_product` gives in closed form. With
+equal variances and blend weights that is N(w1 μ1 + w2 μ2, s² I).
+
+Outputs in ``out_dir``: ``toy2d.png`` (the two experts, then each weighting), ``samples.npz``
+(``expert_1``, ``expert_2``, ``w_<w1>_<w2>`` arrays of shape (n, 2)) and ``stats.json``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Literal, Sequence
+
+import numpy as np
+import torch
+
+from motioncomp.errors import MotioncompError
+from motioncomp.experiments.analytic import GaussianMixtureDenoiser, gaussian_product
+from motioncomp.io import atomic_save_npz, atomic_write_bytes, atomic_write_json
+from motioncomp.sampling.composition import Composition
+from motioncomp.sampling.samplers import sample
+
+MEANS = ((5.0, 5.0), (-5.0, -5.0))
+DEFAULT_WEIGHTS = ((1.0, 1.0), (2.0, 1.0), (1.0, 2.0))
+
+
+def toy_experts(analytic: bool, stds: Sequence[float] = (1.0, 1.0), seed: int = 0, progress: bool = False) -> list:
+    """The two expert denoisers: exact Gaussians, or MLPs trained on their samples (seeds seed, seed+1)."""
+    if analytic:
+        return [GaussianMixtureDenoiser.gaussian(m, s**2) for m, s in zip(MEANS, stds)]
+    from motioncomp.experiments.toy_mlp import train_toy_denoiser
+
+    return [train_toy_denoiser(m, s, seed=seed + i, progress=progress) for i, (m, s) in enumerate(zip(MEANS, stds))]
+
+
+def sample_stats(x: np.ndarray) -> dict:
+    """Mean, covariance, per-dimension standard errors of the mean and the sample count."""
+    x = np.asarray(x, dtype=np.float64)
+    cov = np.cov(x, rowvar=False)
+    return {"mean": x.mean(0).tolist(), "cov": cov.tolist(), "mean_se": np.sqrt(np.diag(cov) / len(x)).tolist(),
+            "n": int(len(x))}
+
+
+def weight_key(w: Sequence[float]) -> str:
+    """``w_2_1`` for weights (2, 1); used as the array name in samples.npz."""
+    return "w_" + "_".join(f"{v:g}".replace("-", "m").replace(".", "p") for v in w)
+
+
+def toy2d(weights: Sequence[Sequence[float]] = DEFAULT_WEIGHTS, sampler: Literal["ddpm", "ddim", "ula"] = "ddpm",
+          analytic: bool = False, n: int = 1000, out_dir: Path | None = None, seed: int = 0,
+          mode: Literal["blend", "product"] = "blend", stds: Sequence[float] = (1.0, 1.0),
+          progress: bool = False, **sampler_options) -> dict:
+    """Sample each expert and each weighting; return (and write to ``out_dir``) the statistics.
+
+    The result maps ``experts`` to the two experts' sample stats and ``weightings`` to one entry per
+    weighting: the weights, the sample stats and the exact product (``exact_mean``, ``exact_cov``).
+    """
+    weights = [tuple(float(v) for v in w) for w in weights]
+    if not weights or any(len(w) != 2 for w in weights):
+        raise MotioncompError(f"toy2d weightings must be pairs like (1, 1), got {weights}")
+    if len(stds) != 2 or not all(s > 0 for s in stds):
+        raise MotioncompError(f"toy2d stds must be two positive numbers, got {stds}")
+    gen = torch.Generator().manual_seed(seed)
+    experts = toy_experts(analytic, stds, seed, progress)
+    samples: dict[str, np.ndarray] = {}
+    for i, e in enumerate(experts):
+        samples[f"expert_{i + 1}"] = sample(e, n, obs=None, sampler="ddpm", generator=gen, progress=progress).numpy()
+    rows = []
+    for w in weights:
+        comp = Composition(experts, w, mode)
+        x = sample(comp, n, obs=None, sampler=sampler, generator=gen, progress=progress, **sampler_options).numpy()
+        samples[weight_key(w)] = x
+        mean, cov = gaussian_product(MEANS, [s**2 for s in stds], comp.weights)
+        rows.append({"weights": list(w), "normalised_weights": comp.weights, **sample_stats(x),
+                     "exact_mean": mean.tolist(), "exact_cov": cov.tolist()})
+    result = {
+        "sampler": sampler, "analytic": analytic, "mode": mode, "n": n, "seed": seed, "stds": list(stds),
+        "sampler_options": sampler_options,
+        "experts": [{"mean_true": list(m), "std_true": s, **sample_stats(samples[f"expert_{i + 1}"])}
+                    for i, (m, s) in enumerate(zip(MEANS, stds))],
+        "weightings": rows,
+    }
+    if out_dir is not None:
+        out_dir = Path(out_dir)
+        atomic_save_npz(out_dir / "samples.npz", **samples)
+        atomic_write_json(out_dir / "stats.json", result)
+        atomic_write_bytes(out_dir / "toy2d.png", render_figure(samples, result))
+    return result
+
+
+def render_figure(samples: dict[str, np.ndarray], result: dict) -> bytes:
+    """PNG bytes of a Fig.-2-like row: expert 1, expert 2, then one panel per weighting (exact mean marked)."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = [("expert 1", samples["expert_1"], None), ("expert 2", samples["expert_2"], None)]
+    for row in result["weightings"]:
+        w = row["weights"]
+        panels.append((f"w = ({w[0]:g}, {w[1]:g})", samples[weight_key(w)], row["exact_mean"]))
+    fig, axes = plt.subplots(1, len(panels), figsize=(2.6 * len(panels), 2.8), squeeze=False)
+    lim = 5 + 3.5 * max(result["stds"])
+    for ax, (title, x, exact) in zip(axes[0], panels):
+        ax.scatter(x[:, 0], x[:, 1], s=2, alpha=0.35, color="tab:blue" if exact is None else "tab:purple")
+        if exact is not None:
+            ax.plot(*exact, marker="x", color="k", markersize=8, label="exact mean")
+        ax.set(xlim=(-lim, lim), ylim=(-lim, lim), title=title, aspect="equal")
+        ax.tick_params(labelsize=7)
+    kind = "analytic" if result["analytic"] else "learned"
+    fig.suptitle(f"2-D toy: {kind} experts, {result['mode']} mode, {result['sampler']} sampler", fontsize=9)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def check_against_exact(result: dict, mean_se: float = 4.0, var_rel: float = 0.10) -> list[str]:
+    """Failures of the acceptance check (mean within ``mean_se`` standard errors, variance within ``var_rel``)."""
+    failures = []
+    for row in result["weightings"]:
+        m, e = np.asarray(row["mean"]), np.asarray(row["exact_mean"])
+        se = np.asarray(row["mean_se"])
+        var, evar = np.diag(np.asarray(row["cov"])), np.diag(np.asarray(row["exact_cov"]))
+        if np.any(np.abs(m - e) > mean_se * se):
+            failures.append(f"w={row['weights']}: mean {m.round(3).tolist()} vs exact {e.round(3).tolist()}")
+        if np.any(np.abs(var / evar - 1) > var_rel):
+            failures.append(f"w={row['weights']}: variance {var.round(3).tolist()} vs exact {evar.round(3).tolist()}")
+    return failures
+
+
+def relative_errors(row: dict) -> dict:
+    """Mean and variance relative errors (averaged over the two dimensions) of one weighting."""
+    m, e = np.asarray(row["mean"]), np.asarray(row["exact_mean"])
+    var, evar = np.diag(np.asarray(row["cov"])), np.diag(np.asarray(row["exact_cov"]))
+    scale = np.where(np.abs(e) > 0, np.abs(e), math.nan)
+    return {"mean_rel": float(np.nanmean(np.abs(m - e) / scale)) if np.isfinite(scale).any() else math.nan,
+            "mean_abs": float(np.abs(m - e).max()), "var_rel": float(np.mean(np.abs(var / evar - 1)))}

@@ -1,0 +1,103 @@
+"""Weighted composition of denoisers: ε_comp = Σ_i w_i ε_i(x_t, t, obs), itself a denoiser.
+
+Modes:
+
+- ``blend``: weights are normalised to sum to 1 (their sum must be positive). This is the
+  paper's weighted average of scores, sampling p_1^w p_2^(1-w).
+- ``product``: weights are used as given. (1, 1) targets p_1·p_2; a negative weight subtracts a
+  policy, as in Composable Diffusion's negation.
+
+A composition is a :class:`~motioncomp.sampling.denoiser.Denoiser`, so compositions nest; nested
+compositions are flattened into their leaf experts with multiplied weights, which is the same
+sum (a nested composition equals the flat one) and lets all leaves be evaluated together.
+
+Speed: experts that share one architecture (same module class, same parameter names and shapes,
+the ``Policy`` interface ``eps = model(x, t, cond(obs))``) are grouped and evaluated by an
+:class:`~motioncomp.sampling.batched.ExpertGroup` in one call instead of a Python loop.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal, Sequence
+
+import torch
+
+from motioncomp.errors import MotioncompError
+from motioncomp.sampling.batched import ExpertGroup, group_experts
+from motioncomp.sampling.compatibility import check_compatible
+
+MODES = ("blend", "product")
+
+
+def normalise_weights(weights: Sequence[float], mode: str, n: int) -> list[float]:
+    """Validated weights: ``n`` finite numbers, normalised to sum 1 in ``blend`` mode."""
+    if mode not in MODES:
+        raise MotioncompError(f"unknown composition mode '{mode}' (valid: {', '.join(MODES)})")
+    try:
+        w = [float(v) for v in weights]
+    except (TypeError, ValueError):
+        raise MotioncompError(f"weights must be numbers, got {weights!r}") from None
+    if len(w) != n:
+        raise MotioncompError(f"got {len(w)} weights for {n} denoisers")
+    if not all(math.isfinite(v) for v in w):
+        raise MotioncompError(f"weights must be finite, got {w}")
+    if mode == "blend":
+        total = sum(w)
+        if not total > 0:
+            raise MotioncompError(f"blend mode needs weights with a positive sum, got {w} (sum {total})")
+        w = [v / total for v in w]
+    return w
+
+
+class Composition:
+    """A weighted sum of the ε of several compatible denoisers (see the module docstring)."""
+
+    def __init__(self, denoisers: Sequence, weights: Sequence[float], mode: Literal["blend", "product"] = "blend",
+                 *, names: Sequence[str] | None = None, batching: Literal["auto", "vmap", "loop"] = "auto"):
+        denoisers = list(denoisers)
+        check_compatible(denoisers, names)
+        self.mode = mode
+        self.weights = normalise_weights(weights, mode, len(denoisers))
+        self.denoisers = denoisers
+        self.schedule = denoisers[0].schedule
+        self.clip_range = getattr(denoisers[0], "clip_range", None)
+        self.signature = getattr(denoisers[0], "signature", None)
+        self.event_shape = getattr(denoisers[0], "event_shape", None)
+        self.leaves, self.leaf_weights = self._flatten()
+        # Bounds the curvature of the composed log-density (used by the ULA step-size cap).
+        self.positive_weight_sum = sum(w * float(getattr(d, "positive_weight_sum", 1.0))
+                                       for d, w in zip(self.leaves, self.leaf_weights) if w > 0)
+        self.groups: list[ExpertGroup] = group_experts(self.leaves, self.leaf_weights, batching)
+        self.device = getattr(denoisers[0], "device", None)
+
+    def _flatten(self) -> tuple[list, list[float]]:
+        leaves: list = []
+        weights: list[float] = []
+        for d, w in zip(self.denoisers, self.weights):
+            if isinstance(d, Composition):
+                leaves += d.leaves
+                weights += [w * v for v in d.leaf_weights]
+            else:
+                leaves.append(d)
+                weights.append(w)
+        return leaves, weights
+
+    def __len__(self) -> int:
+        return len(self.leaves)
+
+    def eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None) -> torch.Tensor:
+        """Σ_i w_i ε_i(x, t, obs) over the leaf experts."""
+        out = None
+        for g in self.groups:
+            e = g.weighted_eps(x, t, obs)
+            out = e if out is None else out + e
+        return out
+
+    def spec(self) -> dict:
+        """JSON-able description: mode, the weights as given after normalisation, and the leaf weights."""
+        return {"mode": self.mode, "weights": self.weights, "leaf_weights": self.leaf_weights,
+                "batching": [g.kind for g in self.groups]}
+
+    def __repr__(self) -> str:
+        return f"Composition(mode={self.mode!r}, weights={self.weights}, n_leaves={len(self.leaves)})"

@@ -1,0 +1,110 @@
+"""Building blocks shared by the samplers: timestep grids, noise drawing, the clipped x0 estimate, the NaN guard.
+
+Every coefficient comes from the denoiser's :class:`~motioncomp.diffusion.schedule.Schedule`
+(float64, converted once to Python floats per step so the inner loop does no indexing or host
+syncs). All noise is drawn on the CPU from one ``torch.Generator`` and then moved to the device,
+so a seed gives the same noise on CPU and GPU.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+
+from motioncomp.diffusion.schedule import Schedule
+from motioncomp.errors import MotioncompError
+
+
+def trailing_timesteps(T: int, steps: int) -> list[int]:
+    """``steps`` timesteps from T-1 down, spaced like diffusers' ``timestep_spacing="trailing"``."""
+    if not 1 <= steps <= T:
+        raise MotioncompError(f"steps must be in [1, {T}] for a schedule with T={T}, got {steps}")
+    ratio = T / steps
+    return [int(t) for t in np.round(np.arange(T, 0, -ratio)).astype(np.int64) - 1]
+
+
+def alpha_bar(schedule: Schedule, t: int) -> float:
+    """ᾱ_t as a Python float, with ᾱ_{-1} = 1 (the clean data)."""
+    return 1.0 if t < 0 else float(schedule.alphas_cumprod[t])
+
+
+class NoiseSource:
+    """Standard normal noise from a CPU generator, moved to ``device`` in ``dtype``."""
+
+    def __init__(self, generator: torch.Generator, device: torch.device, dtype: torch.dtype = torch.float32):
+        if not isinstance(generator, torch.Generator):
+            raise MotioncompError(f"generator must be a torch.Generator, got {type(generator).__name__}")
+        if generator.device.type != "cpu":
+            raise MotioncompError("generator must be a CPU torch.Generator (noise is drawn on the CPU, then moved)")
+        self.generator, self.device, self.dtype = generator, torch.device(device), dtype
+
+    def __call__(self, shape: tuple[int, ...]) -> torch.Tensor:
+        z = torch.randn(shape, generator=self.generator, dtype=self.dtype)
+        return z if self.device.type == "cpu" else z.to(self.device, non_blocking=True)
+
+
+class StepContext:
+    """Per-run state: the denoiser, obs, one batched ``t`` tensor per level, the clip range, the NaN guard."""
+
+    def __init__(self, denoiser, obs: torch.Tensor | None, n: int, device: torch.device, sampler: str):
+        self.denoiser, self.obs, self.sampler = denoiser, obs, sampler
+        self.schedule: Schedule = denoiser.schedule
+        self.n, self.device = n, device
+        clip = getattr(denoiser, "clip_range", None)
+        self.clip = None if clip is None else float(clip)
+        self._t_cache: dict[int, torch.Tensor] = {}
+        self._flags: list[torch.Tensor] = []
+        self._labels: list[str] = []
+
+    def t_batch(self, t: int) -> torch.Tensor:
+        """(n,) long tensor filled with ``t`` on the device (cached)."""
+        tb = self._t_cache.get(t)
+        if tb is None:
+            tb = self._t_cache[t] = torch.full((self.n,), t, dtype=torch.long, device=self.device)
+        return tb
+
+    def eps(self, x: torch.Tensor, t: int) -> torch.Tensor:
+        """The denoiser's ε at level ``t``."""
+        return self.denoiser.eps(x, self.t_batch(t), self.obs)
+
+    def x0(self, x: torch.Tensor, eps: torch.Tensor, t: int) -> torch.Tensor:
+        """x0 estimate from ε, clipped to the denoiser's ``clip_range`` when it has one."""
+        a = alpha_bar(self.schedule, t)
+        x0 = (x - math.sqrt(1.0 - a) * eps) / math.sqrt(a)
+        return x0 if self.clip is None else x0.clamp(-self.clip, self.clip)
+
+    def record(self, label: str, *tensors: torch.Tensor) -> None:
+        """Check that ``tensors`` are finite after step ``label``: at once on the CPU; on an accelerator the
+        flag stays on the device (no host sync per step) until :meth:`check`."""
+        s = tensors[0].sum()
+        for extra in tensors[1:]:
+            s = s + extra.sum()
+        finite = torch.isfinite(s)
+        if self.device.type == "cpu":
+            if not bool(finite):
+                self._fail(label)
+            return
+        self._flags.append(finite)
+        self._labels.append(label)
+
+    def check(self) -> None:
+        """Raise a :class:`MotioncompError` naming the first step that produced NaN or inf."""
+        if not self._flags:
+            return
+        ok = torch.stack(self._flags)
+        if not bool(ok.all()):
+            self._fail(self._labels[int((~ok).nonzero()[0, 0])])
+
+    def _fail(self, label: str) -> None:
+        raise MotioncompError(
+            f"{self.sampler} sampling produced NaN/inf at {label} "
+            f"(check the denoiser's weights, the weights of the composition and the step size)"
+        )
+
+
+def check_generator_and_n(n: int) -> None:
+    """One-line error for a non-positive sample count."""
+    if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n <= 0:
+        raise MotioncompError(f"n must be a positive integer, got {n!r}")

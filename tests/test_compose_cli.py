@@ -1,0 +1,136 @@
+"""`motioncomp compose` and `motioncomp toy2d` end to end on tiny checkpoints trained in a fixture."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from motioncomp.cli.main import main
+from motioncomp.diffusion.train import TrainConfig, train_policy
+from motioncomp.io import TrajectorySet, load_trajectories, save_trajectories
+from motioncomp.robot.fr3 import home_qpos
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_thread():
+    """Tiny tensors: one thread avoids oversubscribing the shared cores (restored afterwards)."""
+    old = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(old)
+
+
+def _dataset(path, horizon, seed):
+    """Smooth synthetic joint trajectories from near home (what the generator's output looks like in shape)."""
+    rng = np.random.default_rng(seed)
+    n = 24
+    q0 = home_qpos()[None] + 0.05 * rng.standard_normal((n, 7))
+    s = np.linspace(0, 1, horizon + 1)[None, :, None]
+    q = q0[:, None] + 0.3 * rng.standard_normal((n, 1, 7)) * np.sin(np.pi * s / 2)
+    save_trajectories(path, TrajectorySet(q=q, meta={"robot": "fr3", "spec": f"synthetic{seed}", "dt": 0.05}))
+    return path
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("compose")
+    out = {}
+    for name, horizon, seed in [("a", 16, 0), ("b", 16, 1), ("h24", 24, 2)]:
+        data = _dataset(root / f"data_{name}", horizon, seed)
+        cfg = TrainConfig(preset="tiny", steps=12, batch_size=8, seed=seed, device="cpu", ema_decay=0.5,
+                          warmup=2, log_every=4, val_every=6, save_every=6)
+        train_policy(data, root / f"run_{name}", cfg, progress=False)
+        out[name] = root / f"run_{name}"
+    out["root"] = root
+    return out
+
+
+def _run(argv, capsys):
+    try:
+        main(argv)
+        code = 0
+    except SystemExit as e:
+        code = e.code
+    return code, capsys.readouterr()
+
+
+def test_compose_two_policies_writes_a_trajectory_set(runs, capsys, tmp_path):
+    out = tmp_path / "composed.npz"
+    code, cap = _run(["compose", str(runs["a"]), str(runs["b"]), "--weights", "0.75,0.25", "--n", "5",
+                      "--seed", "3", "--out", str(out), "--no-progress", "--device", "cpu"], capsys)
+    assert code == 0, cap.err
+    ts = load_trajectories(out)
+    assert ts.q.shape == (5, 17, 7) and ts.ee.shape == (5, 17, 3)
+    assert np.allclose(ts.q[:, 0], home_qpos()[None])
+    m = ts.meta
+    assert m["kind"] == "composition" and m["mode"] == "blend" and m["sampler"] == "ddpm" and m["seed"] == 3
+    assert m["weights"] == [0.75, 0.25] and m["normalised_weights"] == [0.75, 0.25] and len(m["runs"]) == 2
+    assert m["spec"].startswith("blend(0.75*synthetic0")
+
+
+def test_one_policy_weight_one_equals_motioncomp_sample(runs, capsys, tmp_path):
+    a, b = tmp_path / "a.npz", tmp_path / "b.npz"
+    args = ["--n", "4", "--seed", "11", "--no-progress", "--device", "cpu"]
+    assert _run(["compose", str(runs["a"]), "--weights", "1", "--out", str(a), *args], capsys)[0] == 0
+    assert _run(["sample", str(runs["a"]), "--out", str(b), *args], capsys)[0] == 0
+    qa, qb = load_trajectories(a).q, load_trajectories(b).q
+    assert np.array_equal(qa, qb) and np.abs(qa[:, 1:] - qa[:, :1]).max() > 0
+
+
+def test_ula_and_interpolate_config(runs, capsys, tmp_path):
+    out = tmp_path / "ula.npz"
+    code, cap = _run(["compose", str(runs["a"]), str(runs["b"]), "--mode", "product", "--sampler", "ula",
+                      "--ula-steps", "1", "--ula-levels", "0:4", "--steps", "10", "--n", "3", "--out", str(out),
+                      "--no-progress", "--device", "cpu"], capsys)
+    assert code == 0, cap.err
+    meta = load_trajectories(out).meta
+    assert meta["ula"] == {"mcmc_steps": 1, "step_scale": 4.0, "levels": [0, 4], "max_step": None, "stable": True}
+    # interpolate-config = the weighted mean of the policies sampled alone with the same seed stream
+    base = tmp_path / "base.npz"
+    code, cap = _run(["compose", str(runs["a"]), str(runs["b"]), "--sampler", "interpolate-config", "--weights",
+                      "3,1", "--steps", "10", "--n", "3", "--out", str(base), "--no-progress", "--device", "cpu"],
+                     capsys)
+    assert code == 0, cap.err
+    ts = load_trajectories(base)
+    assert ts.meta["sampler"] == "interpolate-config" and ts.q.shape == (3, 17, 7)
+    from motioncomp.diffusion.checkpoint import load_policy
+    from motioncomp.sampling.samplers import sample
+
+    g = torch.Generator().manual_seed(0)
+    q0 = ts.q[:, 0]
+    obs = torch.as_tensor(q0, dtype=torch.float32)
+    qs = []
+    for r in (runs["a"], runs["b"]):
+        p = load_policy(r)
+        qs.append(p.representation.decode(sample(p, 3, obs=obs, steps=10, generator=g).double().numpy(), q0))
+    assert np.allclose(ts.q, 0.75 * qs[0] + 0.25 * qs[1], atol=1e-9)
+
+
+@pytest.mark.parametrize("extra,match", [
+    (["h24"], "horizon differs (16 vs 24)"),
+    (["b", "--weights", "1,-1"], "positive sum"),
+    (["b", "--weights", "1,x"], "--weights must be numbers"),
+    (["b", "--weights", "1,1,1"], "got 3 weights for 2"),
+    (["b", "--ula-steps", "2"], "need --sampler ula"),
+    (["b", "--sampler", "interpolate-config", "--mode", "product"], "needs --mode blend"),
+])
+def test_compose_errors_are_one_line(runs, capsys, tmp_path, extra, match):
+    other = [str(runs[extra[0]])] + extra[1:]
+    code, cap = _run(["compose", str(runs["a"]), *other, "--n", "2", "--out", str(tmp_path / "x.npz"),
+                      "--no-progress", "--device", "cpu"], capsys)
+    assert code == 2 and match in cap.err and cap.err.startswith("motioncomp: error:")
+    assert len(cap.err.strip().splitlines()) == 1 and not (tmp_path / "x.npz").exists()
+
+
+def test_toy2d_cli_analytic(capsys, tmp_path):
+    code, cap = _run(["toy2d", "--analytic", "--n", "300", "--weights", "1:1,2:1", "--out", str(tmp_path),
+                      "--no-progress"], capsys)
+    assert code == 0, cap.err
+    stats = json.loads((tmp_path / "stats.json").read_text())
+    assert [r["weights"] for r in stats["weightings"]] == [[1.0, 1.0], [2.0, 1.0]]
+    assert stats["weightings"][1]["exact_mean"] == pytest.approx([5 / 3, 5 / 3])
+    with np.load(tmp_path / "samples.npz") as z:
+        assert set(z.files) == {"expert_1", "expert_2", "w_1_1", "w_2_1"} and z["w_2_1"].shape == (300, 2)
+    assert (tmp_path / "toy2d.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "exact (1.67, 1.67)" in cap.out

@@ -1,0 +1,137 @@
+"""Composition: weights, nesting, compatibility, batched evaluation, and the closed-form products."""
+
+import numpy as np
+import pytest
+import torch
+
+from motioncomp.bench.sampling import random_policies
+from motioncomp.diffusion.policy import Policy
+from motioncomp.diffusion.representation import Representation
+from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
+from motioncomp.errors import MotioncompError
+from motioncomp.experiments.analytic import GaussianMixtureDenoiser as G
+from motioncomp.experiments.analytic import gaussian_product
+from motioncomp.sampling.composition import Composition, normalise_weights
+from motioncomp.sampling.samplers import sample
+
+A, B, C = G.gaussian([5, 5], 1.0), G.gaussian([-5, -5], 1.0), G.gaussian([0, 3], [0.5, 2.0])
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_thread():
+    """Tiny tensors: one thread avoids oversubscribing the shared cores (restored afterwards)."""
+    old = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(old)
+
+
+def _xt(n=32, d=2, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    return torch.randn(n, d, generator=g) * 3, torch.randint(0, 100, (n,), generator=g)
+
+
+def test_weight_normalisation_and_validation():
+    assert normalise_weights([2, 1, 1], "blend", 3) == [0.5, 0.25, 0.25]
+    assert normalise_weights([1, -0.5], "product", 2) == [1.0, -0.5]
+    assert normalise_weights([3, -1], "blend", 2) == [1.5, -0.5]
+    for w, mode, match in [([1, -1], "blend", "positive sum"), ([-1, -1], "blend", "positive sum"),
+                           ([1, float("nan")], "product", "finite"), ([1, float("inf")], "blend", "finite"),
+                           ([1], "blend", "got 1 weights for 2"), ([1, 1], "mix", "unknown composition mode"),
+                           (["a", 1], "blend", "must be numbers")]:
+        with pytest.raises(MotioncompError, match=match):
+            normalise_weights(w, mode, 2)
+
+
+def test_eps_is_the_weighted_sum():
+    x, t = _xt()
+    for mode, w in [("blend", [2.0, 1.0]), ("product", [1.0, -0.5])]:
+        comp = Composition([A, C], w, mode)
+        ww = np.array(w) / (sum(w) if mode == "blend" else 1.0)
+        expect = ww[0] * A.eps(x, t, None) + ww[1] * C.eps(x, t, None)
+        assert torch.allclose(comp.eps(x, t, None), expect, atol=1e-6)
+    assert Composition([A, B], [1, 1], "product").positive_weight_sum == 2.0
+    assert Composition([A, B], [1, -0.5], "product").positive_weight_sum == 1.0
+
+
+def test_nested_equals_flat():
+    x, t = _xt()
+    inner = Composition([A, B], [1.0, 3.0], "blend")  # 0.25, 0.75
+    nested = Composition([inner, C], [2.0, 0.5], "product")
+    flat = Composition([A, B, C], [0.5, 1.5, 0.5], "product")
+    assert nested.leaf_weights == pytest.approx(flat.weights)
+    assert torch.allclose(nested.eps(x, t, None), flat.eps(x, t, None), atol=1e-6)
+    # and the samples are the same
+    a = sample(nested, 50, obs=None, generator=torch.Generator().manual_seed(0))
+    b = sample(flat, 50, obs=None, generator=torch.Generator().manual_seed(0))
+    assert torch.allclose(a, b, atol=1e-5)
+
+
+def _policy(horizon=16, robot="fr3", scale=None, schedule=None, seed=0):
+    p = random_policies(1, "tiny", horizon, seed=seed)[0]
+    rep = p.representation if scale is None else Representation.for_robot(scale=scale)
+    return Policy(p.model, schedule or p.schedule, rep, {"robot": robot})
+
+
+@pytest.mark.parametrize("other,match", [
+    (dict(horizon=24), r"horizon differs \(16 vs 24\)"),
+    (dict(robot="panda"), r"robot differs \('fr3' vs 'panda'\)"),
+    (dict(scale=0.123), r"representation\.scale differs \(\S+ vs 0\.123\)"),
+    (dict(schedule=Schedule(ScheduleConfig(num_train_timesteps=50))),
+     r"schedule\.num_train_timesteps differs \(100 vs 50\)"),
+])
+def test_incompatible_policies_fail_in_one_line(other, match):
+    with pytest.raises(MotioncompError, match=match) as e:
+        Composition([_policy(), _policy(**other, seed=1)], [1, 1], names=["runs/a", "runs/b"])
+    assert "cannot compose runs/a with runs/b" in str(e.value) and "\n" not in str(e.value)
+
+
+def test_schedule_mismatch_without_signatures():
+    other = G.gaussian([0, 0], 1.0, schedule=Schedule(ScheduleConfig(beta_schedule="linear")))
+    with pytest.raises(MotioncompError, match="schedule.beta_schedule differs"):
+        Composition([A, other], [1, 1])
+
+
+@pytest.mark.parametrize("batching", ["models", "vmap", "loop"])
+def test_batched_evaluation_matches_each_policy(batching):
+    pols = random_policies(3, "tiny", 16, seed=3)
+    x = torch.randn(5, 16, 7, generator=torch.Generator().manual_seed(0))
+    t = torch.tensor([0, 10, 50, 98, 99])
+    obs = torch.zeros(5, 7) + 0.1
+    w = [0.5, -0.25, 1.0]
+    comp = Composition(pols, w, "product", batching=batching)
+    expect = sum(wi * p.eps(x, t, obs) for wi, p in zip(w, pols))
+    assert expect.abs().max() > 1e-3  # the random weights make ε non-trivial
+    assert torch.allclose(comp.eps(x, t, obs), expect, atol=1e-5)
+    assert [g.kind for g in comp.groups] == [batching]
+
+
+def test_auto_batching_groups_by_architecture():
+    small = random_policies(2, "tiny", 16)
+    mixed = Composition(small + [_policy()], [1, 1, 1], "blend")
+    assert [g.kind for g in mixed.groups] == ["models"] and len(mixed.groups[0].experts) == 3
+    with_analytic = Composition([A, B], [1, 1])
+    assert [g.kind for g in with_analytic.groups] == ["loop"]
+
+
+def test_blend_of_equal_variance_gaussians_closed_form():
+    n = 2000
+    for sampler in ("ddpm", "ula"):
+        for w in [(1, 1), (2, 1), (1, 2)]:
+            comp = Composition([A, B], w, "blend")
+            x = sample(comp, n, obs=None, sampler=sampler, generator=torch.Generator().manual_seed(1)).double()
+            exact = 5.0 * (w[0] - w[1]) / sum(w)
+            se = x.std(0) / np.sqrt(n)
+            assert torch.all((x.mean(0) - exact).abs() < 4 * se), (sampler, w, x.mean(0))
+            assert torch.allclose(x.var(0), torch.ones(2, dtype=torch.float64), rtol=0.1), (sampler, w, x.var(0))
+
+
+def test_product_of_unequal_gaussians_needs_ula():
+    A4 = G.gaussian([-5, -5], 4.0)
+    mean, cov = gaussian_product([[5, 5], [-5, -5]], [1.0, 4.0], [1, 1])
+    assert np.allclose(mean, 3.0) and np.allclose(cov, 0.8 * np.eye(2))
+    comp = Composition([A, A4], [1, 1], "product")
+    ula = sample(comp, 2000, obs=None, sampler="ula", generator=torch.Generator().manual_seed(0)).double()
+    ddpm = sample(comp, 2000, obs=None, sampler="ddpm", generator=torch.Generator().manual_seed(0)).double()
+    assert torch.all((ula.mean(0) / 3.0 - 1).abs() < 0.05) and torch.all((ula.var(0) / 0.8 - 1).abs() < 0.05)
+    assert torch.all((ddpm.mean(0) / 3.0 - 1).abs() > 0.15) and torch.all((ddpm.var(0) / 0.8 - 1).abs() > 0.15)

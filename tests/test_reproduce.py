@@ -1,0 +1,201 @@
+"""`motioncomp reproduce --preset smoke`: every experiment lands in results.json and the report, and a rerun reuses it all.
+
+One smoke run per session (module-scoped fixture) through the CLI entry point, then a second run
+into the same directory. Unit tests of the stage cache run on toy stages.
+"""
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from motioncomp.errors import MotioncompError
+from motioncomp.experiments.pipeline import LOG_FILE, STAGE_FILE, Pipeline, Stage
+from motioncomp.experiments.reproduce import EXPERIMENTS, select_experiments
+
+
+def _stage_log(out: Path) -> list[dict]:
+    return [json.loads(line) for line in (out / LOG_FILE).read_text().splitlines()]
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    from motioncomp.cli.main import main
+
+    out = tmp_path_factory.mktemp("reproduce") / "run"
+    t0 = time.perf_counter()
+    main(["reproduce", "--preset", "smoke", "--out", str(out), "--no-progress", "--threads", "1"])
+    first = time.perf_counter() - t0
+    n_first = len(_stage_log(out))
+    weights = sorted((out / "policies").glob("*/model.safetensors"))
+    mtimes = {p: p.stat().st_mtime_ns for p in weights}
+    t0 = time.perf_counter()
+    main(["reproduce", "--preset", "smoke", "--out", str(out), "--no-progress", "--threads", "1"])
+    second = time.perf_counter() - t0
+    return {"out": out, "first_s": first, "second_s": second, "second_log": _stage_log(out)[n_first:],
+            "mtimes": mtimes}
+
+
+def test_results_hold_every_experiment(smoke):
+    results = json.loads((smoke["out"] / "results.json").read_text())
+    assert list(results["experiments"]) == list(EXPERIMENTS)
+    for name, exp in results["experiments"].items():
+        assert exp["tables"] and all(t["rows"] for t in exp["tables"]), name
+        assert exp["claims"], name
+        for c in exp["claims"]:
+            assert c["holds"] in (True, False, None) and c["evidence"], (name, c)
+        for f in exp["figures"] + exp.get("videos", []):
+            path = smoke["out"] / f
+            assert path.is_file() and path.stat().st_size > 0, (name, f)
+    exps = results["experiments"]
+    # Table I: 2 modes x 2 samplers, each with three CI-carrying MMDs that name their protocol.
+    rows = exps["table1"]["tables"][0]["rows"]
+    assert [(r[0], r[1]) for r in rows] == [(m, s) for m in ("product", "blend") for s in ("ddpm", "ula")]
+    for r in rows:
+        for cell in r[2:5]:
+            assert cell["low"] <= cell["high"] and cell["protocol"] == "paired"
+        assert 0.0 <= r[5] <= 1.0
+    assert rows[0][7:10] == [0.055, 0.056, 0.0578] and rows[1][7:10] == [0.0518, 0.0529, 0.061]
+    # Table II: every w for each sampler and interpolate-config.
+    t2 = exps["table2"]["tables"][0]["rows"]
+    assert sorted({r[0] for r in t2}) == ["ddpm", "interpolate-config", "ula"]
+    assert [r[1] for r in t2 if r[0] == "ddpm"] == [0.0, 0.25, 0.5, 0.75, 1.0]
+    assert {r[0] for r in exps["fig4"]["tables"][0]["rows"]} == {"circle-yz", "circle-yz@-y"}
+    assert {r[0] for r in exps["fig5"]["tables"][0]["rows"]} == {"circle-xy@-y", "circle-xy@+y"}
+    assert results["meta"]["preset"] == "smoke" and results["meta"]["stage_seeds"]
+
+
+def test_report_files_exist(smoke):
+    out = smoke["out"]
+    md, html = (out / "report.md").read_text(), (out / "report.html").read_text()
+    assert "## What reproduced and what didn't" in md and "0.0578" in md
+    for name in ("Table I", "Table II", "Fig. 2", "Fig. 4", "Fig. 5"):
+        assert name in md
+    assert html.count("data:image/png;base64,") >= 10 and "<video" in html
+    assert list((out / "videos").rglob("*.mp4"))
+
+
+def test_ground_truths_share_the_samples_initial_states(smoke):
+    from motioncomp.io import load_trajectories
+
+    out = smoke["out"]
+    q0 = np.load(out / "eval" / "q0" / "q0.npy")
+    composed = load_trajectories(out / "samples" / "table1ABproduct" / "ula" / "set.npz")
+    draws = [load_trajectories(out / "gt" / "reach+x" / f"draw{d}" / "set.npz") for d in (0, 1)]
+    for ts in (composed, *draws):
+        np.testing.assert_allclose(ts.q0, q0, atol=1e-6)
+    assert not np.allclose(draws[0].q[:, 1:], draws[1].q[:, 1:])  # two different draws
+
+
+def test_second_run_reuses_everything(smoke):
+    statuses = {e["stage"]: e["status"] for e in smoke["second_log"]}
+    assert statuses and set(statuses.values()) == {"reused"}
+    assert all(p.stat().st_mtime_ns == t for p, t in smoke["mtimes"].items()) and smoke["mtimes"]
+    assert smoke["second_s"] < 0.5 * smoke["first_s"]
+
+
+def test_changed_config_reruns_only_downstream(tmp_path):
+    calls = []
+
+    def make(key, value, deps=()):
+        def run(ctx):
+            calls.append(key)
+            (ctx.dir / "out.txt").write_text(str(value))
+            return {"value": value}
+
+        return Stage(key, key, {"value": value}, run, deps=deps)
+
+    def plan(a_value):
+        p = Pipeline(tmp_path, log=lambda s: None)
+        p.add(make("a", a_value))
+        p.add(make("b", 2))
+        p.add(make("c", 3, deps=("a",)))
+        return p
+
+    plan(1).run()
+    assert calls == ["a", "b", "c"]
+    plan(1).run()
+    assert calls == ["a", "b", "c"]
+    p = plan(10)
+    p.run()
+    assert calls[3:] == ["a", "c"] and p.status == {"a": "ran", "b": "reused", "c": "ran"}
+    assert (tmp_path / "a" / "out.txt").read_text() == "10"
+
+
+def test_interrupted_stage_restarts_and_resumable_stage_resumes(tmp_path):
+    seen = []
+
+    def flaky(ctx):
+        seen.append(ctx.resume)
+        (ctx.dir / "partial").write_text("x")
+        if len(seen) == 1:
+            raise KeyboardInterrupt
+        return {}
+
+    for resumable in (True, False):
+        seen.clear()
+        root = tmp_path / str(resumable)
+        for _ in range(2):
+            p = Pipeline(root, log=lambda s: None)
+            p.add(Stage("s", "s", {"v": 1}, flaky, resumable=resumable))
+            try:
+                p.run()
+            except KeyboardInterrupt:
+                assert not (root / "s" / STAGE_FILE).exists()
+        assert seen == [False, resumable]
+        assert (root / "s" / STAGE_FILE).is_file()
+
+
+def test_select_experiments_and_bad_names():
+    assert select_experiments(None) == list(EXPERIMENTS)
+    assert select_experiments("table3,table1") == ["table1", "fig4", "fig5"]
+    with pytest.raises(MotioncompError, match="unknown experiment 'table9'"):
+        select_experiments("table9")
+
+
+def test_cli_rejects_unknown_experiment(tmp_path, capsys):
+    from motioncomp.cli.main import main
+
+    with pytest.raises(SystemExit) as e:
+        main(["reproduce", "--preset", "smoke", "--out", str(tmp_path / "x"), "--only", "nope"])
+    assert e.value.code == 2 and "unknown experiment 'nope'" in capsys.readouterr().err
+
+
+def _ee_set(displacements: np.ndarray, states: int = 5):
+    from motioncomp.io import TrajectorySet
+
+    s = np.linspace(0, 1, states)[None, :, None]
+    ee = 0.5 + s * np.asarray(displacements, dtype=np.float64)[:, None, :]
+    return TrajectorySet(q=np.zeros(ee.shape[:2] + (7,)), ee=ee)
+
+
+def test_directions_lengths_and_nearest_mode():
+    from motioncomp.experiments.measures import direction_summary, directions, is_monotone, nearest_reference
+
+    ts = _ee_set([[0.2, 0.01, 0.0], [0.0, -0.1, 0.02], [0.15, -0.05, 0.0], [0.0, 0.0, -0.3]])
+    assert directions(ts).tolist() == ["+x", "-y", "+x", "-z"]
+    d = direction_summary(ts, "+x")
+    assert d["fraction"] == 0.5 and d["per_direction"]["-z"] == 0.25
+    assert np.isclose(d["mean_length_along_m"], np.mean([np.hypot(0.2, 0.01), np.hypot(0.15, 0.05)]))
+    x_refs, y_refs = _ee_set([[0.2, 0, 0], [0.18, 0, 0]]), _ee_set([[0, 0.2, 0], [0, 0.22, 0]])
+    near = nearest_reference(_ee_set([[0.19, 0.02, 0], [0.02, 0.19, 0], [0.03, 0.21, 0]]), {"x": [x_refs], "y": [y_refs]})
+    assert np.isclose(near["fraction"]["x"], 1 / 3) and np.isclose(near["fraction"]["y"], 2 / 3)
+    assert is_monotone([3, 2, 1], increasing=False) and not is_monotone([1, 3, 2], increasing=True)
+
+
+def test_mode_predictions_and_ground_truth_specs():
+    from motioncomp.data.spec import parse_spec
+    from motioncomp.experiments.modes import EXPERIMENTS, predicted_mode, superposition
+    from motioncomp.experiments.table2 import scaled_spec
+
+    predicted = {(name, c): predicted_mode(exp["multi"].split("|"), c)
+                 for name, exp in EXPERIMENTS.items() for c in exp["circles"]}
+    assert predicted == {("fig4", "circle-yz"): "reach+y", ("fig4", "circle-yz@-y"): "reach+x",
+                         ("fig5", "circle-xy@-y"): "reach-y", ("fig5", "circle-xy@+y"): "reach+x"}
+    assert scaled_spec(0.0) == "circle-yz" and scaled_spec(1.0) == "reach+x"
+    spec = parse_spec(scaled_spec(0.25))
+    assert [t.scale for t in spec.parts[0].terms] == [0.25, 0.75]
+    spec = parse_spec(superposition("reach-y", "circle-xy@+y", (0.5, 0.5)))
+    assert [t.primitive.name for t in spec.parts[0].terms] == ["reach-y", "circle-xy@+y"]

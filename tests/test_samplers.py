@@ -1,0 +1,208 @@
+"""Samplers: parity with diffusers, closed forms on analytic Gaussians, determinism, the NaN guard, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from diffusers import DDIMScheduler, DDPMScheduler
+
+from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
+from motioncomp.errors import MotioncompError
+from motioncomp.experiments.analytic import GaussianMixtureDenoiser
+from motioncomp.sampling.langevin import curvature_bound, default_levels, step_size, ula_settings
+from motioncomp.sampling.samplers import ddim, ddpm, sample
+from motioncomp.sampling.steps import trailing_timesteps
+
+SCHED = Schedule()
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_thread():
+    """Tiny tensors: one thread avoids oversubscribing the shared cores (restored afterwards)."""
+    old = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(old)
+
+
+class Wiggly:
+    """A nonlinear, t-dependent ε so that parity checks exercise every coefficient."""
+
+    def __init__(self, clip=None, nan_at=None):
+        self.schedule, self.clip_range, self.event_shape, self.nan_at = SCHED, clip, (8, 7), nan_at
+
+    def eps(self, x, t, obs):
+        out = torch.tanh(0.7 * x + 0.01 * t.float()[:, None, None]) + 0.1 * torch.sin(3 * x)
+        if self.nan_at is not None and int(t[0]) == self.nan_at:
+            out = out * float("nan")
+        return out
+
+
+def _diffusers_run(d, x, scheduler, steps, seed, **step_kw):
+    scheduler.set_timesteps(steps)
+    g = torch.Generator().manual_seed(seed)
+    for t in scheduler.timesteps:
+        x = scheduler.step(d.eps(x, t.repeat(x.shape[0]), None), t, x, generator=g, **step_kw).prev_sample
+    return x
+
+
+@pytest.mark.parametrize("clip", [None, 1.0])
+def test_ddpm_matches_diffusers_step(clip):
+    d = Wiggly(clip)
+    x_T = torch.randn(6, 8, 7, generator=torch.Generator().manual_seed(0))
+    ours = ddpm(d, x_T, generator=torch.Generator().manual_seed(1))
+    ref_sched = SCHED.diffusers_scheduler(DDPMScheduler, clip_sample=clip is not None, clip_sample_range=clip or 1.0)
+    ref = _diffusers_run(d, x_T, ref_sched, SCHED.T, 1)
+    # diffusers keeps ᾱ in float32; without clipping 1/sqrt(ᾱ_99) ≈ 2000 amplifies that rounding
+    scale = ref.abs().max().item()
+    assert (ours - ref).abs().max().item() <= (1e-5 if clip else 1e-5 * max(scale, 1.0) + 1e-3)
+    assert not torch.equal(ours, x_T)
+
+
+@pytest.mark.parametrize("clip,eta,steps", [(1.0, 0.0, 10), (1.0, 0.5, 10), (None, 0.0, 20), (1.0, 1.0, 5)])
+def test_ddim_matches_diffusers_trailing(clip, eta, steps):
+    d = Wiggly(clip)
+    x_T = torch.randn(6, 8, 7, generator=torch.Generator().manual_seed(2))
+    ours = ddim(d, x_T, generator=torch.Generator().manual_seed(3), steps=steps, eta=eta)
+    ref_sched = SCHED.diffusers_scheduler(DDIMScheduler, clip_sample=clip is not None, clip_sample_range=clip or 1.0,
+                                          timestep_spacing="trailing")
+    ref = _diffusers_run(d, x_T, ref_sched, steps, 3, eta=eta)
+    assert torch.allclose(ours, ref, atol=1e-4, rtol=1e-4)
+
+
+@pytest.mark.parametrize("steps", [1, 3, 10, 30, 100])
+def test_trailing_grid_is_diffusers(steps):
+    s = SCHED.diffusers_scheduler(DDIMScheduler, timestep_spacing="trailing")
+    s.set_timesteps(steps)
+    assert trailing_timesteps(SCHED.T, steps) == s.timesteps.tolist()
+
+
+def test_determinism_and_seed_dependence():
+    d = Wiggly(1.0)
+    runs = {}
+    for sampler, kw in [("ddpm", {}), ("ddim", {"eta": 0.3}), ("ula", {"mcmc_steps": 1})]:
+        a = sample(d, 5, obs=None, sampler=sampler, generator=torch.Generator().manual_seed(7), steps=10, **kw)
+        b = sample(d, 5, obs=None, sampler=sampler, generator=torch.Generator().manual_seed(7), steps=10, **kw)
+        c = sample(d, 5, obs=None, sampler=sampler, generator=torch.Generator().manual_seed(8), steps=10, **kw)
+        assert a.shape == (5, 8, 7) and torch.equal(a, b) and not torch.equal(a, c)
+        assert a.abs().max() <= 1.0 + 1e-6 or sampler == "ula"  # clipped x0 at the last step
+        runs[sampler] = a
+    assert not torch.equal(runs["ddpm"], runs["ula"])
+
+
+def test_ddim_eta0_is_deterministic_given_x_T():
+    d = Wiggly(1.0)
+    x_T = torch.randn(4, 8, 7, generator=torch.Generator().manual_seed(0))
+    a = ddim(d, x_T, generator=torch.Generator().manual_seed(1), steps=10)
+    b = ddim(d, x_T, generator=torch.Generator().manual_seed(2), steps=10)
+    assert torch.equal(a, b)
+
+
+@pytest.mark.parametrize("sampler,nan_t", [("ddpm", 37), ("ddim", 49), ("ula", 20)])
+def test_nan_guard_names_the_step(sampler, nan_t):
+    d = Wiggly(None, nan_at=nan_t)
+    steps = 10 if sampler == "ddim" else None
+    with pytest.raises(MotioncompError, match=rf"{sampler} sampling produced NaN/inf at step \d+ \(t={nan_t}"):
+        sample(d, 3, obs=None, sampler=sampler, steps=steps, generator=torch.Generator().manual_seed(0),
+               **({"mcmc_steps": 1} if sampler == "ula" else {}))
+
+
+@pytest.mark.parametrize("sampler,kw", [("ddpm", {}), ("ddim", {"steps": 50}), ("ula", {})])
+def test_single_gaussian_closed_form(sampler, kw):
+    d = GaussianMixtureDenoiser.gaussian([2.0, -1.0], [0.25, 1.5])
+    x = sample(d, 3000, obs=None, sampler=sampler, generator=torch.Generator().manual_seed(0), **kw).double()
+    se = torch.sqrt(torch.tensor([0.25, 1.5]) / 3000)
+    assert torch.all((x.mean(0) - torch.tensor([2.0, -1.0])).abs() < 4 * se)
+    assert torch.allclose(x.var(0), torch.tensor([0.25, 1.5], dtype=torch.float64), rtol=0.1)
+
+
+def test_ula_step_size_cap_and_defaults():
+    d = GaussianMixtureDenoiser.gaussian([0.0], [1.0])
+    T = SCHED.T
+    assert default_levels(T) == (0, T // 2 - 1)
+    for t in (0, 1, 50, T - 1):
+        eta = step_size(d, t, 4.0, None, True)
+        assert eta <= 1.0 / curvature_bound(d, t) + 1e-15
+        assert eta == pytest.approx(min(4.0 * float(SCHED.betas[t]), 1 - float(SCHED.alphas_cumprod[t])))
+    assert step_size(d, T - 1, 4.0, None, False) == pytest.approx(4 * 0.999)
+    assert step_size(d, 50, 4.0, 1e-3, False) == 1e-3
+    s = ula_settings(T)
+    assert s["levels"] == [0, 49] and s["mcmc_steps"] == 10 and s["step_scale"] == 4.0 and s["stable"]
+
+
+def test_ula_with_zero_mcmc_steps_is_ddpm():
+    d = Wiggly(1.0)
+    a = sample(d, 4, obs=None, sampler="ula", mcmc_steps=0, generator=torch.Generator().manual_seed(0))
+    b = sample(d, 4, obs=None, sampler="ddpm", generator=torch.Generator().manual_seed(0))
+    assert torch.equal(a, b)
+
+
+def test_custom_schedule_and_short_ddpm():
+    sched = Schedule(ScheduleConfig(num_train_timesteps=50, beta_schedule="linear", beta_end=0.2))  # ᾱ_T ≈ 0.006
+    d = GaussianMixtureDenoiser.gaussian([1.0, 1.0], 1.0, schedule=sched)
+    x = sample(d, 2000, obs=None, sampler="ddpm", steps=25, generator=torch.Generator().manual_seed(0))
+    assert x.shape == (2000, 2) and (x.mean(0) - 1).abs().max() < 0.15
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"sampler": "euler"}, "unknown sampler 'euler'"),
+    ({"n": 0}, "n must be a positive integer"),
+    ({"eta": 0.5}, "eta applies to the ddim sampler only"),
+    ({"mcmc_steps": 3}, "apply to the ula sampler only"),
+    ({"sampler": "ddim", "eta": 2.0}, r"eta must be in \[0, 1\]"),
+    ({"steps": 101}, r"steps must be in \[1, 100\]"),
+    ({"sampler": "ula", "levels": (60, 10)}, "ula levels must satisfy"),
+    ({"sampler": "ula", "step_scale": -1.0}, "step_scale must be a positive number"),
+    ({"generator": None}, "generator must be a torch.Generator"),
+    ({"obs": torch.zeros(3, 7)}, "obs has 3 rows but n=4"),
+])
+def test_bad_input_is_one_line(kwargs, match):
+    args = {"n": 4, "obs": None, "generator": torch.Generator().manual_seed(0), **kwargs}
+    n = args.pop("n")
+    with pytest.raises(MotioncompError, match=match) as e:
+        sample(Wiggly(1.0), n, **args)
+    assert "\n" not in str(e.value)
+
+
+def test_event_shape_required_when_unknown():
+    class Bare:
+        schedule = SCHED
+
+        def eps(self, x, t, obs):
+            return torch.zeros_like(x)
+
+    with pytest.raises(MotioncompError, match="event_shape is unknown"):
+        sample(Bare(), 2, obs=None, generator=torch.Generator())
+    x = sample(Bare(), 2, obs=None, generator=torch.Generator().manual_seed(0), event_shape=(3,))
+    # ε = 0 everywhere: the ancestral chain shrinks x_T to nearly 0 but adds posterior noise
+    assert x.shape == (2, 3) and torch.isfinite(x).all() and not math.isnan(float(x.sum()))
+
+
+def test_analytic_mixture_score_matches_autograd():
+    d = GaussianMixtureDenoiser([[1.0, 2.0], [-2.0, 0.5]], [[[1.0, 0.3], [0.3, 0.5]], 2.0], mix=[0.3, 0.7])
+    x = torch.randn(16, 2, dtype=torch.float64, generator=torch.Generator().manual_seed(0), requires_grad=True)
+    for t in (0, 40, 99):
+        tb = torch.full((16,), t)
+        a = float(SCHED.alphas_cumprod[t])
+        logp = 0
+        comps = []
+        for k in range(2):
+            mu = torch.tensor(d.means[k]) * math.sqrt(a)
+            cov = torch.tensor(d.covs[k]) * a + (1 - a) * torch.eye(2, dtype=torch.float64)
+            comps.append(math.log(d.mix[k]) + torch.distributions.MultivariateNormal(mu, cov).log_prob(x))
+        logp = torch.logsumexp(torch.stack(comps), 0).sum()
+        (grad,) = torch.autograd.grad(logp, x)
+        assert torch.allclose(d.score(x.detach(), tb), grad, atol=1e-9)
+        assert np.allclose(d.eps(x.detach(), tb).numpy(), -math.sqrt(1 - a) * grad.numpy(), atol=1e-9)
+
+
+def test_deferred_nan_check_on_accelerators_names_the_first_bad_step():
+    from motioncomp.sampling.steps import StepContext
+
+    ctx = StepContext(Wiggly(), None, 2, torch.device("cuda"), "ddpm")  # only the bookkeeping, no CUDA needed
+    ctx.record("step 1 (t=99)", torch.ones(2))
+    ctx.record("step 2 (t=98)", torch.tensor([1.0, float("inf")]))
+    ctx.record("step 3 (t=97)", torch.tensor([float("nan")]))
+    with pytest.raises(MotioncompError, match=r"at step 2 \(t=98\)"):
+        ctx.check()

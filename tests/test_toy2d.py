@@ -1,0 +1,73 @@
+"""The 2-D toy: closed-form acceptance checks at small n, the learned MLP experts, and the written outputs."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from motioncomp.errors import MotioncompError
+from motioncomp.experiments.analytic import gaussian_product
+from motioncomp.experiments.toy2d import check_against_exact, relative_errors, toy2d, weight_key
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_thread():
+    """Tiny tensors: one thread avoids oversubscribing the shared cores (restored afterwards)."""
+    old = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(old)
+
+
+def test_gaussian_product_closed_form():
+    mean, cov = gaussian_product([[5, 5], [-5, -5]], [1.0, 1.0], [2 / 3, 1 / 3])
+    assert np.allclose(mean, 5 / 3) and np.allclose(cov, np.eye(2))
+    mean, cov = gaussian_product([[1, 0], [0, 2]], [[[2, 0], [0, 1]], 0.5], [1, -0.2])
+    prec = np.diag([0.5, 1.0]) - 0.2 * 2 * np.eye(2)
+    assert np.allclose(cov, np.linalg.inv(prec))
+    assert np.allclose(mean, cov @ (np.diag([0.5, 1.0]) @ [1, 0] - 0.4 * np.array([0, 2])))
+    with pytest.raises(MotioncompError, match="not normalisable"):
+        gaussian_product([[0, 0], [1, 1]], [1.0, 1.0], [1, -2])
+
+
+@pytest.mark.parametrize("sampler", ["ddpm", "ula"])
+def test_analytic_blend_matches_closed_form(sampler, tmp_path):
+    result = toy2d(sampler=sampler, analytic=True, n=1500, out_dir=tmp_path, seed=0, progress=False)
+    assert check_against_exact(result) == []
+    exact = np.array([r["exact_mean"] for r in result["weightings"]])
+    assert np.allclose(exact, [[0, 0], [5 / 3, 5 / 3], [-5 / 3, -5 / 3]])
+    for e, m in zip(result["experts"], ([5, 5], [-5, -5])):
+        assert np.allclose(e["mean"], m, atol=0.15)
+    saved = json.loads((tmp_path / "stats.json").read_text())
+    assert saved["weightings"][1]["mean"] == pytest.approx(result["weightings"][1]["mean"])
+    with np.load(tmp_path / "samples.npz") as z:
+        assert z[weight_key((2, 1))].shape == (1500, 2)
+    assert (tmp_path / "toy2d.png").stat().st_size > 10_000
+
+
+def test_product_mode_unequal_variances_ula_exact_ddpm_not():
+    kw = dict(weights=[(1, 1)], analytic=True, n=1500, mode="product", stds=(1.0, 2.0), seed=1, progress=False)
+    ula = relative_errors(toy2d(sampler="ula", **kw)["weightings"][0])
+    ddpm = relative_errors(toy2d(sampler="ddpm", **kw)["weightings"][0])
+    assert ula["mean_rel"] < 0.05 and ula["var_rel"] < 0.05
+    assert ddpm["mean_rel"] > 0.15 and ddpm["var_rel"] > 0.15
+
+
+def test_learned_experts_reach_the_analytic_means():
+    result = toy2d(sampler="ddpm", analytic=False, n=1000, seed=0, progress=False)
+    for row in result["weightings"]:
+        assert np.abs(np.array(row["mean"]) - row["exact_mean"]).max() < 0.5, row
+    for e in result["experts"]:
+        assert np.abs(np.array(e["mean"]) - e["mean_true"]).max() < 0.3
+        assert np.allclose(np.diag(e["cov"]), 1.0, rtol=0.25)
+
+
+def test_seeded_runs_are_identical_and_bad_weights_fail():
+    a = toy2d(weights=[(1, 2)], analytic=True, n=200, seed=5)
+    b = toy2d(weights=[(1, 2)], analytic=True, n=200, seed=5)
+    assert a["weightings"][0]["mean"] == b["weightings"][0]["mean"]
+    with pytest.raises(MotioncompError, match="pairs"):
+        toy2d(weights=[(1, 2, 3)], analytic=True, n=10)
+    with pytest.raises(MotioncompError, match="positive sum"):
+        toy2d(weights=[(1, -1)], analytic=True, n=10)
