@@ -28,7 +28,8 @@ def _synthetic(n: int = 250, horizon: int = 64, seed: int = 0) -> TrajectorySet:
 
 
 def matmul_gflops(n: int = 1024, repeats: int = 7) -> float:
-    """Median fp32 GFLOP/s of an n x n matmul with torch's current thread setting."""
+    """Peak fp32 GFLOP/s of an n x n matmul with torch's current thread setting (best of ``repeats``:
+    on a shared machine the best run is the closest to the hardware's rate)."""
     a, b = torch.randn(n, n), torch.randn(n, n)
     for _ in range(3):
         a @ b
@@ -38,10 +39,10 @@ def matmul_gflops(n: int = 1024, repeats: int = 7) -> float:
         for _ in range(5):
             a @ b
         times.append((time.perf_counter() - t0) / 5)
-    return 2 * n**3 / statistics.median(times) / 1e9
+    return 2 * n**3 / min(times) / 1e9
 
 
-def bench_training(preset: str = "cpu", window: int = 20, repeats: int = 3, batch_size: int | None = None,
+def bench_training(preset: str = "cpu", window: int = 20, repeats: int = 5, batch_size: int | None = None,
                    threads: int | None = None, horizon: int = 64) -> dict:
     """Throughput of ``train_policy`` for ``preset`` on CPU: median over ``repeats`` windows of ``window`` steps
     after one warm-up window (timed from the loss log, so checkpoint writes are excluded).
@@ -67,7 +68,7 @@ def bench_training(preset: str = "cpu", window: int = 20, repeats: int = 3, batc
                                  val_every=10 * steps, save_every=10 * steps, warmup=steps)
             train_policy(Path(tmp) / "data", Path(tmp) / "run", config, progress=False)
             log = [json.loads(line) for line in (Path(tmp) / "run" / "log.jsonl").read_text().splitlines()]
-        peak = statistics.median([peak, matmul_gflops()])  # before and after: the load may change
+        peak = max(peak, matmul_gflops())  # before and after: the load may change
         used_threads = torch.get_num_threads()
     finally:
         torch.set_num_threads(old_threads)

@@ -80,6 +80,9 @@ def render_frames(q: np.ndarray, width: int = 320, height: int = 240) -> np.ndar
                 data.qpos[:DOF] = q[k, i]
                 mujoco.mj_forward(model, data)
                 renderer.update_scene(data, camera=cam)
+                # Shadows and reflections cost ~4x per frame in software GL and add nothing here.
+                renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+                renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
                 _add_trace(renderer.scene, trace[: i + 1])
                 frames[i, :, k * width : (k + 1) * width] = renderer.render()
     finally:
