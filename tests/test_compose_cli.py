@@ -12,15 +12,6 @@ from motioncomp.io import TrajectorySet, load_trajectories, save_trajectories
 from motioncomp.robot.fr3 import home_qpos
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    """Tiny tensors: one thread avoids oversubscribing the shared cores (restored afterwards)."""
-    old = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(old)
-
-
 def _dataset(path, horizon, seed):
     """Smooth synthetic joint trajectories from near home (what the generator's output looks like in shape)."""
     rng = np.random.default_rng(seed)

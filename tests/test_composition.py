@@ -17,15 +17,6 @@ from motioncomp.sampling.samplers import sample
 A, B, C = G.gaussian([5, 5], 1.0), G.gaussian([-5, -5], 1.0), G.gaussian([0, 3], [0.5, 2.0])
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    """Tiny tensors: one thread avoids oversubscribing the shared cores (restored afterwards)."""
-    old = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(old)
-
-
 def _xt(n=32, d=2, seed=0):
     g = torch.Generator().manual_seed(seed)
     return torch.randn(n, d, generator=g) * 3, torch.randint(0, 100, (n,), generator=g)

@@ -11,15 +11,6 @@ from motioncomp.errors import MotioncompError
 from motioncomp.model.dit import DiT1D, DiTConfig, sincos_1d
 from motioncomp.model.presets import PRESETS, get_preset
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """Tiny models: one thread is as fast, and much faster when others share the cores."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
-
 CFG = DiTConfig(horizon=16, dof=7, cond_dim=7, patch=4, hidden=32, depth=2, heads=2)
 
 

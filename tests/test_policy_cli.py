@@ -15,14 +15,6 @@ from motioncomp.robot.fr3 import home_qpos, joint_limits
 from motioncomp.sampling.obs import resolve_obs
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
-
 def cli(*args: str) -> None:
     main([str(a) for a in args])
 

@@ -17,15 +17,6 @@ from motioncomp.sampling.steps import trailing_timesteps
 SCHED = Schedule()
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    """Tiny tensors: one thread avoids oversubscribing the shared cores (restored afterwards)."""
-    old = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(old)
-
-
 class Wiggly:
     """A nonlinear, t-dependent ε so that parity checks exercise every coefficient."""
 

@@ -11,15 +11,6 @@ from motioncomp.experiments.analytic import gaussian_product
 from motioncomp.experiments.toy2d import check_against_exact, relative_errors, toy2d, weight_key
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    """Tiny tensors: one thread avoids oversubscribing the shared cores (restored afterwards)."""
-    old = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(old)
-
-
 def test_gaussian_product_closed_form():
     mean, cov = gaussian_product([[5, 5], [-5, -5]], [1.0, 1.0], [2 / 3, 1 / 3])
     assert np.allclose(mean, 5 / 3) and np.allclose(cov, np.eye(2))
