@@ -54,6 +54,32 @@ def test_learned_experts_reach_the_analytic_means():
         assert np.allclose(np.diag(e["cov"]), 1.0, rtol=0.25)
 
 
+def test_learned_experts_under_ula_reach_the_analytic_blend():
+    # ULA equilibrates to the composed density far from both experts' data (the origin for 1:1):
+    # a learned ε that extrapolates badly there shifts the means (measured up to 0.87) and
+    # shrinks the variances (0.22 instead of 1) although DDPM with the same experts looks fine.
+    result = toy2d(sampler="ula", analytic=False, n=300, seed=0, progress=False)
+    rows = result["weightings"]
+    mean_err = [np.abs(np.array(r["mean"]) - r["exact_mean"]).max() for r in rows]
+    assert max(mean_err) < 0.5, mean_err
+    var = [np.diag(r["cov"]) / np.diag(r["exact_cov"]) for r in rows]
+    assert np.allclose(var, 1.0, atol=0.3), var
+
+
+def test_learned_eps_extrapolates_the_gaussian_score():
+    from motioncomp.experiments.analytic import GaussianMixtureDenoiser
+    from motioncomp.experiments.toy_mlp import train_toy_denoiser
+
+    learned = train_toy_denoiser((5.0, 5.0), seed=0)
+    exact = GaussianMixtureDenoiser.gaussian((5.0, 5.0), 1.0)
+    x = torch.tensor([[0.0, 0.0], [-5.0, -5.0], [5.0, -5.0]]).repeat(3, 1)
+    t = torch.tensor([0, 10, 49]).repeat_interleave(3)
+    # far from the data the score is -ε/sqrt(1-ᾱ_t): compare in score units, where 0.3 is a small shift (the old MLP: 30)
+    sigma = (1 - learned.schedule.alphas_cumprod[t].float()).sqrt()[:, None]
+    err = (learned.eps(x, t) - exact.eps(x, t)) / sigma
+    assert err.abs().max() < 0.3, err
+
+
 def test_seeded_runs_are_identical_and_bad_weights_fail():
     a = toy2d(weights=[(1, 2)], analytic=True, n=200, seed=5)
     b = toy2d(weights=[(1, 2)], analytic=True, n=200, seed=5)

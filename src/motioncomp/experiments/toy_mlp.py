@@ -1,4 +1,4 @@
-"""Small learned ε-MLP denoisers for the 2-D toy, trained on samples of one Gaussian (seconds on a CPU)."""
+"""Small learned ε denoisers for the 2-D toy (Gaussian readout + MLP residual), trained on samples of one Gaussian."""
 
 from __future__ import annotations
 
@@ -14,21 +14,57 @@ from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
 
 
 class ToyMLP(nn.Module):
-    """ε(x, t): an MLP on [x, sin-cos features of t/T]."""
+    """ε(x, t) = ε_G(x, t) + g(x, t)·r(x, t): a learned Gaussian's exact ε plus a gated MLP residual.
 
-    def __init__(self, dim: int = 2, hidden: int = 64, depth: int = 2, freqs: int = 8, T: int = 100):
+    A diffused Gaussian has ε_G(x, t) = sqrt(1-ᾱ_t) Σ_t⁻¹ (x - sqrt(ᾱ_t) μ), Σ_t = ᾱ_t L Lᵀ + (1-ᾱ_t) I:
+    affine in x, with μ and L shared by all noise levels. The residual r, an MLP on [x, sin-cos
+    features of t/T] whose last layer starts at zero, corrects it near the data; the gate
+    g = exp(-m²/(2·gate_width²)), m the Mahalanobis distance of x under N(sqrt(ᾱ_t) μ, Σ_t), makes
+    the model fall back to the Gaussian's score far from the data.
+
+    Why: compositions are evaluated far from every expert's data (the 1:1 blend of N((5,5), I) and
+    N((-5,-5), I) lives at the origin). The former plain MLP on [x, t] extrapolated there badly:
+    ε at x = 0, t = 0 was -0.86 against the exact -0.12; DDPM hardly noticed, but annealed ULA,
+    which equilibrates to the composed density at the low-noise levels, sampled means off by up to
+    0.87 and variances of 0.21-0.24 instead of 1 (n = 1000, seed 0). With this readout:
+    ε(0, 0) = -0.124, ULA means within 0.11 and variances 0.95-1.02.
+    """
+
+    def __init__(self, dim: int = 2, hidden: int = 64, depth: int = 2, freqs: int = 8, T: int = 100,
+                 alphas_cumprod: torch.Tensor | None = None, residual: bool = True, gate_width: float = 2.0):
         super().__init__()
         self.T = T
+        self.dim = dim
         self.register_buffer("freqs", math.pi * 2.0 ** torch.arange(freqs, dtype=torch.float32) / 8, persistent=False)
+        if alphas_cumprod is None:
+            alphas_cumprod = Schedule(ScheduleConfig(num_train_timesteps=T)).alphas_cumprod
+        self.register_buffer("abar", torch.as_tensor(alphas_cumprod, dtype=torch.float32), persistent=False)
+        self.mu = nn.Parameter(torch.zeros(dim))
+        self.chol = nn.Parameter(torch.eye(dim))
         layers, width = [], dim + 2 * freqs
         for _ in range(depth):
             layers += [nn.Linear(width, hidden), nn.SiLU()]
             width = hidden
         self.net = nn.Sequential(*layers, nn.Linear(width, dim))
+        self.residual = residual
+        self.gate_width = gate_width
+
+    def _gaussian(self, x: torch.Tensor, t: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """ε_G(x, t) and the squared Mahalanobis distance of x under N(sqrt(ᾱ_t) μ, Σ_t), per sample."""
+        L = torch.tril(self.chol)
+        a = self.abar[:, None, None]  # Σ_t⁻¹ for all T levels at once (T small matrices), then pick rows
+        prec = torch.linalg.inv(a * (L @ L.T) + (1 - a) * torch.eye(self.dim, device=x.device))[t]
+        d = x - self.abar[t, None].sqrt() * self.mu
+        z = torch.einsum("bij,bj->bi", prec, d)
+        return (1 - self.abar[t, None]).sqrt() * z, (d * z).sum(-1)
 
     def forward(self, x: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
-        phase = (t.float() / self.T)[:, None] * self.freqs
-        return self.net(torch.cat([x, phase.sin(), phase.cos()], dim=-1))
+        eps, maha2 = self._gaussian(x, t)
+        if self.residual:
+            phase = (t.float() / self.T)[:, None] * self.freqs
+            gate = torch.exp(-maha2 / (2 * self.gate_width**2))[:, None]
+            eps = eps + gate * self.net(torch.cat([x, phase.sin(), phase.cos()], dim=-1))
+        return eps
 
 
 TOY_CLIP = 10.0
@@ -56,23 +92,44 @@ class MLPDenoiser:
 
 def train_toy_denoiser(mean: Sequence[float], std: float = 1.0, *, steps: int = 2000, batch_size: int = 512,
                        lr: float = 2e-3, seed: int = 0, schedule: Schedule | None = None,
+                       gauss_lr: float = 1e-2, residual: bool = True, moment_init: bool = True,
                        progress: bool = False) -> MLPDenoiser:
-    """Fit a :class:`ToyMLP` by ε-prediction on fresh samples of N(mean, std² I) at every step."""
+    """Fit a :class:`ToyMLP` by ε-prediction on fresh samples of N(mean, std² I) at every step.
+
+    ``moment_init`` starts μ and L at the first batch's mean and covariance Cholesky factor, then
+    all parameters train jointly (``gauss_lr`` for μ, L; ``lr`` for the MLPs). Without it the
+    residual, quicker to move than μ, absorbed the offset to the data first and the readout never
+    recovered (measured at gauss_lr = 5e-2: μ ≈ (1.8, 1.8) for data at (5, 5), ULA means off by 0.5-1.2).
+    ``residual=False`` leaves the pure Gaussian readout (measured as accurate here, twice as fast).
+    """
     schedule = schedule or Schedule(ScheduleConfig())
     gen = torch.Generator().manual_seed(seed)
     mean_t = torch.as_tensor(np.asarray(mean, dtype=np.float32))
     dim = mean_t.numel()
-    model = ToyMLP(dim=dim, T=schedule.T)
+    model = ToyMLP(dim=dim, T=schedule.T, alphas_cumprod=schedule.alphas_cumprod, residual=residual)
     for m in model.modules():  # re-draw nn.Linear's default init from our generator, not the global RNG
         if isinstance(m, nn.Linear):
             nn.init.kaiming_uniform_(m.weight, a=math.sqrt(5), generator=gen)
             bound = 1 / math.sqrt(m.in_features)
             nn.init.uniform_(m.bias, -bound, bound, generator=gen)
-    opt = torch.optim.Adam(model.parameters(), lr=lr)
+    nn.init.zeros_(model.net[-1].weight)  # the residual starts at zero: the Gaussian readout fits first
+    nn.init.zeros_(model.net[-1].bias)
+
+    def draw() -> torch.Tensor:
+        return mean_t + std * torch.randn(batch_size, dim, generator=gen)
+
+    if moment_init:  # start the readout at the first batch's moments, so the residual has nothing to absorb
+        first = draw()
+        with torch.no_grad():
+            model.mu.copy_(first.mean(0))
+            model.chol.copy_(torch.linalg.cholesky(torch.cov(first.T).reshape(dim, dim)))
+    gauss = [model.mu, model.chol]
+    rest = [p for p in model.parameters() if all(p is not g for g in gauss)]
+    opt = torch.optim.Adam([{"params": gauss, "lr": gauss_lr}, {"params": rest}], lr=lr)
     sched_lr = torch.optim.lr_scheduler.CosineAnnealingLR(opt, steps)
     a = schedule.alphas_cumprod.to(torch.float32)
     for _ in tqdm(range(steps), desc="toy mlp", disable=not progress, leave=False):
-        x0 = mean_t + std * torch.randn(batch_size, dim, generator=gen)
+        x0 = draw()
         t = torch.randint(0, schedule.T, (batch_size,), generator=gen)
         eps = torch.randn(batch_size, dim, generator=gen)
         at = a[t][:, None]
