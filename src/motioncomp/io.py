@@ -156,7 +156,9 @@ def load_trajectories(path: Path) -> TrajectorySet:
             if meta is None and "meta" in files:
                 meta = json.loads(str(z["meta"]))
     except (zipfile.BadZipFile, ValueError, OSError, EOFError, json.JSONDecodeError) as e:
-        raise MotioncompError(f"corrupt trajectory file {npz_path}: {e}") from None
+        # numpy's own text for a non-npz file suggests unpickling it: never do that with an unknown file.
+        reason = "not a valid .npz archive" if "pickle" in str(e) else str(e)
+        raise MotioncompError(f"corrupt trajectory file {npz_path}: {reason}") from None
     if q.ndim != 3:
         raise MotioncompError(f"{npz_path}: 'q' must have shape (N, L+1, dof), got {q.shape}")
     if ee is not None and ee.shape != q.shape[:2] + (3,):
