@@ -6,12 +6,12 @@ import json
 import os
 import statistics
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from motioncomp.bench.common import matmul_peak_gflops
 from motioncomp.io import TrajectorySet, save_trajectories
 
 
@@ -25,21 +25,6 @@ def _synthetic(n: int = 250, horizon: int = 64, seed: int = 0) -> TrajectorySet:
     d = 0.4 * rng.standard_normal((n, 1, 7))
     return TrajectorySet(q=q0[:, None] + d * (10 * s**3 - 15 * s**4 + 6 * s**5)[None, :, None],
                          meta={"spec": "synthetic"})
-
-
-def matmul_gflops(n: int = 1024, repeats: int = 7) -> float:
-    """Peak fp32 GFLOP/s of an n x n matmul with torch's current thread setting (best of ``repeats``:
-    on a shared machine the best run is the closest to the hardware's rate)."""
-    a, b = torch.randn(n, n), torch.randn(n, n)
-    for _ in range(3):
-        a @ b
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(5):
-            a @ b
-        times.append((time.perf_counter() - t0) / 5)
-    return 2 * n**3 / min(times) / 1e9
 
 
 def bench_training(preset: str = "cpu", window: int = 20, repeats: int = 5, batch_size: int | None = None,
@@ -61,14 +46,14 @@ def bench_training(preset: str = "cpu", window: int = 20, repeats: int = 5, batc
     if threads is not None:
         torch.set_num_threads(threads)
     try:
-        peak = matmul_gflops()
+        peak = matmul_peak_gflops()["gflops"]
         with tempfile.TemporaryDirectory(prefix="bench_training_") as tmp:
             save_trajectories(Path(tmp) / "data", _synthetic(horizon=horizon))
             config = TrainConfig(preset=preset, steps=steps, batch_size=batch_size, device="cpu", log_every=window,
                                  val_every=10 * steps, save_every=10 * steps, warmup=steps)
             train_policy(Path(tmp) / "data", Path(tmp) / "run", config, progress=False)
             log = [json.loads(line) for line in (Path(tmp) / "run" / "log.jsonl").read_text().splitlines()]
-        peak = max(peak, matmul_gflops())  # before and after: the load may change
+        peak = max(peak, matmul_peak_gflops()["gflops"])  # before and after: the load may change
         used_threads = torch.get_num_threads()
     finally:
         torch.set_num_threads(old_threads)
