@@ -198,3 +198,15 @@ def test_eps_model_parameterisations():
     assert x0_hat.abs().max() < 0.01
     with pytest.raises(MotioncompError, match="parameterisation"):
         EpsModel(DiT1D(CFG), s, "x0")
+
+
+def test_activation_is_configurable_and_legacy_configs_load_as_gelu_tanh():
+    assert DiTConfig().activation == "gelu"
+    model = DiT1D(CFG)
+    assert model.blocks[0].mlp[1].approximate == "none"
+    legacy = {k: v for k, v in CFG.to_dict().items() if k != "activation"}  # written before the field existed
+    old = DiT1D(DiTConfig.from_dict(legacy))
+    assert old.config.activation == "gelu_tanh" and old.blocks[0].mlp[1].approximate == "tanh"
+    assert DiTConfig.from_dict(CFG.to_dict()) == CFG
+    with pytest.raises(MotioncompError, match="unknown activation 'relu'"):
+        DiTConfig(activation="relu")

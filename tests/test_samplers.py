@@ -147,6 +147,7 @@ def test_custom_schedule_and_short_ddpm():
     ({"sampler": "ula", "step_scale": -1.0}, "step_scale must be a positive number"),
     ({"generator": None}, "generator must be a torch.Generator"),
     ({"obs": torch.zeros(3, 7)}, "obs has 3 rows but n=4"),
+    ({"precision": "fp16"}, "unknown precision 'fp16'"),
 ])
 def test_bad_input_is_one_line(kwargs, match):
     args = {"n": 4, "obs": None, "generator": torch.Generator().manual_seed(0), **kwargs}
@@ -197,3 +198,27 @@ def test_deferred_nan_check_on_accelerators_names_the_first_bad_step():
     ctx.record("step 3 (t=97)", torch.tensor([float("nan")]))
     with pytest.raises(MotioncompError, match=r"at step 2 \(t=98\)"):
         ctx.check()
+
+
+@pytest.mark.parametrize("sampler", ["ddpm", "ddim", "ula"])
+def test_bf16_network_precision_stays_close_to_fp32(sampler):
+    """bf16 autocast changes the network's arithmetic, not the sampler's: same noise, nearly the same samples."""
+    from motioncomp.diffusion.policy import Policy
+    from motioncomp.diffusion.representation import Representation
+    from motioncomp.model.dit import DiT1D, DiTConfig
+
+    torch.manual_seed(0)
+    model = DiT1D(DiTConfig(horizon=16, dof=7, patch=4, hidden=32, depth=2, heads=2))
+    with torch.no_grad():
+        for p in model.parameters():
+            p.add_(0.05 * torch.randn(p.shape))
+    rep = Representation(obs_center=(0.0,) * 7)
+    policy = Policy(model, Schedule(), rep, {"robot": "fr3"})
+    obs = torch.zeros(64, 7)
+    kw = {"mcmc_steps": 2} if sampler == "ula" else {}
+    run = lambda precision: sample(policy, 64, obs=obs, sampler=sampler, generator=torch.Generator().manual_seed(3),
+                                   precision=precision, **kw)  # noqa: E731
+    full, half = run("fp32"), run("bf16")
+    assert half.dtype == torch.float32 and half.shape == full.shape
+    assert not torch.equal(full, half)  # bf16 really ran
+    assert (half - full).abs().mean() < 0.02 * full.abs().mean()

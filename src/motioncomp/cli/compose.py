@@ -23,6 +23,7 @@ def compose(
     ula_step_scale: Optional[float] = None,
     ula_levels: Optional[str] = None,
     device: str = "auto",
+    precision: Literal["fp32", "bf16"] = "fp32",
     progress: bool = True,
 ) -> None:
     """Sample N trajectories from a weighted composition of the policies in RUN_DIR... and save them.
@@ -42,6 +43,7 @@ def compose(
         ula_step_scale: ULA step size c in eta_t = c * beta_t (default 4).
         ula_levels: ULA levels LO:HI that get Langevin steps (default: the less noisy half, 0:T/2-1).
         device: auto, cpu, cuda, mps.
+        precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
         progress: Show a progress bar.
     """
     from motioncomp.sampling.compose import compose_to_file, parse_levels, parse_numbers
@@ -55,7 +57,7 @@ def compose(
         ula["levels"] = parse_levels(ula_levels)
     ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
                          mode=mode, sampler=sampler, n=n, obs=obs, seed=seed, steps=steps, eta=eta, ula=ula,
-                         device=device, progress=progress)
+                         device=device, progress=progress, precision=precision)
     print(f"wrote {len(ts)} composed trajectories ({ts.meta['spec']}, {sampler}) to {out}")
 
 

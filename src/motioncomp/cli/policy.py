@@ -55,6 +55,7 @@ def sample(
     eta: float = 0.0,
     seed: int = 0,
     device: str = "auto",
+    precision: Literal["fp32", "bf16"] = "fp32",
     progress: bool = True,
 ) -> None:
     """Sample N trajectories from the policy in RUN_DIR and save them as a trajectory-set .npz.
@@ -69,12 +70,13 @@ def sample(
         eta: DDIM noise (0 = deterministic).
         seed: Seed of the sampler's noise (and of the q0 subset for data:/FILE obs).
         device: auto, cpu, cuda, mps.
+        precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
         progress: Show a progress bar.
     """
     from motioncomp.sampling.rollout import sample_to_file
 
     path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, eta=eta, seed=seed,
-                      device=device, progress=progress)
+                      device=device, progress=progress, precision=precision)
     print(f"wrote {n} samples to {path}")
 
 

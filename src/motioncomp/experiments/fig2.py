@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from motioncomp.experiments.claims import claim
+from motioncomp.experiments.code_hash import stage_code
 from motioncomp.experiments.pipeline import Stage, StageContext
 from motioncomp.experiments.stages import Study
 from motioncomp.io import read_json
@@ -33,7 +34,7 @@ def variance_tolerance(n: int) -> float:
 def _toy_stage(study: Study, sampler: str, analytic: bool) -> str:
     kind = "analytic" if analytic else "learned"
     cfg = {"weights": [list(w) for w in WEIGHTS], "sampler": sampler, "analytic": analytic,
-           "n": study.preset.toy_n, "seed": study.seed("toy2d", sampler, kind)}
+           "n": study.preset.toy_n, "seed": study.seed("toy2d", sampler, kind), "code": stage_code("toy2d")}
 
     def run(ctx: StageContext) -> dict:
         from motioncomp.experiments.toy2d import toy2d

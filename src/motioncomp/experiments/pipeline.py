@@ -8,9 +8,9 @@ the same hash reuses the directory as it is. While a stage runs, ``.pending.json
 after an interruption a ``resumable`` stage (training) is handed its partial output back when the
 hash matches, any other stage is started from an empty directory.
 
-Configs hold settings, not code: a change to the library does not invalidate finished data or
-training (remove their directories to redo them); evaluation stages, which are cheap, also hash
-the source of their evaluating modules and rerun when it changes.
+Configs hold settings and code: every stage's config carries a hash of the code it runs
+(``motioncomp.experiments.code_hash``; comments and docstrings do not count), so a change to the
+library reruns exactly the stages whose code changed and everything downstream of them.
 
 Every stage start and finish is appended to ``root/stages.jsonl``, and a line per stage, with
 the overall count, goes to the log: ``[3/17] train reach+x ...``.

@@ -22,6 +22,7 @@ from typing import Sequence
 
 import numpy as np
 
+from motioncomp.experiments.code_hash import stage_code
 from motioncomp.experiments.pipeline import Pipeline, Stage, StageContext
 from motioncomp.experiments.presets import ReproducePreset
 from motioncomp.io import load_trajectories, save_trajectories
@@ -45,14 +46,10 @@ def derive_seed(base: int, *parts: str) -> int:
 
 
 def source_hash(*modules) -> str:
-    """A hash of the source files of ``modules``: evaluation stages rerun (cheaply) when their code changes."""
-    import hashlib
-    import inspect
+    """:func:`~motioncomp.experiments.code_hash.code_hash` of module objects (evaluation stages hash their code)."""
+    from motioncomp.experiments.code_hash import code_hash
 
-    h = hashlib.sha256()
-    for m in modules:
-        h.update(Path(inspect.getfile(m)).read_bytes())
-    return h.hexdigest()[:16]
+    return code_hash(*(m.__name__ for m in modules))
 
 
 def load_set(ctx_or_root, key: str):
@@ -86,12 +83,13 @@ class Study:
             atomic_write_bytes(ctx.dir / Q0_FILE, buf.getvalue())
             return {"n": n, "seed": seed}
 
-        return self.pipeline.add(Stage(Q0_KEY, f"draw {n} held-out initial states", {"n": n, "seed": seed}, run))
+        cfg = {"n": n, "seed": seed, "code": stage_code("data")}
+        return self.pipeline.add(Stage(Q0_KEY, f"draw {n} held-out initial states", cfg, run))
 
     def dataset(self, spec: str) -> str:
         """The training demonstrations of ``spec`` (a dataset dir), from random initial states."""
         p = self.preset
-        cfg = {"spec": spec, "n": p.n_demos, "seed": self.seed("data", spec)}
+        cfg = {"spec": spec, "n": p.n_demos, "seed": self.seed("data", spec), "code": stage_code("data")}
 
         def run(ctx: StageContext) -> dict:
             from motioncomp.data.generate import generate_demonstrations
@@ -116,6 +114,7 @@ class Study:
                          seed=self.seed("train", spec))
         cfg = {k: v for k, v in tc.to_dict().items() if k not in ("device", "threads")}
         cfg["model_preset"] = dataclasses.asdict(get_preset(p.model_preset))  # sizes, not just the name
+        cfg["code"] = stage_code("train")
 
         def run(ctx: StageContext) -> dict:
             from motioncomp.diffusion.checkpoint import CONFIG_FILE, STATE_FILE
@@ -133,7 +132,7 @@ class Study:
     def ground_truth(self, spec: str, draw: int = 0) -> str:
         """Demonstrations of ``spec`` generated from exactly the held-out initial states (draw 0 or 1)."""
         q0 = self.initial_states()
-        cfg = {"spec": spec, "draw": draw, "seed": self.seed("gt", spec, str(draw))}
+        cfg = {"spec": spec, "draw": draw, "seed": self.seed("gt", spec, str(draw)), "code": stage_code("data")}
 
         def run(ctx: StageContext) -> dict:
             from motioncomp.data.generate import generate_demonstrations
@@ -159,7 +158,8 @@ class Study:
         runs = [self.policy(s) for s in specs]
         options = dict(p.ula) if sampler == "ula" else {}
         cfg = {"specs": list(specs), "weights": [float(w) for w in weights], "mode": mode, "sampler": sampler,
-               "steps": p.sampling_steps, "ula": options, "n": p.n_eval, "seed": self.seed("samples", name, sampler)}
+               "steps": p.sampling_steps, "ula": options, "n": p.n_eval, "seed": self.seed("samples", name, sampler),
+               "code": stage_code("sample")}
 
         def run(ctx: StageContext) -> dict:
             from motioncomp.sampling.compose import compose_policies
@@ -187,7 +187,8 @@ class Study:
     def video(self, exp: str, name: str, sample_keys: dict[str, str]) -> str:
         """An MP4 tiling the first ``video_samples`` samples of each set in ``sample_keys`` (label -> key)."""
         p = self.preset
-        cfg = {"sets": dict(sample_keys), "k": p.video_samples, "size": list(p.video_size), "stride": p.video_stride}
+        cfg = {"sets": dict(sample_keys), "k": p.video_samples, "size": list(p.video_size), "stride": p.video_stride,
+               "code": stage_code("video")}
         file = f"{slug(name)}.mp4"
 
         def run(ctx: StageContext) -> dict:
@@ -214,10 +215,11 @@ class Study:
         """
         import inspect
 
+        from motioncomp import metrics, viz
         from motioncomp.experiments import claims, figures, measures
         from motioncomp.io import atomic_write_json
 
-        code = source_hash(inspect.getmodule(evaluate), measures, claims, figures)
+        code = source_hash(inspect.getmodule(evaluate), measures, claims, figures, metrics, viz)
         cfg = {**config, "sets": dict(sets), "videos": list(videos), "code": code}
 
         def run(ctx: StageContext) -> dict:

@@ -18,6 +18,8 @@ import torch.nn.functional as F
 
 from motioncomp.errors import MotioncompError
 
+ACTIVATIONS = {"gelu": "none", "gelu_tanh": "tanh"}  # name -> nn.GELU(approximate=...)
+
 
 @dataclass(frozen=True)
 class DiTConfig:
@@ -31,8 +33,13 @@ class DiTConfig:
     depth: int = 4
     heads: int = 4
     mlp_ratio: float = 4.0
+    # MLP activation: exact GELU (erf), or DiT's tanh approximation, which PyTorch's CPU kernel
+    # computes ~5x slower (3.3 vs 0.64 ms for 4000x512; ~10% of a cpu-preset forward).
+    activation: str = "gelu"
 
     def __post_init__(self):
+        if self.activation not in ACTIVATIONS:
+            raise MotioncompError(f"unknown activation '{self.activation}' (valid: {', '.join(ACTIVATIONS)})")
         if self.horizon <= 0 or self.horizon % self.patch:
             raise MotioncompError(f"horizon {self.horizon} must be a positive multiple of patch {self.patch}")
         if self.hidden % self.heads or (self.hidden // self.heads) % 2:
@@ -49,8 +56,9 @@ class DiTConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> "DiTConfig":
+        """The config stored in a checkpoint; configs written before ``activation`` existed used gelu_tanh."""
         try:
-            return cls(**d)
+            return cls(**{"activation": "gelu_tanh", **d})
         except TypeError as e:
             raise MotioncompError(f"invalid model config {d}: {e}") from None
 
@@ -99,13 +107,13 @@ class Attention(nn.Module):
 class DiTBlock(nn.Module):
     """Transformer block with adaLN-Zero conditioning (shift, scale, gate for attention and MLP)."""
 
-    def __init__(self, hidden: int, heads: int, mlp_ratio: float):
+    def __init__(self, hidden: int, heads: int, mlp_ratio: float, activation: str = "gelu"):
         super().__init__()
         self.norm1 = nn.LayerNorm(hidden, elementwise_affine=False, eps=1e-6)
         self.attn = Attention(hidden, heads)
         self.norm2 = nn.LayerNorm(hidden, elementwise_affine=False, eps=1e-6)
         inner = int(hidden * mlp_ratio)
-        self.mlp = nn.Sequential(nn.Linear(hidden, inner), nn.GELU(approximate="tanh"), nn.Linear(inner, hidden))
+        self.mlp = nn.Sequential(nn.Linear(hidden, inner), nn.GELU(approximate=ACTIVATIONS[activation]), nn.Linear(inner, hidden))
         self.adaLN_modulation = nn.Sequential(nn.SiLU(), nn.Linear(hidden, 6 * hidden))
 
     def forward(self, x: torch.Tensor, c: torch.Tensor) -> torch.Tensor:
@@ -137,7 +145,7 @@ class DiT1D(nn.Module):
         self.c_embedder = nn.Sequential(nn.Linear(c.cond_dim, c.hidden), nn.SiLU(), nn.Linear(c.hidden, c.hidden))
         pos = torch.from_numpy(sincos_1d(c.hidden, c.tokens)).float().unsqueeze(0)
         self.register_buffer("pos_embed", pos, persistent=False)
-        self.blocks = nn.ModuleList(DiTBlock(c.hidden, c.heads, c.mlp_ratio) for _ in range(c.depth))
+        self.blocks = nn.ModuleList(DiTBlock(c.hidden, c.heads, c.mlp_ratio, c.activation) for _ in range(c.depth))
         self.final_layer = FinalLayer(c.hidden, c.patch * c.dof)
         self.initialize_weights()
 

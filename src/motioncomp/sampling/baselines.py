@@ -20,7 +20,7 @@ from motioncomp.sampling.samplers import sample
 
 def interpolate_config(policies: Sequence, weights: Sequence[float], q0: np.ndarray, *, generator: torch.Generator,
                        sampler: str = "ddpm", steps: int | None = None, eta: float = 0.0,
-                       names: Sequence[str] | None = None, progress: bool = False) -> np.ndarray:
+                       names: Sequence[str] | None = None, progress: bool = False, precision: str = "fp32") -> np.ndarray:
     """q (n, L+1, dof) = Σ_i w_i q_i with q_i sampled from policy i at q0 (n, dof); weights normalised to sum 1."""
     check_compatible(list(policies), names)
     w = normalise_weights(weights, "blend", len(policies))
@@ -29,7 +29,7 @@ def interpolate_config(policies: Sequence, weights: Sequence[float], q0: np.ndar
     q = None
     for p, wi in zip(policies, w):
         x = sample(p, q0.shape[0], obs=obs, sampler=sampler, steps=steps, eta=eta, generator=generator,
-                   event_shape=p.event_shape, progress=progress)
+                   event_shape=p.event_shape, progress=progress, precision=precision)
         qi = p.representation.decode(x.detach().to("cpu", torch.float64).numpy(), q0)
         q = wi * qi if q is None else q + wi * qi
     return q

@@ -40,9 +40,11 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
                      mode: Literal["blend", "product"] = "blend",
                      sampler: Literal["ddpm", "ddim", "ula", "interpolate-config"] = "ddpm", n: int = 100,
                      obs: str = "home", seed: int = 0, steps: int | None = None, eta: float = 0.0,
-                     ula: dict | None = None, device: str = "auto", progress: bool = False) -> TrajectorySet:
+                     ula: dict | None = None, device: str = "auto", progress: bool = False,
+                     precision: str = "fp32") -> TrajectorySet:
     """Sample ``n`` trajectories from the composition of the policies in ``runs`` (weights default to equal).
 
+    ``precision`` is the networks' (``fp32`` or ``bf16``, see ``motioncomp.sampling.steps``).
     ``ula`` holds ULA options (``mcmc_steps``, ``step_scale``, ``levels``, ``max_step``, ``stable``).
     The returned set's ``meta`` records the composition: runs, weights (given and normalised),
     mode, sampler, steps, eta, seed, obs and the ULA settings with defaults filled in.
@@ -72,6 +74,7 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
     comp = Composition(policies, weights, mode, names=names)
     generator = torch.Generator().manual_seed(seed)
     meta = _meta(policies, runs, weights, comp, sampler, steps, eta, seed, obs, n)
+    meta["precision"] = precision
     if sampler == "interpolate-config":
         from motioncomp.robot.kinematics import default_fk
         from motioncomp.sampling.baselines import interpolate_config
@@ -79,7 +82,7 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
         if mode != "blend":
             raise MotioncompError("interpolate-config averages trajectories: it needs --mode blend")
         q = interpolate_config(policies, weights, q0, generator=generator, steps=steps, names=names,
-                               progress=progress)
+                               progress=progress, precision=precision)
         meta["baseline_sampler"] = "ddpm"
         return TrajectorySet(q=q, ee=np.asarray(default_fk().ee(q), dtype=np.float64), meta=meta)
     from motioncomp.sampling.rollout import to_trajectory_set
@@ -92,7 +95,7 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
         meta["ula"] = ula_settings(comp.schedule.T, **options)
     obs_t = torch.as_tensor(q0, dtype=torch.float32, device=dev)
     x = sample(comp, n, obs=obs_t, sampler=sampler, steps=steps, eta=eta, generator=generator,
-               event_shape=comp.event_shape, device=dev, progress=progress, **options)
+               event_shape=comp.event_shape, device=dev, progress=progress, precision=precision, **options)
     return to_trajectory_set(x, q0, policies[0].representation, meta)
 
 

@@ -105,7 +105,7 @@ def langevin_steps(ctx: StepContext, x: torch.Tensor, t: int, k: int, eta: float
 def ula(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, steps: int | None = None,
         mcmc_steps: int = DEFAULT_MCMC_STEPS, step_scale: float = DEFAULT_STEP_SCALE,
         levels: tuple[int, int] | None = None, max_step: float | None = DEFAULT_MAX_STEP,
-        stable: bool = DEFAULT_STABLE, progress: bool = False) -> torch.Tensor:
+        stable: bool = DEFAULT_STABLE, progress: bool = False, precision: str = "fp32") -> torch.Tensor:
     """Annealed ULA from x_T over a grid of ``steps`` levels (default all T).
 
     At each grid level t with lo <= t <= hi (``levels``; default :func:`default_levels`), run
@@ -114,7 +114,7 @@ def ula(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, st
     """
     sched = denoiser.schedule
     lo, hi = _check_options(mcmc_steps, step_scale, levels, sched.T, max_step)
-    ctx = StepContext(denoiser, obs, x_T.shape[0], x_T.device, "ula")
+    ctx = StepContext(denoiser, obs, x_T.shape[0], x_T.device, "ula", precision)
     noise = NoiseSource(generator, x_T.device, x_T.dtype)
     x = x_T
     with torch.inference_mode():

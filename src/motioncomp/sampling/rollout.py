@@ -26,7 +26,8 @@ def to_trajectory_set(x: torch.Tensor, q0: np.ndarray, representation, meta: dic
 
 
 def sample_policy(policy, q0: np.ndarray, *, sampler: str = "ddpm", steps: int | None = None, seed: int = 0,
-                  eta: float = 0.0, progress: bool = False, meta: dict | None = None) -> TrajectorySet:
+                  eta: float = 0.0, progress: bool = False, meta: dict | None = None,
+                  precision: str = "fp32") -> TrajectorySet:
     """Draw one trajectory per row of q0 (n, dof) from ``policy``; reproducible for a given seed.
 
     The noise comes from ``torch.Generator().manual_seed(seed)`` on the CPU and the policy sees
@@ -41,10 +42,10 @@ def sample_policy(policy, q0: np.ndarray, *, sampler: str = "ddpm", steps: int |
     generator = torch.Generator().manual_seed(seed)
     obs = torch.as_tensor(q0, dtype=torch.float32, device=policy.device)
     x = sample(policy, q0.shape[0], obs=obs, sampler=sampler, steps=steps, eta=eta, generator=generator,
-               event_shape=policy.event_shape, device=policy.device, progress=progress)
+               event_shape=policy.event_shape, device=policy.device, progress=progress, precision=precision)
     data_meta = policy.config.get("dataset", {}).get("meta", {})
     info = {
-        "kind": "samples", "sampler": sampler, "steps": steps, "eta": eta, "seed": seed, "n": int(q0.shape[0]),
+        "kind": "samples", "sampler": sampler, "steps": steps, "eta": eta, "seed": seed, "precision": precision, "n": int(q0.shape[0]),
         "robot": policy.config.get("robot"), "L": policy.event_shape[0],
         "dt": data_meta.get("dt"), "spec": data_meta.get("spec"), "policy_step": policy.config.get("step"),
     }
@@ -54,7 +55,7 @@ def sample_policy(policy, q0: np.ndarray, *, sampler: str = "ddpm", steps: int |
 
 def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100, sampler: str = "ddpm",
                    steps: int | None = None, eta: float = 0.0, seed: int = 0, device: str = "auto",
-                   progress: bool = True) -> Path:
+                   progress: bool = True, precision: str = "fp32") -> Path:
     """``motioncomp sample``: load a run, resolve ``obs``, sample and save a trajectory set at ``out``."""
     from motioncomp.device import resolve_device
     from motioncomp.diffusion.checkpoint import load_policy
@@ -67,7 +68,7 @@ def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100,
         raise MotioncompError(f"--steps must be > 0, got {steps}")
     q0 = resolve_obs(obs, n, seed)
     policy = load_policy(run_dir, resolve_device(device))
-    ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, eta=eta, progress=progress,
+    ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, eta=eta, progress=progress, precision=precision,
                        meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs})
     save_trajectories(Path(out), ts)
     return Path(out)

@@ -26,6 +26,7 @@ from motioncomp.sampling.steps import (
     StepContext,
     alpha_bar,
     check_generator_and_n,
+    check_precision,
     trailing_timesteps,
 )
 
@@ -60,9 +61,9 @@ def _grid(ctx: StepContext, steps: int | None) -> list[tuple[int, int]]:
 
 
 def ddpm(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, steps: int | None = None,
-         progress: bool = False) -> torch.Tensor:
+         progress: bool = False, precision: str = "fp32") -> torch.Tensor:
     """Ancestral (DDPM) sampling from x_T over ``steps`` levels (default: all T)."""
-    ctx = StepContext(denoiser, obs, x_T.shape[0], x_T.device, "ddpm")
+    ctx = StepContext(denoiser, obs, x_T.shape[0], x_T.device, "ddpm", precision)
     noise = NoiseSource(generator, x_T.device, x_T.dtype)
     x = x_T
     with torch.inference_mode():
@@ -74,11 +75,11 @@ def ddpm(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, s
 
 
 def ddim(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, steps: int | None = None,
-         eta: float = 0.0, progress: bool = False) -> torch.Tensor:
+         eta: float = 0.0, progress: bool = False, precision: str = "fp32") -> torch.Tensor:
     """DDIM sampling on the trailing grid of ``steps`` levels (default 10); ``eta`` in [0, 1] adds DDPM-like noise."""
     if not (math.isfinite(eta) and 0.0 <= eta <= 1.0):
         raise MotioncompError(f"ddim eta must be in [0, 1], got {eta}")
-    ctx = StepContext(denoiser, obs, x_T.shape[0], x_T.device, "ddim")
+    ctx = StepContext(denoiser, obs, x_T.shape[0], x_T.device, "ddim", precision)
     noise = NoiseSource(generator, x_T.device, x_T.dtype)
     x = x_T
     grid = _grid(ctx, DEFAULT_STEPS["ddim"] if steps is None else steps)
@@ -114,15 +115,18 @@ def _device(denoiser, obs, device) -> torch.device:
 
 def sample(denoiser, n: int, *, obs: torch.Tensor | None, sampler: str = "ddpm", steps: int | None = None,
            eta: float = 0.0, generator: torch.Generator, event_shape: tuple[int, ...] | None = None,
-           device: str | torch.device | None = None, progress: bool = False, **sampler_options) -> torch.Tensor:
+           device: str | torch.device | None = None, progress: bool = False, precision: str = "fp32",
+           **sampler_options) -> torch.Tensor:
     """Draw ``n`` x0 samples (n, *event_shape) from ``denoiser`` with ``sampler`` (``ddpm``, ``ddim`` or ``ula``).
 
     ``obs`` is the (n, obs_dim) conditioning (or ``None``); it is moved to the device. ``steps``
     defaults to T for ddpm/ula and 10 for ddim. ``eta`` is DDIM's noise scale. Extra options go to
     the sampler (ula: ``mcmc_steps``, ``step_scale``, ``levels``; see ``motioncomp.sampling.langevin``).
     x_T and every later noise draw come from ``generator`` (CPU), so a seed fixes the result.
+    ``precision`` is the network's: ``fp32`` (default) or ``bf16`` (autocast; see ``StepContext``).
     """
     check_generator_and_n(n)
+    check_precision(precision)
     if sampler not in SAMPLERS:
         raise MotioncompError(f"unknown sampler '{sampler}' (valid: {', '.join(SAMPLERS)})")
     if sampler != "ddim" and eta != 0.0:
@@ -136,9 +140,11 @@ def sample(denoiser, n: int, *, obs: torch.Tensor | None, sampler: str = "ddpm",
             raise MotioncompError(f"obs has {obs.shape[0]} rows but n={n} samples were requested")
     x_T = NoiseSource(generator, dev)((n, *_event_shape(denoiser, event_shape)))
     if sampler == "ddpm":
-        return ddpm(denoiser, x_T, obs=obs, generator=generator, steps=steps, progress=progress)
+        return ddpm(denoiser, x_T, obs=obs, generator=generator, steps=steps, progress=progress, precision=precision)
     if sampler == "ddim":
-        return ddim(denoiser, x_T, obs=obs, generator=generator, steps=steps, eta=eta, progress=progress)
+        return ddim(denoiser, x_T, obs=obs, generator=generator, steps=steps, eta=eta, progress=progress,
+                    precision=precision)
     from motioncomp.sampling.langevin import ula
 
-    return ula(denoiser, x_T, obs=obs, generator=generator, steps=steps, progress=progress, **sampler_options)
+    return ula(denoiser, x_T, obs=obs, generator=generator, steps=steps, progress=progress, precision=precision,
+               **sampler_options)

@@ -45,11 +45,28 @@ class NoiseSource:
         return z if self.device.type == "cpu" else z.to(self.device, non_blocking=True)
 
 
-class StepContext:
-    """Per-run state: the denoiser, obs, one batched ``t`` tensor per level, the clip range, the NaN guard."""
+PRECISIONS = ("fp32", "bf16")
 
-    def __init__(self, denoiser, obs: torch.Tensor | None, n: int, device: torch.device, sampler: str):
-        self.denoiser, self.obs, self.sampler = denoiser, obs, sampler
+
+def check_precision(precision: str) -> None:
+    """One-line error for an unknown network precision."""
+    if precision not in PRECISIONS:
+        raise MotioncompError(f"unknown precision '{precision}' (valid: {', '.join(PRECISIONS)})")
+
+
+class StepContext:
+    """Per-run state: the denoiser, obs, one batched ``t`` tensor per level, the clip range, the NaN guard.
+
+    ``precision="bf16"`` evaluates the denoiser under ``torch.autocast`` in bfloat16 (matmuls and
+    attention in bf16, normalisations in fp32) and returns ε as float32; the sampler's own
+    arithmetic stays in float32 either way. On CPUs with AVX512-BF16 this is ~1.5x faster per
+    evaluation (``motioncomp bench``); its effect on samples is measured there too.
+    """
+
+    def __init__(self, denoiser, obs: torch.Tensor | None, n: int, device: torch.device, sampler: str,
+                 precision: str = "fp32"):
+        check_precision(precision)
+        self.denoiser, self.obs, self.sampler, self.precision = denoiser, obs, sampler, precision
         self.schedule: Schedule = denoiser.schedule
         self.n, self.device = n, device
         clip = getattr(denoiser, "clip_range", None)
@@ -66,8 +83,12 @@ class StepContext:
         return tb
 
     def eps(self, x: torch.Tensor, t: int) -> torch.Tensor:
-        """The denoiser's ε at level ``t``."""
-        return self.denoiser.eps(x, self.t_batch(t), self.obs)
+        """The denoiser's ε at level ``t`` (float32; computed in bf16 under ``precision="bf16"``)."""
+        if self.precision == "fp32":
+            return self.denoiser.eps(x, self.t_batch(t), self.obs)
+        with torch.autocast(self.device.type, dtype=torch.bfloat16):
+            eps = self.denoiser.eps(x, self.t_batch(t), self.obs)
+        return eps.float()
 
     def x0(self, x: torch.Tensor, eps: torch.Tensor, t: int) -> torch.Tensor:
         """x0 estimate from ε, clipped to the denoiser's ``clip_range`` when it has one."""

@@ -1,0 +1,117 @@
+"""Cheaper samplers against ddpm-100 on real policies: does the blend's MMD-FK to the spiral hold up?
+
+Issue 6's target: ddim with 10 steps (and ula with few levels) gives blend samples whose MMD-FK
+to the ground-truth spiral is within the bootstrap interval of ddpm-100's, at a tenth of the
+evaluations. This reads the trained ``reach+x`` and ``circle-yz`` policies, the held-out initial
+states and the ground truths of a finished ``motioncomp reproduce`` run (so it measures the
+policies the report is about), blends the two policies 0.5 / 0.5 and samples at those states
+with each sampler configuration (the same seed for all), counting network evaluations.
+
+Each row: seconds, ε-evaluations per policy, MMD-FK (paired, 95% bootstrap CI) to the full spiral
+``reach+x&circle-yz`` and to the scaled superposition ``reach+x*0.5&circle-yz*0.5``, and whether
+the value lies inside ddpm-100's interval. ``bf16`` rows run the networks under bf16 autocast.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from motioncomp.errors import MotioncompError
+
+SPIRAL = "reach+x_and_circle-yz"
+SCALED = "reach+xx0.5_and_circle-yzx0.5"
+POLICIES = ("reach+x", "circle-yz")
+
+# name -> (sampler, steps, ula options, precision)
+CONFIGS: dict[str, tuple[str, int | None, dict, str]] = {
+    "ddpm-100": ("ddpm", None, {}, "fp32"),
+    "ddpm-100 bf16": ("ddpm", None, {}, "bf16"),
+    "ddim-10": ("ddim", 10, {}, "fp32"),
+    "ddim-10 bf16": ("ddim", 10, {}, "bf16"),
+    "ddpm-10": ("ddpm", 10, {}, "fp32"),
+    "ula-10 levels, K=2": ("ula", 10, {"mcmc_steps": 2}, "fp32"),
+    "ula-10 levels, K=4": ("ula", 10, {"mcmc_steps": 4}, "fp32"),
+    "ula-50 levels, K=4 (quick preset)": ("ula", 50, {"mcmc_steps": 4}, "fp32"),
+    "ula defaults (100 levels, K=10)": ("ula", None, {}, "fp32"),
+}
+
+
+class CountingDenoiser:
+    """Wraps a denoiser and counts its ``eps`` calls; everything else is forwarded."""
+
+    def __init__(self, inner):
+        self.inner, self.calls = inner, 0
+
+    def eps(self, x, t, obs):
+        self.calls += 1
+        return self.inner.eps(x, t, obs)
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+
+def bench_sampler_quality(run_dir: Path, configs: dict | None = None, seed: int = 0, n_boot: int = 200,
+                          log=print) -> dict:
+    """Rows per sampler configuration (see the module docstring) for the reproduce run in ``run_dir``."""
+    from motioncomp.diffusion.checkpoint import load_policy
+    from motioncomp.experiments.measures import MMDTable
+    from motioncomp.io import load_trajectories
+    from motioncomp.sampling.composition import Composition
+    from motioncomp.sampling.rollout import to_trajectory_set
+    from motioncomp.sampling.samplers import sample
+
+    run_dir = Path(run_dir)
+    need = [run_dir / "policies" / p for p in POLICIES] + [run_dir / "eval/q0/q0.npy"]
+    need += [run_dir / "gt" / g / d / "set.npz" for g in (SPIRAL, SCALED) for d in ("draw0", "draw1")]
+    missing = [str(p) for p in need if not p.exists()]
+    if missing:
+        raise MotioncompError(f"no finished reproduce run in {run_dir} (missing {missing[0]})")
+    policies = [load_policy(run_dir / "policies" / p, "cpu") for p in POLICIES]
+    comp = Composition(policies, [0.5, 0.5], "blend")
+    q0 = np.load(run_dir / "eval/q0/q0.npy")
+    obs = torch.as_tensor(q0, dtype=torch.float32)
+    sets = {f"{g}/{d}": load_trajectories(run_dir / "gt" / g / d / "set.npz") for g in (SPIRAL, SCALED)
+            for d in ("draw0", "draw1")}
+    rows: dict[str, dict] = {}
+    for name, (sampler, steps, options, precision) in (configs or CONFIGS).items():
+        counter = CountingDenoiser(comp)
+        t0 = time.perf_counter()
+        x = sample(counter, len(q0), obs=obs, sampler=sampler, steps=steps, generator=torch.Generator().manual_seed(seed),
+                   precision=precision, **options)
+        seconds = time.perf_counter() - t0
+        sets[name] = to_trajectory_set(x, q0, policies[0].representation, {})
+        rows[name] = {"sampler": sampler, "steps": steps, "options": options, "precision": precision,
+                      "seconds": seconds, "evaluations": counter.calls}
+        log(f"[bench] quality {name}: {seconds:.1f} s, {counter.calls} evaluations")
+    table = MMDTable(sets, n_boot=n_boot, seed=seed)
+    floors = {g: table(f"{g}/draw0", f"{g}/draw1") for g in (SPIRAL, SCALED)}
+    for name, row in rows.items():
+        row["mmd_spiral"] = table(name, f"{SPIRAL}/draw0")
+        row["mmd_scaled"] = table(name, f"{SCALED}/draw0")
+    ref = rows.get("ddpm-100")
+    for row in rows.values():
+        if ref is not None:
+            for key in ("mmd_spiral", "mmd_scaled"):
+                row[f"{key}_within_ddpm100_ci"] = bool(ref[key]["low"] <= row[key]["value"] <= ref[key]["high"])
+            row["evaluation_ratio"] = row["evaluations"] / ref["evaluations"]
+    return {"run_dir": str(run_dir), "n": int(len(q0)), "seed": seed, "n_boot": n_boot, "floors": floors,
+            "rows": rows}
+
+
+def quality_rows(result: dict) -> list[tuple[str, ...]]:
+    """Table rows for BENCHMARKS.md: config, evaluations, seconds, MMD-FK to spiral and scaled superposition."""
+    cell = lambda m: f"{m['value']:.4f} [{m['low']:.4f}, {m['high']:.4f}]"  # noqa: E731
+    yes = lambda b: "yes" if b else "**no**"  # noqa: E731
+    out = []
+    for name, r in result["rows"].items():
+        out.append((name, f"{r['evaluations']} ({r.get('evaluation_ratio', 1):.2f}x)", f"{r['seconds']:.1f}",
+                    cell(r["mmd_spiral"]), yes(r.get("mmd_spiral_within_ddpm100_ci", True)), cell(r["mmd_scaled"]),
+                    yes(r.get("mmd_scaled_within_ddpm100_ci", True))))
+    for g, m in result["floors"].items():
+        out.append((f"noise floor ({g}, draw 0 vs 1)", "–", "–", cell(m) if g == SPIRAL else "–", "–",
+                    cell(m) if g == SCALED else "–", "–"))
+    return out
