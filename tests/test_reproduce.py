@@ -182,7 +182,35 @@ def test_directions_lengths_and_nearest_mode():
     x_refs, y_refs = _ee_set([[0.2, 0, 0], [0.18, 0, 0]]), _ee_set([[0, 0.2, 0], [0, 0.22, 0]])
     near = nearest_reference(_ee_set([[0.19, 0.02, 0], [0.02, 0.19, 0], [0.03, 0.21, 0]]), {"x": [x_refs], "y": [y_refs]})
     assert np.isclose(near["fraction"]["x"], 1 / 3) and np.isclose(near["fraction"]["y"], 2 / 3)
+    assert near["assigned"] == ["x", "y", "y"]
     assert is_monotone([3, 2, 1], increasing=False) and not is_monotone([1, 3, 2], increasing=True)
+
+
+def test_mode_overlap_gaps_nearest_mode_and_agreement():
+    from motioncomp.experiments.overlap import agreement, gaps, mode_overlap
+    from motioncomp.io import TrajectorySet
+
+    rng = np.random.default_rng(0)
+    q0 = rng.normal(size=(4, 7))
+    ramp = np.linspace(0, 1, 6)[None, :, None]
+
+    def joint_set(step):  # q_t = q0 + ramp * step, ee = start-relative x of the first joint's move
+        q = q0[:, None] + ramp * np.asarray(step)[:, None, :]
+        return TrajectorySet(q=q, ee=np.concatenate([q[..., :1], np.zeros(q.shape[:2] + (2,))], -1))
+
+    e0, e1 = np.eye(7)[0], np.eye(7)[1]
+    circle = joint_set(np.tile(0.2 * e0, (4, 1)))
+    near = joint_set(np.tile(0.1 * e0, (4, 1)))  # 0.1 rad short along the circle's joint
+    far = joint_set(np.stack([0.2 * e1, 0.2 * e1, 0.2 * e1, 0.199 * e0]))  # the last row nearly equals the circle
+    g = gaps(near, circle)
+    assert np.allclose(g["joint"], ((0.1 * ramp[0, :, 0]) ** 2).mean() / 7)  # one joint of seven differs
+    assert np.allclose(g["task"], ((0.1 * ramp[0, :, 0]) ** 2).mean())
+    ov = mode_overlap({"near": near, "far": far}, circle)
+    assert ov["nearest_joint"] == "near" and ov["nearest_task"] == "near"
+    assert ov["picks_joint"] == ["near", "near", "near", "far"]
+    assert agreement(["near", "far", "near", "far"], ov["picks_joint"]) == 0.75
+    with pytest.raises(MotioncompError, match="same initial states"):
+        gaps(near, TrajectorySet(q=circle.q + 0.5, ee=circle.ee))
 
 
 def test_mode_predictions_and_ground_truth_specs():
@@ -199,3 +227,36 @@ def test_mode_predictions_and_ground_truth_specs():
     assert [t.scale for t in spec.parts[0].terms] == [0.25, 0.75]
     spec = parse_spec(superposition("reach-y", "circle-xy@+y", (0.5, 0.5)))
     assert [t.primitive.name for t in spec.parts[0].terms] == ["reach-y", "circle-xy@+y"]
+
+
+def test_sampler_quality_bench_reads_a_reproduce_run(smoke, tmp_path):
+    from motioncomp.bench.quality import bench_sampler_quality, quality_rows
+    from motioncomp.bench.run import write_benchmarks
+
+    configs = {"ddpm-100": ("ddpm", None, {}, "fp32"), "ddim-4 bf16": ("ddim", 4, {}, "bf16"),
+               "ula-4 levels, K=2": ("ula", 4, {"mcmc_steps": 2}, "fp32")}
+    r = bench_sampler_quality(smoke["out"], configs=configs, n_boot=20, log=lambda s: None)
+    rows = r["rows"]
+    assert [rows[k]["evaluations"] for k in configs] == [100, 4, 4 + 2 * 2]  # ula: Langevin on levels t < 50
+    assert rows["ddim-4 bf16"]["evaluation_ratio"] == pytest.approx(0.04)
+    assert rows["ddpm-100"]["mmd_spiral_within_ddpm100_ci"]  # its own value lies in its own interval
+    for row in rows.values():
+        for key in ("mmd_spiral", "mmd_scaled"):
+            m = row[key]
+            assert m["protocol"] == "paired" and m["low"] <= m["high"] and m["n"] == r["n"]
+    assert len(quality_rows(r)) == len(configs) + 2  # plus the two noise floors
+    with pytest.raises(MotioncompError, match="no finished reproduce run"):
+        bench_sampler_quality(tmp_path)
+    # the section lands in BENCHMARKS.md beside the summary table
+    fake = {"date": "2026-01-01T00:00:00", "quick": True, "device": "cpu", "quality": r,
+            "machine": {"processor": "cpu", "cores": 2, "torch": "x", "python": "3"}}
+    import motioncomp.bench.run as run_mod
+
+    orig = run_mod.summary_rows
+    run_mod.summary_rows = lambda result: [("q", "v", "t", "m")]
+    try:
+        write_benchmarks(fake, tmp_path / "B.md")
+    finally:
+        run_mod.summary_rows = orig
+    text = (tmp_path / "B.md").read_text()
+    assert "MMD-FK to spiral" in text and "ddim-4 bf16" in text

@@ -15,10 +15,10 @@ HEADER = (
 SECTION_MARK = "\n## "
 
 
-def render_rows(rows: list[tuple[str, str, str, str]]) -> str:
-    """A Markdown table of (quantity, value, target, verdict) rows."""
-    lines = ["| quantity | value | target | met |", "|---|---|---|---|"]
-    lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
+def render_rows(rows: list[tuple[str, ...]], header: tuple[str, ...] = ("quantity", "value", "target", "met")) -> str:
+    """A Markdown table of ``rows`` under ``header`` (default: quantity, value, target, verdict)."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
     return "\n".join(lines)
 
 

@@ -24,16 +24,34 @@ TRAIN_PEAK_TARGET = 0.45
 REPRODUCE_TARGET_S = 20 * 60
 
 
-def bench_composed_250(n: int = 250, preset: str = "cpu", repeats: int = 3, device: str = "cpu") -> dict:
-    """Seconds for ``n`` composed trajectories of 2 policies with ddpm-100 (target: 250 in < 8 s)."""
+def bench_composed_250(n: int = 250, preset: str = "cpu", repeats: int = 3, device: str = "cpu",
+                       peak_gflops: float | None = None) -> dict:
+    """Seconds for ``n`` composed trajectories of 2 policies with ddpm-100 (target: 250 in < 8 s), with the
+    networks in fp32 and in bf16 (autocast), timed alternately; plus the fp32 FLOP floor at ``peak_gflops``."""
+    import statistics
+
     from motioncomp.bench.sampling import random_policies
     from motioncomp.sampling.composition import Composition
     from motioncomp.sampling.samplers import sample
 
-    comp = Composition(random_policies(2, preset, device=device), [0.5, 0.5], "blend")
+    policies = random_policies(2, preset, device=device)
+    comp = Composition(policies, [0.5, 0.5], "blend")
     obs = torch.zeros(n, 7, device=device)
-    t = median_time(lambda: sample(comp, n, obs=obs, generator=torch.Generator().manual_seed(0)), repeats=repeats)
-    return {"n": n, "median_s": t["median_s"], "times": t["times"], "target_s": COMPOSED_250_TARGET_S}
+    run = lambda precision: sample(comp, n, obs=obs, generator=torch.Generator().manual_seed(0),  # noqa: E731
+                                   precision=precision)
+    times: dict[str, list[float]] = {"fp32": [], "bf16": []}
+    sample(comp, n, obs=obs, sampler="ddim", steps=4, generator=torch.Generator().manual_seed(0))  # warm-up
+    for _ in range(repeats):
+        for precision in times:
+            t0 = time.perf_counter()
+            run(precision)
+            times[precision].append(time.perf_counter() - t0)
+    flops = n * comp.schedule.T * 2 * policies[0].model.flops_per_sample()
+    out = {"n": n, "target_s": COMPOSED_250_TARGET_S, "times": times, "flops": flops,
+           "median_s": statistics.median(times["fp32"]), "bf16_median_s": statistics.median(times["bf16"])}
+    if peak_gflops:
+        out["fp32_flop_floor_s"] = flops / (peak_gflops * 1e9)
+    return out
 
 
 def reproduce_timings(run_dir: Path) -> dict | None:
@@ -63,7 +81,8 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce_dir: Path
         ("mmd", lambda: bench_mmd(repeats=reps)),
         ("training_cpu", lambda: bench_training("cpu", repeats=reps)),
         ("eval_cost", lambda: bench_eval_cost(n=100, device=device, repeats=9 if quick else 15)),
-        ("composed_250", lambda: bench_composed_250(repeats=reps, device=device)),
+        ("composed_250", lambda: bench_composed_250(repeats=reps, device=device,
+                                                    peak_gflops=out["peak"]["gflops"])),
         ("sampling", lambda: bench_sampling(n=50 if quick else 100, device=device, repeats=2 if quick else 3,
                                             experts=(1, 2) if quick else (1, 2, 3))),
     ]
@@ -75,7 +94,24 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce_dir: Path
         out[name] = fn()
         log(f"[bench] {name} done in {time.perf_counter() - t0:.1f} s")
     out["reproduce"] = reproduce_timings(reproduce_dir)
+    out["quality"] = _quality(reproduce_dir, log)
     return out
+
+
+def _quality(reproduce_dir: Path, log) -> dict:
+    """:func:`~motioncomp.bench.quality.bench_sampler_quality` on the last reproduce run, or why it was skipped."""
+    from motioncomp.bench.quality import bench_sampler_quality
+    from motioncomp.errors import MotioncompError
+
+    t0 = time.perf_counter()
+    log("[bench] quality (cheaper samplers vs ddpm-100 on the reproduce run's policies) ...")
+    try:
+        result = bench_sampler_quality(reproduce_dir, log=log)
+    except MotioncompError as e:
+        log(f"[bench] quality skipped: {e}")
+        return {"skipped": str(e)}
+    log(f"[bench] quality done in {time.perf_counter() - t0:.1f} s")
+    return result
 
 
 def summary_rows(r: dict) -> list[tuple[str, str, str, str]]:
@@ -99,10 +135,22 @@ def summary_rows(r: dict) -> list[tuple[str, str, str, str]]:
         ratio = ec[f"N{k}_models_ratio"]
         rows.append((f"composed eval cost, N={k}", f"{ratio:.2f} x N x single", f"<= {EVAL_RATIO_TARGET}",
                      ok(ratio <= EVAL_RATIO_TARGET)))
-    c = r["composed_250"]["median_s"]
-    rows.append(("250 composed trajectories, 2 policies, ddpm-100", f"{c:.1f} s", "< 8 s", ok(c < COMPOSED_250_TARGET_S)))
-    for key, v in r["sampling"]["trajectories_per_s"].items():
+    c250 = r["composed_250"]
+    c = c250["median_s"]
+    floor = f" (fp32 FLOP floor at the peak: {c250['fp32_flop_floor_s']:.1f} s)" if "fp32_flop_floor_s" in c250 else ""
+    rows.append(("250 composed trajectories, 2 policies, ddpm-100, fp32", f"{c:.1f} s{floor}", "< 8 s",
+                 ok(c < COMPOSED_250_TARGET_S)))
+    if "bf16_median_s" in c250:
+        b = c250["bf16_median_s"]
+        rows.append(("250 composed trajectories, 2 policies, ddpm-100, bf16 networks", f"{b:.1f} s", "< 8 s",
+                     ok(b < COMPOSED_250_TARGET_S)))
+    tps = r["sampling"]["trajectories_per_s"]
+    for key, v in tps.items():
         rows.append((f"sampling {key}", f"{v:.1f} traj/s", "–", "–"))
+    for k in (2, 3):
+        if f"naive_ddpm_N{k}" in tps and f"ddpm_N{k}" in tps:
+            rows.append((f"ours / naive loop (diffusers step, eps per expert), ddpm N={k}",
+                         f"{tps[f'ddpm_N{k}'] / tps[f'naive_ddpm_N{k}']:.2f}x faster", "–", "–"))
     rep = r.get("reproduce")
     if rep and rep.get("total_s"):
         rows.append((f"reproduce --preset {rep['preset']}", f"{rep['total_s'] / 60:.1f} min", "< 20 min (quick)",
@@ -122,6 +170,18 @@ def write_benchmarks(result: dict, out: Path = Path("BENCHMARKS.md"), json_path:
     if rep and rep.get("timings"):
         lines += ["", "`reproduce` stages (from the last run's results.json):", "", "| stage | s |", "|---|---|"]
         lines += [f"| {k} | {v:.1f} |" for k, v in rep["timings"].items()]
+    q = result.get("quality")
+    if q and "rows" in q:
+        from motioncomp.bench.quality import quality_rows
+
+        lines += ["", f"Cheaper samplers against ddpm-100 (blend 0.5 reach+x / 0.5 circle-yz, the reproduce run's "
+                  f"policies, {q['n']} held-out initial states, seed {q['seed']}; MMD-FK paired, 95% bootstrap CI, "
+                  f"{q['n_boot']} replicates):", "",
+                  render_rows(quality_rows(q), header=("sampler", "evaluations per policy", "s", "MMD-FK to spiral",
+                                                       "in ddpm-100 CI", "MMD-FK to scaled superposition",
+                                                       "in ddpm-100 CI"))]
+    elif q:
+        lines += ["", f"Sampler quality: skipped ({q['skipped']})."]
     prepend_section(out, "\n".join(lines))
     if json_path is not None:
         atomic_write_json(json_path, result)

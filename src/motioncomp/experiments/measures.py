@@ -88,8 +88,8 @@ def nearest_reference(samples: TrajectorySet, references: dict[str, list[Traject
     Paths are taken relative to their start point, so the comparison is about the motion and not
     the initial state. For each sample, the distance to a reference set is the smallest mean
     (over the L+1 states) squared distance to any of its trajectories (1-nearest neighbour); the
-    sample is assigned to the nearest set. Returns the fraction assigned to each set and the
-    mean nearest distance (m^2) to each.
+    sample is assigned to the nearest set. Returns the fraction assigned to each set, the mean
+    nearest distance (m^2) to each, and each sample's assignment (``assigned``, in sample order).
     """
     S = relative_paths(samples)
     names = list(references)
@@ -102,7 +102,8 @@ def nearest_reference(samples: TrajectorySet, references: dict[str, list[Traject
     dmin = np.stack(dmin, 1)
     pick = dmin.argmin(1)
     return {"fraction": {n: float((pick == i).mean()) for i, n in enumerate(names)},
-            "mean_nearest_m2": {n: float(dmin[:, i].mean()) for i, n in enumerate(names)}}
+            "mean_nearest_m2": {n: float(dmin[:, i].mean()) for i, n in enumerate(names)},
+            "assigned": [names[i] for i in pick]}
 
 
 def is_monotone(values, increasing: bool) -> bool:

@@ -12,6 +12,10 @@ nearer to each mode's ground-truth superposition (1-nearest neighbour on start-r
 end-effector paths, :func:`~motioncomp.experiments.measures.nearest_reference`), and MMD-FK to
 each. Ground truths are the superpositions scaled by the blend weights (mode*w & circle*(1-w),
 where Table II finds blends land) and the full superpositions (mode & circle) the issue names.
+
+A second hypothesis is tested beside it (``motioncomp.experiments.overlap``): the blend keeps the
+mode that overlaps the circle most in joint space, where the scores are added, measured by the
+gap between single-primitive demonstrations of each mode and of the circle from the same states.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import numpy as np
 from motioncomp.experiments.claims import claim, pct, show
 from motioncomp.experiments.figures import path_panels
 from motioncomp.experiments.measures import MMDTable, nearest_reference
+from motioncomp.experiments.overlap import agreement, mode_overlap
 from motioncomp.experiments.stages import Study
 from motioncomp.metrics import DEFAULT_GAMMA
 
@@ -80,6 +85,8 @@ def plan(study: Study, name: str) -> str:
                 spec = superposition(mode, circle, scale)
                 keys[f"{circle} {mode} {form}"] = study.ground_truth(spec, 0)
                 keys[f"{circle} {mode} {form} (2nd draw)"] = study.ground_truth(spec, 1)
+        for single in (*modes, circle):  # single primitives at the same states: what the blend overlaps
+            keys[f"gt {single}"] = study.ground_truth(single, 0)
         wanted[circle] = {s: keys[f"{circle} {s}"] for s in p.samplers}
     videos = study.videos(name, wanted)
     cfg = {"gamma": DEFAULT_GAMMA, "n_boot": p.n_boot, "seed": study.seed("mmd", name), "weights": list(w),
@@ -96,10 +103,11 @@ def _evaluate(ctx, sets, video_files, name, cfg) -> dict:
     multi, circles, modes = exp["multi"], exp["circles"], exp["multi"].split("|")
     mmd = MMDTable(sets, cfg["gamma"], cfg["n_boot"], cfg["seed"])
     methods = [*cfg["samplers"], INTERP]
-    rows, floor_rows, data, figures = [], [], {}, []
+    rows, floor_rows, overlap_rows, data, figures = [], [], [], {}, []
     for circle in circles:
         pred = predicted_mode(modes, circle)
-        data[circle] = {"predicted_mode": pred, "methods": {}, "floors": {}}
+        ov = mode_overlap({mode: sets[f"gt {mode}"] for mode in modes}, sets[f"gt {circle}"])
+        data[circle] = {"predicted_mode": pred, "methods": {}, "floors": {}, "overlap": ov}
         for mode in modes:
             for form in ("scaled", "full"):
                 k = f"{circle} {mode} {form}"
@@ -112,10 +120,17 @@ def _evaluate(ctx, sets, video_files, name, cfg) -> dict:
                                                              sets[f"{circle} {mode} {form} (2nd draw)"]]
                                                       for mode in modes}) for form in ("scaled", "full")}
             dist = {f"{mode} {form}": mmd(s, f"{circle} {mode} {form}") for form in ("scaled", "full") for mode in modes}
-            data[circle]["methods"][m] = {"nearest": near, "mmd": dist}
+            data[circle]["methods"][m] = {"nearest": near, "mmd": dist,
+                                          "agreement_joint": agreement(near["scaled"]["assigned"], ov["picks_joint"])}
             rows.append([circle, m, *(near["scaled"]["fraction"][mode] for mode in modes),
                          near["full"]["fraction"][pred], *(dist[f"{mode} scaled"] for mode in modes),
                          *(dist[f"{mode} full"] for mode in modes)])
+        fr_joint = {m: data[circle]["methods"][m]["nearest"]["scaled"]["fraction"][ov["nearest_joint"]]
+                    for m in methods}
+        overlap_rows.append([circle, pred, *(ov["mean_gap"]["joint"][mode] for mode in modes), ov["nearest_joint"],
+                             *(ov["mean_gap"]["task"][mode] for mode in modes), ov["nearest_task"],
+                             *(fr_joint[m] for m in cfg["samplers"]),
+                             *(data[circle]["methods"][m]["agreement_joint"] for m in cfg["samplers"])])
         panels = [(f"policy {multi}", sets["policy multi"]), (f"policy {circle}", sets[f"policy {circle}"])]
         panels += [(f"blend {cfg['weights'][0]:g}/{cfg['weights'][1]:g} ({m})", sets[f"{circle} {m}"]) for m in methods]
         panels += [(f"ground truth {superposition(mode, circle, tuple(cfg['weights']))}", sets[f"{circle} {mode} scaled"])
@@ -140,6 +155,18 @@ def _evaluate(ctx, sets, video_files, name, cfg) -> dict:
             (False if False in both else (None if None in both else True)) if changed else None,
             f"{main}: {pct(fr[main])} nearer {data[main]['predicted_mode']}; {mirror}: {pct(fr[mirror])} nearer "
             f"{data[mirror]['predicted_mode']}."))
+    for m in cfg["samplers"]:
+        for c in circles:
+            ov = data[c]["overlap"]
+            near = ov["nearest_joint"]
+            f = data[c]["methods"][m]["nearest"]["scaled"]["fraction"][near]
+            claims.append(claim(
+                f"our alternative to directional similarity: blend with {c} ({m}) isolates {near}, the mode whose "
+                "demonstrations lie nearest the circle's in joint space (where the scores are added)", _verdict(f),
+                f"{pct(f)} of samples nearer {near}; mean joint gaps "
+                + ", ".join(f"{k} {v:.4f} rad^2" for k, v in ov["mean_gap"]["joint"].items())
+                + f"; sample by sample, {pct(data[c]['methods'][m]['agreement_joint'])} of samples took the mode "
+                "nearest the circle at their own q0."))
     for c in circles:
         f_int = max(data[c]["methods"][INTERP]["nearest"]["scaled"]["fraction"].values())
         claims.append(claim(
@@ -165,6 +192,19 @@ def _evaluate(ctx, sets, video_files, name, cfg) -> dict:
                      f"{predicted}."},
             {"title": "Noise floors of the ground truths (two draws, paired)", "columns": ["ground truth", "MMD-FK"],
              "rows": floor_rows},
+            {"title": "What picks the mode: overlap of each mode with the circle, from the same initial states",
+             "columns": ["circle", "centre-aligned mode", *(f"joint gap {m} [rad^2]" for m in modes),
+                         "nearest in joint space", *(f"task gap {m} [m^2]" for m in modes), "nearest in task space",
+                         *(f"nearer joint-nearest mode ({s})" for s in cfg["samplers"]),
+                         *(f"per-sample agreement ({s})" for s in cfg["samplers"])],
+             "rows": overlap_rows,
+             "note": "gap = mean squared difference of the single-primitive demonstrations (mode vs circle) drawn "
+                     "from each held-out initial state: joint displacements q_t - q0, and start-relative "
+                     "end-effector paths. A blend keeps about pi_k^w1 * integral(p_k^w1 p_circle^w2) of mode k, "
+                     "so the mode that overlaps the circle most in joint space should win; per-sample agreement "
+                     "compares each sample's mode with the mode nearest the circle at its own q0. The mode nearest "
+                     "in task space follows the circle's centre, as directional similarity expects; compare which "
+                     "of the two the blends follow."},
         ],
         "figures": figures,
         "videos": video_files,
