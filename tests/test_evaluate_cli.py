@@ -45,6 +45,8 @@ def test_paired_protocol_and_no_bootstrap():
     Y[:, 0] = X[np.random.default_rng(0).permutation(8), 0]
     res = evaluate_sets(TrajectorySet(q=X), TrajectorySet(q=Y))
     assert res["protocol"] == "paired" and res["shared_q0_fraction"] == 1.0 and res["ci"] is None
+    sub = evaluate_sets(TrajectorySet(q=X[:4]), TrajectorySet(q=Y))  # samples at a subset of Y's own states
+    assert sub["protocol"] == "partly paired" and sub["shared_q0_fraction"] == 1.0
 
 
 @pytest.mark.parametrize("problem", ["missing", "too_few"])

@@ -2,8 +2,8 @@
 
 Every MMD-FK figure is a dict ``{"value", "low", "high", "protocol", "m", "n", "n_boot", "seed"}``
 (``report.format_cell`` prints it as ``v [lo, hi]``). ``protocol`` is ``"paired"`` when both
-sets start from the same initial states (biased low, can be negative) and ``"independent"``
-otherwise; a noise floor is always computed with the same protocol as the numbers beside it.
+sets start from the same initial states (biased low, can be negative), ``"partly paired"`` when
+some are shared and ``"independent"`` otherwise; a noise floor is always computed with the same protocol as the numbers beside it.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import zlib
 import numpy as np
 
 from motioncomp.io import TrajectorySet
-from motioncomp.metrics import DEFAULT_GAMMA, bootstrap_from_grams, fk_points, shares_initial_states
+from motioncomp.metrics import DEFAULT_GAMMA, bootstrap_from_grams, comparison_protocol, fk_points
 from motioncomp.metrics.mmd import grams, points_to_features
 
 AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
@@ -39,7 +39,7 @@ class MMDTable:
                                     n_boot=self.n_boot, seed=seed, level=self.level)
         qa, qb = self.sets[a].q, self.sets[b].q
         return {"value": boot["value"], "low": boot["low"], "high": boot["high"],
-                "protocol": "paired" if shares_initial_states(qa, qb) else "independent",
+                "protocol": comparison_protocol(qa, qb),
                 "m": len(qa), "n": len(qb), "n_boot": boot["n_boot"], "seed": seed}
 
 

@@ -134,7 +134,12 @@ def _evaluate(ctx, sets, video_files, cfg) -> dict:
         "text": ("Blends p_reach^w · p_circle^(1-w) sampled at the held-out initial states. Every MMD-FK is paired "
                  "(ground truths drawn at the samples' initial states) with a 95% bootstrap interval, gamma = "
                  f"{cfg['gamma']:g} /m^2; absolute values depend on gamma, L and the control points. The scaled "
-                 "superposition and full-spiral ground truths are our addition; the paper had none."),
+                 "superposition and full-spiral ground truths are our addition; the paper had none. A blend is a "
+                 "product of densities, not a superposition of motions: where one policy is sharper at a given "
+                 "initial state, the product follows it (scripts/blend_anatomy.py measures this per state: at "
+                 "w = 0.5 the reach policy is about three times wider than the circle policy, and the blend's "
+                 "mean lies twice as near the precision-weighted mean as the plain average), so blends can sit "
+                 "nearer the circle than the scaled superposition does."),
         "tables": [
             {"title": "Blends against w", "columns": ["method", "w (reach)", "MMD-FK to reach", "MMD-FK to circle",
                                                      "to scaled superposition", "floor (scaled)", "to full spiral",

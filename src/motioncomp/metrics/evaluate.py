@@ -10,6 +10,7 @@ from motioncomp.metrics.bootstrap import bootstrap_from_grams
 from motioncomp.metrics.mmd import (
     DEFAULT_GAMMA,
     check_joint_pair,
+    comparison_protocol,
     grams,
     mmd_config,
     mmd_from_grams,
@@ -17,7 +18,6 @@ from motioncomp.metrics.mmd import (
     points_to_features,
     select_control_points,
     shared_initial_fraction,
-    shares_initial_states,
 )
 from motioncomp.robot.kinematics import default_fk
 
@@ -35,7 +35,8 @@ def evaluate_sets(
 
     Keys: ``value`` (MMD-FK^2), ``gamma``, ``control_points`` (names), ``m``, ``n``, ``states``
     (L+1), ``protocol`` (``"paired"`` when both sets start from the same multiset of initial
-    states, which biases the value low, else ``"independent"``), ``shared_q0_fraction``,
+    states, which biases the value low; ``"partly paired"`` when only some are shared; else
+    ``"independent"``), ``shared_q0_fraction``,
     ``mmd_ee``, ``mmd_config`` and ``ci`` (``None``, or ``{low, high, level, n_boot, seed}`` from
     ``bootstrap`` replicates).
     """
@@ -53,7 +54,7 @@ def evaluate_sets(
         m=len(X),
         n=len(Y),
         states=int(X.shape[1]),
-        protocol="paired" if shares_initial_states(X, Y) else "independent",
+        protocol=comparison_protocol(X, Y),
         shared_q0_fraction=shared_initial_fraction(X, Y),
         mmd_ee=mmd_fk_points(PX[..., -1:, :], PY[..., -1:, :], gamma),
         mmd_config=mmd_config(X, Y, gamma),

@@ -212,3 +212,13 @@ def shares_initial_states(X, Y, atol: float = 1e-9) -> bool:
         np.array_equal(_close_counts(x0, x0, atol), _close_counts(x0, y0, atol))
         and np.array_equal(_close_counts(y0, y0, atol), _close_counts(y0, x0, atol))
     )
+
+
+def comparison_protocol(X, Y, atol: float = 1e-9) -> str:
+    """``"paired"`` (the same multiset of initial states), ``"partly paired"`` (some shared, e.g. samples drawn
+    at a subset of a dataset's own states) or ``"independent"`` (none shared). Sharing biases MMD low."""
+    if shares_initial_states(X, Y, atol):
+        return "paired"
+    shared = max(shared_initial_fraction(X, Y, atol), shared_initial_fraction(Y, X, atol))
+    return "partly paired" if shared > 0 else "independent"
+

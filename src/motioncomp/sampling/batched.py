@@ -22,6 +22,7 @@ may pay; it is unmeasured there.
 from __future__ import annotations
 
 import copy
+import warnings
 from typing import Literal, Sequence
 
 import torch
@@ -82,7 +83,9 @@ class ExpertGroup:
         """Σ_i w_i ε_i(x, t, obs) over this group."""
         if self.kind == "vmap":
             cond = torch.stack(self._expanded_conds(obs, x.shape[0]))
-            eps = self._call(self.params, self.buffers, x, t, cond)  # (N, B, *event)
+            with warnings.catch_warnings():  # torch warns at every call that CPU flash attention has no vmap rule
+                warnings.filterwarnings("ignore", message=".*batching rule.*")
+                eps = self._call(self.params, self.buffers, x, t, cond)  # (N, B, *event)
             return torch.tensordot(self._weights(eps), eps, dims=1)
         if self.kind == "models":
             terms = (w * e.model(x, t, c) for e, w, c in zip(self.experts, self.weights,
