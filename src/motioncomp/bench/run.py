@@ -121,7 +121,7 @@ def summary_rows(r: dict) -> list[tuple[str, str, str, str]]:
     fk = r["fk"]["points_configs_per_s"]
     rows.append(("FK control points", f"{fk / 1e3:.0f}k configs/s", ">= 200k/s on one core", ok(fk >= 2e5)))
     g = r["generate"]["median_s"]
-    rows.append(("generate 250 demos (L=64)", f"{g:.2f} s", "< 10 s", ok(g < 10)))
+    rows.append(("generate 250 demos (L=64), IK included", f"{g:.2f} s ({250 / g:.0f} demos/s)", "< 10 s", ok(g < 10)))
     mmd_s = r["mmd"]["mmd_fk_median_s"]
     rows.append(("MMD-FK 1000 x 1000", f"{mmd_s:.2f} s", "< 2 s", ok(mmd_s < 2)))
     tr = r["training_cpu"]
