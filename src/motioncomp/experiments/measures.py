@@ -15,6 +15,7 @@ import numpy as np
 from motioncomp.io import TrajectorySet
 from motioncomp.metrics import DEFAULT_GAMMA, bootstrap_from_grams, comparison_protocol, fk_points
 from motioncomp.metrics.mmd import grams, points_to_features
+from motioncomp.viz.paths import ee_paths
 
 AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
 
@@ -43,18 +44,9 @@ class MMDTable:
                 "m": len(qa), "n": len(qb), "n_boot": boot["n_boot"], "seed": seed}
 
 
-def ee_of(ts: TrajectorySet) -> np.ndarray:
-    """End-effector paths (N, L+1, 3), by FK when the set has none."""
-    if ts.ee is not None:
-        return ts.ee
-    from motioncomp.robot.kinematics import default_fk
-
-    return default_fk().ee(ts.q)
-
-
 def final_displacement(ts: TrajectorySet) -> np.ndarray:
     """End-effector displacement from the first to the last state, (N, 3) metres."""
-    ee = ee_of(ts)
+    ee = ee_paths(ts)
     return ee[:, -1] - ee[:, 0]
 
 
@@ -78,7 +70,7 @@ def direction_summary(ts: TrajectorySet, along: str = "+x") -> dict:
 
 def relative_paths(ts: TrajectorySet) -> np.ndarray:
     """End-effector paths relative to their start, (N, (L+1)*3)."""
-    ee = ee_of(ts)
+    ee = ee_paths(ts)
     return (ee - ee[:, :1]).reshape(len(ee), -1)
 
 
@@ -93,7 +85,7 @@ def nearest_reference(samples: TrajectorySet, references: dict[str, list[Traject
     """
     S = relative_paths(samples)
     names = list(references)
-    states = ee_of(samples).shape[1]
+    states = ee_paths(samples).shape[1]
     dmin = []
     for name in names:
         R = np.concatenate([relative_paths(r) for r in references[name]])

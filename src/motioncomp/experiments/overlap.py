@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from motioncomp.errors import MotioncompError
-from motioncomp.experiments.measures import ee_of
+from motioncomp.experiments.measures import relative_paths
 from motioncomp.io import TrajectorySet
 
 
@@ -31,9 +31,8 @@ def gaps(mode: TrajectorySet, circle: TrajectorySet) -> dict[str, np.ndarray]:
     """Per-initial-state joint (rad^2) and task (m^2) squared gaps between two paired sets, each (n,)."""
     _check_paired(mode, circle)
     dq = (mode.q - mode.q[:, :1]) - (circle.q - circle.q[:, :1])
-    em, ec = ee_of(mode), ee_of(circle)
-    de = (em - em[:, :1]) - (ec - ec[:, :1])
-    return {"joint": (dq**2).mean(axis=(1, 2)), "task": (de**2).sum(-1).mean(1)}
+    de = relative_paths(mode) - relative_paths(circle)  # (n, (L+1)*3)
+    return {"joint": (dq**2).mean(axis=(1, 2)), "task": (de**2).sum(1) / mode.q.shape[1]}
 
 
 def mode_overlap(modes: dict[str, TrajectorySet], circle: TrajectorySet) -> dict:
