@@ -118,6 +118,24 @@ class TrajectorySet:
         return TrajectorySet(self.q[index], pick(self.ee), pick(self.label), pick(self.params), dict(self.meta))
 
 
+def load_q0_array(path: Path, what: str, dof: int) -> np.ndarray:
+    """Initial states (n, dof) float64 from a ``.npy`` array of shape (n, dof) or (dof,); ``what`` names the file
+    in the one-line errors (missing, corrupt, wrong shape)."""
+    path = Path(path)
+    if not path.is_file():
+        raise MotioncompError(f"{what} not found: {path}")
+    try:
+        q0 = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError) as e:
+        raise MotioncompError(f"corrupt {what} {path}: {e}") from None
+    q0 = np.asarray(q0, dtype=np.float64)
+    if q0.ndim == 1:
+        q0 = q0[None]
+    if q0.ndim != 2 or q0.shape[1] != dof or q0.shape[0] == 0:
+        raise MotioncompError(f"{what} {path} must hold q0 of shape (m, {dof}) or ({dof},), got {q0.shape}")
+    return q0
+
+
 def save_trajectories(path: Path, traj: TrajectorySet) -> None:
     """Save a trajectory set as one ``.npz`` (metadata embedded), or as a dataset dir if ``path`` has no suffix."""
     path = Path(path)

@@ -22,7 +22,7 @@ from tqdm.auto import tqdm
 
 import motioncomp
 from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet, load_trajectories
+from motioncomp.io import TrajectorySet, load_q0_array, load_trajectories
 from motioncomp.data.spec import Spec, parse_spec
 from motioncomp.robot import workspace
 from motioncomp.robot.fr3 import DOF, EE_SITE, MODEL_ENTRY, ROBOT_NAME
@@ -105,18 +105,10 @@ def _check_q0(q0: np.ndarray, ik: DiffIK) -> np.ndarray:
 def load_initial_states(path: Path) -> np.ndarray:
     """Initial joint states (n, 7) from a ``.npy`` array, or ``q[:, 0]`` of a trajectory set (dir or ``.npz``)."""
     path = Path(path)
+    if path.suffix == ".npy":
+        return load_q0_array(path, "q0 file", DOF)
     if not path.exists():
         raise MotioncompError(f"q0 file not found: {path}")
-    if path.suffix == ".npy":
-        try:
-            q0 = np.load(path, allow_pickle=False)
-        except (ValueError, OSError, EOFError) as e:
-            raise MotioncompError(f"cannot read q0 file {path}: {e}") from None
-        if q0.ndim == 1:
-            q0 = q0[None]
-        if q0.ndim != 2 or q0.shape[1] != DOF:
-            raise MotioncompError(f"q0 file {path} must hold an array of shape (n, {DOF}), got {q0.shape}")
-        return np.asarray(q0, dtype=np.float64)
     return load_trajectories(path).q0.copy()
 
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from motioncomp.data.split import DEFAULT_SPLIT_SEED, DEFAULT_VAL_FRACTION, split_indices
 from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet, load_trajectories
+from motioncomp.io import TrajectorySet, load_q0_array, load_trajectories
 from motioncomp.robot.fr3 import DOF, home_qpos, joint_limits
 
 OBS_FORMS = "'home', 'data:DIR' (held-out demonstrations of a dataset) or 'FILE.npy' (q0 of shape (m, 7) or (7,))"
@@ -46,18 +46,7 @@ def resolve_obs(spec: str, n: int, seed: int = 0) -> np.ndarray:
     elif spec.startswith("data:"):
         q0 = held_out(Path(spec[len("data:"):])).q0
     elif spec.endswith(".npy"):
-        path = Path(spec)
-        if not path.is_file():
-            raise MotioncompError(f"obs file not found: {path}")
-        try:
-            q0 = np.load(path, allow_pickle=False)
-        except (ValueError, OSError, EOFError) as e:
-            raise MotioncompError(f"corrupt obs file {path}: {e}") from None
-        q0 = np.asarray(q0, dtype=np.float64)
-        if q0.ndim == 1:
-            q0 = q0[None]
-        if q0.ndim != 2 or q0.shape[1] != DOF or q0.shape[0] == 0:
-            raise MotioncompError(f"obs file {path} must hold q0 of shape (m, {DOF}) or ({DOF},), got {q0.shape}")
+        q0 = load_q0_array(Path(spec), "obs file", DOF)
     else:
         raise MotioncompError(f"unknown --obs '{spec}': use {OBS_FORMS}")
     q0 = np.asarray(q0, dtype=np.float64)
