@@ -158,6 +158,17 @@ def _number(text: str, what: str, spec: str) -> float:
     return value
 
 
+def _suffix(text: str, sep: str, what: str, spec: str, positive: bool) -> tuple[str, float]:
+    """Split ``name<sep>number`` into (name, number), default 1.0; the number must be > 0 (``positive``) or >= 0."""
+    if sep not in text:
+        return text, 1.0
+    head, _, tail = text.rpartition(sep)
+    value = _number(tail, what, spec)
+    if value < 0 or (positive and value == 0):
+        raise MotioncompError(f"{what}s must be {'> 0' if positive else '>= 0'} in spec '{spec}', got {tail}")
+    return head, value
+
+
 def parse_spec(text: str) -> Spec:
     """Parse a spec string (see the module docstring); bad input raises :class:`MotioncompError`."""
     spec = "".join(str(text).split())
@@ -165,20 +176,10 @@ def parse_spec(text: str) -> Spec:
         raise MotioncompError(f"empty primitive spec; valid primitives: {valid_names_message()}")
     parts = []
     for part_text in spec.split("|"):
-        body, weight = part_text, 1.0
-        if ":" in part_text:
-            body, _, w = part_text.rpartition(":")
-            weight = _number(w, "weight", spec)
-            if weight <= 0:
-                raise MotioncompError(f"weights must be > 0 in spec '{spec}', got {w}")
+        body, weight = _suffix(part_text, ":", "weight", spec, positive=True)
         terms = []
         for term_text in body.split("&"):
-            name, scale = term_text, 1.0
-            if "*" in term_text:
-                name, _, sc = term_text.rpartition("*")
-                scale = _number(sc, "scale", spec)
-                if scale < 0:
-                    raise MotioncompError(f"scales must be >= 0 in spec '{spec}', got {sc}")
+            name, scale = _suffix(term_text, "*", "scale", spec, positive=False)
             if not name:
                 raise MotioncompError(f"missing primitive name in spec '{spec}'; valid: {valid_names_message()}")
             terms.append(Term(get_primitive(name), scale))
