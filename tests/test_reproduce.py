@@ -230,8 +230,7 @@ def test_mode_predictions_and_ground_truth_specs():
 
 
 def test_sampler_quality_bench_reads_a_reproduce_run(smoke, tmp_path):
-    from motioncomp.bench.quality import bench_sampler_quality, quality_rows
-    from motioncomp.bench.run import write_benchmarks
+    from motioncomp.bench.quality import bench_sampler_quality, quality_rows, quality_section
 
     configs = {"ddpm-100": ("ddpm", None, {}, "fp32"), "ddim-4 bf16": ("ddim", 4, {}, "bf16"),
                "ula-4 levels, K=2": ("ula", 4, {"mcmc_steps": 2}, "fp32")}
@@ -247,16 +246,8 @@ def test_sampler_quality_bench_reads_a_reproduce_run(smoke, tmp_path):
     assert len(quality_rows(r)) == len(configs) + 2  # plus the two noise floors
     with pytest.raises(MotioncompError, match="no finished reproduce run"):
         bench_sampler_quality(tmp_path)
-    # the section lands in BENCHMARKS.md beside the summary table
-    fake = {"date": "2026-01-01T00:00:00", "quick": True, "device": "cpu", "quality": r,
-            "machine": {"processor": "cpu", "cores": 2, "torch": "x", "python": "3"}}
-    import motioncomp.bench.run as run_mod
-
-    orig = run_mod.summary_rows
-    run_mod.summary_rows = lambda result: [("q", "v", "t", "m")]
-    try:
-        write_benchmarks(fake, tmp_path / "B.md")
-    finally:
-        run_mod.summary_rows = orig
-    text = (tmp_path / "B.md").read_text()
-    assert "MMD-FK to spiral" in text and "ddim-4 bf16" in text
+    section = quality_section(r)  # what BENCHMARKS.md gets: a header row and one line per config and floor
+    table = [line for line in section.splitlines() if line.startswith("| ")]
+    assert "MMD-FK to spiral" in table[0] and len(table) == 1 + len(configs) + 2
+    assert table[2].startswith("| ddim-4 bf16 | 4 (0.04x) |")
+    assert quality_section({"skipped": "no run"}) == "Sampler quality: skipped (no run)."

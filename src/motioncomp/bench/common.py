@@ -30,6 +30,21 @@ def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int | Callab
             "times": times}
 
 
+def interleaved_times(fns: dict[str, Callable[[], object]], repeats: int) -> dict[str, list[float]]:
+    """Seconds of each call of ``fns``, timed in turn within each of ``repeats`` rounds (no warm-up).
+
+    Interleaving makes drifting load on shared cores hit every candidate alike, so ratios of their
+    medians mean something even when the absolute times drift.
+    """
+    times: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - t0)
+    return times
+
+
 def matmul_peak_gflops(n: int = 1024, repeats: int = 7, device: str | torch.device = "cpu") -> dict:
     """Achieved fp32 GFLOP/s of an n x n matmul on ``device``: the ceiling for training ratios."""
     device = torch.device(device)

@@ -80,8 +80,8 @@ def bench_sampler_quality(run_dir: Path, configs: dict | None = None, seed: int 
     for name, (sampler, steps, options, precision) in (configs or CONFIGS).items():
         counter = CountingDenoiser(comp)
         t0 = time.perf_counter()
-        x = sample(counter, len(q0), obs=obs, sampler=sampler, steps=steps, generator=torch.Generator().manual_seed(seed),
-                   precision=precision, **options)
+        x = sample(counter, len(q0), obs=obs, sampler=sampler, steps=steps, precision=precision,
+                   generator=torch.Generator().manual_seed(seed), **options)
         seconds = time.perf_counter() - t0
         sets[name] = to_trajectory_set(x, q0, policies[0].representation, {})
         rows[name] = {"sampler": sampler, "steps": steps, "options": options, "precision": precision,
@@ -93,13 +93,25 @@ def bench_sampler_quality(run_dir: Path, configs: dict | None = None, seed: int 
         row["mmd_spiral"] = table(name, f"{SPIRAL}/draw0")
         row["mmd_scaled"] = table(name, f"{SCALED}/draw0")
     ref = rows.get("ddpm-100")
-    for row in rows.values():
-        if ref is not None:
-            for key in ("mmd_spiral", "mmd_scaled"):
-                row[f"{key}_within_ddpm100_ci"] = bool(ref[key]["low"] <= row[key]["value"] <= ref[key]["high"])
-            row["evaluation_ratio"] = row["evaluations"] / ref["evaluations"]
+    for row in rows.values() if ref is not None else ():
+        for key in ("mmd_spiral", "mmd_scaled"):
+            row[f"{key}_within_ddpm100_ci"] = bool(ref[key]["low"] <= row[key]["value"] <= ref[key]["high"])
+        row["evaluation_ratio"] = row["evaluations"] / ref["evaluations"]
     return {"run_dir": str(run_dir), "n": int(len(q0)), "seed": seed, "n_boot": n_boot, "floors": floors,
             "rows": rows}
+
+
+def quality_section(result: dict) -> str:
+    """The BENCHMARKS.md paragraph and table for :func:`bench_sampler_quality`'s result (or why it was skipped)."""
+    from motioncomp.bench.markdown import render_rows
+
+    if "rows" not in result:
+        return f"Sampler quality: skipped ({result['skipped']})."
+    header = ("sampler", "evaluations per policy", "s", "MMD-FK to spiral", "in ddpm-100 CI",
+              "MMD-FK to scaled superposition", "in ddpm-100 CI")
+    return (f"Cheaper samplers against ddpm-100 (blend 0.5 reach+x / 0.5 circle-yz, the reproduce run's policies, "
+            f"{result['n']} held-out initial states, seed {result['seed']}; MMD-FK paired, 95% bootstrap CI, "
+            f"{result['n_boot']} replicates):\n\n" + render_rows(quality_rows(result), header=header))
 
 
 def quality_rows(result: dict) -> list[tuple[str, ...]]:

@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import datetime
 import json
+import statistics
 import time
 from pathlib import Path
 
 import torch
 
-from motioncomp.bench.common import machine_info, matmul_peak_gflops, median_time
+from motioncomp.bench.common import interleaved_times, machine_info, matmul_peak_gflops
 from motioncomp.bench.markdown import prepend_section, render_rows
 from motioncomp.io import atomic_write_json
 
@@ -28,8 +29,6 @@ def bench_composed_250(n: int = 250, preset: str = "cpu", repeats: int = 3, devi
                        peak_gflops: float | None = None) -> dict:
     """Seconds for ``n`` composed trajectories of 2 policies with ddpm-100 (target: 250 in < 8 s), with the
     networks in fp32 and in bf16 (autocast), timed alternately; plus the fp32 FLOP floor at ``peak_gflops``."""
-    import statistics
-
     from motioncomp.bench.sampling import random_policies
     from motioncomp.sampling.composition import Composition
     from motioncomp.sampling.samplers import sample
@@ -37,15 +36,10 @@ def bench_composed_250(n: int = 250, preset: str = "cpu", repeats: int = 3, devi
     policies = random_policies(2, preset, device=device)
     comp = Composition(policies, [0.5, 0.5], "blend")
     obs = torch.zeros(n, 7, device=device)
-    run = lambda precision: sample(comp, n, obs=obs, generator=torch.Generator().manual_seed(0),  # noqa: E731
-                                   precision=precision)
-    times: dict[str, list[float]] = {"fp32": [], "bf16": []}
+    fns = {precision: lambda precision=precision: sample(comp, n, obs=obs, generator=torch.Generator().manual_seed(0),
+                                                         precision=precision) for precision in ("fp32", "bf16")}
     sample(comp, n, obs=obs, sampler="ddim", steps=4, generator=torch.Generator().manual_seed(0))  # warm-up
-    for _ in range(repeats):
-        for precision in times:
-            t0 = time.perf_counter()
-            run(precision)
-            times[precision].append(time.perf_counter() - t0)
+    times = interleaved_times(fns, repeats)
     flops = n * comp.schedule.T * 2 * policies[0].model.flops_per_sample()
     out = {"n": n, "target_s": COMPOSED_250_TARGET_S, "times": times, "flops": flops,
            "median_s": statistics.median(times["fp32"]), "bf16_median_s": statistics.median(times["bf16"])}
@@ -170,18 +164,10 @@ def write_benchmarks(result: dict, out: Path = Path("BENCHMARKS.md"), json_path:
     if rep and rep.get("timings"):
         lines += ["", "`reproduce` stages (from the last run's results.json):", "", "| stage | s |", "|---|---|"]
         lines += [f"| {k} | {v:.1f} |" for k, v in rep["timings"].items()]
-    q = result.get("quality")
-    if q and "rows" in q:
-        from motioncomp.bench.quality import quality_rows
+    if result.get("quality"):
+        from motioncomp.bench.quality import quality_section
 
-        lines += ["", f"Cheaper samplers against ddpm-100 (blend 0.5 reach+x / 0.5 circle-yz, the reproduce run's "
-                  f"policies, {q['n']} held-out initial states, seed {q['seed']}; MMD-FK paired, 95% bootstrap CI, "
-                  f"{q['n_boot']} replicates):", "",
-                  render_rows(quality_rows(q), header=("sampler", "evaluations per policy", "s", "MMD-FK to spiral",
-                                                       "in ddpm-100 CI", "MMD-FK to scaled superposition",
-                                                       "in ddpm-100 CI"))]
-    elif q:
-        lines += ["", f"Sampler quality: skipped ({q['skipped']})."]
+        lines += ["", quality_section(result["quality"])]
     prepend_section(out, "\n".join(lines))
     if json_path is not None:
         atomic_write_json(json_path, result)

@@ -7,12 +7,11 @@ not depend on what it learned), wrapped in :class:`~motioncomp.diffusion.policy.
 from __future__ import annotations
 
 import statistics
-import time
 from typing import Callable
 
 import torch
 
-from motioncomp.bench.common import machine_info, median_time
+from motioncomp.bench.common import interleaved_times, machine_info, median_time
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.sampling.composition import Composition
 from motioncomp.sampling.samplers import sample
@@ -58,16 +57,11 @@ def bench_eval_cost(n: int = 100, preset: str = "cpu", horizon: int = 64, device
     for k in (2, 3):
         for batching in ("models", "vmap", "loop"):
             comp = Composition(policies[:k], [1.0] * k, "product", batching=batching)
-            fns[f"N{k}_{batching}"] = comp.eps
-    times: dict[str, list[float]] = {name: [] for name in fns}
+            fns[f"N{k}_{batching}"] = lambda comp=comp: comp.eps(x, t, obs)
     with torch.inference_mode():
-        for name, fn in fns.items():  # warm-up
-            fn(x, t, obs) if name != "single" else fn()
-        for _ in range(repeats):
-            for name, fn in fns.items():
-                t0 = time.perf_counter()
-                fn(x, t, obs) if name != "single" else fn()
-                times[name].append(time.perf_counter() - t0)
+        for fn in fns.values():  # warm-up
+            fn()
+        times = interleaved_times(fns, repeats)
     one = statistics.median(times["single"])
     rows: dict = {"n": n, "single_ms": 1e3 * one}
     for name, ts in times.items():
