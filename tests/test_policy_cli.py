@@ -5,7 +5,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 
 from motioncomp.cli.main import main
 from motioncomp.data.split import split_indices

@@ -45,7 +45,8 @@ def sample_policy(policy, q0: np.ndarray, *, sampler: str = "ddpm", steps: int |
                event_shape=policy.event_shape, device=policy.device, progress=progress, precision=precision)
     data_meta = policy.config.get("dataset", {}).get("meta", {})
     info = {
-        "kind": "samples", "sampler": sampler, "steps": steps, "eta": eta, "seed": seed, "precision": precision, "n": int(q0.shape[0]),
+        "kind": "samples", "sampler": sampler, "steps": steps, "eta": eta, "seed": seed, "precision": precision,
+        "n": int(q0.shape[0]),
         "robot": policy.config.get("robot"), "L": policy.event_shape[0],
         "dt": data_meta.get("dt"), "spec": data_meta.get("spec"), "policy_step": policy.config.get("step"),
     }
@@ -68,7 +69,7 @@ def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100,
         raise MotioncompError(f"--steps must be > 0, got {steps}")
     q0 = resolve_obs(obs, n, seed)
     policy = load_policy(run_dir, resolve_device(device))
-    ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, eta=eta, progress=progress, precision=precision,
-                       meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs})
+    ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, eta=eta, progress=progress,
+                       precision=precision, meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs})
     save_trajectories(Path(out), ts)
     return Path(out)
