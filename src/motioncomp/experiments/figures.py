@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import textwrap
 from pathlib import Path
 from typing import Sequence
 
@@ -30,7 +31,7 @@ def path_panels(out_png: Path, sets: Sequence[tuple[str, TrajectorySet]], title:
     for col, (name, ts) in enumerate(sets):
         axes = [fig.add_subplot(grid[0, col], projection="3d")] + [fig.add_subplot(grid[r, col]) for r in (1, 2, 3)]
         draw_paths(axes, ts, limits, max_paths)
-        axes[0].set_title(f"{name}\n(n={len(ts)})", fontsize=9)
+        axes[0].set_title(textwrap.fill(name, 28) + f"\n(n={len(ts)})", fontsize=9)  # long specs overflow the panel
         for ax in axes[1:]:
             ax.tick_params(labelsize=7)
     fig.suptitle(title)
