@@ -1,0 +1,99 @@
+"""Time-optimal time-parameterisation of a joint path under velocity and acceleration limits (toppra).
+
+A path is the sequence of configurations of one trajectory, (L+1, dof), taken as waypoints of a
+cubic spline over a uniform path parameter s in [0, 1]. TOPP-RA (Pham and Pham, 2018) finds the
+fastest rest-to-rest timing s(t) that keeps every joint within its velocity and acceleration
+limits; the result is sampled at a fixed control period for execution.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from motioncomp.errors import MotioncompError
+from motioncomp.robot.limits import JointLimits
+
+GRID_POINTS = 1000  # toppra's grid on s; limits hold only at grid points, so a coarse grid overshoots between them
+
+
+@dataclass(frozen=True)
+class TimedTrajectory:
+    """A joint trajectory sampled in time: t (K,), q, qd, qdd (K, dof); ``duration`` = t[-1]."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        """Length in seconds."""
+        return float(self.t[-1])
+
+    def peak_jerk(self) -> np.ndarray:
+        """Largest |d³q/dt³| per joint [rad/s³], by finite differences of qdd; zeros for under 2 samples."""
+        if len(self.t) < 2:
+            return np.zeros(self.q.shape[1])
+        return np.abs(np.diff(self.qdd, axis=0) / np.diff(self.t)[:, None]).max(axis=0)
+
+
+def _check_path(path: np.ndarray, limits: JointLimits) -> np.ndarray:
+    path = np.asarray(path, dtype=np.float64)
+    if path.ndim != 2 or path.shape[1] != limits.dof or path.shape[0] < 2:
+        raise MotioncompError(f"a joint path must have shape (L+1 >= 2, {limits.dof}), got {path.shape}")
+    if not np.all(np.isfinite(path)):
+        raise MotioncompError("a joint path contains NaN or infinite values")
+    return path
+
+
+def _toppra(path: np.ndarray, limits: JointLimits, grid_points: int):
+    import toppra
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    toppra.setup_logging("WARNING")
+    spline = toppra.SplineInterpolator(np.linspace(0.0, 1.0, len(path)), path)
+    constraints = [constraint.JointVelocityConstraint(limits.velocity),
+                   constraint.JointAccelerationConstraint(limits.acceleration)]
+    instance = algo.TOPPRA(constraints, spline, parametrizer="ParametrizeConstAccel",
+                           gridpt_min_nb_points=grid_points)
+    traj = instance.compute_trajectory()
+    if traj is None:
+        raise MotioncompError("toppra found no feasible timing for the path under the given limits")
+    return traj
+
+
+def time_optimal(path: np.ndarray, limits: JointLimits, dt: float = 1e-3,
+                 grid_points: int = GRID_POINTS) -> TimedTrajectory:
+    """The fastest rest-to-rest timing of ``path`` (L+1, dof) under ``limits``, sampled every ``dt`` seconds.
+
+    A path that does not move gives a single-sample trajectory of duration 0.
+    """
+    path = _check_path(path, limits)
+    if not (np.isfinite(dt) and dt > 0):
+        raise MotioncompError(f"the sampling period dt must be positive, got {dt}")
+    if np.abs(path - path[0]).max() < 1e-12:
+        zero = np.zeros((1, path.shape[1]))
+        return TimedTrajectory(np.zeros(1), path[:1].copy(), zero, zero.copy())
+    traj = _toppra(path, limits, grid_points)
+    n = int(np.ceil(traj.duration / dt)) + 1
+    t = np.minimum(np.arange(n) * dt, traj.duration)
+    return TimedTrajectory(t, traj(t), traj(t, 1), traj(t, 2))
+
+
+def time_optimal_duration(path: np.ndarray, limits: JointLimits, grid_points: int = GRID_POINTS) -> float:
+    """Duration [s] of the fastest rest-to-rest timing of ``path`` under ``limits`` (0 for a path that does not move)."""
+    path = _check_path(path, limits)
+    if np.abs(path - path[0]).max() < 1e-12:
+        return 0.0
+    return float(_toppra(path, limits, grid_points).duration)
+
+
+def bang_bang_time(distance: float, v_max: float, a_max: float) -> float:
+    """Closed-form fastest rest-to-rest time of one joint over ``distance``: d/v + v/a if d >= v²/a, else 2√(d/a)."""
+    d = abs(float(distance))
+    if d >= v_max**2 / a_max:
+        return d / v_max + v_max / a_max
+    return 2.0 * float(np.sqrt(d / a_max))
