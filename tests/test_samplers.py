@@ -10,8 +10,10 @@ from diffusers import DDIMScheduler, DDPMScheduler
 from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
 from motioncomp.errors import MotioncompError
 from motioncomp.experiments.analytic import GaussianMixtureDenoiser
-from motioncomp.sampling.langevin import curvature_bound, default_levels, step_size, ula_settings
-from motioncomp.sampling.samplers import ddim, ddpm, sample
+from motioncomp.sampling.ddim import ddim
+from motioncomp.sampling.ddpm import ddpm
+from motioncomp.sampling.samplers import sample
+from motioncomp.sampling.ula import curvature_bound, default_levels, step_size, ula_settings
 from motioncomp.sampling.steps import trailing_timesteps
 
 SCHED = Schedule()
@@ -140,7 +142,7 @@ def test_custom_schedule_and_short_ddpm():
     ({"sampler": "euler"}, "unknown sampler 'euler'"),
     ({"n": 0}, "n must be a positive integer"),
     ({"eta": 0.5}, "eta applies to the ddim sampler only"),
-    ({"mcmc_steps": 3}, "apply to the ula sampler only"),
+    ({"mcmc_steps": 3}, "mcmc_steps applies to the ula sampler only, not 'ddpm'"),
     ({"sampler": "ddim", "eta": 2.0}, r"eta must be in \[0, 1\]"),
     ({"steps": 101}, r"steps must be in \[1, 100\]"),
     ({"sampler": "ula", "levels": (60, 10)}, "ula levels must satisfy"),

@@ -3,7 +3,8 @@
 A trajectory set is either a dataset directory (``episodes.npz`` + ``meta.json``) or a single
 ``.npz`` file. Both hold ``q`` (N, L+1, 7) joint positions with q0 first and ``ee`` (N, L+1, 3)
 end-effector positions; ``label`` (N,) and ``params`` are optional. A single ``.npz`` file keeps
-its metadata as a JSON string under the key ``meta``.
+its metadata as a JSON string under the key ``meta``. End-effector paths of joint trajectories
+come from :func:`end_effector_paths`, the one forward-kinematics call site for trajectory sets.
 """
 
 from __future__ import annotations
@@ -89,6 +90,13 @@ def read_json(path: Path) -> dict:
         raise MotioncompError(f"corrupt JSON file {path}: {e}") from None
 
 
+def end_effector_paths(q: np.ndarray) -> np.ndarray:
+    """End-effector positions (..., 3) float64 of joint configurations q (..., dof), by the robot's forward kinematics."""
+    from motioncomp.robot.kinematics import default_fk  # lazy: loads the robot model
+
+    return np.asarray(default_fk().ee(q), dtype=np.float64)
+
+
 @dataclass
 class TrajectorySet:
     """Joint trajectories with their end-effector paths, labels and free-form metadata."""
@@ -98,6 +106,18 @@ class TrajectorySet:
     label: np.ndarray | None = None  # (N,)
     params: np.ndarray | None = None  # (N, P), primitive parameters, NaN where unused
     meta: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_joints(cls, q: np.ndarray, label: np.ndarray | None = None, params: np.ndarray | None = None,
+                    meta: dict | None = None) -> "TrajectorySet":
+        """A set of joint trajectories q (N, L+1, dof) with ``ee`` computed by :func:`end_effector_paths`."""
+        return cls(q=q, ee=end_effector_paths(q), label=label, params=params, meta=dict(meta or {}))
+
+    def ee_paths(self) -> np.ndarray:
+        """End-effector paths (N, L+1, 3): the stored ``ee``, else computed from ``q`` once and stored."""
+        if self.ee is None:
+            self.ee = end_effector_paths(self.q)
+        return self.ee
 
     def __len__(self) -> int:
         return int(self.q.shape[0])

@@ -7,13 +7,17 @@ from typing import Annotated, Literal, Optional
 
 import tyro
 
+from motioncomp.sampling.registry import COMPOSE_CHOICES
+
+ComposeSampler = Literal[COMPOSE_CHOICES]  # the registered samplers plus interpolate-config
+
 
 def compose(
     runs: Annotated[list[Path], tyro.conf.arg(metavar="RUN_DIR"), tyro.conf.Positional],
     out: Path,
     weights: Optional[str] = None,
     mode: Literal["blend", "product"] = "blend",
-    sampler: Literal["ddpm", "ddim", "ula", "interpolate-config"] = "ddpm",
+    sampler: ComposeSampler = "ddpm",
     n: int = 100,
     obs: str = "home",
     seed: int = 0,
@@ -46,7 +50,7 @@ def compose(
         precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
         progress: Show a progress bar.
     """
-    from motioncomp.sampling.compose import compose_to_file, parse_levels, parse_numbers
+    from motioncomp.workflows import compose_to_file, parse_levels, parse_numbers
 
     ula = {}
     if ula_steps is not None:
@@ -90,7 +94,7 @@ def toy2d(
     """
     from motioncomp.errors import MotioncompError
     from motioncomp.experiments.toy2d import toy2d as run_toy2d
-    from motioncomp.sampling.compose import parse_numbers
+    from motioncomp.workflows import parse_numbers
 
     pairs = [parse_numbers(w, ":", "--weights") for w in weights.split(",")]
     if any(len(p) != 2 for p in pairs):

@@ -73,7 +73,7 @@ def sample(
         precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
         progress: Show a progress bar.
     """
-    from motioncomp.sampling.rollout import sample_to_file
+    from motioncomp.workflows import sample_to_file
 
     path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, eta=eta, seed=seed,
                       device=device, progress=progress, precision=precision)

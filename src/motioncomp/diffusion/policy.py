@@ -1,9 +1,16 @@
-"""A trained diffusion policy: DiT + schedule + representation, following the Denoiser protocol."""
+"""A trained diffusion policy: ε-network + schedule + representation, following the Denoiser protocol.
+
+It offers group evaluation (``batch_key`` and ``eps_group``, see :mod:`motioncomp.diffusion.batch`),
+which compositions use to evaluate several policies of one architecture together.
+"""
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import torch
 
+from motioncomp.diffusion.batch import PolicyGroup, architecture_key
 from motioncomp.diffusion.representation import Representation
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.errors import MotioncompError
@@ -56,6 +63,15 @@ class Policy:
         if c.shape[0] == 1 and B > 1:
             c = c.expand(B, -1)
         return self.model(x, t, c)
+
+    def batch_key(self) -> tuple:
+        """Policies with equal keys (same network architecture) can be evaluated as one :class:`PolicyGroup`."""
+        return architecture_key(self.model)
+
+    @classmethod
+    def eps_group(cls, experts: Sequence["Policy"], weights: Sequence[float], batching: str = "auto") -> PolicyGroup:
+        """The evaluator of Σ_i w_i ε_i for policies of one :meth:`batch_key` (``batching``: auto, vmap, models)."""
+        return PolicyGroup(experts, weights, batching)
 
     def to(self, device: torch.device | str) -> "Policy":
         """Move the model to ``device`` (in place) and return self."""

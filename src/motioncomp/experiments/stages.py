@@ -162,7 +162,7 @@ class Study:
                "code": stage_code("sample")}
 
         def run(ctx: StageContext) -> dict:
-            from motioncomp.sampling.compose import compose_policies
+            from motioncomp.workflows import compose_policies
 
             ts = compose_policies([ctx.path(r) for r in runs], cfg["weights"], mode=mode, sampler=sampler,
                                   n=cfg["n"], obs=str(ctx.path(q0) / Q0_FILE), seed=cfg["seed"], steps=cfg["steps"],

@@ -6,6 +6,7 @@ import json
 from typing import Any, Sequence
 
 from motioncomp.errors import MotioncompError
+from motioncomp.sampling.denoiser import denoiser_info
 
 # Compared first and in this order; any other signature key is compared after them.
 SIGNATURE_FIELDS = ("horizon", "dof", "robot", "schedule", "representation")
@@ -44,13 +45,14 @@ def check_compatible(denoisers: Sequence, names: Sequence[str] | None = None) ->
     """
     if not denoisers:
         raise MotioncompError("nothing to compose: give at least one denoiser")
-    ref = denoisers[0]
-    for i, d in enumerate(denoisers[1:], start=1):
+    ref = denoiser_info(denoisers[0])
+    for i, den in enumerate(denoisers[1:], start=1):
         where = f"cannot compose {_label(names, 0)} with {_label(names, i)}"
         for attr in ("schedule", "eps"):
-            if not hasattr(d, attr):
+            if not hasattr(den, attr):
                 raise MotioncompError(f"{where}: {_label(names, i)} is not a denoiser (no '{attr}')")
-        sa, sb = getattr(ref, "signature", None), getattr(d, "signature", None)
+        d = denoiser_info(den)
+        sa, sb = ref.signature, d.signature
         if sa is not None and sb is not None:
             keys = [k for k in SIGNATURE_FIELDS if k in sa or k in sb]
             keys += [k for k in list(sa) + list(sb) if k not in keys and k not in SIGNATURE_FIELDS]
@@ -63,9 +65,9 @@ def check_compatible(denoisers: Sequence, names: Sequence[str] | None = None) ->
             found = first_difference(ref.schedule.config.to_dict(), d.schedule.config.to_dict(), "schedule")
             field, va, vb = found or ("schedule", ref.schedule, d.schedule)
             raise MotioncompError(f"{where}: {field} differs ({_show(va)} vs {_show(vb)})")
-        ea, eb = getattr(ref, "event_shape", None), getattr(d, "event_shape", None)
+        ea, eb = ref.event_shape, d.event_shape
         if ea is not None and eb is not None and tuple(ea) != tuple(eb):
             raise MotioncompError(f"{where}: event_shape differs ({tuple(ea)} vs {tuple(eb)})")
-        ca, cb = getattr(ref, "clip_range", None), getattr(d, "clip_range", None)
+        ca, cb = ref.clip_range, d.clip_range
         if ca != cb:
             raise MotioncompError(f"{where}: clip_range differs ({ca} vs {cb})")

@@ -11,9 +11,9 @@ A composition is a :class:`~motioncomp.sampling.denoiser.Denoiser`, so compositi
 compositions are flattened into their leaf experts with multiplied weights, which is the same
 sum (a nested composition equals the flat one) and lets all leaves be evaluated together.
 
-Speed: experts that share one architecture (same module class, same parameter names and shapes,
-the ``Policy`` interface ``eps = model(x, t, cond(obs))``) are grouped and evaluated by an
-:class:`~motioncomp.sampling.batched.ExpertGroup` in one call instead of a Python loop.
+Speed: leaf experts that offer group evaluation (``batch_key`` and ``eps_group``, see
+:mod:`motioncomp.sampling.denoiser`) are grouped by :func:`~motioncomp.sampling.groups.group_experts`
+and each group is evaluated by the evaluator its experts provide; the rest are called one by one.
 """
 
 from __future__ import annotations
@@ -24,8 +24,9 @@ from typing import Literal, Sequence
 import torch
 
 from motioncomp.errors import MotioncompError
-from motioncomp.sampling.batched import ExpertGroup, group_experts
 from motioncomp.sampling.compatibility import check_compatible
+from motioncomp.sampling.denoiser import ExpertGroup, denoiser_info
+from motioncomp.sampling.groups import Batching, group_experts
 
 MODES = ("blend", "product")
 
@@ -54,22 +55,23 @@ class Composition:
     """A weighted sum of the ε of several compatible denoisers (see the module docstring)."""
 
     def __init__(self, denoisers: Sequence, weights: Sequence[float], mode: Literal["blend", "product"] = "blend",
-                 *, names: Sequence[str] | None = None, batching: Literal["auto", "vmap", "loop"] = "auto"):
+                 *, names: Sequence[str] | None = None, batching: Batching = "auto"):
         denoisers = list(denoisers)
         check_compatible(denoisers, names)
         self.mode = mode
         self.weights = normalise_weights(weights, mode, len(denoisers))
         self.denoisers = denoisers
-        self.schedule = denoisers[0].schedule
-        self.clip_range = getattr(denoisers[0], "clip_range", None)
-        self.signature = getattr(denoisers[0], "signature", None)
-        self.event_shape = getattr(denoisers[0], "event_shape", None)
+        first = denoiser_info(denoisers[0])
+        self.schedule = first.schedule
+        self.clip_range = first.clip_range
+        self.signature = first.signature
+        self.event_shape = first.event_shape
+        self.device = first.device
         self.leaves, self.leaf_weights = self._flatten()
         # Bounds the curvature of the composed log-density (used by the ULA step-size cap).
-        self.positive_weight_sum = sum(w * float(getattr(d, "positive_weight_sum", 1.0))
+        self.positive_weight_sum = sum(w * denoiser_info(d).positive_weight_sum
                                        for d, w in zip(self.leaves, self.leaf_weights) if w > 0)
         self.groups: list[ExpertGroup] = group_experts(self.leaves, self.leaf_weights, batching)
-        self.device = getattr(denoisers[0], "device", None)
 
     def _flatten(self) -> tuple[list, list[float]]:
         leaves: list = []

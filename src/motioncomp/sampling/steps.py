@@ -1,4 +1,5 @@
-"""Building blocks shared by the samplers: timestep grids, noise drawing, the clipped x0 estimate, the NaN guard.
+"""Building blocks shared by the samplers: timestep grids, noise drawing, the clipped x0 estimate, the
+ancestral (DDPM) step, the NaN guard.
 
 Every coefficient comes from the denoiser's :class:`~motioncomp.diffusion.schedule.Schedule`
 (float64, converted once to Python floats per step so the inner loop does no indexing or host
@@ -15,6 +16,7 @@ import torch
 
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.errors import MotioncompError
+from motioncomp.sampling.denoiser import denoiser_info
 
 
 def trailing_timesteps(T: int, steps: int) -> list[int]:
@@ -59,8 +61,7 @@ class StepContext:
 
     ``precision="bf16"`` evaluates the denoiser under ``torch.autocast`` in bfloat16 (matmuls and
     attention in bf16, normalisations in fp32) and returns ε as float32; the sampler's own
-    arithmetic stays in float32 either way. On CPUs with AVX512-BF16 this is ~1.5x faster per
-    evaluation (``motioncomp bench``); its effect on samples is measured there too.
+    arithmetic stays in float32 either way (speed and effect on samples: ``motioncomp bench``).
     """
 
     def __init__(self, denoiser, obs: torch.Tensor | None, n: int, device: torch.device, sampler: str,
@@ -69,7 +70,7 @@ class StepContext:
         self.denoiser, self.obs, self.sampler, self.precision = denoiser, obs, sampler, precision
         self.schedule: Schedule = denoiser.schedule
         self.n, self.device = n, device
-        clip = getattr(denoiser, "clip_range", None)
+        clip = denoiser_info(denoiser).clip_range
         self.clip = None if clip is None else float(clip)
         self._t_cache: dict[int, torch.Tensor] = {}
         self._flags: list[torch.Tensor] = []
@@ -123,6 +124,33 @@ class StepContext:
             f"{self.sampler} sampling produced NaN/inf at {label} "
             f"(check the denoiser's weights, the weights of the composition and the step size)"
         )
+
+
+def grid(ctx: StepContext, steps: int | None) -> list[tuple[int, int]]:
+    """(t, next t) pairs of the trailing grid of ``steps`` levels (default: all T); the last next t is -1."""
+    ts = trailing_timesteps(ctx.schedule.T, ctx.schedule.T if steps is None else int(steps))
+    return list(zip(ts, ts[1:] + [-1]))
+
+
+def ddpm_coefficients(schedule: Schedule, t: int, prev: int) -> tuple[float, float, float]:
+    """(c_x0, c_xt, std) of the ancestral step t -> prev: x_prev = c_x0·x0 + c_xt·x_t + std·z."""
+    a_t, a_p = alpha_bar(schedule, t), alpha_bar(schedule, prev)
+    alpha = a_t / a_p
+    beta = 1.0 - alpha
+    c_x0 = math.sqrt(a_p) * beta / (1.0 - a_t)
+    c_xt = math.sqrt(alpha) * (1.0 - a_p) / (1.0 - a_t)
+    var = max((1.0 - a_p) / (1.0 - a_t) * beta, 1e-20)
+    return c_x0, c_xt, (math.sqrt(var) if prev >= 0 else 0.0)
+
+
+def ddpm_step(ctx: StepContext, x: torch.Tensor, t: int, prev: int, noise: NoiseSource) -> torch.Tensor:
+    """One ancestral step t -> prev with the denoiser's ε (x0 estimate clipped)."""
+    eps = ctx.eps(x, t)
+    c_x0, c_xt, std = ddpm_coefficients(ctx.schedule, t, prev)
+    out = c_x0 * ctx.x0(x, eps, t) + c_xt * x
+    if std > 0:
+        out = out + std * noise(x.shape)
+    return out
 
 
 def check_generator_and_n(n: int) -> None:

@@ -24,12 +24,8 @@ _AXIS = {"x": 0, "y": 1, "z": 2}
 
 
 def ee_paths(ts: TrajectorySet) -> np.ndarray:
-    """End-effector positions (N, L+1, 3): the stored ``ee``, else forward kinematics of ``q``."""
-    if ts.ee is not None:
-        return ts.ee
-    from motioncomp.robot.kinematics import default_fk  # lazy: only needed for sets without ee
-
-    return default_fk().ee(ts.q)
+    """End-effector positions (N, L+1, 3) of ``ts``: :meth:`TrajectorySet.ee_paths`, which is what this module reads."""
+    return ts.ee_paths()
 
 
 def path_limits(paths: Sequence[np.ndarray], pad: float = 0.02) -> np.ndarray:
@@ -53,7 +49,7 @@ def draw_paths(
     linewidth: float = 0.8, alpha: float = 0.6,
 ) -> None:
     """Draw ``ts``'s paths into ``axes`` = (3-D axes, xy, xz, yz), coloured by label, starts marked."""
-    paths = ee_paths(ts)
+    paths = ts.ee_paths()
     labels = ts.label
     if max_paths is not None and len(paths) > max_paths:
         paths = paths[:max_paths]
@@ -101,7 +97,7 @@ def plot_paths(
         raise MotioncompError("plot_paths needs at least one trajectory set")
     if names is not None and len(names) != len(sets):
         raise MotioncompError(f"got {len(names)} names for {len(sets)} trajectory sets")
-    limits = path_limits([ee_paths(ts)[:max_paths] for ts in sets])
+    limits = path_limits([ts.ee_paths()[:max_paths] for ts in sets])
     fig = Figure(figsize=(17, 4.3 * len(sets)), layout="constrained")
     FigureCanvasAgg(fig)
     grid = fig.add_gridspec(len(sets), 4, width_ratios=(1.2, 1, 1, 1))

@@ -15,25 +15,8 @@ diverges at the top levels (β_99 = 0.999 on squaredcos_cap_v2: K=20, c=4 gives 
 c·Σw > 2 at t = 0 (β_0 = 1 - ᾱ_0), in any direction where the data have (near) zero variance,
 which trajectory data have plenty of.
 
-DEFAULTS, chosen by measurement on the analytic product N((5,5), I)·N((-5,-5), 4I) = N((3,3), 0.8 I)
-(product mode, T=100 squaredcos_cap_v2, n=4000, seed 0, step cap on unless noted; error of the
-mean and of the variance of x_1 vs exact; ε-evaluations per sample; ddpm alone: mean 2.152,
-var 0.538, -28% / -33%, 100 evals):
-
-    levels          K   c   mean    var    evals      levels   K   c   mean    var    evals
-    all (0-99)      5   2   -2.6%  +0.2%    600       0-49     5   4   -3.0%  -2.0%    350
-    all             5   4   -1.6%  +0.7%    600       0-49    10   2   -1.3%  +0.8%    600
-    all            10   4   -1.3%  -4.0%   1100       0-49    10   4   -0.8%  +0.7%    600
-    all            20   2   -1.2%  -0.8%   2100       0-49    20   4   -0.6%  -3.4%   1100
-    50-99, no cap  20   2  -19.7% -22.1%   1100       0-24     5   4   -2.2%  -2.6%    225
-    all, no cap    20   2   -1.0%  -1.7%   2100       0-24    10   4   -2.0%  +1.0%    350
-
-(var has ~2% sampling noise at this n.) MCMC at the noisy half only (R3's choice for images)
-hardly helps here: the product's error is made at the low-noise levels. With a second, nearly
-degenerate direction (variances 1e-4 in both experts) every uncapped run with c >= 2 blew up
-(variance 1e8 to 1e39 there, or NaN); every capped run kept it near the ddpm value (3.4e-4 vs
-2.4e-4; the exact 5e-5 is below the t=0 noise floor 1-ᾱ_0 = 6e-4) and the table's accuracy.
-Defaults: K = 10, c = 4, levels = the less noisy half (t < T/2), cap on.
+Defaults: K = 10, c = 4, levels = the less noisy half (t < T/2), cap on; how they were chosen:
+docs/core-measurements.md.
 """
 
 from __future__ import annotations
@@ -44,8 +27,8 @@ import torch
 from tqdm.auto import tqdm
 
 from motioncomp.errors import MotioncompError
-from motioncomp.sampling.samplers import _grid, ddpm_step
-from motioncomp.sampling.steps import NoiseSource, StepContext, alpha_bar
+from motioncomp.sampling.denoiser import denoiser_info
+from motioncomp.sampling.steps import NoiseSource, StepContext, alpha_bar, ddpm_step, grid
 
 DEFAULT_MCMC_STEPS = 10
 DEFAULT_STEP_SCALE = 4.0
@@ -61,7 +44,7 @@ def curvature_bound(denoiser, t: int) -> float:
     composition with weights w_i has curvature at most Σ_{w_i > 0} w_i / (1-ᾱ_t). Data on a
     low-dimensional manifold (trajectories) reaches this bound in its degenerate directions.
     """
-    mass = float(getattr(denoiser, "positive_weight_sum", 1.0))
+    mass = denoiser_info(denoiser).positive_weight_sum
     return mass / (1.0 - alpha_bar(denoiser.schedule, t))
 
 
@@ -118,7 +101,7 @@ def ula(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, st
     noise = NoiseSource(generator, x_T.device, x_T.dtype)
     x = x_T
     with torch.inference_mode():
-        for i, (t, prev) in enumerate(tqdm(_grid(ctx, steps), desc="ula", disable=not progress, leave=False)):
+        for i, (t, prev) in enumerate(tqdm(grid(ctx, steps), desc="ula", disable=not progress, leave=False)):
             if mcmc_steps and lo <= t <= hi:
                 eta = step_size(denoiser, t, step_scale, max_step, stable)
                 x = langevin_steps(ctx, x, t, mcmc_steps, eta, noise)

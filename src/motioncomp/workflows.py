@@ -1,0 +1,147 @@
+"""Command workflows: load checkpoints, sample or compose them, save a trajectory set; parse CLI strings.
+
+Seeding is shared by ``motioncomp sample`` and ``motioncomp compose``: q0 =
+``resolve_obs(obs, n, seed)``, the noise comes from ``torch.Generator().manual_seed(seed)`` and
+the policies see q0 as float32, so one policy with weight 1 under ddpm composes to exactly what
+``motioncomp sample`` gives. Weights are validated in one place, by the
+:class:`~motioncomp.sampling.composition.Composition` they build.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal, Sequence
+
+import numpy as np
+import torch
+
+from motioncomp.errors import MotioncompError
+from motioncomp.io import TrajectorySet, save_trajectories
+from motioncomp.sampling.composition import Composition
+from motioncomp.sampling.registry import COMPOSE_CHOICES, check_options
+
+
+def parse_numbers(text: str, sep: str, what: str) -> list[float]:
+    """``"0.5,0.5"`` -> [0.5, 0.5]; one-line error naming ``what`` otherwise."""
+    try:
+        return [float(v) for v in text.split(sep)]
+    except ValueError:
+        raise MotioncompError(f"{what} must be numbers separated by '{sep}', got '{text}'") from None
+
+
+def parse_levels(text: str) -> tuple[int, int]:
+    """``"0:49"`` -> (0, 49): the ULA level range."""
+    parts = text.split(":")
+    if len(parts) != 2 or not all(p.strip().lstrip("-").isdigit() for p in parts):
+        raise MotioncompError(f"ULA levels must look like LO:HI (e.g. 0:49), got '{text}'")
+    return int(parts[0]), int(parts[1])
+
+
+def _check_steps(n: int, steps: int | None) -> None:
+    if n <= 0:
+        raise MotioncompError(f"--n must be > 0, got {n}")
+    if steps is not None and steps <= 0:
+        raise MotioncompError(f"--steps must be > 0, got {steps}")
+
+
+def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100, sampler: str = "ddpm",
+                   steps: int | None = None, eta: float = 0.0, seed: int = 0, device: str = "auto",
+                   progress: bool = True, precision: str = "fp32") -> Path:
+    """``motioncomp sample``: load a run, resolve ``obs``, sample and save a trajectory set at ``out``."""
+    from motioncomp.device import resolve_device
+    from motioncomp.diffusion.checkpoint import load_policy
+    from motioncomp.sampling.obs import resolve_obs
+    from motioncomp.sampling.rollout import sample_policy
+
+    _check_steps(n, steps)
+    q0 = resolve_obs(obs, n, seed)
+    policy = load_policy(run_dir, resolve_device(device))
+    ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, eta=eta, progress=progress,
+                       precision=precision, meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs})
+    save_trajectories(Path(out), ts)
+    return Path(out)
+
+
+def _check_compose(runs: Sequence[Path], sampler: str, n: int, steps: int | None, eta: float, ula: dict) -> None:
+    """One-line errors for a compose request, before any checkpoint is loaded."""
+    if not runs:
+        raise MotioncompError("compose needs at least one run directory")
+    if sampler not in COMPOSE_CHOICES:
+        raise MotioncompError(f"unknown sampler '{sampler}' (valid: {', '.join(COMPOSE_CHOICES)})")
+    _check_steps(n, steps)
+    # interpolate-config samples each policy with ddpm
+    check_options("ddpm" if sampler == "interpolate-config" else sampler, ({"eta": eta} if eta else {}) | ula)
+
+
+def composition_meta(comp: Composition, runs: Sequence[Path], weights: Sequence[float], *, sampler: str,
+                     steps: int | None, eta: float, seed: int, obs: str, n: int) -> dict:
+    """What a composed trajectory set records: runs, weights (given and normalised), mode, sampler, seed, ...."""
+    policies = comp.denoisers
+    data_meta = [p.config.get("dataset", {}).get("meta", {}) for p in policies]
+    label = ", ".join(f"{w:g}*{m.get('spec') or r.name}" for w, m, r in zip(comp.weights, data_meta, runs))
+    return {
+        "kind": "composition", "runs": [str(r.resolve()) for r in runs], "weights": [float(w) for w in weights],
+        "normalised_weights": comp.weights, "mode": comp.mode, "sampler": sampler, "steps": steps, "eta": eta,
+        "seed": seed, "obs": obs, "n": int(n), "robot": policies[0].config.get("robot"),
+        "L": policies[0].event_shape[0], "dt": data_meta[0].get("dt"), "specs": [m.get("spec") for m in data_meta],
+        "spec": f"{comp.mode}({label})" if sampler != "interpolate-config" else f"interpolate-config({label})",
+        "batching": [g.kind for g in comp.groups],
+    }
+
+
+def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = None, *,
+                     mode: Literal["blend", "product"] = "blend",
+                     sampler: Literal["ddpm", "ddim", "ula", "interpolate-config"] = "ddpm", n: int = 100,
+                     obs: str = "home", seed: int = 0, steps: int | None = None, eta: float = 0.0,
+                     ula: dict | None = None, device: str = "auto", progress: bool = False,
+                     precision: str = "fp32") -> TrajectorySet:
+    """Sample ``n`` trajectories from the composition of the policies in ``runs`` (weights default to equal).
+
+    ``precision`` is the networks' (``fp32`` or ``bf16``, see ``motioncomp.sampling.steps``).
+    ``ula`` holds ULA options (``mcmc_steps``, ``step_scale``, ``levels``, ``max_step``, ``stable``).
+    The returned set's ``meta`` records the composition (:func:`composition_meta`), the precision
+    and the sampler's settings with defaults filled in (ULA).
+    """
+    from motioncomp.device import resolve_device
+    from motioncomp.diffusion.checkpoint import load_policy
+    from motioncomp.sampling.obs import resolve_obs
+
+    runs, ula = [Path(r) for r in runs], dict(ula or {})
+    _check_compose(runs, sampler, n, steps, eta, ula)
+    weights = [1.0] * len(runs) if weights is None else list(weights)
+    q0 = resolve_obs(obs, n, seed)
+    dev = resolve_device(device)
+    comp = Composition([load_policy(r, dev) for r in runs], weights, mode, names=[str(r) for r in runs])
+    generator = torch.Generator().manual_seed(seed)
+    meta = composition_meta(comp, runs, weights, sampler=sampler, steps=steps, eta=eta, seed=seed, obs=obs, n=n)
+    meta["precision"] = precision
+    if sampler == "interpolate-config":
+        from motioncomp.sampling.baselines import interpolate_config
+
+        q = interpolate_config(comp, q0, generator=generator, steps=steps, progress=progress, precision=precision)
+        return TrajectorySet.from_joints(q, meta=meta | {"baseline_sampler": "ddpm"})
+    return _sample_composition(comp, q0, generator, meta, sampler=sampler, steps=steps, eta=eta, ula=ula,
+                               device=dev, progress=progress, precision=precision)
+
+
+def _sample_composition(comp: Composition, q0: np.ndarray, generator: torch.Generator, meta: dict, *,
+                        sampler: str, steps: int | None, eta: float, ula: dict, device: torch.device,
+                        progress: bool, precision: str) -> TrajectorySet:
+    from motioncomp.sampling.registry import get_sampler
+    from motioncomp.sampling.rollout import to_trajectory_set
+    from motioncomp.sampling.samplers import sample
+
+    settings = get_sampler(sampler).settings_of(comp.schedule.T, **ula)
+    if settings is not None:
+        meta[sampler] = settings
+    obs_t = torch.as_tensor(q0, dtype=torch.float32, device=device)
+    x = sample(comp, len(q0), obs=obs_t, sampler=sampler, steps=steps, eta=eta, generator=generator,
+               event_shape=comp.event_shape, device=device, progress=progress, precision=precision, **ula)
+    return to_trajectory_set(x, q0, comp.denoisers[0].representation, meta)
+
+
+def compose_to_file(runs: Sequence[Path], out: Path, **kwargs) -> TrajectorySet:
+    """:func:`compose_policies`, then save the trajectory set at ``out`` (``.npz``, or a dataset dir)."""
+    ts = compose_policies(runs, **kwargs)
+    save_trajectories(Path(out), ts)
+    return ts
