@@ -9,7 +9,7 @@ from motioncomp.diffusion.representation import DEFAULT_CLIP, DEFAULT_SCALE, Rep
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.errors import MotioncompError
 from motioncomp.model.dit import DiT1D, DiTConfig, sincos_1d
-from motioncomp.model.presets import PRESETS, get_preset
+from motioncomp.model.presets import MODEL_PRESETS, get_model_preset
 
 CFG = DiTConfig(horizon=16, dof=7, cond_dim=7, patch=4, hidden=32, depth=2, heads=2)
 
@@ -77,14 +77,33 @@ def test_config_validation():
 
 
 def test_presets():
-    paper = get_preset("paper")
-    assert (paper.depth, paper.hidden, paper.heads) == (12, 384, 6)
-    assert set(PRESETS) >= {"paper", "cpu", "tiny"}
-    for p in PRESETS.values():
+    from motioncomp.diffusion.train_presets import TRAIN_PRESETS, get_train_preset
+
+    paper = get_model_preset("paper")
+    assert (paper.depth, paper.hidden, paper.heads, paper.patch) == (12, 384, 6, 2)
+    assert set(MODEL_PRESETS) >= {"paper", "cpu", "tiny"}
+    for p in MODEL_PRESETS.values():
         m = p.model_config(64, 7)
         assert m.horizon == 64 and m.tokens == 64 // p.patch
     with pytest.raises(MotioncompError, match="valid: paper, cpu, tiny"):
-        get_preset("huge")
+        get_model_preset("huge")
+    # every training preset trains the architecture of the same name
+    assert set(TRAIN_PRESETS) == set(MODEL_PRESETS)
+    assert all(t.model is MODEL_PRESETS[name] and t.steps > 0 for name, t in TRAIN_PRESETS.items())
+    assert (get_train_preset("cpu").steps, get_train_preset("cpu").batch_size) == (1500, 128)
+    with pytest.raises(MotioncompError, match="unknown preset 'huge'"):
+        get_train_preset("huge")
+
+
+def test_defaults_agree():
+    from motioncomp.diffusion.eps_model import DEFAULT_PARAMETERISATION, LEGACY_PARAMETERISATION, EpsModel
+    from motioncomp.diffusion.losses import DEFAULT_LOSS
+    from motioncomp.diffusion.train_config import TrainConfig
+
+    net = DiT1D(DiTConfig(horizon=16, patch=8, hidden=32, depth=1, heads=2))
+    assert EpsModel(net, Schedule()).parameterisation == TrainConfig().parameterisation == DEFAULT_PARAMETERISATION
+    assert TrainConfig().loss == DEFAULT_LOSS == "v"
+    assert LEGACY_PARAMETERISATION == "direct"  # what a config.json without the field was trained with
 
 
 def test_representation_round_trip_and_fixed_normalisation():

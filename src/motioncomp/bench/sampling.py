@@ -22,13 +22,13 @@ def random_policies(k: int, preset: str = "cpu", horizon: int = 64, device: str 
     from motioncomp.diffusion.policy import Policy
     from motioncomp.diffusion.representation import Representation
     from motioncomp.model.dit import DiT1D
-    from motioncomp.model.presets import get_preset
+    from motioncomp.model.presets import get_model_preset
 
     rep = Representation.for_robot()
     out = []
     for i in range(k):
         gen = torch.Generator().manual_seed(seed + i)
-        model = DiT1D(get_preset(preset).model_config(horizon, rep.dof))
+        model = DiT1D(get_model_preset(preset).model_config(horizon, rep.dof))
         with torch.no_grad():
             for p in model.parameters():  # adaLN-Zero starts at exactly zero output; make every layer matter
                 p.add_(0.05 * torch.randn(p.shape, generator=gen))

@@ -38,9 +38,9 @@ def bench_training(preset: str = "cpu", window: int = 20, repeats: int = 5, batc
     """
     from motioncomp.diffusion.train import TrainConfig, train_policy
     from motioncomp.model.dit import DiT1D
-    from motioncomp.model.presets import get_preset
+    from motioncomp.diffusion.train_presets import get_train_preset
 
-    p = get_preset(preset)
+    p = get_train_preset(preset)
     steps = window * (repeats + 1)
     old_threads = torch.get_num_threads()
     if threads is not None:
@@ -61,7 +61,7 @@ def bench_training(preset: str = "cpu", window: int = 20, repeats: int = 5, batc
     windows = [b - a for a, b in zip(elapsed, elapsed[1:])]  # drops the first (warm-up) window
     B = batch_size or p.batch_size
     sec_per_step = statistics.median(windows) / window
-    flops = DiT1D(p.model_config(horizon, 7)).flops_per_sample()
+    flops = DiT1D(p.model.model_config(horizon, 7)).flops_per_sample()
     samples_per_s = B / sec_per_step
     gflops = 3 * flops * samples_per_s / 1e9
     full = p.steps * sec_per_step

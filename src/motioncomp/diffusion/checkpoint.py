@@ -21,7 +21,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save
 
 from motioncomp import __version__
-from motioncomp.diffusion.eps_model import EpsModel
+from motioncomp.diffusion.eps_model import LEGACY_PARAMETERISATION, EpsModel
 from motioncomp.diffusion.policy import Policy
 from motioncomp.diffusion.representation import Representation
 from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
@@ -77,9 +77,11 @@ def read_config(run_dir: Path) -> dict:
 
 
 def build_model(config: dict) -> EpsModel:
-    """A fresh ε-model with the sizes, schedule and parameterisation in ``config``."""
+    """A fresh ε-model with the sizes, schedule and parameterisation in ``config`` (legacy configs without a
+    ``parameterisation`` field get :data:`~motioncomp.diffusion.eps_model.LEGACY_PARAMETERISATION`)."""
     schedule = Schedule(ScheduleConfig.from_dict(config["schedule"]))
-    return EpsModel(DiT1D(DiTConfig.from_dict(config["model"])), schedule, config.get("parameterisation", "direct"))
+    parameterisation = config.get("parameterisation", LEGACY_PARAMETERISATION)
+    return EpsModel(DiT1D(DiTConfig.from_dict(config["model"])), schedule, parameterisation)
 
 
 def load_state_dict(path: Path) -> dict[str, torch.Tensor]:

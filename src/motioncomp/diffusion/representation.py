@@ -7,22 +7,10 @@ the start, so the model learns the primitive and not the start distribution; one
 than per-dataset statistics, because composition adds the ε of several policies in one space,
 which only means something when their x coordinates coincide.
 
-``DEFAULT_SCALE`` = 0.25 rad was chosen from generated demonstrations (250 each, seed 0):
-|q_t - q0| has an RMS of 0.24 rad (reach+x), 0.20 (reach+x|reach+y) and 0.09 (circle-yz), a
-99th percentile of 0.87 / 0.79 / 0.30 rad and a maximum of 1.56 rad (joint 4 of a 25 cm reach).
-So x has unit RMS on the largest motions and stays within ±6.3.
-
-The sampler clips its x0 estimate to ±``clip_range`` (units of x). With T = 100 and
-``squaredcos_cap_v2``, sqrt(ᾱ_T) ≈ 5e-4: a direct ε-model's x0 estimate at the first reverse
-steps is its ε error times ~2000, and unclipped samples drift by radians. ``DEFAULT_CLIP`` = 8
-(±2 rad) holds the largest displacement in the data (1.56 rad) with a 28% margin and still
-bounds a runaway sample to ±2 rad about q0. It was chosen together with the policies' v
-parameterisation (``motioncomp.diffusion.eps_model``), which makes the high-noise x0 estimates
-bounded: there the clip rarely acts, and clip 4 and clip 8 gave identical MMD-FK and mode shares
-(reach+x|reach+y, 400 samples). With a direct ε-model the clip did matter: on reach+x, DDPM
-MMD-FK rose from -0.008 (clip 4) to +0.009 (clip 8) and the mean reach from 20.3 to 22.4 cm (the
-demonstrations': 19.8), because the clipped noise of the first steps overdisperses the samples;
-a tight clip would then truncate the 13% of reach+x demonstrations that move a joint > 1 rad.
+``DEFAULT_SCALE`` = 0.25 rad gives x unit RMS on the largest generated motions. The sampler
+clips its x0 estimate to ±``clip_range`` (units of x); ``DEFAULT_CLIP`` = 8 (±2 rad about q0)
+holds the largest displacement in the data with a margin and bounds a runaway sample. How both
+were chosen: docs/core-measurements.md.
 
 The conditioning input is (q0 - q_home) / ``obs_scale``: centred on the robot's ``home``
 keyframe with a fixed 0.25 rad unit. It depends only on the robot, so every policy of a family

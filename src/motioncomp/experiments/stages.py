@@ -106,7 +106,7 @@ class Study:
         import dataclasses
 
         from motioncomp.diffusion.train import TrainConfig
-        from motioncomp.model.presets import get_preset
+        from motioncomp.diffusion.train_presets import get_train_preset as get_preset
 
         p = self.preset
         data = self.dataset(spec)

@@ -1,0 +1,44 @@
+"""The training loss: a per-step weighted ε-MSE, and the validation loss at fixed draws."""
+
+from __future__ import annotations
+
+import torch
+
+from motioncomp.diffusion.schedule import Schedule
+from motioncomp.errors import MotioncompError
+
+LOSSES = ("v", "eps")
+DEFAULT_LOSS = "v"
+
+
+def loss_weights(schedule: Schedule, loss: str) -> torch.Tensor:
+    """Per-step weights of the ε-MSE: 1 (``eps``) or 1/ᾱ_t (``v``).
+
+    With the ``v`` parameterisation, ||ε_θ - ε||² / ᾱ_t = ||F - v||²: every noise level counts
+    alike in v-space, where plain ε-MSE down-weights the noisy levels by ᾱ_t (why that matters:
+    docs/core-measurements.md). Only meaningful with ``parameterisation="v"``.
+    """
+    if loss not in LOSSES:
+        raise MotioncompError(f"unknown loss '{loss}' (valid: {', '.join(LOSSES)})")
+    ab = schedule.alphas_cumprod
+    return (1.0 / ab if loss == "v" else torch.ones_like(ab)).float()
+
+
+def weighted_mse(pred: torch.Tensor, target: torch.Tensor, w: torch.Tensor) -> torch.Tensor:
+    """mean over the batch of w_b * mean((pred_b - target_b)^2)."""
+    return (w * (pred - target).square().mean(dim=(1, 2))).mean()
+
+
+@torch.no_grad()
+def validation_loss(model: torch.nn.Module, schedule: Schedule, x: torch.Tensor, cond: torch.Tensor,
+                    weights: torch.Tensor, seed: int = 1234, repeats: int = 4) -> float:
+    """The training loss on (x, cond) at fixed draws of t and noise (the same every call, so curves are comparable)."""
+    g = torch.Generator().manual_seed(seed)
+    x, cond = x.repeat(repeats, 1, 1), cond.repeat(repeats, 1)
+    t = torch.randint(0, schedule.T, (x.shape[0],), generator=g).to(x.device)
+    noise = torch.randn(x.shape, generator=g).to(x.device)
+    was_training = model.training
+    model.eval()
+    loss = weighted_mse(model(schedule.add_noise(x, noise, t), t, cond), noise, weights[t]).item()
+    model.train(was_training)
+    return loss
