@@ -126,3 +126,56 @@ def test_product_of_unequal_gaussians_needs_ula():
     ddpm = sample(comp, 2000, obs=None, sampler="ddpm", generator=torch.Generator().manual_seed(0)).double()
     assert torch.all((ula.mean(0) / 3.0 - 1).abs() < 0.05) and torch.all((ula.var(0) / 0.8 - 1).abs() < 0.05)
     assert torch.all((ddpm.mean(0) / 3.0 - 1).abs() > 0.15) and torch.all((ddpm.var(0) / 0.8 - 1).abs() > 0.15)
+
+
+class _Shift:
+    """An analytic expert that offers group evaluation: ε = x - mu, grouped by dimension."""
+
+    groups_built: list = []
+
+    def __init__(self, mu):
+        self.mu, self.schedule, self.event_shape = torch.tensor(mu), Schedule(), (len(mu),)
+
+    def eps(self, x, t, obs):
+        return x - self.mu
+
+    def batch_key(self):
+        return len(self.mu)
+
+    @classmethod
+    def eps_group(cls, experts, weights, batching):
+        cls.groups_built.append((len(experts), batching))
+
+        class Group:
+            kind = "shift"
+
+            def __init__(self):
+                self.experts, self.weights = list(experts), list(weights)
+
+            def weighted_eps(self, x, t, obs):
+                return sum(weights) * x - sum(w * e.mu for w, e in zip(weights, experts))
+
+        return Group()
+
+
+def test_group_evaluation_goes_through_the_protocol():
+    x, t = _xt()
+    a, b, c = _Shift([1.0, 2.0]), _Shift([-3.0, 0.5]), _Shift([0.0, 1.0])
+    _Shift.groups_built.clear()
+    comp = Composition([a, A, b], [0.5, 1.0, 2.0], "product", batching="vmap")
+    assert [g.kind for g in comp.groups] == ["shift", "loop"] and comp.groups[0].experts == [a, b]
+    assert _Shift.groups_built == [(2, "vmap")]
+    expect = 0.5 * a.eps(x, t, None) + 1.0 * A.eps(x, t, None) + 2.0 * b.eps(x, t, None)
+    assert torch.allclose(comp.eps(x, t, None), expect, atol=1e-5)
+    assert [g.kind for g in Composition([a, c], [1, 1], batching="loop").groups] == ["loop"]
+
+
+def test_a_registered_sampler_is_one_entry(monkeypatch):
+    from motioncomp.sampling import registry
+
+    monkeypatch.setitem(registry.SAMPLERS, "ancestral", registry.Sampler("motioncomp.sampling.ddpm", "ddpm"))
+    a = sample(A, 8, obs=None, sampler="ancestral", generator=torch.Generator().manual_seed(0))
+    b = sample(A, 8, obs=None, sampler="ddpm", generator=torch.Generator().manual_seed(0))
+    assert torch.equal(a, b)
+    with pytest.raises(MotioncompError, match="eta applies to the ddim sampler only, not 'ancestral'"):
+        sample(A, 8, obs=None, sampler="ancestral", eta=0.5, generator=torch.Generator())

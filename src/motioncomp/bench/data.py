@@ -13,7 +13,7 @@ from motioncomp.bench.common import median_time
 from motioncomp.data.generate import generate_demonstrations
 from motioncomp.data.primitives import primitive_names
 
-GENERATE_TARGET_S = 10.0  # issue 2: 250 demonstrations of L = 64 in under 10 s on 2 cores
+GENERATE_TARGET_S = 10.0  # target: 250 demonstrations of L = 64 in under 10 s on 2 cores
 
 
 def _median_time(fn, repeats: int) -> tuple[float, list[float]]:
