@@ -2,13 +2,13 @@
 
 from pathlib import Path
 
-from motioncomp.experiments import code_hash as ch
+from motioncomp.study import cache, plan
 
 
 def _hash_of(tmp_path: Path, name: str, text: str) -> str:
     path = tmp_path / name
     path.write_text(text)
-    return ch._file_hash(path)
+    return cache._file_hash(path)
 
 
 def test_docstrings_and_comments_do_not_change_the_hash(tmp_path):
@@ -24,21 +24,21 @@ def test_a_code_change_changes_the_hash(tmp_path):
 
 
 def test_stage_kinds_cover_real_code_and_differ():
-    hashes = {kind: ch.stage_code(kind) for kind in ch.CODE}
+    hashes = {kind: plan.stage_code(kind) for kind in plan.CODE}
     assert all(len(h) == 16 for h in hashes.values())
     assert len(set(hashes.values())) == len(hashes)
     # a package hashes every file below it, so it differs from its first module alone
-    assert ch.code_hash("motioncomp.sampling") != ch.code_hash("motioncomp.sampling.samplers")
+    assert cache.code_hash("motioncomp.sampling") != cache.code_hash("motioncomp.sampling.samplers")
 
 
 def test_stage_configs_include_their_code(tmp_path):
-    from motioncomp.experiments.pipeline import Pipeline
-    from motioncomp.experiments.presets import get_preset
-    from motioncomp.experiments.stages import Study
+    from motioncomp.study.cache import Pipeline
+    from motioncomp.study.plan import Study
+    from motioncomp.study.presets import get_preset
 
     study = Study(Pipeline(tmp_path, progress=False), get_preset("smoke"))
     key = study.samples("x", ["reach+x"], [1.0], "blend", "ddpm")
     stages = study.pipeline.stages
-    assert stages[key].config["code"] == ch.stage_code("sample")
-    assert stages["policies/reach+x"].config["code"] == ch.stage_code("train")
-    assert stages["data/reach+x"].config["code"] == ch.stage_code("data")
+    assert stages[key].config["code"] == plan.stage_code("sample")
+    assert stages["policies/reach+x"].config["code"] == plan.stage_code("train")
+    assert stages["data/reach+x"].config["code"] == plan.stage_code("data")

@@ -9,8 +9,8 @@ from motioncomp.diffusion.policy import Policy
 from motioncomp.diffusion.representation import Representation
 from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
 from motioncomp.errors import MotioncompError
-from motioncomp.experiments.analytic import GaussianMixtureDenoiser as G
-from motioncomp.experiments.analytic import gaussian_product
+from motioncomp.toy.analytic import GaussianMixtureDenoiser as G
+from motioncomp.toy.analytic import gaussian_product
 from motioncomp.sampling.composition import Composition, normalise_weights
 from motioncomp.sampling.samplers import sample
 

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from motioncomp.errors import MotioncompError
-from motioncomp.experiments.pipeline import LOG_FILE, STAGE_FILE, Pipeline, Stage
-from motioncomp.experiments.reproduce import EXPERIMENTS, select_experiments
+from motioncomp.study.cache import LOG_FILE, STAGE_FILE, Pipeline, Stage
+from motioncomp.study.reproduce import EXPERIMENTS, select_experiments
 
 
 def _stage_log(out: Path) -> list[dict]:
@@ -172,7 +172,7 @@ def _ee_set(displacements: np.ndarray, states: int = 5):
 
 
 def test_directions_lengths_and_nearest_mode():
-    from motioncomp.experiments.measures import direction_summary, directions, is_monotone, nearest_reference
+    from motioncomp.study.measures import direction_summary, directions, is_monotone, nearest_reference
 
     ts = _ee_set([[0.2, 0.01, 0.0], [0.0, -0.1, 0.02], [0.15, -0.05, 0.0], [0.0, 0.0, -0.3]])
     assert directions(ts).tolist() == ["+x", "-y", "+x", "-z"]
@@ -187,7 +187,7 @@ def test_directions_lengths_and_nearest_mode():
 
 
 def test_mode_overlap_gaps_nearest_mode_and_agreement():
-    from motioncomp.experiments.overlap import agreement, gaps, mode_overlap
+    from motioncomp.study.measures import agreement, gaps, mode_overlap
     from motioncomp.io import TrajectorySet
 
     rng = np.random.default_rng(0)
@@ -215,8 +215,8 @@ def test_mode_overlap_gaps_nearest_mode_and_agreement():
 
 def test_mode_predictions_and_ground_truth_specs():
     from motioncomp.data.spec import parse_spec
-    from motioncomp.experiments.modes import EXPERIMENTS, predicted_mode, superposition
-    from motioncomp.experiments.table2 import scaled_spec
+    from motioncomp.study.experiments.modes import EXPERIMENTS, predicted_mode, superposition
+    from motioncomp.study.experiments.table2 import scaled_spec
 
     predicted = {(name, c): predicted_mode(exp["multi"].split("|"), c)
                  for name, exp in EXPERIMENTS.items() for c in exp["circles"]}
@@ -231,10 +231,11 @@ def test_mode_predictions_and_ground_truth_specs():
 
 def test_sampler_quality_bench_reads_a_reproduce_run(smoke, tmp_path):
     from motioncomp.bench.quality import bench_sampler_quality, quality_rows, quality_section
+    from motioncomp.study.layout import RunLayout
 
     configs = {"ddpm-100": ("ddpm", None, {}, "fp32"), "ddim-4 bf16": ("ddim", 4, {}, "bf16"),
                "ula-4 levels, K=2": ("ula", 4, {"mcmc_steps": 2}, "fp32")}
-    r = bench_sampler_quality(smoke["out"], configs=configs, n_boot=20, log=lambda s: None)
+    r = bench_sampler_quality(RunLayout(smoke["out"]), configs=configs, n_boot=20, log=lambda s: None)
     rows = r["rows"]
     assert [rows[k]["evaluations"] for k in configs] == [100, 4, 4 + 2 * 2]  # ula: Langevin on levels t < 50
     assert rows["ddim-4 bf16"]["evaluation_ratio"] == pytest.approx(0.04)
@@ -245,7 +246,7 @@ def test_sampler_quality_bench_reads_a_reproduce_run(smoke, tmp_path):
             assert m["protocol"] == "paired" and m["low"] <= m["high"] and m["n"] == r["n"]
     assert len(quality_rows(r)) == len(configs) + 2  # plus the two noise floors
     with pytest.raises(MotioncompError, match="no finished reproduce run"):
-        bench_sampler_quality(tmp_path)
+        bench_sampler_quality(RunLayout(tmp_path))
     section = quality_section(r)  # what BENCHMARKS.md gets: a header row and one line per config and floor
     table = [line for line in section.splitlines() if line.startswith("| ")]
     assert "MMD-FK to spiral" in table[0] and len(table) == 1 + len(configs) + 2

@@ -9,7 +9,7 @@ from diffusers import DDIMScheduler, DDPMScheduler
 
 from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
 from motioncomp.errors import MotioncompError
-from motioncomp.experiments.analytic import GaussianMixtureDenoiser
+from motioncomp.toy.analytic import GaussianMixtureDenoiser
 from motioncomp.sampling.langevin import curvature_bound, default_levels, step_size, ula_settings
 from motioncomp.sampling.samplers import ddim, ddpm, sample
 from motioncomp.sampling.steps import trailing_timesteps

@@ -7,8 +7,8 @@ import pytest
 import torch
 
 from motioncomp.errors import MotioncompError
-from motioncomp.experiments.analytic import gaussian_product
-from motioncomp.experiments.toy2d import check_against_exact, relative_errors, toy2d, weight_key
+from motioncomp.toy.analytic import gaussian_product
+from motioncomp.toy.toy2d import check_against_exact, relative_errors, toy2d, weight_key
 
 
 def test_gaussian_product_closed_form():
@@ -67,8 +67,8 @@ def test_learned_experts_under_ula_reach_the_analytic_blend():
 
 
 def test_learned_eps_extrapolates_the_gaussian_score():
-    from motioncomp.experiments.analytic import GaussianMixtureDenoiser
-    from motioncomp.experiments.toy_mlp import train_toy_denoiser
+    from motioncomp.toy.analytic import GaussianMixtureDenoiser
+    from motioncomp.toy.mlp import train_toy_denoiser
 
     learned = train_toy_denoiser((5.0, 5.0), seed=0)
     exact = GaussianMixtureDenoiser.gaussian((5.0, 5.0), 1.0)

@@ -1,7 +1,9 @@
-"""Device selection and seeding shared by training and sampling."""
+"""Device selection and seeding shared by training and sampling, and the facts of the machine a run used."""
 
 from __future__ import annotations
 
+import os
+import platform
 import random
 
 import numpy as np
@@ -32,3 +34,28 @@ def seed_everything(seed: int) -> None:
     random.seed(seed)
     np.random.seed(seed % (2**32))
     torch.manual_seed(seed)
+
+
+def machine_info() -> dict:
+    """Processor, core count, torch version and threads, and the accelerator if any."""
+    info = {
+        "machine": platform.machine(),
+        "processor": _cpu_name(),
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "torch": torch.__version__,
+        "torch_threads": torch.get_num_threads(),
+    }
+    if torch.cuda.is_available():
+        info["gpu"] = torch.cuda.get_device_name(0)
+    return info
+
+
+def _cpu_name() -> str:
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"

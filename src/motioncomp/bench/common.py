@@ -1,14 +1,14 @@
-"""Shared benchmark machinery: medians of repeated timings, the matmul peak, machine facts."""
+"""Shared benchmark machinery: medians of repeated timings and the matmul peak (machine facts: ``motioncomp.device``)."""
 
 from __future__ import annotations
 
-import os
-import platform
 import statistics
 import time
 from typing import Callable
 
 import torch
+
+from motioncomp.device import machine_info  # noqa: F401  (bench modules read it from here)
 
 
 def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int | Callable[[], object] = 1) -> dict:
@@ -60,28 +60,3 @@ def matmul_peak_gflops(n: int = 1024, repeats: int = 7, device: str | torch.devi
     t = median_time(run, repeats=repeats, warmup=2)
     flops = 4 * 2 * n**3
     return {"gflops": flops / t["median_s"] / 1e9, "n": n, "threads": torch.get_num_threads(), **t}
-
-
-def machine_info() -> dict:
-    """Processor, core count, torch version and threads, and the accelerator if any."""
-    info = {
-        "machine": platform.machine(),
-        "processor": _cpu_name(),
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "torch": torch.__version__,
-        "torch_threads": torch.get_num_threads(),
-    }
-    if torch.cuda.is_available():
-        info["gpu"] = torch.cuda.get_device_name(0)
-    return info
-
-
-def _cpu_name() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"

@@ -1,11 +1,14 @@
 """Cheaper samplers against ddpm-100 on real policies: does the blend's MMD-FK to the spiral hold up?
 
-Issue 6's target: ddim with 10 steps (and ula with few levels) gives blend samples whose MMD-FK
-to the ground-truth spiral is within the bootstrap interval of ddpm-100's, at a tenth of the
-evaluations. This reads the trained ``reach+x`` and ``circle-yz`` policies, the held-out initial
+The question: does ddim with 10 steps (or ula with few levels) give blend samples whose MMD-FK
+to the ground-truth spiral lies within the bootstrap interval of ddpm-100's, at a tenth of the
+evaluations? This reads the trained ``reach+x`` and ``circle-yz`` policies, the held-out initial
 states and the ground truths of a finished ``motioncomp reproduce`` run (so it measures the
 policies the report is about), blends the two policies 0.5 / 0.5 and samples at those states
 with each sampler configuration (the same seed for all), counting network evaluations.
+
+The run is read through a :class:`StudyRun` (the study's ``RunLayout``, handed in by the CLI):
+this module names the specs it needs, never the run's folders.
 
 Each row: seconds, ε-evaluations per policy, MMD-FK (paired, 95% bootstrap CI) to the full spiral
 ``reach+x&circle-yz`` and to the scaled superposition ``reach+x*0.5&circle-yz*0.5``, and whether
@@ -16,15 +19,31 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import torch
 
 from motioncomp.errors import MotioncompError
 
-SPIRAL = "reach+x_and_circle-yz"
-SCALED = "reach+xx0.5_and_circle-yzx0.5"
+SPIRAL = "reach+x&circle-yz"
+SCALED = "reach+x*0.5&circle-yz*0.5"
 POLICIES = ("reach+x", "circle-yz")
+
+
+class StudyRun(Protocol):
+    """Where a finished study run keeps its policies, held-out initial states and ground truths."""
+
+    root: Path
+
+    def policy(self, spec: str) -> Path:
+        """The run dir of the policy trained on ``spec``."""
+
+    def ground_truth(self, spec: str, draw: int) -> Path:
+        """The trajectory-set file of ``spec``'s ground truth at the held-out initial states."""
+
+    def initial_states(self) -> Path:
+        """The ``.npy`` file of the held-out initial states."""
 
 # name -> (sampler, steps, ula options, precision)
 CONFIGS: dict[str, tuple[str, int | None, dict, str]] = {
@@ -54,28 +73,31 @@ class CountingDenoiser:
         return getattr(self.inner, name)
 
 
-def bench_sampler_quality(run_dir: Path, configs: dict | None = None, seed: int = 0, n_boot: int = 200,
+def _inputs(run: StudyRun) -> tuple[list[Path], Path, dict[str, Path]]:
+    policies = [run.policy(p) for p in POLICIES]
+    truths = {f"{g}/draw{d}": run.ground_truth(g, d) for g in (SPIRAL, SCALED) for d in (0, 1)}
+    missing = [str(p) for p in [*policies, run.initial_states(), *truths.values()] if not p.exists()]
+    if missing:
+        raise MotioncompError(f"no finished reproduce run in {run.root} (missing {missing[0]})")
+    return policies, run.initial_states(), truths
+
+
+def bench_sampler_quality(run: StudyRun, configs: dict | None = None, seed: int = 0, n_boot: int = 200,
                           log=print) -> dict:
-    """Rows per sampler configuration (see the module docstring) for the reproduce run in ``run_dir``."""
+    """Rows per sampler configuration (see the module docstring) for the finished study run ``run``."""
     from motioncomp.diffusion.checkpoint import load_policy
-    from motioncomp.experiments.measures import MMDTable
     from motioncomp.io import load_trajectories
+    from motioncomp.metrics.table import MMDTable
     from motioncomp.sampling.composition import Composition
     from motioncomp.sampling.rollout import to_trajectory_set
     from motioncomp.sampling.samplers import sample
 
-    run_dir = Path(run_dir)
-    need = [run_dir / "policies" / p for p in POLICIES] + [run_dir / "eval/q0/q0.npy"]
-    need += [run_dir / "gt" / g / d / "set.npz" for g in (SPIRAL, SCALED) for d in ("draw0", "draw1")]
-    missing = [str(p) for p in need if not p.exists()]
-    if missing:
-        raise MotioncompError(f"no finished reproduce run in {run_dir} (missing {missing[0]})")
-    policies = [load_policy(run_dir / "policies" / p, "cpu") for p in POLICIES]
+    policy_dirs, q0_file, truths = _inputs(run)
+    policies = [load_policy(d, "cpu") for d in policy_dirs]
     comp = Composition(policies, [0.5, 0.5], "blend")
-    q0 = np.load(run_dir / "eval/q0/q0.npy")
+    q0 = np.load(q0_file)
     obs = torch.as_tensor(q0, dtype=torch.float32)
-    sets = {f"{g}/{d}": load_trajectories(run_dir / "gt" / g / d / "set.npz") for g in (SPIRAL, SCALED)
-            for d in ("draw0", "draw1")}
+    sets = {name: load_trajectories(path) for name, path in truths.items()}
     rows: dict[str, dict] = {}
     for name, (sampler, steps, options, precision) in (configs or CONFIGS).items():
         counter = CountingDenoiser(comp)
@@ -97,7 +119,7 @@ def bench_sampler_quality(run_dir: Path, configs: dict | None = None, seed: int 
         for key in ("mmd_spiral", "mmd_scaled"):
             row[f"{key}_within_ddpm100_ci"] = bool(ref[key]["low"] <= row[key]["value"] <= ref[key]["high"])
         row["evaluation_ratio"] = row["evaluations"] / ref["evaluations"]
-    return {"run_dir": str(run_dir), "n": int(len(q0)), "seed": seed, "n_boot": n_boot, "floors": floors,
+    return {"run_dir": str(run.root), "n": int(len(q0)), "seed": seed, "n_boot": n_boot, "floors": floors,
             "rows": rows}
 
 

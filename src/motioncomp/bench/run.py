@@ -17,6 +17,7 @@ import torch
 
 from motioncomp.bench.common import interleaved_times, machine_info, matmul_peak_gflops
 from motioncomp.bench.markdown import prepend_section, render_rows
+from motioncomp.bench.quality import StudyRun
 from motioncomp.io import atomic_write_json
 
 COMPOSED_250_TARGET_S = 8.0
@@ -48,18 +49,23 @@ def bench_composed_250(n: int = 250, preset: str = "cpu", repeats: int = 3, devi
     return out
 
 
-def reproduce_timings(run_dir: Path) -> dict | None:
-    """Per-stage wall times recorded by the last ``motioncomp reproduce`` in ``run_dir``, if any."""
-    path = Path(run_dir) / "results.json"
+def reproduce_timings(results_file: Path) -> dict | None:
+    """Per-stage wall times recorded by the last ``motioncomp reproduce`` in its ``results_file``, if any."""
+    path = Path(results_file)
     if not path.is_file():
         return None
     meta = json.loads(path.read_text()).get("meta", {})
     return {"preset": meta.get("preset"), "timings": meta.get("timings", {}), "total_s": meta.get("total_s")}
 
 
-def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce_dir: Path = Path("runs/paper"),
-                   log=print) -> dict:
-    """Run every benchmark; returns a JSON-able dict (see the module docstring)."""
+def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun | None = None,
+                   results_file: Path | None = None, log=print) -> dict:
+    """Run every benchmark; returns a JSON-able dict (see the module docstring).
+
+    ``reproduce`` locates the files of the last ``motioncomp reproduce`` run (the quality section
+    reads its policies) and ``results_file`` is that run's ``results.json`` (its stage timings);
+    without them those sections are skipped.
+    """
     from motioncomp.bench.data import bench_generate
     from motioncomp.bench.metrics import bench_fk, bench_mmd
     from motioncomp.bench.sampling import bench_eval_cost, bench_sampling
@@ -87,20 +93,22 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce_dir: Path
         log(f"[bench] {name} ...")
         out[name] = fn()
         log(f"[bench] {name} done in {time.perf_counter() - t0:.1f} s")
-    out["reproduce"] = reproduce_timings(reproduce_dir)
-    out["quality"] = _quality(reproduce_dir, log)
+    out["reproduce"] = reproduce_timings(results_file) if results_file is not None else None
+    out["quality"] = _quality(reproduce, log)
     return out
 
 
-def _quality(reproduce_dir: Path, log) -> dict:
+def _quality(reproduce: StudyRun | None, log) -> dict:
     """:func:`~motioncomp.bench.quality.bench_sampler_quality` on the last reproduce run, or why it was skipped."""
     from motioncomp.bench.quality import bench_sampler_quality
     from motioncomp.errors import MotioncompError
 
+    if reproduce is None:
+        return {"skipped": "no reproduce run given"}
     t0 = time.perf_counter()
     log("[bench] quality (cheaper samplers vs ddpm-100 on the reproduce run's policies) ...")
     try:
-        result = bench_sampler_quality(reproduce_dir, log=log)
+        result = bench_sampler_quality(reproduce, log=log)
     except MotioncompError as e:
         log(f"[bench] quality skipped: {e}")
         return {"skipped": str(e)}

@@ -29,8 +29,11 @@ def bench(
     """
     from motioncomp.bench.run import run_benchmarks, write_benchmarks
     from motioncomp.device import resolve_device
+    from motioncomp.study.layout import RunLayout
 
-    result = run_benchmarks(quick=quick, device=str(resolve_device(device)), reproduce_dir=reproduce_dir)
+    run = RunLayout(reproduce_dir)  # the study knows its folders; bench gets plain paths through it
+    result = run_benchmarks(quick=quick, device=str(resolve_device(device)), reproduce=run,
+                            results_file=run.results())
     write_benchmarks(result, out, json)
     print(f"wrote {out}")
 

@@ -1,4 +1,4 @@
-"""``compose`` and ``toy2d``: composition of diffusion policies, and the 2-D toy of the paper's Fig. 2."""
+"""``compose``: sample a weighted composition of diffusion policies."""
 
 from __future__ import annotations
 
@@ -61,48 +61,4 @@ def compose(
     print(f"wrote {len(ts)} composed trajectories ({ts.meta['spec']}, {sampler}) to {out}")
 
 
-def toy2d(
-    out: Path,
-    weights: str = "1:1,2:1,1:2",
-    sampler: Literal["ddpm", "ddim", "ula"] = "ddpm",
-    analytic: bool = False,
-    n: int = 1000,
-    mode: Literal["blend", "product"] = "blend",
-    stds: str = "1,1",
-    seed: int = 0,
-    progress: bool = True,
-) -> None:
-    """The 2-D toy (paper Fig. 2): compose the diffusion models of N((5,5), s1^2 I) and N((-5,-5), s2^2 I).
-
-    Writes OUT/toy2d.png (the two experts, then each weighting), OUT/samples.npz and OUT/stats.json
-    (mean and covariance of each weighting next to the exact product's).
-
-    Args:
-        out: Output directory.
-        weights: Weightings w1:w2, comma-separated.
-        sampler: ddpm, ddim or ula (annealed Langevin with its defaults).
-        analytic: Use the exact denoisers instead of small MLPs trained on samples (a few seconds).
-        n: Samples per panel.
-        mode: blend (weights normalised) or product (as given).
-        stds: The experts' standard deviations s1,s2.
-        seed: Seed of training and sampling.
-        progress: Show progress bars.
-    """
-    from motioncomp.errors import MotioncompError
-    from motioncomp.experiments.toy2d import toy2d as run_toy2d
-    from motioncomp.sampling.compose import parse_numbers
-
-    pairs = [parse_numbers(w, ":", "--weights") for w in weights.split(",")]
-    if any(len(p) != 2 for p in pairs):
-        raise MotioncompError(f"--weights must be pairs w1:w2 separated by commas, got '{weights}'")
-    result = run_toy2d(pairs, sampler, analytic, n, out, seed, mode, parse_numbers(stds, ",", "--stds"), progress)
-    for row in result["weightings"]:
-        mean = ", ".join(f"{v:.2f}" for v in row["mean"])
-        exact = ", ".join(f"{v:.2f}" for v in row["exact_mean"])
-        var = ", ".join(f"{row['cov'][i][i]:.2f}" for i in range(2))
-        evar = ", ".join(f"{row['exact_cov'][i][i]:.2f}" for i in range(2))
-        print(f"w={row['weights']}: mean ({mean}) exact ({exact}); var ({var}) exact ({evar})")
-    print(f"wrote {out}/toy2d.png, samples.npz, stats.json")
-
-
-COMMANDS = {"compose": compose, "toy2d": toy2d}
+COMMANDS = {"compose": compose}

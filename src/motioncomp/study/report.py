@@ -15,27 +15,12 @@ from __future__ import annotations
 
 import base64
 import html
-import math
 from pathlib import Path
 
 from motioncomp.io import atomic_write_text
+from motioncomp.study.formatting import format_cell
 
 MAX_EMBEDDED_VIDEO_BYTES = 4 * 2**20  # per video; larger ones are linked, not embedded
-
-
-def format_cell(v) -> str:
-    """A table cell: floats to 4 significant digits, CI triples as 'v [lo, hi]'."""
-    if v is None:
-        return "–"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        return f"{v:.4g}"
-    if isinstance(v, dict) and {"value", "low", "high"} <= v.keys():
-        return f"{format_cell(v['value'])} [{format_cell(v['low'])}, {format_cell(v['high'])}]"
-    return str(v)
 
 
 def _verdict(holds) -> str:

@@ -4,7 +4,7 @@ Stages, in order: held-out initial states, each dataset, each policy, samples an
 ground truths at the held-out initial states, videos, one evaluation per experiment (its numbers,
 figures and claims in ``results/<exp>/result.json``), and the report: ``results.json``,
 ``report.md`` and ``report.html`` in the output directory. Every stage is reused when its
-recorded config still matches (see :mod:`motioncomp.experiments.pipeline`), so a second run, or
+recorded config still matches (see :mod:`motioncomp.study.cache`), so a second run, or
 a run after an interruption, only does what is missing; training resumes where it stopped.
 
 Experiments: ``toy2d`` (Fig. 2), ``table1``, ``table2``, ``fig4`` and ``fig5`` (with Table III;
@@ -18,17 +18,21 @@ import time
 from pathlib import Path
 
 from motioncomp.errors import MotioncompError
-from motioncomp.experiments import fig2, modes, table1, table2
-from motioncomp.experiments.pipeline import Pipeline, Stage, StageContext
-from motioncomp.experiments.presets import get_preset
-from motioncomp.experiments.stages import RESULT_FILE, Study, source_hash
 from motioncomp.io import atomic_write_json, read_json
+from motioncomp.metrics import DEFAULT_GAMMA
+from motioncomp.study import formatting, report
+from motioncomp.study.cache import STAGE_FILE, Pipeline, Stage, StageContext, source_hash
+from motioncomp.study.experiments import modes, table1, table2, toy2d
+from motioncomp.study.layout import RESULT_FILE, RESULTS_FILE
+from motioncomp.study.plan import Study
+from motioncomp.study.presets import get_preset
 
 EXPERIMENTS = ("toy2d", "table1", "table2", "fig4", "fig5")
 ALIASES = {"table3": ("fig4", "fig5"), "fig2": ("toy2d",), "all": EXPERIMENTS}
-REPORT_FILES = ("results.json", "report.md", "report.html")
-PLANNERS = {"toy2d": fig2.plan, "table1": table1.plan, "table2": table2.plan,
-            "fig4": lambda s: modes.plan(s, "fig4"), "fig5": lambda s: modes.plan(s, "fig5")}
+REPORT_FILES = (RESULTS_FILE, "report.md", "report.html")
+# Each experiment's module (measure, claims, report, figures) and its planner.
+PLANS = {"toy2d": (toy2d, toy2d.plan), "table1": (table1, table1.plan), "table2": (table2, table2.plan),
+         "fig4": (modes, lambda s: modes.plan(s, "fig4")), "fig5": (modes, lambda s: modes.plan(s, "fig5"))}
 # Stage-key prefixes and how the report's timing table groups them.
 TIMING_GROUPS = (("eval/", "initial states"), ("data/", "generate datasets"), ("policies/", "train policies"),
                  ("gt/", "ground truths"), ("samples/", "sample and compose"), ("toy2d/", "toy2d"),
@@ -55,7 +59,7 @@ def plan_study(pipeline: Pipeline, preset: str, device: str) -> tuple[Study, dic
     """Plan every experiment of the study into ``pipeline``; returns the study and each experiment's result key."""
     study = Study(pipeline, get_preset(preset), device)
     study.initial_states()
-    return study, {name: PLANNERS[name](study) for name in EXPERIMENTS}
+    return study, {name: study.result(name, PLANS[name][0], PLANS[name][1](study)) for name in EXPERIMENTS}
 
 
 def _timings(pipeline: Pipeline, keys: list[str]) -> dict[str, float]:
@@ -73,8 +77,6 @@ def _seeds(pipeline: Pipeline, keys: list[str]) -> dict[str, int]:
 
 
 def _report_stage(pipeline: Pipeline, study: Study, results: dict[str, str], machine: dict) -> Stage:
-    from motioncomp.metrics import DEFAULT_GAMMA
-
     from motioncomp.diffusion.train import TrainConfig
 
     p = study.preset
@@ -84,7 +86,8 @@ def _report_stage(pipeline: Pipeline, study: Study, results: dict[str, str], mac
     timings = _timings(pipeline, used)
     meta = {
         "preset": p.name, "model preset": p.model_preset, "demonstrations per policy": p.n_demos,
-        "training steps per policy": p.train_steps, "network output": f"{parameterisation}-prediction", "held-out initial states (samples per composition)": p.n_eval,
+        "training steps per policy": p.train_steps, "network output": f"{parameterisation}-prediction",
+        "held-out initial states (samples per composition)": p.n_eval,
         "samplers": ", ".join(p.samplers), "sampling steps": p.sampling_steps or "T (all levels)",
         "ULA options": ", ".join(f"{k}={v}" for k, v in p.ula.items()) or "sampler defaults",
         "gamma (1/m^2)": DEFAULT_GAMMA,
@@ -99,18 +102,14 @@ def _report_stage(pipeline: Pipeline, study: Study, results: dict[str, str], mac
         "preset_config": p.to_dict(), "stage_seeds": _seeds(pipeline, used), "machine_info": machine,
         "timings": timings, "total_s": timings["total (compute, all stages)"],
     }
-    from motioncomp.experiments import report
-
-    cfg = {"experiments": hashes, "meta": meta, "code": source_hash(report)}
+    cfg = {"experiments": hashes, "meta": meta, "code": source_hash(report, formatting)}
 
     def run(ctx: StageContext) -> dict:
-        from motioncomp.experiments.report import write_report
-
         exps = {name: read_json(ctx.path(key) / RESULT_FILE) for name, key in results.items()}
         doc = {"meta": meta, "experiments": exps}
-        atomic_write_json(ctx.root / "results.json", doc)
-        md, html = write_report(doc, ctx.root)
-        return {"results": "results.json", "report_md": md.name, "report_html": html.name}
+        atomic_write_json(ctx.root / RESULTS_FILE, doc)
+        md, html = report.write_report(doc, ctx.root)
+        return {"results": RESULTS_FILE, "report_md": md.name, "report_html": html.name}
 
     return Stage("report", "write report", cfg, run)  # no deps: the results' hashes are in its config
 
@@ -140,8 +139,7 @@ def reproduce(preset: str = "quick", out: str | Path = "runs/paper", only: str |
 
 
 def _reproduce(preset: str, out: Path, chosen: list[str], device: str, progress: bool, log) -> dict:
-    from motioncomp.bench.common import machine_info
-    from motioncomp.device import resolve_device
+    from motioncomp.device import machine_info, resolve_device
 
     t0 = time.perf_counter()
     dev = str(resolve_device(device))
@@ -152,11 +150,11 @@ def _reproduce(preset: str, out: Path, chosen: list[str], device: str, progress:
     pipeline.run(keys, total=total)
     fresh = {e: k for e, k in result_keys.items() if pipeline.record(k) is not None}
     machine = {k: v for k, v in machine_info().items() if k != "torch_threads"} | {"device": dev}
-    report = pipeline.add(_report_stage(pipeline, study, fresh, machine))
+    report_key = pipeline.add(_report_stage(pipeline, study, fresh, machine))
     # The report is reused only if its inputs match and its files are still there.
     if any(not (out / f).is_file() for f in REPORT_FILES):
-        (out / report / "stage.json").unlink(missing_ok=True)
-    pipeline.run([report], start=total - 1, total=total)
-    return {"out": str(out), "results": str(out / "results.json"), "report_md": str(out / "report.md"),
+        (out / report_key / STAGE_FILE).unlink(missing_ok=True)
+    pipeline.run([report_key], start=total - 1, total=total)
+    return {"out": str(out), "results": str(out / RESULTS_FILE), "report_md": str(out / "report.md"),
             "report_html": str(out / "report.html"), "experiments": list(fresh), "stages": dict(pipeline.status),
             "seconds": time.perf_counter() - t0}

@@ -22,12 +22,9 @@ class ToyMLP(nn.Module):
     g = exp(-m²/(2·gate_width²)), m the Mahalanobis distance of x under N(sqrt(ᾱ_t) μ, Σ_t), makes
     the model fall back to the Gaussian's score far from the data.
 
-    Why: compositions are evaluated far from every expert's data (the 1:1 blend of N((5,5), I) and
-    N((-5,-5), I) lives at the origin). The former plain MLP on [x, t] extrapolated there badly:
-    ε at x = 0, t = 0 was -0.86 against the exact -0.12; DDPM hardly noticed, but annealed ULA,
-    which equilibrates to the composed density at the low-noise levels, sampled means off by up to
-    0.87 and variances of 0.21-0.24 instead of 1 (n = 1000, seed 0). With this readout:
-    ε(0, 0) = -0.124, ULA means within 0.11 and variances 0.95-1.02.
+    The gate keeps compositions, which are evaluated far from every expert's data (the 1:1 blend
+    of N((5,5), I) and N((-5,-5), I) lives at the origin), on the Gaussian's exact score there;
+    ``docs/measurements.md`` has the numbers that led to this readout.
     """
 
     def __init__(self, dim: int = 2, hidden: int = 64, depth: int = 2, freqs: int = 8, T: int = 100,
@@ -59,6 +56,7 @@ class ToyMLP(nn.Module):
         return (1 - self.abar[t, None]).sqrt() * z, (d * z).sum(-1)
 
     def forward(self, x: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        """ε(x, t) for x (B, dim), integer t (B,)."""
         eps, maha2 = self._gaussian(x, t)
         if self.residual:
             phase = (t.float() / self.T)[:, None] * self.freqs
@@ -74,8 +72,8 @@ class MLPDenoiser:
     """A trained :class:`ToyMLP` as an unconditional denoiser (``obs`` ignored).
 
     x0 estimates are clipped to ±``clip_range`` (the toy data lie well inside ±10): at t = T-1,
-    1/sqrt(ᾱ) ≈ 2000 turns a small network error into a huge x0, and without the clip about one
-    sample in a few thousand escapes (measured: max distance 23 instead of ~4 in 4000 samples).
+    1/sqrt(ᾱ) ≈ 2000 turns a small network error into a huge x0, and without the clip a rare
+    sample escapes far from both experts (``docs/measurements.md``).
     """
 
     def __init__(self, model: ToyMLP, schedule: Schedule, clip_range: float | None = TOY_CLIP):
@@ -87,6 +85,7 @@ class MLPDenoiser:
                           "representation": "identity"}
 
     def eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None = None) -> torch.Tensor:
+        """The network's ε at (x, t); ``obs`` is ignored."""
         return self.model(x, t)
 
 
@@ -97,10 +96,9 @@ def train_toy_denoiser(mean: Sequence[float], std: float = 1.0, *, steps: int = 
     """Fit a :class:`ToyMLP` by ε-prediction on fresh samples of N(mean, std² I) at every step.
 
     ``moment_init`` starts μ and L at the first batch's mean and covariance Cholesky factor, then
-    all parameters train jointly (``gauss_lr`` for μ, L; ``lr`` for the MLPs). Without it the
-    residual, quicker to move than μ, absorbed the offset to the data first and the readout never
-    recovered (measured at gauss_lr = 5e-2: μ ≈ (1.8, 1.8) for data at (5, 5), ULA means off by 0.5-1.2).
-    ``residual=False`` leaves the pure Gaussian readout (measured as accurate here, twice as fast).
+    all parameters train jointly (``gauss_lr`` for μ, L; ``lr`` for the MLPs), so the residual,
+    quicker to move than μ, does not absorb the offset to the data first (``docs/measurements.md``).
+    ``residual=False`` leaves the pure Gaussian readout.
     """
     schedule = schedule or Schedule(ScheduleConfig())
     gen = torch.Generator().manual_seed(seed)

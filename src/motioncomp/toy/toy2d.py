@@ -1,10 +1,10 @@
 """The 2-D toy of the paper's Fig. 2: composing two Gaussians' diffusion models by weighted sums of scores.
 
 Experts: N((5,5), s1² I) and N((-5,-5), s2² I), either analytic (exact ε at every level,
-:class:`~motioncomp.experiments.analytic.GaussianMixtureDenoiser`) or learned small MLPs
-(:func:`~motioncomp.experiments.toy_mlp.train_toy_denoiser`). For each weighting (w1, w2) the
+:class:`~motioncomp.toy.analytic.GaussianMixtureDenoiser`) or learned small MLPs
+(:func:`~motioncomp.toy.mlp.train_toy_denoiser`). For each weighting (w1, w2) the
 composition targets p1^w1 p2^w2 (normalised weights in ``blend`` mode), a Gaussian whose mean and
-covariance :func:`~motioncomp.experiments.analytic.gaussian_product` gives in closed form. With
+covariance :func:`~motioncomp.toy.analytic.gaussian_product` gives in closed form. With
 equal variances and blend weights that is N(w1 μ1 + w2 μ2, s² I).
 
 Outputs in ``out_dir``: ``toy2d.png`` (the two experts, then each weighting), ``samples.npz``
@@ -21,10 +21,11 @@ import numpy as np
 import torch
 
 from motioncomp.errors import MotioncompError
-from motioncomp.experiments.analytic import GaussianMixtureDenoiser, gaussian_product
+from motioncomp.toy.analytic import GaussianMixtureDenoiser, gaussian_product
 from motioncomp.io import atomic_save_npz, atomic_write_bytes, atomic_write_json
 from motioncomp.sampling.composition import Composition
 from motioncomp.sampling.samplers import sample
+from motioncomp.toy.figure import render_figure, weight_key
 
 MEANS = ((5.0, 5.0), (-5.0, -5.0))
 DEFAULT_WEIGHTS = ((1.0, 1.0), (2.0, 1.0), (1.0, 2.0))
@@ -34,7 +35,7 @@ def toy_experts(analytic: bool, stds: Sequence[float] = (1.0, 1.0), seed: int = 
     """The two expert denoisers: exact Gaussians, or MLPs trained on their samples (seeds seed, seed+1)."""
     if analytic:
         return [GaussianMixtureDenoiser.gaussian(m, s**2) for m, s in zip(MEANS, stds)]
-    from motioncomp.experiments.toy_mlp import train_toy_denoiser
+    from motioncomp.toy.mlp import train_toy_denoiser
 
     return [train_toy_denoiser(m, s, seed=seed + i, progress=progress) for i, (m, s) in enumerate(zip(MEANS, stds))]
 
@@ -45,11 +46,6 @@ def sample_stats(x: np.ndarray) -> dict:
     cov = np.cov(x, rowvar=False)
     return {"mean": x.mean(0).tolist(), "cov": cov.tolist(), "mean_se": np.sqrt(np.diag(cov) / len(x)).tolist(),
             "n": int(len(x))}
-
-
-def weight_key(w: Sequence[float]) -> str:
-    """``w_2_1`` for weights (2, 1); used as the array name in samples.npz."""
-    return "w_" + "_".join(f"{v:g}".replace("-", "m").replace(".", "p") for v in w)
 
 
 def toy2d(weights: Sequence[Sequence[float]] = DEFAULT_WEIGHTS, sampler: Literal["ddpm", "ddim", "ula"] = "ddpm",
@@ -92,36 +88,6 @@ def toy2d(weights: Sequence[Sequence[float]] = DEFAULT_WEIGHTS, sampler: Literal
         atomic_write_json(out_dir / "stats.json", result)
         atomic_write_bytes(out_dir / "toy2d.png", render_figure(samples, result))
     return result
-
-
-def render_figure(samples: dict[str, np.ndarray], result: dict) -> bytes:
-    """PNG bytes of a Fig.-2-like row: expert 1, expert 2, then one panel per weighting (exact mean marked)."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    panels = [("expert 1", samples["expert_1"], None), ("expert 2", samples["expert_2"], None)]
-    for row in result["weightings"]:
-        w = row["weights"]
-        panels.append((f"w = ({w[0]:g}, {w[1]:g})", samples[weight_key(w)], row["exact_mean"]))
-    fig, axes = plt.subplots(1, len(panels), figsize=(2.6 * len(panels), 2.8), squeeze=False)
-    lim = 5 + 3.5 * max(result["stds"])
-    for ax, (title, x, exact) in zip(axes[0], panels):
-        ax.scatter(x[:, 0], x[:, 1], s=2, alpha=0.35, color="tab:blue" if exact is None else "tab:purple")
-        if exact is not None:
-            ax.plot(*exact, marker="x", color="k", markersize=8, label="exact mean")
-        ax.set(xlim=(-lim, lim), ylim=(-lim, lim), title=title, aspect="equal")
-        ax.tick_params(labelsize=7)
-    kind = "analytic" if result["analytic"] else "learned"
-    fig.suptitle(f"2-D toy: {kind} experts, {result['mode']} mode, {result['sampler']} sampler", fontsize=9)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return buf.getvalue()
 
 
 def check_against_exact(result: dict, mean_se: float = 4.0, var_rel: float = 0.10) -> list[str]:

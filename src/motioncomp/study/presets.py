@@ -4,15 +4,15 @@
   states, 2 Langevin steps per level). Numbers are meaningless; it exercises every stage in
   about a minute and is what the test suite runs.
 - ``quick``: the default, for a 2-core CPU. 250 demonstrations per policy as in the paper, the
-  ``cpu`` model preset with a shortened training budget (800 steps instead of its 1500; see
-  ``QUICK_TRAINING``),
-  100 held-out initial states per composition, a 50-level sampling grid, a lighter annealed
-  ULA (see ``QUICK_ULA``) and one sample per sampler in each video.
+  ``cpu`` model preset with a shortened training budget (``QUICK_TRAINING`` steps instead of its
+  1500), 100 held-out initial states per composition, a 50-level sampling grid, a lighter
+  annealed ULA (``QUICK_ULA``) and one sample per sampler in each video.
 - ``paper``: the DiT-S ``paper`` model preset with long training and the samplers' full default
   settings, 250 evaluation states; meant for a GPU.
 
 Every preset runs the same experiments; only sizes differ. Stage configs include every field
 that changes an output, so switching presets in one output directory recomputes what differs.
+The measurements behind the quick preset's sizes are in ``docs/presets.md``.
 """
 
 from __future__ import annotations
@@ -22,23 +22,10 @@ from dataclasses import dataclass, field
 
 from motioncomp.errors import MotioncompError
 
-# Training budget of the quick preset, MEASUREMENT (policy reach+x|reach+y, samples at 100 held-out initial states
-# on a 50-level grid, paired MMD-FK to demonstrations drawn there, whose floor is -0.005; demos move 20.1 cm):
-#   eps-prediction, 1000 steps: MMD-FK 0.050-0.071, 24.8 cm;  2000 steps: 0.022-0.036, 22.6 cm
-#   v-prediction (the cpu preset's default since), 800 steps: 0.0015, 19.6 cm; 208 s on the busy machine, 1 thread
-# so 800 steps (about 2 min per policy on a free 2-core machine) keep 7 policies inside the time budget.
+# Training steps per policy in the quick preset (docs/presets.md).
 QUICK_TRAINING = 800
 
-# Annealed ULA on the 2-core CPU. MEASUREMENT: A·B product of the quick preset's reach+x|reach+y and reach+x|reach-y
-# policies at 100 held-out initial states (+X demos there move 19.6 cm; paired floor of MMD-FK to +X -0.007;
-# seconds on the shared 2-core machine, 1 thread, so only their ratios mean much):
-#                                               eps-prediction, 1000 steps      v-prediction, 800 steps
-#   ddpm, T = 100 levels                         9.6 cm   0.181    29 s         15.5 cm   0.025    13 s
-#   ula K=2, 50-level grid, t < 50 (default)    15.7 cm   0.029    23 s         16.8 cm   0.012    11 s
-#   ula K=4, 50-level grid                      18.8 cm  -0.005    37 s         17.2 cm   0.010    16 s
-#   ula K=10, 50-level grid                        -        -       -           17.0 cm   0.013    32 s
-#   ula defaults (K=10, c=4, T=100, t < 50)     20.3 cm  -0.005   125 s         17.0 cm   0.013    63 s
-# K=4 on the 50-level grid does as well as the defaults at a quarter of their cost: that is QUICK_ULA.
+# Annealed ULA options of the quick preset (docs/presets.md).
 QUICK_ULA = {"mcmc_steps": 4}
 
 
@@ -68,6 +55,7 @@ class ReproducePreset:
     seed: int = 0
 
     def to_dict(self) -> dict:
+        """The preset's fields as a JSON-able dict."""
         return dataclasses.asdict(self)
 
 

@@ -1,10 +1,10 @@
-"""The shared stages of the study: initial states, datasets, policies, ground truths, samples, videos.
+"""The study's shared stages: initial states, datasets, policies, ground truths, samples, videos.
 
-:class:`Study` plans them into a :class:`~motioncomp.experiments.pipeline.Pipeline`; each
-experiment asks it for what it needs (``study.policy("reach+x")``, ``study.samples(...)``) and
-gets back a stage key, and stages asked for twice are planned once. Seeds are derived from the
-preset's seed and the stage's name (:func:`derive_seed`), so they do not depend on which
-experiments run, and each is recorded in its stage's config.
+:class:`Study` plans them into a :class:`~motioncomp.study.cache.Pipeline`; each experiment
+asks it for what it needs (``study.policy("reach+x")``, ``study.samples(...)``) and gets back a
+stage key, and stages asked for twice are planned once. Seeds are derived from the preset's seed
+and the stage's name (:func:`derive_seed`), so they do not depend on which experiments run, and
+each is recorded in its stage's config, beside the hash of the code the stage runs (:data:`CODE`).
 
 Protocol: every policy trains on demonstrations from the generator's random initial states (one
 start distribution for all). Compositions are sampled at ``n_eval`` FRESH initial states from
@@ -15,47 +15,49 @@ sample-vs-ground-truth and the noise floor (draw 0 vs draw 1) are both *paired* 
 
 from __future__ import annotations
 
-import re
 import zlib
-from pathlib import Path
+from dataclasses import dataclass, field
+from types import ModuleType
 from typing import Sequence
 
 import numpy as np
 
-from motioncomp.experiments.code_hash import stage_code
-from motioncomp.experiments.pipeline import Pipeline, Stage, StageContext
-from motioncomp.experiments.presets import ReproducePreset
-from motioncomp.io import load_trajectories, save_trajectories
+from motioncomp.io import save_trajectories
+from motioncomp.study import layout
+from motioncomp.study.cache import Pipeline, Stage, StageContext, code_hash
+from motioncomp.study.layout import Q0_FILE, Q0_KEY, SET_FILE, load_set
+from motioncomp.study.presets import ReproducePreset
 
-Q0_KEY = "eval/q0"
-SET_FILE = "set.npz"
-Q0_FILE = "q0.npy"
-RESULT_FILE = "result.json"
+# What each kind of stage runs. Upstream code is covered by the dependency chain (a policy's hash
+# includes its dataset's), so each entry lists only the code of its own step.
+CODE: dict[str, tuple[str, ...]] = {
+    "data": ("motioncomp.robot", "motioncomp.data", "motioncomp.io"),
+    "train": ("motioncomp.model", "motioncomp.diffusion", "motioncomp.data.split", "motioncomp.device"),
+    "sample": ("motioncomp.sampling", "motioncomp.diffusion", "motioncomp.model"),
+    "video": ("motioncomp.viz.video", "motioncomp.robot"),
+    "toy2d": ("motioncomp.toy", "motioncomp.sampling"),
+}
 
 
-def slug(text: str) -> str:
-    """A file-name-safe version of a spec: ``reach+x|reach+y`` -> ``reach+x_or_reach+y``."""
-    for a, b in (("|", "_or_"), ("&", "_and_"), ("*", "x"), ("@", "_at"), (":", "w"), (" ", "")):
-        text = text.replace(a, b)
-    return re.sub(r"[^A-Za-z0-9+\-_.]", "_", text)
+def stage_code(kind: str) -> str:
+    """:func:`~motioncomp.study.cache.code_hash` of the code a stage of ``kind`` (a key of :data:`CODE`) runs."""
+    return code_hash(*CODE[kind])
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """What an experiment's evaluation reads: its settings, the trajectory-set stages by name, its videos,
+    and further stages it reads by itself (``ctx.path(key)``)."""
+
+    config: dict
+    sets: dict[str, str] = field(default_factory=dict)
+    videos: Sequence[str] = ()
+    extra: Sequence[str] = ()
 
 
 def derive_seed(base: int, *parts: str) -> int:
     """A seed for the named stage: ``base * 1_000_003 + crc32(name)``, stable across runs and plans."""
     return (int(base) * 1_000_003 + zlib.crc32("/".join(parts).encode())) % 2**31
-
-
-def source_hash(*modules) -> str:
-    """:func:`~motioncomp.experiments.code_hash.code_hash` of module objects (evaluation stages hash their code)."""
-    from motioncomp.experiments.code_hash import code_hash
-
-    return code_hash(*(m.__name__ for m in modules))
-
-
-def load_set(ctx_or_root, key: str):
-    """The trajectory set written by stage ``key`` (its ``set.npz``)."""
-    root = ctx_or_root.root if isinstance(ctx_or_root, StageContext) else Path(ctx_or_root)
-    return load_trajectories(root / key / SET_FILE)
 
 
 class Study:
@@ -65,6 +67,7 @@ class Study:
         self.pipeline, self.preset, self.device = pipeline, preset, device
 
     def seed(self, *parts: str) -> int:
+        """The seed of the stage named by ``parts`` (see :func:`derive_seed`)."""
         return derive_seed(self.preset.seed, *parts)
 
     # -- initial states, data, policies ----------------------------------------------------------
@@ -99,7 +102,7 @@ class Study:
             return {"n": len(ts), "seed": cfg["seed"], "rejection_rate": ts.meta["rejections"]["rate"],
                     "tracking_error_max_m": ts.meta["tracking_error_m"]["max"]}
 
-        return self.pipeline.add(Stage(f"data/{slug(spec)}", f"generate {spec}", cfg, run))
+        return self.pipeline.add(Stage(layout.dataset_key(spec), f"generate {spec}", cfg, run))
 
     def policy(self, spec: str) -> str:
         """A policy (run dir) trained on :meth:`dataset` of ``spec``; training resumes after interruption."""
@@ -125,7 +128,7 @@ class Study:
                                resume=resume, progress=ctx.progress)
             return {k: out[k] for k in ("step", "loss", "val_loss", "seconds", "samples_per_s")} | {"seed": tc.seed}
 
-        return self.pipeline.add(Stage(f"policies/{slug(spec)}", f"train {spec}", cfg, run, deps=(data,),
+        return self.pipeline.add(Stage(layout.policy_key(spec), f"train {spec}", cfg, run, deps=(data,),
                                        resumable=True))
 
     # -- ground truths and samples at the held-out initial states -----------------------------------
@@ -143,7 +146,7 @@ class Study:
             save_trajectories(ctx.dir / SET_FILE, ts)
             return {"n": len(ts), "seed": cfg["seed"], "rejection_rate": ts.meta["rejections"]["rate"]}
 
-        return self.pipeline.add(Stage(f"gt/{slug(spec)}/draw{draw}", f"ground truth {spec} (draw {draw})", cfg,
+        return self.pipeline.add(Stage(layout.ground_truth_key(spec, draw), f"ground truth {spec} (draw {draw})", cfg,
                                        run, deps=(q0,)))
 
     def samples(self, name: str, specs: Sequence[str], weights: Sequence[float], mode: str, sampler: str) -> str:
@@ -172,7 +175,7 @@ class Study:
             return {"n": len(ts), "seed": cfg["seed"]}
 
         label = f"{'sample' if sampler != 'interpolate-config' else 'baseline'} {name} ({sampler})"
-        return self.pipeline.add(Stage(f"samples/{slug(name)}/{sampler}", label, cfg, run, deps=(q0, *runs)))
+        return self.pipeline.add(Stage(layout.samples_key(name, sampler), label, cfg, run, deps=(q0, *runs)))
 
     def interpolate(self, name: str, specs: Sequence[str], weights: Sequence[float]) -> str:
         """The ``interpolate-config`` baseline at the held-out initial states (see :meth:`samples`)."""
@@ -189,7 +192,7 @@ class Study:
         p = self.preset
         cfg = {"sets": dict(sample_keys), "k": p.video_samples, "size": list(p.video_size), "stride": p.video_stride,
                "code": stage_code("video")}
-        file = f"{slug(name)}.mp4"
+        file = f"{layout.slug(name)}.mp4"
 
         def run(ctx: StageContext) -> dict:
             from motioncomp.viz.video import write_video
@@ -201,34 +204,23 @@ class Study:
             return {"file": ctx.rel(ctx.dir / file), "tiles": [f"{lab} #{i}" for lab in sample_keys
                                                               for i in range(p.video_samples)]}
 
-        return self.pipeline.add(Stage(f"videos/{exp}/{slug(name)}", f"video {exp} {name}", cfg, run,
+        return self.pipeline.add(Stage(layout.video_key(exp, name), f"video {exp} {name}", cfg, run,
                                        deps=tuple(sample_keys.values())))
 
     # -- an experiment's evaluation ------------------------------------------------------------------
-    def result(self, exp: str, config: dict, sets: dict[str, str], videos: Sequence[str], evaluate,
-               extra: Sequence[str] = ()) -> str:
+    def result(self, exp: str, module: ModuleType, evaluation: Evaluation) -> str:
         """The stage that evaluates experiment ``exp`` into ``results/<exp>/result.json`` (plus figures).
 
-        ``sets`` maps names to trajectory-set stages; ``evaluate(ctx, loaded_sets, video_files)``
-        returns the report entry (see ``motioncomp.experiments.report``). ``extra`` are further
-        stages the evaluation reads by itself (``ctx.path(key)``).
+        ``module`` is the experiment's module (its ``measure``, ``claims``, ``report`` and
+        ``figures``; see :func:`motioncomp.study.evaluate.evaluate`).
         """
-        import inspect
+        from motioncomp.study.evaluate import evaluate, evaluation_code
 
-        from motioncomp import metrics, viz
-        from motioncomp.experiments import claims, figures, measures
-        from motioncomp.io import atomic_write_json
-
-        code = source_hash(inspect.getmodule(evaluate), measures, claims, figures, metrics, viz)
-        cfg = {**config, "sets": dict(sets), "videos": list(videos), "code": code}
+        ev = evaluation
+        cfg = {**ev.config, "sets": dict(ev.sets), "videos": list(ev.videos), "code": evaluation_code(module)}
 
         def run(ctx: StageContext) -> dict:
-            loaded = {name: load_set(ctx, key) for name, key in sets.items()}
-            files = [ctx.summary(v)["file"] for v in videos]
-            entry = evaluate(ctx, loaded, files)
-            entry.setdefault("videos", files)
-            atomic_write_json(ctx.dir / RESULT_FILE, entry)
-            return {"result": ctx.rel(ctx.dir / RESULT_FILE)}
+            return evaluate(ctx, module, ev.config, ev.sets, ev.videos)
 
-        deps = tuple(dict.fromkeys([*sets.values(), *videos, *extra]))
-        return self.pipeline.add(Stage(f"results/{exp}", f"evaluate {exp}", cfg, run, deps=deps))
+        deps = tuple(dict.fromkeys([*ev.sets.values(), *ev.videos, *ev.extra]))
+        return self.pipeline.add(Stage(layout.result_key(exp), f"evaluate {exp}", cfg, run, deps=deps))

@@ -10,11 +10,16 @@ samples) at every w.
 
 from __future__ import annotations
 
-from motioncomp.experiments.claims import ci_overlap, claim, show
-from motioncomp.experiments.figures import mmd_vs_weight, path_panels
-from motioncomp.experiments.measures import MMDTable, is_monotone
-from motioncomp.experiments.stages import Study
+from pathlib import Path
+
 from motioncomp.metrics import DEFAULT_GAMMA
+from motioncomp.metrics.table import MMDTable
+from motioncomp.study.cache import StageContext
+from motioncomp.study.claims import ci_overlap, claim
+from motioncomp.study.figures import mmd_vs_weight, path_panels
+from motioncomp.study.formatting import show
+from motioncomp.study.measures import is_monotone
+from motioncomp.study.plan import Evaluation, Study
 
 NAME = "table2"
 TITLE = "Table II: blending single-primitive policies (reach+x with circle-yz)"
@@ -34,8 +39,8 @@ def scaled_spec(w: float) -> str:
     return f"{R}*{w:g}&{C}*{1.0 - w:g}"
 
 
-def plan(study: Study) -> str:
-    """Plan Table II's stages; returns the key of its evaluation stage."""
+def plan(study: Study) -> Evaluation:
+    """Plan Table II's stages; returns what its evaluation reads."""
     p = study.preset
     weights = [float(w) for w in p.table2_weights]
     keys = {"policy reach": study.samples(f"policy {R}", [R], [1.0], "product", "ddpm"),
@@ -54,86 +59,99 @@ def plan(study: Study) -> str:
     cfg = {"gamma": DEFAULT_GAMMA, "n_boot": p.n_boot, "seed": study.seed("mmd", NAME), "paper": PAPER,
            "paper_baseline": PAPER_BASELINE, "weights": weights, "samplers": list(p.samplers),
            "figure_paths": p.figure_paths}
-    return study.result(NAME, cfg, keys, videos, lambda ctx, sets, files: _evaluate(ctx, sets, files, cfg))
+    return Evaluation(cfg, keys, videos)
 
 
-def _evaluate(ctx, sets, video_files, cfg) -> dict:
-    mmd = MMDTable(sets, cfg["gamma"], cfg["n_boot"], cfg["seed"])
-    weights, methods = cfg["weights"], [*cfg["samplers"], INTERP]
-    targets = {"to reach": lambda w: "reach", "to circle": lambda w: "circle",
-               "to scaled superposition": lambda w: f"scaled {w:g}", "to full spiral": lambda w: "spiral"}
+
+TARGETS = {"to reach": lambda w: "reach", "to circle": lambda w: "circle",
+           "to scaled superposition": lambda w: f"scaled {w:g}", "to full spiral": lambda w: "spiral"}
+
+
+def measure(ctx: StageContext, sets: dict, config: dict) -> dict:
+    """MMD-FK of every method's blend at every w to each target, the noise floors, baselines and separation."""
+    mmd = MMDTable(sets, config["gamma"], config["n_boot"], config["seed"])
+    weights, methods = config["weights"], [*config["samplers"], INTERP]
     floors = {"to scaled superposition": [mmd(f"scaled {w:g}", f"scaled {w:g} (2nd draw)") for w in weights],
               "to full spiral": [mmd("spiral", "spiral (2nd draw)")] * len(weights),
               "to reach": [mmd("reach", "reach (2nd draw)")] * len(weights),
               "to circle": [mmd("circle", "circle (2nd draw)")] * len(weights)}
-    series = {m: {t: [mmd(f"{m} {w:g}", f(w)) for w in weights] for t, f in targets.items()} for m in methods}
-    rows = []
-    for m in methods:
-        for i, w in enumerate(weights):
-            s = series[m]
-            paper = PAPER[m] if (m in PAPER and w == 0.5) else (None, None)
-            rows.append([m, w, s["to reach"][i], s["to circle"][i],
-                         s["to scaled superposition"][i], floors["to scaled superposition"][i],
-                         s["to full spiral"][i], floors["to full spiral"][i], *paper])
-    base = {R: mmd("policy reach", "reach"), C: mmd("policy circle", "circle")}
-    base_floor = {R: floors["to reach"][0], C: floors["to circle"][0]}
-    separation = mmd("reach", "circle")
-    base_rows = [[f"{spec} rollouts vs demos", base[spec], base_floor[spec], PAPER_BASELINE[spec]] for spec in (R, C)]
-    base_rows.append(["reach+x demos vs circle-yz demos", separation, None, None])
+    series = {m: {t: [mmd(f"{m} {w:g}", f(w)) for w in weights] for t, f in TARGETS.items()} for m in methods}
+    return {"series": series, "floors": floors,
+            "baselines": {R: mmd("policy reach", "reach"), C: mmd("policy circle", "circle")},
+            "baseline_floors": {R: floors["to reach"][0], C: floors["to circle"][0]},
+            "separation": mmd("reach", "circle")}
 
-    mid = min(weights, key=lambda w: abs(w - 0.5))
-    figures = [ctx.rel(path_panels(
-        ctx.dir / "paths.png",
-        [(f"policy {R}", sets["policy reach"]), (f"policy {C}", sets["policy circle"])]
-        + [(f"blend w={mid:g} ({m})", sets[f"{m} {mid:g}"]) for m in methods]
-        + [(f"ground truth {R}*{mid:g}&{C}*{1 - mid:g}", sets[f"scaled {mid:g}"])],
-        f"Table II, w = {mid:g}", cfg["figure_paths"])),
-        ctx.rel(mmd_vs_weight(ctx.dir / "mmd_vs_w.png", weights, series, floors,
-                              "MMD-FK of reach+x / circle-yz blends against w"))]
 
-    claims = []
-    for m in cfg["samplers"]:
-        to_r = [v["value"] for v in series[m]["to reach"]]
-        to_c = [v["value"] for v in series[m]["to circle"]]
-        claims.append(claim(
-            f"blends ({m}) move monotonically with w: MMD-FK to reach falls and to circle rises as w grows",
-            is_monotone(to_r, increasing=False) and is_monotone(to_c, increasing=True),
-            f"w = {', '.join(f'{w:g}' for w in weights)}: to reach {', '.join(f'{v:.4g}' for v in to_r)}; "
-            f"to circle {', '.join(f'{v:.4g}' for v in to_c)}."))
-        inner = [i for i, w in enumerate(weights) if 0 < w < 1]
-        sc = [series[m]["to scaled superposition"][i]["value"] for i in inner]
-        sp = [series[m]["to full spiral"][i]["value"] for i in inner]
-        fl = [floors["to scaled superposition"][i]["value"] for i in inner]
-        claims.append(claim(
-            f"blends ({m}) land nearer the scaled superposition w·reach ⊕ (1-w)·circle than the full spiral",
-            all(a < b for a, b in zip(sc, sp)) if inner else None,
-            "; ".join(f"w={weights[i]:g}: {a:.4g} vs {b:.4g}" for i, a, b in zip(inner, sc, sp)) + "."))
-        claims.append(claim(
-            f"blends ({m}) lie within 0.01 of the scaled superposition's noise floor (our prototype's finding)",
-            all(a - f <= 0.01 for a, f in zip(sc, fl)) if inner else None,
-            "; ".join(f"w={weights[i]:g}: {a:.4g} (floor {f:.4g})" for i, a, f in zip(inner, sc, fl)) + "."))
+def _blend_claims(numbers: dict, weights: list[float], m: str) -> list[dict]:
+    series, floors = numbers["series"][m], numbers["floors"]
+    to_r = [v["value"] for v in series["to reach"]]
+    to_c = [v["value"] for v in series["to circle"]]
+    inner = [i for i, w in enumerate(weights) if 0 < w < 1]
+    sc = [series["to scaled superposition"][i]["value"] for i in inner]
+    sp = [series["to full spiral"][i]["value"] for i in inner]
+    fl = [floors["to scaled superposition"][i]["value"] for i in inner]
+    return [
+        claim(f"blends ({m}) move monotonically with w: MMD-FK to reach falls and to circle rises as w grows",
+              is_monotone(to_r, increasing=False) and is_monotone(to_c, increasing=True),
+              f"w = {', '.join(f'{w:g}' for w in weights)}: to reach {', '.join(f'{v:.4g}' for v in to_r)}; "
+              f"to circle {', '.join(f'{v:.4g}' for v in to_c)}."),
+        claim(f"blends ({m}) land nearer the scaled superposition w·reach ⊕ (1-w)·circle than the full spiral",
+              all(a < b for a, b in zip(sc, sp)) if inner else None,
+              "; ".join(f"w={weights[i]:g}: {a:.4g} vs {b:.4g}" for i, a, b in zip(inner, sc, sp)) + "."),
+        claim(f"blends ({m}) lie within 0.01 of the scaled superposition's noise floor (our prototype's finding)",
+              all(a - f <= 0.01 for a, f in zip(sc, fl)) if inner else None,
+              "; ".join(f"w={weights[i]:g}: {a:.4g} (floor {f:.4g})" for i, a, f in zip(inner, sc, fl)) + "."),
+    ]
+
+
+def claims(numbers: dict, config: dict) -> list[dict]:
+    """Blends move with w and land near the scaled superposition; rollouts match demos; ULA = ddpm at w = 0.5."""
+    weights, samplers = config["weights"], config["samplers"]
+    out = [c for m in samplers for c in _blend_claims(numbers, weights, m)]
+    base, base_floor, separation = numbers["baselines"], numbers["baseline_floors"], numbers["separation"]
     for spec in (R, C):
         bar = base_floor[spec]["value"] + 0.5 * separation["value"]
-        claims.append(claim(
+        out.append(claim(
             f"{spec} rollouts reproduce their demonstrations (paper: {PAPER_BASELINE[spec]})",
             base[spec]["value"] <= bar,
             f"MMD-FK {show(base[spec])}, floor {show(base_floor[spec])}; bar = floor + half the reach/circle "
             f"separation ({separation['value']:.4g}) = {bar:.4g}."))
-    if {"ddpm", "ula"} <= set(cfg["samplers"]) and 0.5 in weights:
+    if {"ddpm", "ula"} <= set(samplers) and 0.5 in weights:
         i = weights.index(0.5)
+        series = numbers["series"]
         pairs = [(series["ula"][t][i], series["ddpm"][t][i]) for t in ("to reach", "to circle")]
-        claims.append(claim(
+        out.append(claim(
             "at w = 0.5 ULA and reverse diffusion give the same MMD-FK to reach and to circle "
             "(paper: 0.1674 vs 0.1662, 0.1394 vs 0.1393)",
             all(ci_overlap(u, d) for u, d in pairs),
             "; ".join(f"{t}: ULA {show(u)} vs ddpm {show(d)}" for t, (u, d) in zip(("to reach", "to circle"), pairs))
             + " (holds when the intervals overlap)."))
+    return out
 
+
+def _rows(numbers: dict, config: dict) -> tuple[list, list]:
+    floors, rows = numbers["floors"], []
+    for m in [*config["samplers"], INTERP]:
+        s = numbers["series"][m]
+        for i, w in enumerate(config["weights"]):
+            paper = PAPER[m] if (m in PAPER and w == 0.5) else (None, None)
+            rows.append([m, w, s["to reach"][i], s["to circle"][i], s["to scaled superposition"][i],
+                         floors["to scaled superposition"][i], s["to full spiral"][i], floors["to full spiral"][i],
+                         *paper])
+    base_rows = [[f"{spec} rollouts vs demos", numbers["baselines"][spec], numbers["baseline_floors"][spec],
+                  PAPER_BASELINE[spec]] for spec in (R, C)]
+    base_rows.append(["reach+x demos vs circle-yz demos", numbers["separation"], None, None])
+    return rows, base_rows
+
+
+def report(numbers: dict, config: dict) -> dict:
+    """Title, text, the table of blends against w and the table of baselines."""
+    rows, base_rows = _rows(numbers, config)
     return {
         "title": TITLE,
         "text": ("Blends p_reach^w · p_circle^(1-w) sampled at the held-out initial states. Every MMD-FK is paired "
                  "(ground truths drawn at the samples' initial states) with a 95% bootstrap interval, gamma = "
-                 f"{cfg['gamma']:g} /m^2; absolute values depend on gamma, L and the control points. The scaled "
+                 f"{config['gamma']:g} /m^2; absolute values depend on gamma, L and the control points. The scaled "
                  "superposition and full-spiral ground truths are our addition; the paper had none. A blend is a "
                  "product of densities, not a superposition of motions: where one policy is sharper at a given "
                  "initial state, the product follows it (scripts/blend_anatomy.py measures this per state: at "
@@ -150,9 +168,16 @@ def _evaluate(ctx, sets, video_files, cfg) -> dict:
                                                                               "noise floor", "paper"],
              "rows": base_rows, "note": "All paired."},
         ],
-        "figures": figures,
-        "videos": video_files,
-        "claims": claims,
-        "data": {"series": series, "floors": floors, "baselines": base, "baseline_floors": base_floor,
-                 "separation": separation},
     }
+
+
+def figures(ctx: StageContext, sets: dict, numbers: dict, config: dict) -> list[Path]:
+    """Path panels at the middle w, and MMD-FK against w with the noise floors."""
+    weights, methods = config["weights"], [*config["samplers"], INTERP]
+    mid = min(weights, key=lambda w: abs(w - 0.5))
+    panels = ([(f"policy {R}", sets["policy reach"]), (f"policy {C}", sets["policy circle"])]
+              + [(f"blend w={mid:g} ({m})", sets[f"{m} {mid:g}"]) for m in methods]
+              + [(f"ground truth {R}*{mid:g}&{C}*{1 - mid:g}", sets[f"scaled {mid:g}"])])
+    return [path_panels(ctx.dir / "paths.png", panels, f"Table II, w = {mid:g}", config["figure_paths"]),
+            mmd_vs_weight(ctx.dir / "mmd_vs_w.png", weights, numbers["series"], numbers["floors"],
+                          "MMD-FK of reach+x / circle-yz blends against w")]

@@ -1,0 +1,86 @@
+"""``toy2d`` and ``reproduce``: the 2-D toy of the paper's Fig. 2, and the whole study, cached stage by stage."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+
+def toy2d(
+    out: Path,
+    weights: str = "1:1,2:1,1:2",
+    sampler: Literal["ddpm", "ddim", "ula"] = "ddpm",
+    analytic: bool = False,
+    n: int = 1000,
+    mode: Literal["blend", "product"] = "blend",
+    stds: str = "1,1",
+    seed: int = 0,
+    progress: bool = True,
+) -> None:
+    """The 2-D toy (paper Fig. 2): compose the diffusion models of N((5,5), s1^2 I) and N((-5,-5), s2^2 I).
+
+    Writes OUT/toy2d.png (the two experts, then each weighting), OUT/samples.npz and OUT/stats.json
+    (mean and covariance of each weighting next to the exact product's).
+
+    Args:
+        out: Output directory.
+        weights: Weightings w1:w2, comma-separated.
+        sampler: ddpm, ddim or ula (annealed Langevin with its defaults).
+        analytic: Use the exact denoisers instead of small MLPs trained on samples (a few seconds).
+        n: Samples per panel.
+        mode: blend (weights normalised) or product (as given).
+        stds: The experts' standard deviations s1,s2.
+        seed: Seed of training and sampling.
+        progress: Show progress bars.
+    """
+    from motioncomp.errors import MotioncompError
+    from motioncomp.toy.toy2d import toy2d as run_toy2d
+    from motioncomp.sampling.compose import parse_numbers
+
+    pairs = [parse_numbers(w, ":", "--weights") for w in weights.split(",")]
+    if any(len(p) != 2 for p in pairs):
+        raise MotioncompError(f"--weights must be pairs w1:w2 separated by commas, got '{weights}'")
+    result = run_toy2d(pairs, sampler, analytic, n, out, seed, mode, parse_numbers(stds, ",", "--stds"), progress)
+    for row in result["weightings"]:
+        mean = ", ".join(f"{v:.2f}" for v in row["mean"])
+        exact = ", ".join(f"{v:.2f}" for v in row["exact_mean"])
+        var = ", ".join(f"{row['cov'][i][i]:.2f}" for i in range(2))
+        evar = ", ".join(f"{row['exact_cov'][i][i]:.2f}" for i in range(2))
+        print(f"w={row['weights']}: mean ({mean}) exact ({exact}); var ({var}) exact ({evar})")
+    print(f"wrote {out}/toy2d.png, samples.npz, stats.json")
+
+
+def reproduce(
+    preset: Literal["quick", "paper", "smoke"] = "quick",
+    out: Path = Path("runs/paper"),
+    only: str | None = None,
+    device: str = "auto",
+    progress: bool = True,
+    threads: int | None = None,
+) -> None:
+    """Reproduce the paper: generate the datasets, train the policies, compose, evaluate, plot, render, report.
+
+    Writes report.md, a self-contained report.html, results.json (every number in the report),
+    PNG figures and MP4 videos into OUT. Each stage is reused when its output exists and its
+    recorded config matches, so a second run, or one after an interruption, skips finished work
+    (training resumes). Presets: quick (default, a 2-core CPU, about 20 minutes), paper (DiT-S,
+    long training, for a GPU), smoke (tiny, about a minute, meaningless numbers).
+
+    Args:
+        preset: Sizes of the run.
+        out: Output directory.
+        only: Run only these experiments (comma-separated: toy2d, table1, table2, fig4, fig5; table3 = fig4,fig5).
+        device: auto (cuda, then mps, then cpu), cpu, cuda, ...
+        progress: Show progress bars inside the stages.
+        threads: torch CPU threads (default: torch's, all cores; 1 is much faster on a busy shared machine).
+    """
+    from motioncomp.study.reproduce import reproduce as run
+
+    result = run(preset=preset, out=out, only=only, device=device, progress=progress,
+              threads=threads)
+    ran = sum(s == "ran" for s in result["stages"].values())
+    print(f"report: {result['report_md']} and {result['report_html']} (results: {result['results']}); "
+          f"{ran} stages ran, {len(result['stages']) - ran} reused, {result['seconds']:.1f} s")
+
+
+COMMANDS = {"toy2d": toy2d, "reproduce": reproduce}

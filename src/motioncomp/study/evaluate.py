@@ -1,0 +1,47 @@
+"""One experiment's evaluation stage: measure, judge, draw, and write ``result.json``.
+
+An experiment module (``motioncomp.study.experiments.*``) offers four functions, called in
+this order on the loaded trajectory sets:
+
+- ``measure(ctx, sets, config) -> dict``: the numbers (JSON-able), stored as the entry's ``data``;
+- ``claims(numbers, config) -> list[dict]``: verdicts computed from those numbers only;
+- ``report(numbers, config) -> dict``: ``title``, ``text`` and ``tables`` built from the numbers;
+- ``figures(ctx, sets, numbers, config) -> list[Path]``: the figure files it draws.
+
+The entry is the report's input (see :mod:`motioncomp.study.report`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from types import ModuleType
+from typing import Sequence
+
+from motioncomp.io import atomic_write_json
+from motioncomp.study.cache import StageContext, source_hash
+from motioncomp.study.layout import RESULT_FILE, load_set
+
+
+def evaluation_code(module: ModuleType) -> str:
+    """The hash of the code an evaluation of ``module`` runs: it, the study's measures, claims and figures."""
+    from motioncomp import metrics, viz
+    from motioncomp.study import claims, figures, formatting, measures
+
+    return source_hash(module, measures, claims, figures, formatting, metrics, viz)
+
+
+def evaluate(ctx: StageContext, module: ModuleType, config: dict, sets: dict[str, str],
+             videos: Sequence[str]) -> dict:
+    """Run ``module``'s evaluation on the sets of the stages ``sets``; writes ``result.json``, returns the summary."""
+    loaded = {name: load_set(ctx, key) for name, key in sets.items()}
+    files = [ctx.summary(v)["file"] for v in videos]
+    numbers = module.measure(ctx, loaded, config)
+    entry = {
+        **module.report(numbers, config),
+        "figures": [ctx.rel(Path(p)) for p in module.figures(ctx, loaded, numbers, config)],
+        "videos": files,
+        "claims": module.claims(numbers, config),
+        "data": numbers,
+    }
+    atomic_write_json(ctx.dir / RESULT_FILE, entry)
+    return {"result": ctx.rel(ctx.dir / RESULT_FILE)}

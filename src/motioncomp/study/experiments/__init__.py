@@ -1,0 +1,1 @@
+"""One module per experiment of the study: plan, measure, claims, report and figures."""
