@@ -66,6 +66,7 @@ class CountingDenoiser:
         self.inner, self.calls = inner, 0
 
     def eps(self, x, t, obs):
+        """The wrapped denoiser's ε, counted."""
         self.calls += 1
         return self.inner.eps(x, t, obs)
 

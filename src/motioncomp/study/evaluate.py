@@ -23,11 +23,12 @@ from motioncomp.study.layout import RESULT_FILE, load_set
 
 
 def evaluation_code(module: ModuleType) -> str:
-    """The hash of the code an evaluation of ``module`` runs: it, the study's measures, claims and figures."""
+    """The hash of the code an evaluation of ``module`` runs: it, this module, the study's measures,
+    claims, figures and formatting, and the metrics and viz packages."""
     from motioncomp import metrics, viz
-    from motioncomp.study import claims, figures, formatting, measures
+    from motioncomp.study import claims, evaluate, figures, formatting, measures
 
-    return source_hash(module, measures, claims, figures, formatting, metrics, viz)
+    return source_hash(module, evaluate, measures, claims, figures, formatting, metrics, viz)
 
 
 def evaluate(ctx: StageContext, module: ModuleType, config: dict, sets: dict[str, str],

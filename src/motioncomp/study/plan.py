@@ -25,6 +25,7 @@ import numpy as np
 from motioncomp.io import save_trajectories
 from motioncomp.study import layout
 from motioncomp.study.cache import Pipeline, Stage, StageContext, code_hash
+from motioncomp.study.evaluate import evaluate, evaluation_code
 from motioncomp.study.layout import Q0_FILE, Q0_KEY, SET_FILE, load_set
 from motioncomp.study.presets import ReproducePreset
 
@@ -214,8 +215,6 @@ class Study:
         ``module`` is the experiment's module (its ``measure``, ``claims``, ``report`` and
         ``figures``; see :func:`motioncomp.study.evaluate.evaluate`).
         """
-        from motioncomp.study.evaluate import evaluate, evaluation_code
-
         ev = evaluation
         cfg = {**ev.config, "sets": dict(ev.sets), "videos": list(ev.videos), "code": evaluation_code(module)}
 
