@@ -19,7 +19,7 @@ import motioncomp
 
 ROOT = Path(motioncomp.__file__).parent
 TORCH_MODELS_AND_SAMPLERS = ("motioncomp.model", "motioncomp.diffusion", "motioncomp.sampling")
-VIZ_USERS = ("study", "experiments", "cli")  # experiments: today's study, until it is renamed
+VIZ_USERS = ("study", "cli")
 
 # package -> motioncomp packages/modules it must not import (beyond the rules for every package below)
 FORBIDDEN: dict[str, tuple[str, ...]] = {
@@ -33,7 +33,7 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
     "toy": ("motioncomp.model",),
 }
 PACKAGES = ("errors", "io", "device", "robot", "data", "metrics", "model", "diffusion", "sampling", "toy", "viz",
-            "workflows", "bench", "experiments", "study", "cli")
+            "workflows", "bench", "study", "cli")
 
 
 def _forbidden(package: str) -> tuple[str, ...]:

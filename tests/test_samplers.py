@@ -9,7 +9,7 @@ from diffusers import DDIMScheduler, DDPMScheduler
 
 from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
 from motioncomp.errors import MotioncompError
-from motioncomp.experiments.analytic import GaussianMixtureDenoiser
+from motioncomp.toy.analytic import GaussianMixtureDenoiser
 from motioncomp.sampling.ddim import ddim
 from motioncomp.sampling.ddpm import ddpm
 from motioncomp.sampling.samplers import sample

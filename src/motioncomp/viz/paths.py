@@ -23,11 +23,6 @@ PROJECTIONS = (("x", "y"), ("x", "z"), ("y", "z"))
 _AXIS = {"x": 0, "y": 1, "z": 2}
 
 
-def ee_paths(ts: TrajectorySet) -> np.ndarray:
-    """End-effector positions (N, L+1, 3) of ``ts``: :meth:`TrajectorySet.ee_paths`, which is what this module reads."""
-    return ts.ee_paths()
-
-
 def path_limits(paths: Sequence[np.ndarray], pad: float = 0.02) -> np.ndarray:
     """A cube (3, 2) of equal side lengths that holds every path, padded by ``pad`` metres."""
     pts = np.concatenate([p.reshape(-1, 3) for p in paths])

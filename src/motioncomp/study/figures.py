@@ -20,9 +20,9 @@ def path_panels(out_png: Path, sets: Sequence[tuple[str, TrajectorySet]], title:
 
     All panels share one set of axis limits, so individual and composed policies compare directly.
     """
-    from motioncomp.viz.paths import draw_paths, ee_paths, path_limits
+    from motioncomp.viz.paths import draw_paths, path_limits
 
-    limits = path_limits([ee_paths(ts)[:max_paths] for _, ts in sets])
+    limits = path_limits([ts.ee_paths()[:max_paths] for _, ts in sets])
     # A fixed layout: constrained layout costs as much as drawing for this many axes.
     fig = Figure(figsize=(3.1 * len(sets), 11.5))
     FigureCanvasAgg(fig)
