@@ -1,0 +1,28 @@
+"""Real-time MP4 of simulated FR3 executions: the 1 kHz physics record resampled to the video's frame rate."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from motioncomp.errors import MotioncompError
+from motioncomp.viz.video import write_video
+
+
+def realtime_frames(q: np.ndarray, length: np.ndarray, dt: float, fps: float) -> np.ndarray:
+    """States of K streams ``q`` (K, T, 7) sampled every 1/``fps`` s up to the longest ``length``."""
+    if not (np.isfinite(fps) and fps > 0):
+        raise MotioncompError(f"fps must be positive, got {fps}")
+    frames = int(np.floor((int(np.max(length)) - 1) * dt * fps + 1e-9)) + 1
+    index = np.round(np.arange(frames) / (fps * dt)).astype(int)
+    return q[:, np.minimum(index, q.shape[1] - 1)]
+
+
+def write_physics_video(path: Path, q: np.ndarray, length: np.ndarray, dt: float, count: int = 4,
+                        fps: float = 30.0, width: int = 320, height: int = 240) -> Path:
+    """Render the first ``count`` simulated streams ``q`` (N, T, 7) side by side, in real time, to ``path``."""
+    if count < 1:
+        raise MotioncompError(f"the video needs at least one trajectory, got count={count}")
+    q, length = np.asarray(q)[:count], np.asarray(length)[:count]
+    return write_video(path, realtime_frames(q, length, dt, fps), fps=fps, width=width, height=height)
