@@ -142,3 +142,25 @@ def test_failure_writes_nothing(tmp_path):
     with pytest.raises(MotioncompError, match="NaN"):
         execute_file(src, tmp_path / "out.npz", json_path=tmp_path / "out.json")
     assert not list(tmp_path.glob("out*")) and not list(tmp_path.glob(".out*"))
+
+
+def test_untimeable_and_stationary_paths_are_recorded(monkeypatch):
+    import motioncomp.execution.execute as ex
+
+    real = ex.reference
+
+    def no_timing(path, *args):  # as toppra does for a path it cannot time; a path that stays put times fine
+        if np.allclose(path[0], path[-1]):
+            return real(path, *args)
+        raise MotioncompError("toppra found no feasible timing for the path under the given limits")
+
+    monkeypatch.setattr(ex, "reference", no_timing)
+    still = np.repeat(home_qpos()[None], 21, 0)
+    res = execute_trajectories(np.stack([straight(STEP), still]))
+    r = res.records
+    assert not r["executable"][0] and r["reasons"][0].startswith("timing: toppra found no feasible timing")
+    assert np.isnan(r["track_max"][0])
+    assert r["executable"][1] and r["duration"][1] == 0 and res.length[1] == 201  # the settle hold only
+    summary = ex.summarize(res)
+    assert summary["fraction_executable"] == 0.5 and summary["reasons"] == {"timing": 1}
+    assert summary["median_track_max_m"] == pytest.approx(r["track_max"][1])

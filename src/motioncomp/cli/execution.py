@@ -41,13 +41,11 @@ def execute(
         overwrite: Replace an existing --out (and --json).
         progress: Show a progress bar.
     """
-    from motioncomp.execution import execute_file, load_result
+    from motioncomp.execution import execute_file, format_summary, load_result
 
     summary = execute_file(input, out, speed=speed, json_path=json, settle_s=settle, limit_jerk=limit_jerk,
                            overwrite=overwrite, progress=progress)
-    print(f"wrote {out}: {summary['fraction_executable']:.1%} of {summary['n']} executable at speed {speed:g}; "
-          f"median max tracking error {summary['median_track_max_m'] * 1e3:.3f} mm, median duration "
-          f"{summary['median_duration_s']:.3f} s, physics {summary['realtime_factor']:.1f}x real time")
+    print(f"wrote {out}: {format_summary(summary)}")
     if video is not None:
         from motioncomp.viz.physics_video import write_physics_video
 

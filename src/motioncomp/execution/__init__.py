@@ -13,7 +13,7 @@ from motioncomp.execution.controller import (
     ImpedanceController,
     physics_model,
 )
-from motioncomp.execution.execute import ExecutionResult, execute_trajectories, summarize
+from motioncomp.execution.execute import ExecutionResult, execute_trajectories, format_summary, summarize
 from motioncomp.execution.reference import jerk_limited, jerk_window, reference, stream_jerk
 from motioncomp.execution.results import execute_file, load_result, save_result
 from motioncomp.execution.simulate import SETTLE_S, Rollout, simulate
@@ -21,6 +21,6 @@ from motioncomp.execution.simulate import SETTLE_S, Rollout, simulate
 __all__ = [
     "CONTROL_DT", "FRANKA_DAMPING", "FRANKA_STIFFNESS", "SETTLE_S", "TRACKING_TOLERANCE_M",
     "ExecutionResult", "ImpedanceController", "Rollout", "check_rollout", "configuration_contacts",
-    "contact_kinds", "execute_file", "execute_trajectories", "jerk_limited", "jerk_window", "load_result",
+    "contact_kinds", "execute_file", "execute_trajectories", "format_summary", "jerk_limited", "jerk_window", "load_result",
     "physics_model", "reference", "save_result", "simulate", "stream_jerk", "summarize",
 ]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -51,6 +50,14 @@ def check_paths(q: np.ndarray) -> np.ndarray:
     return q
 
 
+def untimed_record(path_margin: float, why: str) -> dict:
+    """The record of a path that could not be time-parameterised: NaN measures, not executable."""
+    rec = {k: np.nan for k in SCALARS}
+    rec.update(self_collision=False, floor_collision=False, path_margin=path_margin, executable=False,
+               peak_torque=np.full(DOF, np.nan), reasons=[f"timing: {why}"])
+    return rec
+
+
 def _pad(streams: list[np.ndarray]) -> np.ndarray:
     length = max(len(s) for s in streams)
     return np.stack([np.concatenate([s, np.repeat(s[-1:], length - len(s), 0)]) for s in streams])
@@ -70,11 +77,16 @@ def execute_trajectories(q: np.ndarray, speed: float = 1.0, settle_s: float = SE
     controller = ImpedanceController(physics_model(CONTROL_DT), limits)
     recs, cmd, sim, wall = [], [], [], 0.0
     for path in tqdm(q, desc="execute", unit="traj", disable=not progress):
-        ref, raw_jerk = reference(path, limits, speed, CONTROL_DT, limit_jerk)
+        margin = float(limits.margin(path).min())
+        try:
+            ref, raw_jerk = reference(path, limits, speed, CONTROL_DT, limit_jerk)
+        except MotioncompError as e:  # no timing exists: infeasible, not bad input
+            recs.append(untimed_record(margin, str(e)))
+            cmd.append(path[:1])
+            sim.append(path[:1])
+            continue
         rollout = simulate(ref, controller, settle_s)
-        rec = check_rollout(rollout, limits, float(limits.margin(path).min()))
-        rec["raw_peak_jerk"] = raw_jerk
-        recs.append(rec)
+        recs.append({**check_rollout(rollout, limits, margin), "raw_peak_jerk": raw_jerk})
         cmd.append(rollout.q_ref)
         sim.append(rollout.q)
         wall += rollout.wall_s
@@ -82,6 +94,12 @@ def execute_trajectories(q: np.ndarray, speed: float = 1.0, settle_s: float = SE
     records["reasons"] = np.array(["; ".join(r["reasons"]) for r in recs], dtype=str)
     return ExecutionResult(records, _pad(cmd), _pad(sim), np.array([len(s) for s in sim]), CONTROL_DT,
                            float(speed), float(settle_s), wall)
+
+
+def _finite(x: np.ndarray, reduce) -> float | None:
+    """``reduce`` over the finite entries of ``x`` (NaN marks untimed paths); None when there are none."""
+    x = x[np.isfinite(x)]
+    return float(reduce(x)) if len(x) else None
 
 
 def summarize(result: ExecutionResult) -> dict:
@@ -99,13 +117,23 @@ def summarize(result: ExecutionResult) -> dict:
         "fraction_self_collision": float(r["self_collision"].mean()),
         "fraction_floor_collision": float(r["floor_collision"].mean()),
         "fraction_saturated": float((r["saturation"] > 0).mean()),
-        "median_duration_s": float(np.median(r["duration"])),
-        "median_track_max_m": float(np.median(r["track_max"])), "max_track_max_m": float(r["track_max"].max()),
-        "median_track_mean_m": float(np.median(r["track_mean"])),
-        "min_limit_margin_rad": float(r["limit_margin"].min()),
-        "median_torque_ratio": float(np.median(r["torque_ratio"])), "max_torque_ratio": float(r["torque_ratio"].max()),
-        "median_peak_jerk": float(np.median(r["peak_jerk"])), "max_peak_jerk": float(r["peak_jerk"].max()),
-        "median_raw_peak_jerk": float(np.median(r["raw_peak_jerk"])),
+        "median_duration_s": _finite(r["duration"], np.median),
+        "median_track_max_m": _finite(r["track_max"], np.median), "max_track_max_m": _finite(r["track_max"], np.max),
+        "median_track_mean_m": _finite(r["track_mean"], np.median),
+        "min_limit_margin_rad": _finite(r["limit_margin"], np.min),
+        "median_torque_ratio": _finite(r["torque_ratio"], np.median), "max_torque_ratio": _finite(r["torque_ratio"], np.max),
+        "median_peak_jerk": _finite(r["peak_jerk"], np.median), "max_peak_jerk": _finite(r["peak_jerk"], np.max),
+        "median_raw_peak_jerk": _finite(r["raw_peak_jerk"], np.median),
         "reasons": reasons, "simulated_s": simulated, "physics_wall_s": result.wall_s,
-        "realtime_factor": simulated / result.wall_s if result.wall_s > 0 else float("inf"),
+        "realtime_factor": simulated / result.wall_s if result.wall_s > 0 else None,
     }
+
+
+def format_summary(summary: dict) -> str:
+    """One line for the terminal: fraction executable, median tracking error and duration, physics speed."""
+    def num(key: str, scale: float = 1.0, fmt: str = ".3f") -> str:
+        return "n/a" if summary[key] is None else format(summary[key] * scale, fmt)
+
+    return (f"{summary['fraction_executable']:.1%} of {summary['n']} executable at speed {summary['speed']:g}; "
+            f"median max tracking error {num('median_track_max_m', 1e3)} mm, median duration "
+            f"{num('median_duration_s')} s, physics {num('realtime_factor', fmt='.1f')}x real time")
