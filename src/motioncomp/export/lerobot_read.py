@@ -63,7 +63,7 @@ def _task_texts(root: Path) -> list[str]:
     if "task_index" not in table.column_names or len(text) != 1:
         raise MotioncompError(f"{path}: expected the columns task_index and the task text, got {table.column_names}")
     order = np.argsort(table.column("task_index").to_numpy())
-    return [str(table.column(text[0])[int(i)]) for i in order]
+    return [str(table.column(text[0])[int(i)].as_py()) for i in order]
 
 
 def _episode_extras(root: Path, n: int) -> tuple[np.ndarray | None, np.ndarray | None]:
