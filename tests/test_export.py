@@ -201,7 +201,7 @@ def test_bad_input_gives_one_line_errors(samples, tmp_path, capsys):
         read_lerobot(tmp_path)
 
 
-@pytest.mark.xfail(strict=True, reason="needs the two-line hook in io.load_trajectories (see export/lerobot_read)")
+@pytest.mark.xfail(strict=True, reason="needs the read_export hook in io.load_trajectories")
 def test_load_trajectories_reads_an_export(demos, tmp_path):
     src, ts = demos
     back = load_trajectories(export(src, tmp_path / "lr"))
