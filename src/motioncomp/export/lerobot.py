@@ -96,7 +96,7 @@ def episodes_table(ts: TrajectorySet, tasks: list[str], task_of_episode: np.ndar
         "dataset_from_index": pa.array(starts[:-1]), "dataset_to_index": pa.array(starts[1:]),
         "meta/episodes/chunk_index": pa.array(zeros), "meta/episodes/file_index": pa.array(zeros),
     }
-    for name, rows in flat_episode_stats(columns, starts).items():
+    for name, rows in flat_episode_stats(columns, n).items():
         cols[name] = pa.array(rows, type=pa.list_(pa.int64() if name.endswith("/count") else pa.float64()))
     if ts.label is not None:
         cols[layout.LABEL_COLUMN] = pa.array(np.asarray(ts.label, dtype=np.int64))
