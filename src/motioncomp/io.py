@@ -172,8 +172,12 @@ def save_trajectories(path: Path, traj: TrajectorySet) -> None:
 
 
 def load_trajectories(path: Path) -> TrajectorySet:
-    """Load a dataset directory or a trajectory ``.npz``; one-line errors for missing/corrupt input."""
+    """Load a dataset directory, a trajectory ``.npz`` or a LeRobot export; one-line errors for missing/corrupt input."""
     path = Path(path)
+    from motioncomp.export import read_export  # lazy: the exporter builds on this module
+
+    if (exported := read_export(path)) is not None:
+        return exported
     if path.is_dir():
         npz_path, meta = path / EPISODES_FILE, None
         if (path / META_FILE).exists():
