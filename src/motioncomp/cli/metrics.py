@@ -1,4 +1,4 @@
-"""``motioncomp evaluate``: MMD-FK between two trajectory sets."""
+"""``motioncomp evaluate``: MMD-FK, smoothness and end-point error of two trajectory sets."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Annotated
 
 import tyro
 
-from motioncomp.metrics.mmd import DEFAULT_GAMMA
+from motioncomp.metrics.mmd import DEFAULT_GAMMA, SHARP_GAMMA
 
 
 def evaluate(
@@ -17,13 +17,21 @@ def evaluate(
     bootstrap: int = 0,
     seed: int = 0,
     level: float = 0.95,
+    sharp_gamma: float = SHARP_GAMMA,
+    duration_paths: int = 20,
     json: Path | None = None,
 ) -> None:
-    """Compare two trajectory sets (dataset dirs or .npz files) with MMD-FK.
+    """Compare two trajectory sets (dataset dirs or .npz files): MMD-FK, smoothness, limits, end points.
 
-    Prints the unbiased MMD-FK^2 (with a bootstrap confidence interval when --bootstrap K > 0),
-    the end-effector-only and configuration-space MMDs, and the protocol: "paired" when both
-    sets start from the same initial states (biased low, can be negative), else "independent".
+    Prints the unbiased MMD-FK^2 at --gamma and at the sharp --sharp-gamma (which sees centimetre
+    errors; with bootstrap confidence intervals when --bootstrap K > 0), the end-effector-only and
+    configuration-space MMDs, and the protocol: "paired" when both sets start from the same
+    initial states (biased low, can be negative), else "independent". Then, for each set: jerk
+    |d^3 q| per step (mean over steps and joints, in mrad/step^3), the time-optimal duration
+    under the FR3's velocity and acceleration limits (median of the first --duration-paths
+    paths, toppra), trajectories outside the joint ranges, and for a pure reach spec the end
+    point's off-axis error; and A/B ratios (jerk: means, duration: medians), e.g. samples
+    against the ground truth as B.
 
     Args:
         a: First trajectory set (dataset dir or .npz).
@@ -32,11 +40,14 @@ def evaluate(
         bootstrap: Number of bootstrap replicates for the confidence interval (0: none).
         seed: Seed of the bootstrap resampling.
         level: Confidence level of the interval.
+        sharp_gamma: Kernel width in 1/m^2 of the sharp MMD-FK.
+        duration_paths: Time the first N paths of each set (about 45 ms each); 0 skips durations.
         json: Also write the result to this JSON file.
     """
     from motioncomp.metrics.evaluate import evaluate_sets, format_evaluation, write_evaluation
 
-    result = evaluate_sets(a, b, gamma=gamma, bootstrap=bootstrap, seed=seed, level=level)
+    result = evaluate_sets(a, b, gamma=gamma, bootstrap=bootstrap, seed=seed, level=level,
+                           sharp_gamma=sharp_gamma, duration_paths=duration_paths)
     print(format_evaluation(result))
     if json is not None:
         write_evaluation(json, result)

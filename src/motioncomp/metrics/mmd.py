@@ -23,6 +23,11 @@ gamma = 0.3 squeezes the close comparisons (0.03-0.27) and gamma = 3 saturates t
 (reach+x vs reach+y falls from 0.66 to 0.64), so gamma = 1 separates both ranges best; that is
 also the order of magnitude the paper reports (0.01-0.17). Because distances are summed over
 states, scale gamma by about 65/(L+1) for other horizons.
+
+gamma = 1 cannot see centimetre errors: a 1 cm offset at all 65 states adds
+gamma/2 * 65 * 1e-4 = 0.003 to the kernel's argument. ``SHARP_GAMMA = 100`` per m^2 makes the
+same offset 0.33, so a sharp MMD-FK next to the paper's gamma shows end-point and wobble errors
+of a few centimetres that the default leaves at the noise floor.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ import numpy as np
 from motioncomp.errors import MotioncompError
 
 DEFAULT_GAMMA = 1.0
+SHARP_GAMMA = 100.0
 _ROW_CHUNK = 2048  # rows of a Gram block; bounds temporary memory for large sets
 
 
