@@ -44,7 +44,8 @@ def test_evaluate_round_trip(tmp_path, capsys):
     sm = res["smoothness"]
     assert sm["samples"]["n"] == 12 and sm["reference"]["n"] == 10 and sm["samples"]["duration_paths"] == 3
     assert sm["jerk_ratio"] == pytest.approx(trajectory_jerk(X).mean() / trajectory_jerk(Y).mean())
-    assert sm["duration_ratio"] == pytest.approx(sm["samples"]["duration_median"] / sm["reference"]["duration_median"])
+    medians = sm["samples"]["duration_median"], sm["reference"]["duration_median"]
+    assert sm["duration_ratio"] == pytest.approx(medians[0] / medians[1])
     assert sm["samples"]["endpoint"] is None  # spec "synthetic" has no known end
     assert "(sharp)" in printed and "jerk ratio" in printed and "duration median" in printed
 
@@ -81,20 +82,25 @@ def test_paired_protocol_and_no_bootstrap():
     Y[:, 0] = X[np.random.default_rng(0).permutation(8), 0]
     res = evaluate_sets(TrajectorySet(q=X), TrajectorySet(q=Y), duration_paths=0)
     assert res["protocol"] == "paired" and res["shared_q0_fraction"] == 1.0 and res["ci"] is None
-    sub = evaluate_sets(TrajectorySet(q=X[:4]), TrajectorySet(q=Y), duration_paths=0)  # samples at a subset of Y's own states
+    # samples at a subset of Y's own states
+    sub = evaluate_sets(TrajectorySet(q=X[:4]), TrajectorySet(q=Y), duration_paths=0)
     assert sub["protocol"] == "partly paired" and sub["shared_q0_fraction"] == 1.0
 
 
-@pytest.mark.parametrize("problem", ["missing", "too_few"])
+@pytest.mark.parametrize("problem", ["missing", "too_few", "duration_paths", "sharp_gamma"])
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys, problem):
     good = tmp_path / "good.npz"
     save_trajectories(good, TrajectorySet(q=paths(4, 5)))
     other = tmp_path / "nope.npz"
     if problem == "too_few":
         save_trajectories(other, TrajectorySet(q=paths(5, 1)))
+    extra = {"duration_paths": ["--duration-paths", "-1"], "sharp_gamma": ["--sharp-gamma", "0"]}.get(problem, [])
+    if extra:
+        other = good
     with pytest.raises(SystemExit) as exc:
-        main(["evaluate", str(good), str(other)])
+        main(["evaluate", str(good), str(other), *extra])
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("motioncomp: error:") and "\n" not in err
-    assert ("nope.npz" in err) if problem == "missing" else ("at least 2" in err)
+    expected = {"missing": "nope.npz", "too_few": "at least 2", "duration_paths": ">= 0", "sharp_gamma": "gamma"}
+    assert expected[problem] in err

@@ -26,12 +26,12 @@ def evaluate(
     Prints the unbiased MMD-FK^2 at --gamma and at the sharp --sharp-gamma (which sees centimetre
     errors; with bootstrap confidence intervals when --bootstrap K > 0), the end-effector-only and
     configuration-space MMDs, and the protocol: "paired" when both sets start from the same
-    initial states (biased low, can be negative), else "independent". Then, for each set: jerk
-    |d^3 q| per step (mean over steps and joints, in mrad/step^3), the time-optimal duration
-    under the FR3's velocity and acceleration limits (median of the first --duration-paths
-    paths, toppra), trajectories outside the joint ranges, and for a pure reach spec the end
-    point's off-axis error; and A/B ratios (jerk: means, duration: medians), e.g. samples
-    against the ground truth as B.
+    initial states (biased low, can be negative), else "independent". Then, for each set: the
+    jerk, mean of |d^3 q| per step over steps and joints (mrad/step^3), the time-optimal
+    duration under the FR3's velocity and acceleration limits (toppra; the median over the
+    first N = --duration-paths paths), trajectories outside the joint ranges, and for a pure
+    reach spec the end point's off-axis error; and A/B ratios (jerk: means, duration:
+    medians), e.g. samples against the ground truth as B.
 
     Args:
         a: First trajectory set (dataset dir or .npz).
@@ -41,7 +41,7 @@ def evaluate(
         seed: Seed of the bootstrap resampling.
         level: Confidence level of the interval.
         sharp_gamma: Kernel width in 1/m^2 of the sharp MMD-FK.
-        duration_paths: Time the first N paths of each set (about 45 ms each); 0 skips durations.
+        duration_paths: Time the first N paths of each set (about 40 ms of CPU each); 0 skips durations.
         json: Also write the result to this JSON file.
     """
     from motioncomp.metrics.evaluate import evaluate_sets, format_evaluation, write_evaluation

@@ -75,8 +75,10 @@ def evaluate_sets(
         mmd_ee=mmd_fk_points(PX[..., -1:, :], PY[..., -1:, :], gamma),
         mmd_config=mmd_config(X, Y, gamma),
         ci=_ci(K, bootstrap, seed, level),
-        sharp=dict(value=mmd_from_grams(*K_sharp), gamma=float(sharp_gamma), ci=_ci(K_sharp, bootstrap, seed, level)),
-        smoothness=smoothness_summary(sets[0], sets[1], max_duration_paths=duration_paths) if X.shape[1] >= 4 else None,
+        sharp=dict(value=mmd_from_grams(*K_sharp), gamma=float(sharp_gamma),
+                   ci=_ci(K_sharp, bootstrap, seed, level)),
+        smoothness=(smoothness_summary(sets[0], sets[1], max_duration_paths=duration_paths)
+                    if X.shape[1] >= 4 else None),
     )
     for key, s in zip(("a", "b"), (a, b)):
         if not isinstance(s, TrajectorySet):
@@ -105,7 +107,8 @@ def format_evaluation(result: dict) -> str:
 def _ci_text(ci: dict | None) -> str:
     if not ci:
         return ""
-    return f"   {100 * ci['level']:.0f}% CI [{ci['low']:.6f}, {ci['high']:.6f}] ({ci['n_boot']} bootstrap replicates)"
+    return (f"   {100 * ci['level']:.0f}% CI [{ci['low']:.6f}, {ci['high']:.6f}] "
+            f"({ci['n_boot']} bootstrap replicates)")
 
 
 def write_evaluation(path: Path, result: dict) -> None:

@@ -80,9 +80,9 @@ def time_optimal_durations(q, limits: JointLimits | None = None, max_paths: int 
     """Time-optimal rest-to-rest duration [s] of each of the first ``max_paths`` trajectories (all when None).
 
     Limits default to the FR3's (:func:`motioncomp.robot.limits.fr3_limits`). A path toppra cannot
-    time on any of ``FALLBACK_GRIDS`` gives NaN. Cost: one toppra solve per path, about 45 ms
-    for 65 states on a 1000-point grid on one core, so the default subsets of 20 paths take about
-    a second per set.
+    time on any of ``FALLBACK_GRIDS`` gives NaN. Cost: one toppra solve per path, about 40 ms of
+    CPU for 65 states on the default grid (BENCHMARKS.md), plus toppra's import (under a second)
+    once; hence the subsets of 20 paths in :func:`motioncomp.metrics.summary.smoothness_summary`.
     """
     limits = fr3_limits() if limits is None else limits
     q = joint_paths(q, dof=limits.dof)
