@@ -23,8 +23,9 @@ def evaluate(
 ) -> None:
     """Compare two trajectory sets (dataset dirs or .npz files): MMD-FK, smoothness, limits, end points.
 
-    Prints the unbiased MMD-FK^2 at --gamma and at the sharp --sharp-gamma (which sees centimetre
-    errors; with bootstrap confidence intervals when --bootstrap K > 0), the end-effector-only and
+    Prints the unbiased MMD-FK^2 at --gamma and at the sharp --sharp-gamma (which resolves
+    centimetre differences between nearby paths), with bootstrap confidence intervals when
+    the option --bootstrap K > 0, the end-effector-only and
     configuration-space MMDs, and the protocol: "paired" when both sets start from the same
     initial states (biased low, can be negative), else "independent". Then, for each set: the
     jerk, mean of |d^3 q| per step over steps and joints (mrad/step^3), the time-optimal

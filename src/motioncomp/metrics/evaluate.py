@@ -51,7 +51,7 @@ def evaluate_sets(
     ``"independent"``), ``shared_q0_fraction``,
     ``mmd_ee``, ``mmd_config`` and ``ci`` (``None``, or ``{low, high, level, n_boot, seed}`` from
     ``bootstrap`` replicates), ``sharp`` (``{value, gamma, ci}``: MMD-FK at ``sharp_gamma``, which
-    sees centimetre errors) and ``smoothness``
+    resolves centimetre differences between nearby paths) and ``smoothness``
     (:func:`motioncomp.metrics.summary.smoothness_summary` of a against b as the reference, the
     first ``duration_paths`` of each timed, all when None, none when 0; None for under 4 states).
     """

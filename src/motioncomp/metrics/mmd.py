@@ -26,8 +26,10 @@ states, scale gamma by about 65/(L+1) for other horizons.
 
 gamma = 1 cannot see centimetre errors: a 1 cm offset at all 65 states adds
 gamma/2 * 65 * 1e-4 = 0.003 to the kernel's argument. ``SHARP_GAMMA = 100`` per m^2 makes the
-same offset 0.33, so a sharp MMD-FK next to the paper's gamma shows end-point and wobble errors
-of a few centimetres that the default leaves at the noise floor.
+same offset 0.33, so the sharp MMD-FK reported next to the paper's gamma resolves centimetre
+differences between paths that are otherwise close (nearby initial states). Between paths
+from different initial states of the start box the sharp kernel is near 0 (median 0.013 within
+a reach+x set), so for independent draws it stays near its noise floor too; see BENCHMARKS.md.
 """
 
 from __future__ import annotations
