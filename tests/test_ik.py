@@ -44,7 +44,8 @@ def test_track_follows_a_line_within_1mm_and_respects_velocity_limits(ik):
     assert res.within_limits
 
 
-def test_unreachable_target_never_leaves_joint_limits(ik):
+def test_unreachable_target_never_leaves_joint_limits():
+    ik = DiffIK(IKConfig(singular_threshold=0.0))  # undamped, so the stretch presses a joint limit
     q0 = home_qpos()
     p0, _ = ik.pose(q0)
     # 1.5 m ahead and 1 m down: far outside the workspace, drives joints into their limits
@@ -82,3 +83,28 @@ def test_random_initial_states_in_box_gripper_down(ik):
     again = random_initial_states(5, np.random.default_rng(0), ik)
     np.testing.assert_array_equal(q0, again)
     assert not np.allclose(q0, random_initial_states(5, np.random.default_rng(1), ik))
+
+
+# a seed-0 reach+x start (demo 8 before the fix) whose 24 cm reach ends at a singularity of the 6-D task
+STRETCH_Q0 = np.array([0.1706, -0.1545, 0.1995, -1.9802, 0.0169, 1.83, -0.4563])
+
+
+def _reach(ik, q0, distance):
+    p0, _ = ik.pose(q0)
+    s = np.arange(1, 65) / 64
+    return ik.track(q0, p0 + np.outer(10 * s**3 - 15 * s**4 + 6 * s**5, [distance, 0.0, 0.0]))
+
+
+def test_singularity_robust_damping_stops_the_chatter_into_a_singularity():
+    from motioncomp.data.quality import chatter, jerk_norms
+
+    plain = _reach(DiffIK(IKConfig(singular_threshold=0.0)), STRETCH_Q0, 0.2411)
+    damped = _reach(DiffIK(), STRETCH_Q0, 0.2411)
+    assert chatter(plain.q) and jerk_norms(plain.q).max() > 0.3  # joints 2, 4, 6 flip by ~0.1 rad a step
+    assert not chatter(damped.q) and jerk_norms(damped.q).max() < 0.02
+    assert damped.max_error < 5e-3
+
+
+def test_damping_leaves_paths_clear_of_singularities_unchanged(ik):
+    plain = _reach(DiffIK(IKConfig(singular_threshold=0.0)), home_qpos(), -0.15)
+    np.testing.assert_array_equal(_reach(ik, home_qpos(), -0.15).q, plain.q)

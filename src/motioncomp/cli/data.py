@@ -47,8 +47,10 @@ def generate(
                                  progress=progress, workers=workers)
     save_trajectories(out, ts)
     err, rej = ts.meta["tracking_error_m"], ts.meta["rejections"]
+    why = ", ".join(f"{k} {v}" for k, v in rej["per_reason"].items() if v)
     print(f"wrote {len(ts)} demonstrations of {ts.meta['spec']} to {out} (tracking error max "
-          f"{err['max'] * 1e3:.2f} mm, p95 {err['p95'] * 1e3:.2f} mm; {rej['count']} rejected, {rej['rate']:.1%})")
+          f"{err['max'] * 1e3:.2f} mm, p95 {err['p95'] * 1e3:.2f} mm; {rej['count']} rejected, {rej['rate']:.1%}"
+          f"{': ' + why if why else ''})")
 
 
 def plot(

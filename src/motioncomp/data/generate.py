@@ -5,7 +5,10 @@ any retries) from its own generator ``default_rng(SeedSequence(seed).spawn(n)[i]
 output depends only on ``seed`` and ``n``, not on the number of worker processes.
 
 A demonstration is rejected, and redrawn with the same label, when its end-effector position
-error exceeds ``max_error`` anywhere, or when it leaves the joint limits minus the IK margin.
+error exceeds ``max_error`` anywhere (reason ``tracking_error``), when it leaves the joint limits
+minus the IK margin (``joint_limits``), or when :func:`motioncomp.data.quality.rejection_reason`
+finds it unclean: it passes near a singularity (``near_singular``), a joint chatters
+(``ik_chatter``) or its jerk exceeds the bound the primitive implies (``jerk_bound``).
 With given initial states (``q0``) only the primitive parameters are redrawn.
 """
 
@@ -23,10 +26,12 @@ from tqdm.auto import tqdm
 import motioncomp
 from motioncomp.errors import MotioncompError
 from motioncomp.io import TrajectorySet, load_q0_array, load_trajectories
+from motioncomp.data.quality import REASONS, rejection_reason
 from motioncomp.data.spec import Spec, parse_spec
 from motioncomp.robot import workspace
 from motioncomp.robot.fr3 import DOF, EE_SITE, MODEL_ENTRY, ROBOT_NAME
 from motioncomp.robot.ik import DiffIK, IKConfig
+from motioncomp.robot.jacobian import SiteJacobian
 
 DEFAULT_DT = 1.0 / 20.0
 DEFAULT_HORIZON = 64
@@ -36,34 +41,48 @@ MAX_ATTEMPTS = 50  # per demonstration
 
 @dataclass
 class Demo:
-    """One accepted demonstration and how many draws were rejected before it."""
+    """One accepted demonstration and the reasons of the draws rejected before it."""
 
     q: np.ndarray  # (L+1, 7)
     ee: np.ndarray  # (L+1, 3)
     label: int
     params: np.ndarray  # (P,)
     max_error: float  # m
-    rejected: int
+    reasons: tuple[str, ...]  # one entry per rejected draw, in order
+
+    @property
+    def rejected(self) -> int:
+        """How many draws were rejected before this one."""
+        return len(self.reasons)
 
 
 def make_demo(
     spec: Spec, rng: np.random.Generator, ik: DiffIK, horizon: int, q0: np.ndarray | None = None,
-    max_error: float = MAX_ERROR, max_attempts: int = MAX_ATTEMPTS,
+    max_error: float = MAX_ERROR, max_attempts: int = MAX_ATTEMPTS, jac: SiteJacobian | None = None,
 ) -> Demo:
-    """Draw and track one demonstration of ``spec`` (from ``q0`` if given, else a random start)."""
+    """Draw and track one demonstration of ``spec`` (from ``q0`` if given, else a random start).
+
+    ``jac`` evaluates the quality checks (default: a new one on ``ik``'s model)."""
+    jac = SiteJacobian(ik.model) if jac is None else jac
     label = spec.sample_label(rng)
-    s = np.arange(1, horizon + 1) / horizon
-    for attempt in range(max_attempts):
+    s = np.arange(horizon + 1) / horizon
+    reasons: list[str] = []
+    for _ in range(max_attempts):
         start = workspace.random_initial_state(rng, ik) if q0 is None else q0
         params = spec.sample_params(label, rng)
         p0, _ = ik.pose(start)
-        res = ik.track(start, p0 + spec.displacement(s, label, params))
-        if res.max_error <= max_error and res.within_limits:
-            return Demo(res.q, res.ee, label, params, res.max_error, attempt)
+        targets = p0 + spec.displacement(s, label, params)
+        res = ik.track(start, targets[1:])
+        reason = ("tracking_error" if res.max_error > max_error else "joint_limits" if not res.within_limits
+                  else rejection_reason(res.q, targets, jac, ik.config.substep_tol))
+        if reason is None:
+            return Demo(res.q, res.ee, label, params, res.max_error, tuple(reasons))
+        reasons.append(reason)
     where = "the given q0" if q0 is not None else "random initial states"
+    counts = ", ".join(f"{r} {reasons.count(r)}" for r in REASONS if r in reasons)
     raise MotioncompError(
         f"could not track '{spec.names[label]}' within {max_error * 1e3:g} mm and the joint limits "
-        f"from {where} in {max_attempts} attempts"
+        f"from {where} in {max_attempts} attempts ({counts})"
     )
 
 
@@ -72,14 +91,16 @@ _WORKER: dict = {}
 
 
 def _init_worker(spec_text: str, ik_config: IKConfig, horizon: int, max_error: float, max_attempts: int) -> None:
-    _WORKER.update(spec=parse_spec(spec_text), ik=DiffIK(ik_config), horizon=horizon,
+    ik = DiffIK(ik_config)
+    _WORKER.update(spec=parse_spec(spec_text), ik=ik, jac=SiteJacobian(ik.model), horizon=horizon,
                    max_error=max_error, max_attempts=max_attempts)
 
 
 def _work(job: tuple[np.random.SeedSequence, np.ndarray | None]) -> Demo:
     seq, q0 = job
     w = _WORKER
-    return make_demo(w["spec"], np.random.default_rng(seq), w["ik"], w["horizon"], q0, w["max_error"], w["max_attempts"])
+    return make_demo(w["spec"], np.random.default_rng(seq), w["ik"], w["horizon"], q0, w["max_error"],
+                     w["max_attempts"], w["jac"])
 
 
 def _start_method() -> str:
@@ -144,8 +165,9 @@ def generate_demonstrations(
     bar = tqdm(total=n, desc=f"generate {spec.canonical}", unit="demo", disable=not progress)
     demos: list[Demo] = []
     if workers == 1:
+        jac = SiteJacobian(ik.model)
         for seq, q in jobs:
-            demos.append(make_demo(spec, np.random.default_rng(seq), ik, horizon, q, max_error, max_attempts))
+            demos.append(make_demo(spec, np.random.default_rng(seq), ik, horizon, q, max_error, max_attempts, jac))
             bar.update()
     else:
         ctx = multiprocessing.get_context(_start_method())
@@ -189,6 +211,7 @@ def _assemble(spec: Spec, demos: list[Demo], seed: int, dt: float, horizon: int,
             "count": int(rejected.sum()),
             "rate": float(rejected.sum() / total),
             "per_part": {name: int(rejected[labels == i].sum()) for i, name in enumerate(spec.names)},
+            "per_reason": {r: sum(d.reasons.count(r) for d in demos) for r in REASONS},
         },
     }
     return TrajectorySet(

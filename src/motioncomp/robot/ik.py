@@ -9,6 +9,14 @@ target; see ``motioncomp.bench.data``).
 
 A control step may take up to ``substeps`` QP solves (sub-iterations) towards the same target;
 the velocity bound applies to their sum, so the step still respects it.
+
+Near a singularity of the 6-D end-effector task, tracking adds singularity-robust damping
+(Nakamura and Hanafusa 1986; Chiaverini 1997): with sigma the smallest singular value of the
+site Jacobian, the damping is ``singular_damping * (1 - (sigma / singular_threshold)^2)`` when
+sigma is below the threshold and zero otherwise. Without it the QP's step along the weak direction
+grows like 1/sigma, overshoots, is clipped by the velocity bound and overshoots back: the joints
+chatter between two configurations (see docs/demo-quality.md). Paths that stay clear of the
+threshold are solved exactly as without it.
 """
 
 from __future__ import annotations
@@ -40,6 +48,8 @@ class IKConfig:
     substeps: int = 3  # max QP solves per control step
     substep_tol: float = 1e-4  # stop sub-iterating once the position error is below this (m)
     solver: str = "daqp"
+    singular_threshold: float = 0.03  # smallest singular value of the site Jacobian below which damping starts
+    singular_damping: float = 9e-4  # damping at an exact singularity (threshold squared; tracking only)
 
 
 class _StepLimit(mink.Limit):
@@ -106,8 +116,24 @@ class DiffIK:
         self._set(q)
         return self._ee()
 
-    def _step(self, target: mink.SE3, pos: np.ndarray, max_solves: int, tol: float, bound: np.ndarray) -> None:
-        """Up to ``max_solves`` QP solves towards ``target``; their summed joint motion stays within ``bound``."""
+    def smallest_singular_value(self) -> float:
+        """Smallest singular value of the 6x7 site Jacobian at the current configuration."""
+        jac = self.configuration.get_frame_jacobian(EE_SITE, "site")[:, :DOF]
+        return float(np.linalg.svd(jac, compute_uv=False)[-1])
+
+    def _damping(self, robust: bool) -> float:
+        cfg = self.config
+        if not robust or cfg.singular_threshold <= 0:
+            return cfg.damping
+        ratio = self.smallest_singular_value() / cfg.singular_threshold
+        return cfg.damping + (cfg.singular_damping * (1.0 - ratio**2) if ratio < 1.0 else 0.0)
+
+    def _step(self, target: mink.SE3, pos: np.ndarray, max_solves: int, tol: float, bound: np.ndarray,
+              robust: bool = False) -> None:
+        """Up to ``max_solves`` QP solves towards ``target``; their summed joint motion stays within ``bound``.
+
+        ``robust`` adds the singularity-robust damping (tracking uses it; static ``solve`` does not).
+        """
         self.frame_task.set_target(target)
         self.step_limit.bound = bound
         self.step_limit.accumulated[:] = 0.0
@@ -115,7 +141,7 @@ class DiffIK:
         for _ in range(max_solves):
             v = mink.solve_ik(
                 self.configuration, [self.frame_task, self.posture_task], dt,
-                solver=self.config.solver, damping=self.config.damping, limits=self.limits,
+                solver=self.config.solver, damping=self._damping(robust), limits=self.limits,
             )
             self.step_limit.accumulated += v * dt
             self.configuration.integrate_inplace(v, dt)
@@ -148,7 +174,7 @@ class DiffIK:
         bound = self.v_max * cfg.dt
         for k in range(1, n):
             target = mink.SE3.from_rotation_and_translation(so3, targets[k])
-            self._step(target, targets[k], cfg.substeps, cfg.substep_tol, bound)
+            self._step(target, targets[k], cfg.substeps, cfg.substep_tol, bound, robust=True)
             q[k] = self.configuration.q[:DOF]
             ee[k], rots[k] = self._ee()
         perr = np.linalg.norm(ee - targets, axis=1)

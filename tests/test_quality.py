@@ -1,0 +1,84 @@
+"""Demonstration quality: chatter detector, the primitive-derived jerk bound on every primitive, rejection reasons."""
+
+import time
+
+import numpy as np
+import pytest
+
+from motioncomp.data.generate import generate_demonstrations
+from motioncomp.data.primitives import primitive_names
+from motioncomp.data.quality import chatter, jerk_bound, jerk_norms, mean_abs_jerk, rejection_reason
+from motioncomp.data.spec import parse_spec
+from motioncomp.robot.jacobian import SiteJacobian
+
+PER_PRIMITIVE = 10  # x 30 primitives = 300 random initial states
+HORIZON = 32
+
+
+def test_jerk_norms_and_mean_abs_jerk_on_a_cubic():
+    t = np.arange(10.0)
+    q = np.stack([t**3, -2 * t**3], axis=1)  # third difference 6 and -12 at every step
+    np.testing.assert_allclose(jerk_norms(q), np.full(7, np.hypot(6, 12)))
+    assert mean_abs_jerk(q[None]) == pytest.approx(9.0)
+
+
+def test_chatter_flags_alternating_steps_and_passes_smooth_oscillation():
+    s = np.linspace(0, 1, 65)
+    smooth = np.outer(0.05 * np.sin(2 * np.pi * 6 * s), np.ones(7))  # 6 cycles, steps up to 0.03 rad: smooth
+    bad = smooth.copy()
+    bad[-7:, 3] += 0.05 * (-1.0) ** np.arange(7)  # the issue's pattern: joint 4 flips on every step
+    assert not chatter(smooth) and chatter(bad)
+    assert chatter(np.stack([smooth, bad])).tolist() == [False, True]
+    tiny = smooth.copy()
+    tiny[-7:, 3] += 5e-4 * (-1.0) ** np.arange(7)  # below the amplitude: numerical noise, not chatter
+    assert not chatter(tiny)
+
+
+def _targets(ts, spec, i):
+    s = np.arange(ts.q.shape[1]) / (ts.q.shape[1] - 1)
+    return ts.ee[i, 0] + spec.displacement(s, ts.label[i], ts.params[i])
+
+
+def test_every_demo_of_every_primitive_respects_the_primitive_jerk_bound():
+    # the generator redraws a demo that breaks the bound, so the IK itself must never need that:
+    # no draw that tracked its target was rejected for chatter or the bound
+    jac = SiteJacobian()
+    start, worst, n = time.perf_counter(), 0.0, 0
+    for k, name in enumerate(primitive_names()):
+        ts = generate_demonstrations(name, PER_PRIMITIVE, seed=100 + k, horizon=HORIZON, progress=False)
+        why = ts.meta["rejections"]["per_reason"]
+        assert why["jerk_bound"] == 0 and why["ik_chatter"] == 0, (name, why)
+        spec = parse_spec(name)
+        for i in range(len(ts)):
+            ratio = jerk_norms(ts.q[i]) / jerk_bound(ts.q[i], _targets(ts, spec, i), jac)
+            worst = max(worst, float(ratio.max()))
+            n += 1
+    assert n == 30 * PER_PRIMITIVE
+    assert worst <= 1.0, f"a demonstration breaks its jerk bound by {worst:.2f}x"
+    assert time.perf_counter() - start < 120
+
+
+def test_bound_rejects_chatter_added_to_a_clean_demo():
+    jac = SiteJacobian()
+    spec = parse_spec("reach+x")
+    ts = generate_demonstrations(spec, 1, seed=3, progress=False)
+    q, x = ts.q[0], _targets(ts, spec, 0)
+    assert rejection_reason(q, x, jac) is None
+    assert np.all(jerk_norms(q) <= jerk_bound(q, x, jac))
+    kicked = q.copy()
+    kicked[40, 3] += 0.01  # one 10 mrad kick: jerk 30 mrad around step 40
+    assert np.any(jerk_norms(kicked) > jerk_bound(kicked, x, jac))
+    assert rejection_reason(kicked, x, jac) == "jerk_bound"
+    flipping = q.copy()
+    flipping[-7:, 3] += 0.05 * (-1.0) ** np.arange(7)
+    assert rejection_reason(flipping, x, jac) == "ik_chatter"
+
+
+def test_generate_counts_rejections_by_reason():
+    # seed-0 reach+x demo 8 reaches a singularity (it chattered before the damping); it is redrawn
+    ts = generate_demonstrations("reach+x", 9, seed=0, progress=False)
+    rej = ts.meta["rejections"]
+    assert set(rej["per_reason"]) == {"tracking_error", "joint_limits", "near_singular", "ik_chatter", "jerk_bound"}
+    assert sum(rej["per_reason"].values()) == rej["count"]
+    assert rej["per_reason"]["near_singular"] == 1
+    assert not chatter(ts.q).any()
