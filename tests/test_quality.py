@@ -12,7 +12,7 @@ from motioncomp.data.spec import parse_spec
 from motioncomp.robot.jacobian import SiteJacobian
 
 PER_PRIMITIVE = 10  # x 30 primitives = 300 random initial states
-HORIZON = 32
+HORIZON = 64  # the default; at 32 the fastest circles saturate the velocity bound (see docs)
 
 
 def test_jerk_norms_and_mean_abs_jerk_on_a_cubic():
@@ -53,7 +53,7 @@ def test_every_demo_of_every_primitive_respects_the_primitive_jerk_bound():
             ratio = jerk_norms(ts.q[i]) / jerk_bound(ts.q[i], _targets(ts, spec, i), jac)
             worst = max(worst, float(ratio.max()))
             n += 1
-    assert n == 30 * PER_PRIMITIVE
+    assert n == len(primitive_names()) * PER_PRIMITIVE == 300
     assert worst <= 1.0, f"a demonstration breaks its jerk bound by {worst:.2f}x"
     assert time.perf_counter() - start < 120
 
