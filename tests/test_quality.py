@@ -7,7 +7,8 @@ import pytest
 
 from motioncomp.data.generate import generate_demonstrations
 from motioncomp.data.primitives import primitive_names
-from motioncomp.data.quality import chatter, jerk_bound, jerk_norms, mean_abs_jerk, rejection_reason
+from motioncomp.data.quality import chatter, jerk_bound, jerk_norms, rejection_reason
+from motioncomp.metrics import trajectory_jerk
 from motioncomp.data.spec import parse_spec
 from motioncomp.robot.jacobian import SiteJacobian
 
@@ -15,11 +16,11 @@ PER_PRIMITIVE = 10  # x 30 primitives = 300 random initial states
 HORIZON = 64  # the default; at 32 the fastest circles saturate the velocity bound (see docs)
 
 
-def test_jerk_norms_and_mean_abs_jerk_on_a_cubic():
+def test_jerk_norms_and_trajectory_jerk_on_a_cubic():
     t = np.arange(10.0)
     q = np.stack([t**3, -2 * t**3], axis=1)  # third difference 6 and -12 at every step
     np.testing.assert_allclose(jerk_norms(q), np.full(7, np.hypot(6, 12)))
-    assert mean_abs_jerk(q[None]) == pytest.approx(9.0)
+    assert trajectory_jerk(q[None]).mean() == pytest.approx(9.0)
 
 
 def test_chatter_flags_alternating_steps_and_passes_smooth_oscillation():

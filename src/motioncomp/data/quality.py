@@ -44,11 +44,6 @@ def jerk_norms(q: np.ndarray) -> np.ndarray:
     return np.linalg.norm(np.diff(np.asarray(q, dtype=np.float64), 3, axis=-2), axis=-1)
 
 
-def mean_abs_jerk(q: np.ndarray) -> float:
-    """Mean of |Δ³q| over trajectories, steps and joints (rad): the figure issue 12 quotes."""
-    return float(np.abs(np.diff(np.asarray(q, dtype=np.float64), 3, axis=-2)).mean())
-
-
 def chatter(q: np.ndarray, amplitude: float = CHATTER_AMPLITUDE, flips: int = CHATTER_FLIPS) -> np.ndarray:
     """Whether each trajectory in ``q`` (..., L+1, dof) chatters: some joint's step changes sign on
     ``flips`` consecutive steps, every one of those steps larger than ``amplitude`` (rad)."""
