@@ -164,3 +164,12 @@ def test_untimeable_and_stationary_paths_are_recorded(monkeypatch):
     summary = ex.summarize(res)
     assert summary["fraction_executable"] == 0.5 and summary["reasons"] == {"timing": 1}
     assert summary["median_track_max_m"] == pytest.approx(r["track_max"][1])
+
+
+def test_paths_slower_than_the_cap_are_recorded_without_simulation():
+    res = execute_trajectories(straight(STEP)[None], speed=0.25, max_duration_s=0.5)
+    r = res.records
+    assert not r["executable"][0] and r["reasons"][0].startswith("too_slow:")
+    assert r["duration"][0] > 0.5 and np.isnan(r["track_max"][0]) and res.length[0] == 1
+    fast = execute_trajectories(straight(STEP)[None], max_duration_s=10.0)
+    assert fast.records["executable"][0] and fast.records["duration"][0] < 10.0

@@ -65,11 +65,13 @@ def _pad(streams: list[np.ndarray]) -> np.ndarray:
 
 def execute_trajectories(q: np.ndarray, speed: float = 1.0, settle_s: float = SETTLE_S,
                          limits: JointLimits | None = None, limit_jerk: bool = True,
-                         progress: bool = False) -> ExecutionResult:
+                         progress: bool = False, max_duration_s: float | None = None) -> ExecutionResult:
     """Time-parameterise each path of ``q`` (N, L+1, 7) at ``speed`` × the limits and run it in physics.
 
     Each trajectory starts at its first state at rest, runs at 1 kHz under the impedance controller
     and holds its last state for ``settle_s``; ``check_rollout`` judges it against the unscaled limits.
+    A path whose timing lasts longer than ``max_duration_s`` is not simulated: it is recorded as not
+    executable, with its duration and the reason.
     """
     q = check_paths(q)
     limits = limits or fr3_limits()
@@ -82,6 +84,12 @@ def execute_trajectories(q: np.ndarray, speed: float = 1.0, settle_s: float = SE
             ref, raw_jerk = reference(path, limits, speed, CONTROL_DT, limit_jerk)
         except MotioncompError as e:  # no timing exists: infeasible, not bad input
             recs.append(untimed_record(margin, str(e)))
+            cmd.append(path[:1])
+            sim.append(path[:1])
+            continue
+        if max_duration_s is not None and ref.duration > max_duration_s:
+            recs.append({**untimed_record(margin, ""), "duration": ref.duration, "raw_peak_jerk": raw_jerk,
+                         "reasons": [f"too_slow: {ref.duration:.2f} s > {max_duration_s:g} s (not simulated)"]})
             cmd.append(path[:1])
             sim.append(path[:1])
             continue

@@ -8,6 +8,10 @@ this order on the loaded trajectory sets:
 - ``report(numbers, config) -> dict``: ``title``, ``text`` and ``tables`` built from the numbers;
 - ``figures(ctx, sets, numbers, config) -> list[Path]``: the figure files it draws.
 
+A module that also offers ``pairs(config)`` (sample set -> candidate ground truths) gets the
+jerk and duration ratios of those sets in ``numbers["smoothness"]`` before ``claims`` and
+``report`` run (:mod:`motioncomp.study.smoothness`; ``config["exec_paths"]`` paths are timed).
+
 The entry is the report's input (see :mod:`motioncomp.study.report`).
 """
 
@@ -20,15 +24,16 @@ from typing import Sequence
 from motioncomp.io import atomic_write_json
 from motioncomp.study.cache import StageContext, source_hash
 from motioncomp.study.layout import RESULT_FILE, load_set
+from motioncomp.study.smoothness import smoothness_rows
 
 
 def evaluation_code(module: ModuleType) -> str:
     """The hash of the code an evaluation of ``module`` runs: it, this module, the study's measures,
-    claims, figures and formatting, and the metrics and viz packages."""
+    claims, figures, formatting and smoothness, and the metrics and viz packages."""
     from motioncomp import metrics, viz
-    from motioncomp.study import claims, evaluate, figures, formatting, measures
+    from motioncomp.study import claims, evaluate, figures, formatting, measures, smoothness
 
-    return source_hash(module, evaluate, measures, claims, figures, formatting, metrics, viz)
+    return source_hash(module, evaluate, measures, claims, figures, formatting, smoothness, metrics, viz)
 
 
 def evaluate(ctx: StageContext, module: ModuleType, config: dict, sets: dict[str, str],
@@ -37,6 +42,8 @@ def evaluate(ctx: StageContext, module: ModuleType, config: dict, sets: dict[str
     loaded = {name: load_set(ctx, key) for name, key in sets.items()}
     files = [ctx.summary(v)["file"] for v in videos]
     numbers = module.measure(ctx, loaded, config)
+    if hasattr(module, "pairs"):
+        numbers["smoothness"] = smoothness_rows(loaded, module.pairs(config), config["exec_paths"])
     entry = {
         **module.report(numbers, config),
         "figures": [ctx.rel(Path(p)) for p in module.figures(ctx, loaded, numbers, config)],

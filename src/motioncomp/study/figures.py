@@ -67,7 +67,33 @@ def mmd_vs_weight(out_png: Path, weights: Sequence[float], series: dict[str, dic
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(title + " (dotted: paired noise floors)")
+    return _save(fig, out_png)
+
+
+def _save(fig: Figure, out_png: Path) -> Path:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
     atomic_write_bytes(Path(out_png), buf.getvalue())
     return Path(out_png)
+
+
+def ratio_bars(out_png: Path, labels: Sequence[str], series: dict[str, Sequence[float | None]],
+               targets: dict[str, float], title: str) -> Path:
+    """Horizontal bars of each series (log scale, one panel per series) per label, the target as a dashed line."""
+    fig = Figure(figsize=(4.2 * len(series) + 3.0, 0.22 * len(labels) + 1.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(series), squeeze=False, sharey=True)[0]
+    y = np.arange(len(labels))
+    for ax, (name, values) in zip(axes, series.items()):
+        v = np.array([np.nan if x is None else x for x in values], dtype=np.float64)
+        ok = v <= targets.get(name, np.inf)
+        ax.barh(y, v, color=np.where(ok, "tab:green", "tab:red"))
+        if name in targets:
+            ax.axvline(targets[name], ls="--", color="k", lw=1)
+        ax.set_xscale("log")
+        ax.set_title(name)
+        ax.grid(alpha=0.3, axis="x")
+    axes[0].set_yticks(y, labels, fontsize=7)
+    axes[0].invert_yaxis()
+    fig.suptitle(title, fontsize=9)
+    return _save(fig, out_png)

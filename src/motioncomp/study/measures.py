@@ -19,12 +19,32 @@ circle at its q0.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from motioncomp.errors import MotioncompError
 from motioncomp.io import TrajectorySet
 
 AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
+_UNIT = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
+
+
+def direction(name: str) -> np.ndarray:
+    """Unit vector of a reach (``reach+y``) or of a circle's centre direction (``circle-yz@-y``, default +first axis)."""
+    m = re.search(r"@([+-])([xyz])$", name) or re.match(r"reach([+-])([xyz])$", name)
+    if m is None:
+        plane = re.match(r"circle-([xyz])[xyz]$", name)
+        if plane is None:
+            raise MotioncompError(f"no direction in '{name}'")
+        return _UNIT[plane.group(1)]
+    return (1.0 if m.group(1) == "+" else -1.0) * _UNIT[m.group(2)]
+
+
+def predicted_mode(modes: list[str], circle: str) -> str:
+    """The mode the directional-similarity hypothesis predicts: the largest cosine to the centre direction."""
+    c = direction(circle)
+    return max(modes, key=lambda m: float(direction(m) @ c))
 
 
 def final_displacement(ts: TrajectorySet) -> np.ndarray:

@@ -24,25 +24,12 @@ import numpy as np
 
 from motioncomp.io import save_trajectories
 from motioncomp.study import layout
-from motioncomp.study.cache import Pipeline, Stage, StageContext, code_hash
+from motioncomp.study.cache import Pipeline, Stage, StageContext
 from motioncomp.study.evaluate import evaluate, evaluation_code
 from motioncomp.study.layout import Q0_FILE, Q0_KEY, SET_FILE, load_set
 from motioncomp.study.presets import ReproducePreset
-
-# What each kind of stage runs. Upstream code is covered by the dependency chain (a policy's hash
-# includes its dataset's), so each entry lists only the code of its own step.
-CODE: dict[str, tuple[str, ...]] = {
-    "data": ("motioncomp.robot", "motioncomp.data", "motioncomp.io"),
-    "train": ("motioncomp.model", "motioncomp.diffusion", "motioncomp.data.split", "motioncomp.device"),
-    "sample": ("motioncomp.sampling", "motioncomp.diffusion", "motioncomp.model", "motioncomp.workflows", "motioncomp.io"),
-    "video": ("motioncomp.viz.video", "motioncomp.robot"),
-    "toy2d": ("motioncomp.toy", "motioncomp.sampling"),
-}
-
-
-def stage_code(kind: str) -> str:
-    """:func:`~motioncomp.study.cache.code_hash` of the code a stage of ``kind`` (a key of :data:`CODE`) runs."""
-    return code_hash(*CODE[kind])
+from motioncomp.study.stagecode import CODE, stage_code  # noqa: F401 (CODE: re-exported)
+from motioncomp.study.videos import VideoStages
 
 
 @dataclass(frozen=True)
@@ -61,8 +48,8 @@ def derive_seed(base: int, *parts: str) -> int:
     return (int(base) * 1_000_003 + zlib.crc32("/".join(parts).encode())) % 2**31
 
 
-class Study:
-    """Plans the shared stages for one preset into ``pipeline``."""
+class Study(VideoStages):
+    """Plans the shared stages for one preset into ``pipeline`` (videos: :class:`~motioncomp.study.videos.VideoStages`)."""
 
     def __init__(self, pipeline: Pipeline, preset: ReproducePreset, device: str = "cpu"):
         self.pipeline, self.preset, self.device = pipeline, preset, device
@@ -181,32 +168,6 @@ class Study:
     def interpolate(self, name: str, specs: Sequence[str], weights: Sequence[float]) -> str:
         """The ``interpolate-config`` baseline at the held-out initial states (see :meth:`samples`)."""
         return self.samples(name, specs, weights, "blend", "interpolate-config")
-
-    # -- videos ----------------------------------------------------------------------------------
-    def videos(self, exp: str, wanted: dict[str, dict[str, str]]) -> list[str]:
-        """:meth:`video` for each (name -> sample keys) in ``wanted``, up to ``preset.videos_per_experiment``."""
-        items = list(wanted.items())[: self.preset.videos_per_experiment]
-        return [self.video(exp, name, keys) for name, keys in items]
-
-    def video(self, exp: str, name: str, sample_keys: dict[str, str]) -> str:
-        """An MP4 tiling the first ``video_samples`` samples of each set in ``sample_keys`` (label -> key)."""
-        p = self.preset
-        cfg = {"sets": dict(sample_keys), "k": p.video_samples, "size": list(p.video_size), "stride": p.video_stride,
-               "code": stage_code("video")}
-        file = f"{layout.slug(name)}.mp4"
-
-        def run(ctx: StageContext) -> dict:
-            from motioncomp.viz.video import write_video
-
-            q = np.concatenate([load_set(ctx, k).q[: p.video_samples] for k in sample_keys.values()])
-            q = q[:, :: p.video_stride]
-            w, h = p.video_size
-            write_video(ctx.dir / file, q, fps=20.0 / p.video_stride, width=w, height=h)
-            return {"file": ctx.rel(ctx.dir / file), "tiles": [f"{lab} #{i}" for lab in sample_keys
-                                                              for i in range(p.video_samples)]}
-
-        return self.pipeline.add(Stage(layout.video_key(exp, name), f"video {exp} {name}", cfg, run,
-                                       deps=tuple(sample_keys.values())))
 
     # -- an experiment's evaluation ------------------------------------------------------------------
     def result(self, exp: str, module: ModuleType, evaluation: Evaluation) -> str:

@@ -51,6 +51,7 @@ class ReproducePreset:
     video_stride: int = 2  # render every k-th state
     videos_per_experiment: int | None = None  # None: one video per composed policy
     figure_paths: int = 40  # paths drawn per panel
+    exec_paths: int = 20  # trajectories per set timed (toppra) and run in physics for the smoothness columns
     gen_workers: int = 1  # processes for demonstration generation (output does not depend on it)
     seed: int = 0
 
@@ -63,7 +64,7 @@ PRESETS: dict[str, ReproducePreset] = {
     "smoke": ReproducePreset(
         "smoke", n_demos=16, model_preset="tiny", train_steps=30, n_eval=8, batch_size=16, sampling_steps=20,
         ula={"mcmc_steps": 2}, toy_n=100, n_boot=50, video_samples=1, video_size=(64, 48), video_stride=32,
-        videos_per_experiment=1, figure_paths=8,
+        videos_per_experiment=1, figure_paths=8, exec_paths=4,
     ),
     "quick": ReproducePreset(
         "quick", n_demos=250, model_preset="cpu", train_steps=QUICK_TRAINING, n_eval=100, sampling_steps=50,
@@ -71,7 +72,7 @@ PRESETS: dict[str, ReproducePreset] = {
     ),
     "paper": ReproducePreset(
         "paper", n_demos=250, model_preset="paper", train_steps=30_000, n_eval=250, toy_n=100, n_boot=500,
-        video_samples=3, video_size=(320, 240), video_stride=1, gen_workers=4,
+        video_samples=3, video_size=(320, 240), video_stride=1, gen_workers=4, exec_paths=50,
     ),
 }
 

@@ -20,9 +20,13 @@ def realtime_frames(q: np.ndarray, length: np.ndarray, dt: float, fps: float) ->
 
 
 def write_physics_video(path: Path, q: np.ndarray, length: np.ndarray, dt: float, count: int = 4,
-                        fps: float = 30.0, width: int = 320, height: int = 240) -> Path:
-    """Render the first ``count`` simulated streams ``q`` (N, T, 7) side by side, in real time, to ``path``."""
+                        fps: float = 30.0, width: int = 320, height: int = 240,
+                        max_seconds: float | None = None) -> Path:
+    """Render the first ``count`` simulated streams ``q`` (N, T, 7) side by side, in real time, to ``path``;
+    ``max_seconds`` cuts the video (and every stream) after that many seconds."""
     if count < 1:
         raise MotioncompError(f"the video needs at least one trajectory, got count={count}")
     q, length = np.asarray(q)[:count], np.asarray(length)[:count]
+    if max_seconds is not None:
+        length = np.minimum(length, int(max_seconds / dt) + 1)
     return write_video(path, realtime_frames(q, length, dt, fps), fps=fps, width=width, height=height)

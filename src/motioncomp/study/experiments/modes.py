@@ -20,21 +20,19 @@ gap between single-primitive demonstrations of each mode and of the circle from 
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 
 from pathlib import Path
 
-from motioncomp.errors import MotioncompError
 from motioncomp.metrics import DEFAULT_GAMMA
 from motioncomp.metrics.table import MMDTable
 from motioncomp.study.cache import StageContext
 from motioncomp.study.claims import claim, threshold
 from motioncomp.study.figures import path_panels
 from motioncomp.study.formatting import pct, show
-from motioncomp.study.measures import agreement, mode_overlap, nearest_reference
+from motioncomp.study.measures import agreement, mode_overlap, nearest_reference, predicted_mode
 from motioncomp.study.plan import Evaluation, Study
+from motioncomp.study.smoothness import COLUMNS as RATIO_COLUMNS, note as ratio_note, ratio_cells
 
 INTERP = "interpolate-config"
 ISOLATED, NOT_ISOLATED = 0.7, 0.5  # fraction nearer one mode: >= isolates, <= does not, between: inconclusive
@@ -45,24 +43,6 @@ EXPERIMENTS = {
     "fig5": {"title": "Fig. 5 / Table III: (reach+x|reach-y) blended with circle-xy@-y",
              "multi": "reach+x|reach-y", "circles": ("circle-xy@-y", "circle-xy@+y")},
 }
-_UNIT = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
-
-
-def direction(name: str) -> np.ndarray:
-    """Unit vector of a reach (``reach+y``) or of a circle's centre direction (``circle-yz@-y``, default +first axis)."""
-    m = re.search(r"@([+-])([xyz])$", name) or re.match(r"reach([+-])([xyz])$", name)
-    if m is None:
-        plane = re.match(r"circle-([xyz])[xyz]$", name)
-        if plane is None:
-            raise MotioncompError(f"no direction in '{name}'")
-        return _UNIT[plane.group(1)]
-    return (1.0 if m.group(1) == "+" else -1.0) * _UNIT[m.group(2)]
-
-
-def predicted_mode(modes: list[str], circle: str) -> str:
-    """The mode the directional-similarity hypothesis predicts: the largest cosine to the centre direction."""
-    c = direction(circle)
-    return max(modes, key=lambda m: float(direction(m) @ c))
 
 
 def superposition(mode: str, circle: str, weights: tuple[float, float] | None) -> str:
@@ -95,8 +75,20 @@ def plan(study: Study, name: str) -> Evaluation:
         wanted[circle] = {s: keys[f"{circle} {s}"] for s in p.samplers}
     videos = study.videos(name, wanted)
     cfg = {"experiment": name, "gamma": DEFAULT_GAMMA, "n_boot": p.n_boot, "seed": study.seed("mmd", name), "weights": list(w),
-           "samplers": list(p.samplers), "figure_paths": p.figure_paths, "thresholds": [ISOLATED, NOT_ISOLATED]}
+           "samplers": list(p.samplers), "figure_paths": p.figure_paths, "thresholds": [ISOLATED, NOT_ISOLATED],
+           "exec_paths": p.exec_paths}
     return Evaluation(cfg, keys, videos)
+
+
+def pairs(config: dict) -> dict[str, list[str]]:
+    """Each sampled set and its candidate ground truths: a blend's are the scaled superpositions of both modes
+    (the nearer one is its reference), a circle policy's its own demonstrations."""
+    out = {}
+    for c in _circles(config):
+        out[f"policy {c}"] = [f"gt {c}"]
+        out.update({f"{c} {m}": [f"{c} {mode} scaled" for mode in _modes(config)]
+                    for m in [*config["samplers"], INTERP]})
+    return out
 
 
 FORMS = ("scaled", "full")
@@ -104,6 +96,10 @@ FORMS = ("scaled", "full")
 
 def _modes(config: dict) -> list[str]:
     return EXPERIMENTS[config["experiment"]]["multi"].split("|")
+
+
+def _circles(config: dict) -> tuple[str, ...]:
+    return EXPERIMENTS[config["experiment"]]["circles"]
 
 
 def _measure_circle(mmd: MMDTable, sets: dict, config: dict, circle: str) -> dict:
@@ -128,15 +124,14 @@ def _measure_circle(mmd: MMDTable, sets: dict, config: dict, circle: str) -> dic
 def measure(ctx: StageContext, sets: dict, config: dict) -> dict:
     """Per circle: the predicted mode, each method's nearest-mode fractions and MMD-FK, floors and overlap."""
     mmd = MMDTable(sets, config["gamma"], config["n_boot"], config["seed"])
-    return {c: _measure_circle(mmd, sets, config, c) for c in EXPERIMENTS[config["experiment"]]["circles"]}
+    return {c: _measure_circle(mmd, sets, config, c) for c in _circles(config)}
 
 
 def _verdict(fraction: float) -> bool | None:
     return threshold(fraction, ISOLATED, NOT_ISOLATED)
 
 
-def _direction_claims(numbers: dict, m: str) -> list[dict]:
-    circles = list(numbers)
+def _direction_claims(numbers: dict, m: str, circles: tuple[str, ...]) -> list[dict]:
     main, mirror = circles
     pred = {c: numbers[c]["predicted_mode"] for c in circles}
     fr = {c: numbers[c]["methods"][m]["nearest"]["scaled"]["fraction"][pred[c]] for c in circles}
@@ -166,9 +161,10 @@ def _overlap_claim(numbers: dict, m: str, c: str) -> dict:
 
 def claims(numbers: dict, config: dict) -> list[dict]:
     """Directional similarity, the joint-space overlap alternative, and interpolate-config not isolating."""
-    out = [c for m in config["samplers"] for c in _direction_claims(numbers, m)]
-    out += [_overlap_claim(numbers, m, c) for m in config["samplers"] for c in numbers]
-    for c, data in numbers.items():
+    circles = _circles(config)
+    out = [c for m in config["samplers"] for c in _direction_claims(numbers, m, circles)]
+    out += [_overlap_claim(numbers, m, c) for m in config["samplers"] for c in circles]
+    for c, data in ((c, numbers[c]) for c in circles):
         f_int = max(data["methods"][INTERP]["nearest"]["scaled"]["fraction"].values())
         out.append(claim(
             f"interpolate-config with {c} does not isolate a mode (the paper's argument against it)",
@@ -181,14 +177,15 @@ def claims(numbers: dict, config: dict) -> list[dict]:
 def _rows(numbers: dict, config: dict) -> tuple[list, list, list]:
     modes, methods, w = _modes(config), [*config["samplers"], INTERP], tuple(config["weights"])
     rows, floor_rows, overlap_rows = [], [], []
-    for circle, data in numbers.items():
+    for circle, data in ((c, numbers[c]) for c in _circles(config)):
         pred, ov, res = data["predicted_mode"], data["overlap"], data["methods"]
         floor_rows += [[superposition(mode, circle, w if form == "scaled" else None), data["floors"][f"{mode} {form}"]]
                        for mode in modes for form in FORMS]
         for m in methods:
             near, dist = res[m]["nearest"], res[m]["mmd"]
             rows.append([circle, m, *(near["scaled"]["fraction"][mode] for mode in modes), near["full"]["fraction"][pred],
-                         *(dist[f"{mode} scaled"] for mode in modes), *(dist[f"{mode} full"] for mode in modes)])
+                         *(dist[f"{mode} scaled"] for mode in modes), *(dist[f"{mode} full"] for mode in modes),
+                         *ratio_cells(numbers, f"{circle} {m}")])
         overlap_rows.append([circle, pred, *(ov["mean_gap"]["joint"][mode] for mode in modes), ov["nearest_joint"],
                              *(ov["mean_gap"]["task"][mode] for mode in modes), ov["nearest_task"],
                              *(res[m]["nearest"]["scaled"]["fraction"][ov["nearest_joint"]] for m in config["samplers"]),
@@ -210,8 +207,8 @@ def report(numbers: dict, config: dict) -> dict:
     modes, samplers, (wa, wb) = _modes(config), config["samplers"], config["weights"]
     rows, floor_rows, overlap_rows = _rows(numbers, config)
     columns = ["circle", "method", *(f"nearer {m} (scaled)" for m in modes), "nearer predicted (full)",
-               *(f"MMD-FK to {m} (scaled)" for m in modes), *(f"MMD-FK to {m} (full)" for m in modes)]
-    predicted = ", ".join(f"{c}: {d['predicted_mode']}" for c, d in numbers.items())
+               *(f"MMD-FK to {m} (scaled)" for m in modes), *(f"MMD-FK to {m} (full)" for m in modes), *RATIO_COLUMNS]
+    predicted = ", ".join(f"{c}: {numbers[c]['predicted_mode']}" for c in _circles(config))
     return {
         "title": EXPERIMENTS[config["experiment"]]["title"],
         "text": (f"Blend weights {wa:g} (multi-modal policy) / {wb:g} (circle), samples at the held-out initial "
@@ -222,7 +219,7 @@ def report(numbers: dict, config: dict) -> dict:
         "tables": [
             {"title": "Mode isolation", "columns": columns, "rows": rows,
              "note": f"All MMD-FK paired. predicted = the mode most aligned with the circle's centre direction: "
-                     f"{predicted}."},
+                     f"{predicted}. Ratios against the nearer scaled ground truth. " + ratio_note(config)},
             {"title": "Noise floors of the ground truths (two draws, paired)", "columns": ["ground truth", "MMD-FK"],
              "rows": floor_rows},
             {"title": "What picks the mode: overlap of each mode with the circle, from the same initial states",
@@ -238,7 +235,7 @@ def report(numbers: dict, config: dict) -> dict:
 def figures(ctx: StageContext, sets: dict, numbers: dict, config: dict) -> list[Path]:
     """Per circle: path panels of both policies, each method's blend and each mode's scaled ground truth."""
     exp, w, out = EXPERIMENTS[config["experiment"]], tuple(config["weights"]), []
-    for circle in numbers:
+    for circle in _circles(config):
         panels = [(f"policy {exp['multi']}", sets["policy multi"]), (f"policy {circle}", sets[f"policy {circle}"])]
         panels += [(f"blend {w[0]:g}/{w[1]:g} ({m})", sets[f"{circle} {m}"]) for m in [*config["samplers"], INTERP]]
         panels += [(f"ground truth {superposition(mode, circle, w)}", sets[f"{circle} {mode} scaled"])

@@ -21,6 +21,7 @@ from motioncomp.study.figures import path_panels
 from motioncomp.study.formatting import cm, pct, show
 from motioncomp.study.measures import direction_summary
 from motioncomp.study.plan import Evaluation, Study
+from motioncomp.study.smoothness import COLUMNS as RATIO_COLUMNS, note as ratio_note, ratio_cells
 
 NAME = "table1"
 TITLE = "Table I: composition with common primitives (A = reach+x|reach+y, B = reach+x|reach-y)"
@@ -44,8 +45,15 @@ def plan(study: Study) -> Evaluation:
     videos = study.videos(NAME, {f"AB {mode}": {s: keys[f"{mode} {s}"] for s in samplers} for mode, _ in MODES})
     p = study.preset
     cfg = {"gamma": DEFAULT_GAMMA, "n_boot": p.n_boot, "seed": study.seed("mmd", NAME), "paper": PAPER,
-           "samplers": list(samplers), "figure_paths": p.figure_paths}
+           "samplers": list(samplers), "figure_paths": p.figure_paths, "exec_paths": p.exec_paths}
     return Evaluation(cfg, keys, videos)
+
+
+def pairs(config: dict) -> dict[str, list[str]]:
+    """Each sampled set and the ground truth its smoothness is compared with (paired, same initial states)."""
+    out = {"policy A": ["A"], "policy B": ["B"]}
+    out.update({f"{mode} {s}": ["+X"] for mode, _ in MODES for s in config["samplers"]})
+    return out
 
 
 def measure(ctx: StageContext, sets: dict, config: dict) -> dict:
@@ -107,8 +115,11 @@ def report(numbers: dict, config: dict) -> dict:
         for s in config["samplers"]:
             m, d = numbers["composed"][f"{mode} {s}"]["mmd"], numbers["composed"][f"{mode} {s}"]["direction"]
             paper = PAPER.get(s, (None,) * 3) if mode == "product" else (None,) * 3
-            rows.append([mode, s, m["A"], m["B"], m["+X"], d["fraction"], 100 * d["mean_length_m"], *paper])
+            rows.append([mode, s, m["A"], m["B"], m["+X"], d["fraction"], 100 * d["mean_length_m"],
+                         *ratio_cells(numbers, f"{mode} {s}"), *paper])
     ref_rows = [[k, v] for k, v in numbers["references"].items()]
+    ref_rows += [[f"{p} samples vs its ground truth: jerk ratio, duration ratio", ", ".join(
+        "–" if c is None else f"{c:.3g}" for c in ratio_cells(numbers, p))] for p in ("policy A", "policy B")]
     ref_rows += [[f"noise floor {t} (two draws)", v] for t, v in numbers["floors"].items()]
     return {
         "title": TITLE,
@@ -119,10 +130,12 @@ def report(numbers: dict, config: dict) -> dict:
                  "dominant axis of its final end-effector displacement."),
         "tables": [
             {"title": "Composed A·B", "columns": ["mode", "sampler", "MMD-FK to A", "MMD-FK to B", "MMD-FK to +X",
-                                                 "+x fraction", "mean length [cm]", "paper A", "paper B", "paper +X"],
+                                                 "+x fraction", "mean length [cm]", *RATIO_COLUMNS,
+                                                 "paper A", "paper B", "paper +X"],
              "rows": rows, "note": f"+X demonstrations at the same initial states move "
                                    f"{cm(numbers['demo_direction']['mean_length_m'])} "
-                                   "on average. Paper values are for p_A·p_B (product). All MMD-FK paired."},
+                                   "on average. Paper values are for p_A·p_B (product). All MMD-FK paired. "
+                                   + ratio_note(config)},
             {"title": "References and noise floors", "columns": ["comparison", "MMD-FK"], "rows": ref_rows,
              "note": "All paired (same initial states)."},
         ],

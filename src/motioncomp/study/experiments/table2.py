@@ -20,6 +20,7 @@ from motioncomp.study.figures import mmd_vs_weight, path_panels
 from motioncomp.study.formatting import show
 from motioncomp.study.measures import is_monotone
 from motioncomp.study.plan import Evaluation, Study
+from motioncomp.study.smoothness import COLUMNS as RATIO_COLUMNS, note as ratio_note, ratio_cells
 
 NAME = "table2"
 TITLE = "Table II: blending single-primitive policies (reach+x with circle-yz)"
@@ -58,8 +59,16 @@ def plan(study: Study) -> Evaluation:
     videos = study.videos(NAME, {f"blend w={w:g}": {s: keys[f"{s} {w:g}"] for s in p.samplers} for w in blends})
     cfg = {"gamma": DEFAULT_GAMMA, "n_boot": p.n_boot, "seed": study.seed("mmd", NAME), "paper": PAPER,
            "paper_baseline": PAPER_BASELINE, "weights": weights, "samplers": list(p.samplers),
-           "figure_paths": p.figure_paths}
+           "figure_paths": p.figure_paths, "exec_paths": p.exec_paths}
     return Evaluation(cfg, keys, videos)
+
+
+def pairs(config: dict) -> dict[str, list[str]]:
+    """Each sampled set and the ground truth its smoothness is compared with: a blend at w, its scaled superposition."""
+    out = {"policy reach": ["reach"], "policy circle": ["circle"]}
+    for m in [*config["samplers"], INTERP]:
+        out.update({f"{m} {w:g}": [f"scaled {w:g}"] for w in config["weights"]})
+    return out
 
 
 
@@ -137,10 +146,11 @@ def _rows(numbers: dict, config: dict) -> tuple[list, list]:
             paper = PAPER[m] if (m in PAPER and w == 0.5) else (None, None)
             rows.append([m, w, s["to reach"][i], s["to circle"][i], s["to scaled superposition"][i],
                          floors["to scaled superposition"][i], s["to full spiral"][i], floors["to full spiral"][i],
-                         *paper])
+                         *ratio_cells(numbers, f"{m} {w:g}"), *paper])
     base_rows = [[f"{spec} rollouts vs demos", numbers["baselines"][spec], numbers["baseline_floors"][spec],
-                  PAPER_BASELINE[spec]] for spec in (R, C)]
-    base_rows.append(["reach+x demos vs circle-yz demos", numbers["separation"], None, None])
+                  *ratio_cells(numbers, f"policy {tag}"), PAPER_BASELINE[spec]]
+                 for spec, tag in ((R, "reach"), (C, "circle"))]
+    base_rows.append(["reach+x demos vs circle-yz demos", numbers["separation"], None, None, None, None])
     return rows, base_rows
 
 
@@ -161,11 +171,14 @@ def report(numbers: dict, config: dict) -> dict:
         "tables": [
             {"title": "Blends against w", "columns": ["method", "w (reach)", "MMD-FK to reach", "MMD-FK to circle",
                                                      "to scaled superposition", "floor (scaled)", "to full spiral",
-                                                     "floor (spiral)", "paper to reach", "paper to circle"],
+                                                     "floor (spiral)", *RATIO_COLUMNS, "paper to reach",
+                                                     "paper to circle"],
              "rows": rows, "note": "All MMD-FK paired. Paper values are for w = 0.5. interpolate-config averages "
-                                   "independent ddpm samples of the two policies in joint space."},
+                                   "independent ddpm samples of the two policies in joint space. Ratios against "
+                                   "the scaled superposition. " + ratio_note(config)},
             {"title": "Baselines: rollouts against demonstrations", "columns": ["comparison", "MMD-FK",
-                                                                              "noise floor", "paper"],
+                                                                              "noise floor", *RATIO_COLUMNS,
+                                                                              "paper"],
              "rows": base_rows, "note": "All paired."},
         ],
     }

@@ -1,0 +1,59 @@
+"""Smoothness of the study's sampled sets against their ground truths: the jerk and duration ratio columns.
+
+An experiment module that offers ``pairs(config) -> {sample set: [candidate ground truths]}``
+gets, in its numbers, a ``smoothness`` entry per sample set (see
+:func:`motioncomp.study.evaluate.evaluate`): :func:`~motioncomp.metrics.smoothness_summary` of
+the samples against their reference, where the reference is the candidate nearest the samples by
+MMD-FK (for blends that may land in either of two modes). Tables read it with :func:`ratio_cells`.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+from motioncomp.io import TrajectorySet
+from motioncomp.metrics import DEFAULT_GAMMA, mmd_fk, smoothness_summary
+
+COLUMNS = ["jerk ratio", "duration ratio"]
+NOTE = ("Jerk ratio: mean |Δ³q| of the samples over the ground truth's at the same initial states; duration ratio: "
+        "median time-optimal duration under the FR3's velocity and acceleration limits (toppra) over the ground "
+        "truth's, first {paths} trajectories of each.")
+
+
+def note(config: dict) -> str:
+    """The table note explaining the ratio columns."""
+    return NOTE.format(paths=config["exec_paths"])
+
+
+def nearest(samples: TrajectorySet, candidates: dict[str, TrajectorySet], gamma: float = DEFAULT_GAMMA) -> str:
+    """The name of the candidate set nearest ``samples`` by MMD-FK (the only one when there is one)."""
+    if len(candidates) == 1:
+        return next(iter(candidates))
+    return min(candidates, key=lambda name: mmd_fk(samples.q, candidates[name].q, gamma))
+
+
+def compact(summary: dict) -> dict:
+    """The numbers a table shows from a :func:`~motioncomp.metrics.smoothness_summary`."""
+    s, r = summary["samples"], summary["reference"]
+    return {"jerk_ratio": summary["jerk_ratio"], "duration_ratio": summary["duration_ratio"],
+            "jerk": s["jerk_mean"], "reference_jerk": r["jerk_mean"],
+            "duration_s": s["duration_median"], "reference_duration_s": r["duration_median"],
+            "outside_limits": s["limits"]["outside"], "worst_limit_rad": s["limits"]["worst_rad"],
+            "endpoint": s["endpoint"]}
+
+
+def smoothness_rows(sets: dict[str, TrajectorySet], pairs: dict[str, Sequence[str]], paths: int) -> dict[str, dict]:
+    """For each sample set in ``pairs``: its reference (nearest candidate) and :func:`compact` numbers,
+    durations timed on the first ``paths`` trajectories of both sets."""
+    out = {}
+    for name, refs in pairs.items():
+        ref = nearest(sets[name], {r: sets[r] for r in refs})
+        out[name] = {"reference": ref,
+                     **compact(smoothness_summary(sets[name], sets[ref], max_duration_paths=paths))}
+    return out
+
+
+def ratio_cells(numbers: dict, name: str) -> list:
+    """The jerk-ratio and duration-ratio cells of sample set ``name`` (None where not measured)."""
+    row = numbers.get("smoothness", {}).get(name)
+    return [None, None] if row is None else [row["jerk_ratio"], row["duration_ratio"]]
