@@ -1,0 +1,207 @@
+"""The explorer's engine: a composition request in; composed samples, each parent's samples and the command out.
+
+This is the one module of ``motioncomp.explore`` that calls into the rest of the library (policy
+loading, composition, sampling, initial states, FR3 model, saving), so that it needs no GUI and
+can be tested on its own. Sampling repeats ``motioncomp.sampling.compose.compose_policies``
+step by step (same q0, generator, float32 obs and sampler call) with the policies kept loaded,
+so the command that :meth:`Engine.command` prints reproduces the samples on screen exactly.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import shlex
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from motioncomp.diffusion.checkpoint import load_policy
+from motioncomp.errors import MotioncompError
+from motioncomp.io import TrajectorySet, atomic_write_bytes
+from motioncomp.robot.fr3 import DOF, home_qpos, joint_limits, load_fr3  # noqa: F401 (re-exported for scene/app)
+from motioncomp.robot.limits import fr3_limits
+from motioncomp.sampling.composition import MODES, Composition
+from motioncomp.sampling.obs import resolve_obs
+from motioncomp.sampling.rollout import to_trajectory_set
+from motioncomp.sampling.samplers import SAMPLERS, sample
+
+START_KINDS = ("home", "random", "dataset", "joints")
+
+
+@dataclass(frozen=True)
+class Start:
+    """How the initial states q0 are chosen: ``home``, ``random`` (start distribution), ``dataset`` or ``joints``."""
+
+    kind: str = "home"
+    dataset: str | None = None  # a dataset directory, for kind "dataset" (its held-out demonstrations)
+    joints: tuple[float, ...] | None = None  # one q0 (7,) for every sample, for kind "joints"
+
+
+@dataclass(frozen=True)
+class Request:
+    """One composition to sample: weights (one per policy), mode, sampler, steps, n, seed and start."""
+
+    weights: tuple[float, ...]
+    mode: str = "blend"
+    sampler: str = "ddpm"
+    steps: int = 10
+    n: int = 16
+    seed: int = 0
+    start: Start = field(default_factory=Start)
+
+
+@dataclass
+class Result:
+    """Composed samples for a request, each policy's own samples (same q0 and noise), timing and checks."""
+
+    request: Request
+    composed: TrajectorySet
+    parents: list[TrajectorySet]
+    seconds: float
+    digest: str
+    executability: dict
+
+
+def paths_digest(ts: TrajectorySet) -> str:
+    """A short hash of the end-effector paths (what is drawn): equal paths give equal digests."""
+    return hashlib.sha256(np.ascontiguousarray(ts.ee, dtype=np.float64).tobytes()).hexdigest()[:12]
+
+
+def executability(ts: TrajectorySet, dt: float) -> dict:
+    """How many samples stay inside the FR3's position limits and, at the nominal ``dt``, its velocity/acceleration limits."""
+    lim = fr3_limits()
+    q = np.asarray(ts.q, dtype=np.float64)
+    vel = np.abs(np.diff(q, axis=1)) / dt / lim.velocity
+    acc = np.abs(np.diff(q, 2, axis=1)) / dt**2 / lim.acceleration
+    return {"n": int(len(q)), "position": int((lim.margin(q).min(axis=1) >= 0).sum()),
+            "velocity": int((vel.max(axis=(1, 2)) <= 1).sum()),
+            "acceleration": int((acc.max(axis=(1, 2)) <= 1).sum()) if q.shape[1] > 2 else int(len(q))}
+
+
+class Engine:
+    """The loaded policies of ``runs`` and everything the explorer asks of them."""
+
+    def __init__(self, runs: list[Path], device: str = "cpu"):
+        self.runs = [Path(r) for r in runs]
+        if not self.runs:
+            raise MotioncompError("explore needs at least one run directory")
+        self.device = device
+        self.policies = [load_policy(r, device) for r in self.runs]
+        self.check(Request(weights=(1.0,) * len(self.runs)))
+        metas = [p.config.get("dataset", {}) for p in self.policies]
+        self.names = [m.get("meta", {}).get("spec") or r.name for m, r in zip(metas, self.runs)]
+        self.dataset = metas[0].get("path")
+        self.dt = float(metas[0].get("meta", {}).get("dt") or 0.05)
+        self.levels = int(self.policies[0].schedule.T)
+        self._parents: tuple | None = None  # (key, parents): the last parents, reused while only weights change
+        self._q0: tuple | None = None
+
+    def check(self, req: Request) -> Composition:
+        """The composition of ``req``; one-line errors for bad weights, mode, sampler, steps or n."""
+        if req.mode not in MODES:
+            raise MotioncompError(f"unknown composition mode '{req.mode}' (valid: {', '.join(MODES)})")
+        if req.sampler not in SAMPLERS:
+            raise MotioncompError(f"unknown sampler '{req.sampler}' (valid: {', '.join(SAMPLERS)})")
+        if req.steps <= 0 or req.n <= 0:
+            raise MotioncompError(f"steps and n must be > 0, got steps={req.steps}, n={req.n}")
+        if req.start.kind not in START_KINDS:
+            raise MotioncompError(f"unknown start '{req.start.kind}' (valid: {', '.join(START_KINDS)})")
+        return Composition(self.policies, list(req.weights), req.mode, names=[str(r) for r in self.runs])
+
+    def initial_states(self, start: Start, n: int, seed: int) -> np.ndarray:
+        """q0 (n, 7): home, n draws of the start distribution, a dataset's held-out starts, or one given q0."""
+        key = (start, n, seed)
+        if self._q0 is not None and self._q0[0] == key:
+            return self._q0[1]
+        if start.kind == "home":
+            q0 = resolve_obs("home", n, seed)
+        elif start.kind == "dataset":
+            if not (start.dataset or self.dataset):
+                raise MotioncompError("no dataset: type a dataset directory for the 'dataset' start")
+            q0 = resolve_obs(f"data:{start.dataset or self.dataset}", n, seed)
+        elif start.kind == "random":
+            from motioncomp.robot.workspace import random_initial_states
+
+            q0 = random_initial_states(n, np.random.default_rng(seed))
+        else:
+            q0 = self._given_joints(start.joints, n)
+        self._q0 = (key, q0)
+        return q0
+
+    def _given_joints(self, joints, n: int) -> np.ndarray:
+        q = np.asarray(home_qpos() if joints is None else joints, dtype=np.float64)
+        lo, hi = joint_limits()
+        if q.shape != (DOF,) or not np.isfinite(q).all() or (q < lo).any() or (q > hi).any():
+            raise MotioncompError(f"joint start must be {DOF} finite angles inside the FR3 limits, got {q.tolist()}")
+        return np.tile(q, (n, 1))
+
+    def _sample(self, comp: Composition, req: Request, q0: np.ndarray) -> TrajectorySet:
+        generator = torch.Generator().manual_seed(req.seed)
+        obs = torch.as_tensor(q0, dtype=torch.float32, device=self.device)
+        x = sample(comp, req.n, obs=obs, sampler=req.sampler, steps=req.steps, generator=generator,
+                   event_shape=comp.event_shape, device=self.device)
+        meta = {"kind": "composition", "weights": list(req.weights), "mode": req.mode, "sampler": req.sampler,
+                "steps": req.steps, "seed": req.seed, "n": req.n, "dt": self.dt}
+        return to_trajectory_set(x, q0, self.policies[0].representation, meta)
+
+    def parents(self, req: Request, q0: np.ndarray) -> list[TrajectorySet]:
+        """Each policy alone (weight 1) with the request's sampler, steps, seed and q0; cached across weight changes."""
+        key = (req.sampler, req.steps, req.n, req.seed, req.start, q0.tobytes())
+        if self._parents is None or self._parents[0] != key:
+            single = [Composition([p], [1.0], "blend", names=[str(r)]) for p, r in zip(self.policies, self.runs)]
+            self._parents = (key, [self._sample(c, req, q0) for c in single])
+        return self._parents[1]
+
+    def compose(self, req: Request) -> Result:
+        """Sample the composition of ``req`` (and its parents, when not cached); seconds covers both."""
+        start = time.perf_counter()
+        comp = self.check(req)
+        q0 = self.initial_states(req.start, req.n, req.seed)
+        composed = self._sample(comp, req, q0)
+        parents = self.parents(req, q0)
+        return Result(req, composed, parents, time.perf_counter() - start, paths_digest(composed),
+                      executability(composed, self.dt))
+
+    def obs_argument(self, req: Request, out: Path) -> str:
+        """The ``--obs`` value that reproduces the request's q0: home, data:DIR, or a q0 file saved beside ``out``."""
+        if req.start.kind == "home":
+            return "home"
+        if req.start.kind == "dataset":
+            return f"data:{req.start.dataset or self.dataset}"
+        return str(Path(out).with_name(Path(out).stem + "_q0.npy"))
+
+    def command(self, req: Request, out: Path) -> str:
+        """The exact ``motioncomp compose`` command line that writes this request's samples to ``out``."""
+        argv = ["motioncomp", "compose", *map(str, self.runs), "--out", str(out),
+                "--weights", ",".join(repr(float(w)) for w in req.weights), "--mode", req.mode,
+                "--sampler", req.sampler, "--steps", str(req.steps), "--n", str(req.n), "--seed", str(req.seed),
+                "--obs", self.obs_argument(req, out), "--device", self.device]
+        return shlex.join(argv)
+
+    def save(self, req: Request, out: Path) -> str:
+        """Write the request's samples to ``out`` by running the command's library call; returns the command.
+
+        For random or joint-by-joint starts the q0 file the command reads is written first (and
+        removed again if composing fails), so nothing partial is left behind.
+        """
+        from motioncomp.sampling.compose import compose_to_file
+
+        out = Path(out)
+        obs = self.obs_argument(req, out)
+        q0_file = obs.endswith(".npy")
+        if q0_file:
+            buf = io.BytesIO()
+            np.save(buf, self.initial_states(req.start, req.n, req.seed))
+            atomic_write_bytes(Path(obs), buf.getvalue())
+        try:
+            compose_to_file(self.runs, out, weights=list(req.weights), mode=req.mode, sampler=req.sampler,
+                            n=req.n, obs=obs, seed=req.seed, steps=req.steps, device=self.device)
+        except BaseException:
+            if q0_file:
+                Path(obs).unlink(missing_ok=True)
+            raise
+        return self.command(req, out)
