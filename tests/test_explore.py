@@ -12,7 +12,7 @@ from explore_runs import tiny_runs  # noqa: F401 (fixture)
 from motioncomp.cli.main import main
 from motioncomp.errors import MotioncompError
 from motioncomp.explore.engine import Engine, Request, Start
-from motioncomp.explore.scene import _geom_color, body_meshes, path_segments
+from motioncomp.explore.scene import CELL, _geom_color, body_meshes, cluster_vertices, path_segments
 from motioncomp.explore.worker import LatestWorker
 from motioncomp.io import load_trajectories
 from motioncomp.robot.fr3 import home_qpos, load_fr3
@@ -156,7 +156,7 @@ def test_meshes_posed_by_their_bodies_match_mujoco_geoms():
     data = mujoco.MjData(model)
     data.qpos[:7] = home_qpos() + np.linspace(-0.3, 0.3, 7)
     mujoco.mj_kinematics(model, data)
-    meshes = body_meshes(model)
+    meshes = body_meshes(model, cell=0.0)  # unclustered: the same vertices in the same order
     visual = [g for g in range(model.ngeom) if model.geom_group[g] == 2]
     assert sum(len(m.vertices) for m in meshes) == sum(model.mesh_vertnum[model.geom_dataid[g]] for g in visual)
     for m in meshes:
@@ -169,6 +169,28 @@ def test_meshes_posed_by_their_bodies_match_mujoco_geoms():
                 expected.append(v @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g])
         assert np.abs(posed - np.concatenate(expected)).max() < 1e-5
         assert m.faces.max() < len(m.vertices)
+
+
+def test_clustered_meshes_are_smaller_and_stay_on_the_original_surface():
+    from scipy.spatial import cKDTree
+
+    model = load_fr3()
+    full, coarse = body_meshes(model, cell=0.0), body_meshes(model, cell=CELL)
+    assert [(m.body, m.color) for m in full] == [(m.body, m.color) for m in coarse]
+    assert sum(len(m.faces) for m in coarse) < 0.3 * sum(len(m.faces) for m in full)
+    for a, b in zip(full, coarse):
+        f = b.faces
+        assert f.max() < len(b.vertices) and ((f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])).all()
+        # a merged vertex is the mean of the vertices in its cell: within the cell's diagonal of one of them
+        assert cKDTree(a.vertices).query(b.vertices)[0].max() <= CELL * np.sqrt(3) + 1e-6
+
+
+def test_cluster_vertices_merges_points_of_one_cell():
+    v = np.array([[0.0, 0, 0], [0.001, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=np.float32)
+    f = np.array([[0, 2, 3], [1, 2, 3], [0, 1, 2]], dtype=np.uint32)
+    verts, faces = cluster_vertices(v, f, 0.01)
+    assert len(verts) == 3 and len(faces) == 1  # the repeat and the collapsed face are gone
+    assert np.allclose(sorted(verts[:, 0]), [0.0, 0.0005, 1.0])
 
 
 def test_path_segments_join_consecutive_points():

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Optional
 
 import tyro
 
@@ -14,6 +14,7 @@ def explore(
     host: str = "127.0.0.1",
     device: str = "cpu",
     out: Path = Path("composed.npz"),
+    threads: Optional[int] = None,
 ) -> None:
     """Compose policies by hand in a local web app: weight sliders, sampler, start states, the FR3 in 3-D.
 
@@ -26,10 +27,11 @@ def explore(
         host: Address to bind; the default serves this machine only.
         device: Torch device for sampling (cpu, cuda, mps).
         out: Default file name in the Save box.
+        threads: Torch CPU threads for sampling (default: torch's, all cores; 1 is faster on a busy machine).
     """
     from motioncomp.explore.server import serve
 
-    serve(runs, host=host, port=port, device=device, out=out)
+    serve(runs, host=host, port=port, device=device, out=out, threads=threads)
 
 
 COMMANDS = {"explore": explore}

@@ -42,11 +42,12 @@ class ExplorerApp:
     def _build_scene(self) -> None:
         scene = self.server.scene
         scene.set_up_direction("+z")
+        scene.configure_default_lights(cast_shadow=False)
         scene.add_grid("/floor", width=1.6, height=1.6, cell_size=0.1, section_size=0.5, position=(0.3, 0.0, 0.0))
         self.robot = RobotView(self.server, load_fr3())
         self.robot.set_q(home_qpos())
-        self.server.initial_camera.position = (1.45, -1.05, 0.95)
-        self.server.initial_camera.look_at = (0.35, 0.0, 0.35)
+        self.server.initial_camera.position = (1.25, -0.85, 0.8)
+        self.server.initial_camera.look_at = (0.35, 0.0, 0.38)
 
     def _build_controls(self, out: Path) -> None:
         gui, e = self.server.gui, self.engine

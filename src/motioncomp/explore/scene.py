@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 VISUAL_GROUP = 2
+CELL = 0.004  # m: vertex-clustering cell of the drawn meshes (the menagerie's visual meshes have ~230k triangles)
 COMPOSED_COLOR = (230, 110, 0)
 SELECTED_COLOR = (20, 20, 20)
 PARENT_COLORS = ((31, 119, 180), (44, 160, 44), (148, 103, 189), (214, 39, 40), (140, 86, 75), (23, 190, 207))
@@ -35,8 +36,25 @@ def _geom_color(model: mujoco.MjModel, g: int) -> tuple[int, int, int]:
     return tuple(int(round(255 * c)) for c in rgba[:3])
 
 
-def body_meshes(model: mujoco.MjModel, group: int = VISUAL_GROUP) -> list[BodyMesh]:
-    """The model's mesh geoms of ``group``, transformed into their bodies' frames and merged per (body, colour)."""
+def cluster_vertices(vertices: np.ndarray, faces: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """Vertex-clustering simplification: vertices in one ``cell``-sized cube merge into their mean.
+
+    Faces whose corners merge are dropped, as are repeated faces. With ``cell`` <= 0 the mesh is returned as is.
+    """
+    if cell <= 0:
+        return vertices, faces
+    _, inverse = np.unique(np.floor(vertices / cell).astype(np.int64), axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    counts = np.bincount(inverse)
+    merged = np.stack([np.bincount(inverse, vertices[:, k]) / counts for k in range(3)], axis=1)
+    f = inverse[faces]
+    f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])]
+    _, keep = np.unique(np.sort(f, axis=1), axis=0, return_index=True)
+    return merged.astype(vertices.dtype), f[np.sort(keep)]
+
+
+def body_meshes(model: mujoco.MjModel, group: int = VISUAL_GROUP, cell: float = CELL) -> list[BodyMesh]:
+    """The model's mesh geoms of ``group`` in their bodies' frames, merged per (body, colour), clustered at ``cell`` m."""
     parts: dict[tuple[int, tuple], list[tuple[np.ndarray, np.ndarray]]] = defaultdict(list)
     for g in range(model.ngeom):
         if model.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH or model.geom_group[g] != group:
@@ -53,7 +71,7 @@ def body_meshes(model: mujoco.MjModel, group: int = VISUAL_GROUP) -> list[BodyMe
         offsets = np.cumsum([0] + [len(v) for v, _ in pieces[:-1]])
         verts = np.concatenate([v for v, _ in pieces]).astype(np.float32)
         faces = np.concatenate([f + o for (_, f), o in zip(pieces, offsets)]).astype(np.uint32)
-        meshes.append(BodyMesh(body, verts, faces, color))
+        meshes.append(BodyMesh(body, *cluster_vertices(verts, faces, cell), color))
     return meshes
 
 

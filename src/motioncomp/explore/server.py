@@ -54,8 +54,14 @@ def start_explorer(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAU
 
 
 def serve(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
-          out: Path = Path("composed.npz")) -> None:
-    """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C."""
+          out: Path = Path("composed.npz"), threads: int | None = None) -> None:
+    """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C (``threads``: torch CPU threads)."""
+    if threads is not None:
+        import torch
+
+        if threads <= 0:
+            raise MotioncompError(f"--threads must be > 0, got {threads}")
+        torch.set_num_threads(threads)
     server, app = start_explorer(runs, host, port, device, out)
     if app.error:
         print(f"motioncomp explore: warning: the first composition failed: {app.error}", file=sys.stderr)

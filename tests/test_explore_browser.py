@@ -1,0 +1,120 @@
+"""``motioncomp explore`` in a real headless Chromium: load the page, drag a weight slider, see the paths change.
+
+Skipped when Chromium or Playwright's Python package is missing (``.ci/run`` installs both).
+Playwright drives the system Chromium through ``executable_path``; no browser is downloaded.
+The README's ``docs/explore.png`` comes from ``scripts/explore_screenshot.py``.
+"""
+
+import os
+import queue
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from explore_runs import tiny_runs  # noqa: F401 (fixture)
+
+CHROMIUM = os.environ.get("MOTIONCOMP_CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader"]
+DIGEST = re.compile(r"paths digest: ([0-9a-f]{12})")
+
+pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no Chromium installed (Debian: apt-get install chromium)")
+sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright's Python package is not installed")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def explorer(tiny_runs):  # noqa: F811
+    """``motioncomp explore`` on the two tiny runs in a subprocess; yields its URL once it serves."""
+    import motioncomp
+
+    port = _free_port()
+    env = dict(os.environ, PYTHONPATH=str(Path(motioncomp.__file__).resolve().parents[1]))
+    proc = subprocess.Popen([sys.executable, "-m", "motioncomp.cli.main", "explore", *map(str, tiny_runs),
+                             "--port", str(port)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    lines: queue.Queue = queue.Queue()
+    threading.Thread(target=lambda: [lines.put(line) for line in proc.stdout], daemon=True).start()
+    deadline, seen = time.monotonic() + 120, []
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            seen.append(lines.get(timeout=1))
+        except queue.Empty:
+            continue
+        if "serving http://" in seen[-1]:
+            break
+    else:
+        proc.kill()
+        pytest.fail(f"explore did not start: {''.join(seen)}")
+    yield f"http://127.0.0.1:{port}"
+    proc.terminate()
+    proc.wait(timeout=10)
+
+
+def _digest(page) -> str:
+    return DIGEST.search(page.get_by_text("paths digest:").inner_text()).group(1)
+
+
+def _drag_first_weight(page, fraction: float) -> None:
+    """Drag the first weight slider's thumb with the mouse, quickly, to ``fraction`` of its track."""
+    thumb = page.get_by_role("slider").first
+    assert thumb.get_attribute("aria-valuemin") == "-1" and thumb.get_attribute("aria-valuemax") == "2"
+    box = thumb.bounding_box()
+    track = page.locator(".mantine-Slider-root").first.bounding_box()
+    y = box["y"] + box["height"] / 2
+    page.mouse.move(box["x"] + box["width"] / 2, y)
+    page.mouse.down()
+    for f in np.linspace(0.62, fraction, 6):  # several superseded values on the way
+        page.mouse.move(track["x"] + f * track["width"], y)
+    page.mouse.up()
+
+
+def _non_white(png: bytes) -> float:
+    import imageio.v3 as iio
+
+    img = iio.imread(png)[:, :, :3]
+    scene = img[:, : int(img.shape[1] * 0.7)]  # left of the control panel
+    return float((scene.min(axis=2) < 200).mean())
+
+
+def test_dragging_a_weight_slider_redraws_the_paths_without_console_errors(explorer, tmp_path):
+    errors: list[str] = []
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        try:
+            page = browser.new_page(viewport={"width": 1280, "height": 800})
+            page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+            page.on("pageerror", lambda e: errors.append(str(e)))
+            page.goto(explorer)
+            page.get_by_text("paths digest:").wait_for(timeout=30_000)
+            page.locator("canvas").first.wait_for(timeout=30_000)
+            before = _digest(page)
+            value = page.get_by_role("slider").first.get_attribute("aria-valuenow")
+            _drag_first_weight(page, 0.3)
+            t0 = time.perf_counter()
+            sync_api.expect(page.get_by_text("paths digest:")).not_to_contain_text(before, timeout=30_000)
+            seconds = time.perf_counter() - t0
+            assert page.get_by_role("slider").first.get_attribute("aria-valuenow") != value
+            after = _digest(page)
+            assert after != before
+            close = page.locator(".mantine-Notification-closeButton")  # viser's "software WebGL" notice
+            if close.count():
+                close.first.click()
+            page.wait_for_timeout(2500)  # let the software renderer draw the meshes
+            png = page.screenshot(path=str(tmp_path / "explore.png"))
+            assert _non_white(png) > 0.01, "the 3-D view looks empty"
+        finally:
+            browser.close()
+    assert not errors, errors
+    print(f"browser: new paths on screen {seconds:.2f} s after the drag ended; screenshot {tmp_path / 'explore.png'}")
