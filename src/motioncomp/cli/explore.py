@@ -14,7 +14,7 @@ def explore(
     host: str = "127.0.0.1",
     device: str = "cpu",
     out: Path = Path("composed.npz"),
-    threads: Optional[int] = None,
+    threads: Optional[int] = 1,
 ) -> None:
     """Compose policies by hand in a local web app: weight sliders, sampler, start states, the FR3 in 3-D.
 
@@ -27,7 +27,7 @@ def explore(
         host: Address to bind; the default serves this machine only.
         device: Torch device for sampling (cpu, cuda, mps).
         out: Default file name in the Save box.
-        threads: Torch CPU threads for sampling (default: torch's, all cores; 1 is faster on a busy machine).
+        threads: Torch CPU threads for sampling (one request is small; more threads only help on an idle many-core machine).
     """
     from motioncomp.explore.server import serve
 

@@ -54,8 +54,8 @@ def start_explorer(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAU
 
 
 def serve(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
-          out: Path = Path("composed.npz"), threads: int | None = None) -> None:
-    """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C (``threads``: torch CPU threads)."""
+          out: Path = Path("composed.npz"), threads: int | None = 1) -> None:
+    """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C (``threads``: torch CPU threads, None: torch's)."""
     if threads is not None:
         import torch
 
