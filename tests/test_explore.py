@@ -84,9 +84,10 @@ def test_a_parent_is_that_policy_composed_alone(engine, tiny_runs):  # noqa: F81
     assert np.array_equal(r.parents[1].q, alone.q)
 
 
-@pytest.mark.parametrize("start", [Start("random"), Start("joints", joints=tuple(home_qpos() + 0.1)), Start("dataset")])
-def test_save_and_the_printed_command_reproduce_the_samples_on_screen(engine, start, tmp_path, capsys):
-    req = Request(weights=(0.7, 0.3), mode="product", n=5, seed=2, start=start)
+@pytest.mark.parametrize("start,sampler", [(Start("random"), "ddpm"), (Start("joints", joints=tuple(home_qpos() + 0.1)), "ddim"),
+                                           (Start("dataset"), "ddpm")])
+def test_save_and_the_printed_command_reproduce_the_samples_on_screen(engine, start, sampler, tmp_path, capsys):
+    req = Request(weights=(0.7, 0.3), mode="product", sampler=sampler, n=5, seed=2, start=start)
     shown = engine.compose(req)
     cmd = engine.save(req, tmp_path / "saved.npz")
     assert np.array_equal(load_trajectories(tmp_path / "saved.npz").q, shown.composed.q)

@@ -46,8 +46,8 @@ class ExplorerApp:
         scene.add_grid("/floor", width=1.6, height=1.6, cell_size=0.1, section_size=0.5, position=(0.3, 0.0, 0.0))
         self.robot = RobotView(self.server, load_fr3())
         self.robot.set_q(home_qpos())
-        self.server.initial_camera.position = (1.25, -0.85, 0.8)
-        self.server.initial_camera.look_at = (0.35, 0.0, 0.38)
+        self.server.initial_camera.position = (1.1, -0.5, 0.78)
+        self.server.initial_camera.look_at = (0.4, 0.0, 0.42)
 
     def _build_controls(self, out: Path) -> None:
         gui, e = self.server.gui, self.engine

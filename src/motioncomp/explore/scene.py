@@ -120,8 +120,8 @@ def draw_paths(server, composed_ee: np.ndarray, parents_ee: list[np.ndarray], se
     with server.atomic():
         for i, ee in enumerate(parents_ee):
             server.scene.add_line_segments(f"/paths/parent{i}", path_segments(ee),
-                                           faded(PARENT_COLORS[i % len(PARENT_COLORS)]), thickness=0.003)
+                                           faded(PARENT_COLORS[i % len(PARENT_COLORS)]), thickness=0.0035)
         server.scene.add_line_segments("/paths/composed", path_segments(composed_ee), COMPOSED_COLOR,
-                                       thickness=0.004)
+                                       thickness=0.005)
         sel = composed_ee[min(max(selected, 0), len(composed_ee) - 1)][None]
         server.scene.add_line_segments("/paths/selected", path_segments(sel), SELECTED_COLOR, thickness=0.007)
