@@ -27,19 +27,23 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
     "data": TORCH_MODELS_AND_SAMPLERS,
     "metrics": TORCH_MODELS_AND_SAMPLERS,
     "io": TORCH_MODELS_AND_SAMPLERS,
+    "execution": TORCH_MODELS_AND_SAMPLERS,
+    "export": TORCH_MODELS_AND_SAMPLERS,
     "model": ("motioncomp.diffusion", "motioncomp.sampling"),
     "diffusion": ("motioncomp.sampling",),
     "sampling": ("motioncomp.model",),
     "toy": ("motioncomp.model",),
 }
-PACKAGES = ("errors", "io", "device", "robot", "data", "metrics", "model", "diffusion", "sampling", "toy", "viz",
-            "workflows", "bench", "study", "cli")
+PACKAGES = ("errors", "io", "device", "robot", "data", "metrics", "execution", "export", "model", "diffusion",
+            "sampling", "toy", "viz", "workflows", "bench", "study", "explore", "cli")
+TOP = ("study", "explore")  # only cli imports these
 
 
 def _forbidden(package: str) -> tuple[str, ...]:
     rules = FORBIDDEN.get(package, ())
     if package != "cli":
         rules += ("motioncomp.cli",)  # nothing imports cli
+        rules += tuple(f"motioncomp.{top}" for top in TOP if top != package)
     if package not in VIZ_USERS and package != "viz":
         rules += ("motioncomp.viz",)
     return rules

@@ -120,17 +120,21 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
 
         q = interpolate_config(comp, q0, generator=generator, steps=steps, progress=progress, precision=precision)
         return TrajectorySet.from_joints(q, meta=meta | {"baseline_sampler": "ddpm"})
-    return _sample_composition(comp, q0, generator, meta, sampler=sampler, steps=steps, eta=eta, ula=ula,
-                               device=dev, progress=progress, precision=precision)
+    return sample_composition(comp, q0, generator, meta, sampler=sampler, steps=steps, eta=eta, ula=ula,
+                              device=dev, progress=progress, precision=precision)
 
 
-def _sample_composition(comp: Composition, q0: np.ndarray, generator: torch.Generator, meta: dict, *,
-                        sampler: str, steps: int | None, eta: float, ula: dict, device: torch.device,
-                        progress: bool, precision: str) -> TrajectorySet:
+def sample_composition(comp: Composition, q0: np.ndarray, generator: torch.Generator, meta: dict, *,
+                       sampler: str, steps: int | None, eta: float = 0.0, ula: dict | None = None,
+                       device: torch.device | str = "cpu", progress: bool = False,
+                       precision: str = "fp32") -> TrajectorySet:
+    """Sample ``comp`` at the initial states ``q0`` (float32 obs, noise from ``generator``) into a trajectory set
+    whose ``meta`` is ``meta`` plus the sampler's settings; what :func:`compose_policies` does once loaded."""
     from motioncomp.sampling.registry import get_sampler
     from motioncomp.sampling.rollout import to_trajectory_set
     from motioncomp.sampling.samplers import sample
 
+    ula = dict(ula or {})
     settings = get_sampler(sampler).settings_of(comp.schedule.T, **ula)
     if settings is not None:
         meta[sampler] = settings
