@@ -16,7 +16,7 @@ from motioncomp.explore.scene import CELL, _geom_color, body_meshes, cluster_ver
 from motioncomp.explore.worker import LatestWorker
 from motioncomp.io import load_trajectories
 from motioncomp.robot.fr3 import home_qpos, load_fr3
-from motioncomp.sampling.compose import compose_policies
+from motioncomp.workflows import compose_policies
 
 
 def free_port() -> int:
