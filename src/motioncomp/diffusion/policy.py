@@ -28,7 +28,7 @@ class Policy:
         self.event_shape: tuple[int, int] = (mc.horizon, mc.dof)
         self.clip_range: float = representation.clip_range
         self.signature: dict = {
-            "horizon": mc.horizon,
+            "horizon": config.get("horizon", mc.horizon),  # the trajectories' L (the model's rows may differ)
             "dof": mc.dof,
             "robot": config.get("robot"),
             "schedule": schedule.config.to_dict(),

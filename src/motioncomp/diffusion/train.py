@@ -27,7 +27,7 @@ from motioncomp.data.split import DEFAULT_SPLIT_SEED, DEFAULT_VAL_FRACTION, spli
 from motioncomp.device import resolve_device
 from motioncomp.diffusion import checkpoint as ckpt
 from motioncomp.diffusion.eps_model import EpsModel
-from motioncomp.diffusion.representation import DEFAULT_CLIP, DEFAULT_SCALE, Representation
+from motioncomp.diffusion.representation import DEFAULT_CLIP, DEFAULT_KIND, DEFAULT_SCALE, Representation
 from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
 from motioncomp.errors import MotioncompError
 from motioncomp.io import TrajectorySet, atomic_write_text, load_trajectories
@@ -63,6 +63,7 @@ class TrainConfig:
     loss: str = "v"  # "eps": plain ε-MSE; "v": ε-MSE / ᾱ_t (= v-MSE); see loss_weights
     scale: float = DEFAULT_SCALE
     clip_range: float = DEFAULT_CLIP
+    representation: str = DEFAULT_KIND  # delta_q, bspline or bspline:K; see motioncomp.diffusion.representation
     schedule: ScheduleConfig = field(default_factory=ScheduleConfig)
 
     def resolved(self) -> "TrainConfig":
@@ -207,7 +208,7 @@ def _train(c: TrainConfig, data: Path, out: Path, resume: bool, progress: bool) 
     accelerator = Accelerator(cpu=resolve_device(c.device).type == "cpu")
     device, main = accelerator.device, accelerator.is_main_process
 
-    rep = Representation.for_robot(c.scale, c.clip_range)
+    rep = Representation.for_robot(c.scale, c.clip_range, kind=c.representation, horizon=ts.horizon)
     schedule = Schedule(c.schedule)
     weights = loss_weights(schedule, c.loss).to(device)
     train_idx, val_idx = split_indices(len(ts), c.val_fraction, c.split_seed)
@@ -215,7 +216,7 @@ def _train(c: TrainConfig, data: Path, out: Path, resume: bool, progress: bool) 
     c_all = torch.from_numpy(rep.normalise_obs(ts.q0)).float()
     x_train, c_train = x_all[train_idx].to(device), c_all[train_idx].to(device)
     x_val, c_val = x_all[val_idx].to(device), c_all[val_idx].to(device)
-    model_config = preset.model_config(ts.horizon, DOF)
+    model_config = preset.model_config(rep.rows(ts.horizon), DOF)
     run_config = {
         "preset": c.preset, "model": model_config.to_dict(), "parameterisation": c.parameterisation,
         "schedule": c.schedule.to_dict(),

@@ -1,0 +1,126 @@
+"""Compare trajectory representations (issue 12, item 2): train one policy per representation on the
+same reach+x demonstrations, sample at held-out initial states and measure against ground truth.
+
+    python scripts/representation_study.py data  OUT_DIR                  # demos + ground truth
+    python scripts/representation_study.py train OUT_DIR KIND [--steps N]  # delta_q, bspline:16, sine:16
+    python scripts/representation_study.py eval  OUT_DIR KIND              # sample + metrics -> JSON
+
+Demonstrations: 250 reach+x, seed 0, minus the ones whose largest |Δ³q| exceeds CHATTER (IK chatter).
+Ground truth: 100 reach+x demonstrations drawn with seed 1 (so their q0 are held out of training),
+the same filter; ``eval OUT gt2`` scores a second draw at the same q0 (seed 2), the noise floor. Samples: DDPM (all T steps), one per ground-truth q0, seed 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+CHATTER = 0.02  # rad; clean demos' largest per-step |Δ³q| is below 3 mrad, chattering ones reach 0.39 rad
+N_TIMED = 20
+
+
+def make_data(out: Path) -> None:
+    from motioncomp.data.generate import generate_demonstrations
+    from motioncomp.io import load_trajectories, save_trajectories
+
+    for name, n, seed in (("train", 250, 0), ("gt", 100, 1)):
+        ts = generate_demonstrations("reach+x", n, seed=seed, progress=False)
+        keep = np.abs(np.diff(ts.q, 3, axis=1)).max(axis=(1, 2)) < CHATTER
+        print(f"{name}: dropped chattering demos {np.flatnonzero(~keep).tolist()}")
+        save_trajectories(out / name, ts.subset(keep))
+    gt = load_trajectories(out / "gt")  # a second draw at the same q0: the noise floor of every metric
+    save_trajectories(out / "gt2", generate_demonstrations("reach+x", len(gt), seed=2, q0=gt.q0, progress=False))
+
+
+def run_dir(out: Path, kind: str) -> Path:
+    return out / ("run_" + kind.replace(":", "_"))
+
+
+def train(out: Path, kind: str, steps: int | None, preset: str) -> None:
+    from motioncomp.diffusion.train import TrainConfig, train_policy
+
+    config = TrainConfig(preset=preset, steps=steps, threads=1, representation=kind)
+    summary = train_policy(out / "train", run_dir(out, kind), config, progress=False)
+    print(json.dumps(summary))
+    (run_dir(out, kind) / "summary.json").write_text(json.dumps(summary))
+
+
+def jerk(q: np.ndarray) -> np.ndarray:
+    """Per trajectory: mean over steps of ||Δ³q|| (rad)."""
+    return np.linalg.norm(np.diff(q, 3, axis=1), axis=-1).mean(axis=1)
+
+
+def measures(ts, gt) -> dict:
+    """The study's metrics of trajectory set ``ts`` against the ground truth ``gt`` (same q0, same order)."""
+    from motioncomp.metrics.evaluate import evaluate_sets
+    from motioncomp.robot.fr3 import joint_limits
+    from motioncomp.robot.limits import fr3_limits
+    from motioncomp.robot.timing import time_optimal_duration
+
+    lim = fr3_limits()
+    dur = lambda s: np.array([time_optimal_duration(p, lim) for p in s.q[:N_TIMED]])  # noqa: E731
+    d = ts.ee[:, -1] - ts.ee[:, 0]
+    off = np.linalg.norm(d[:, 1:], axis=-1) * 1e3
+    lo, hi = joint_limits()
+    return {
+        "mmd_fk": evaluate_sets(ts, gt)["value"],
+        "mmd_fk_g100": evaluate_sets(ts, gt, gamma=100.0)["value"],
+        "jerk_mrad": float(jerk(ts.q).mean() * 1e3),
+        "jerk_ratio": float(jerk(ts.q).mean() / jerk(gt.q).mean()),
+        "duration_s": float(dur(ts).mean()),
+        "duration_ratio": float(dur(ts).sum() / dur(gt).sum()),
+        "offaxis_mm_median": float(np.median(off)),
+        "offaxis_mm_p95": float(np.percentile(off, 95)),
+        "reach_mm_median": float(np.median(d[:, 0]) * 1e3),
+        "first_step_mrad_max": float(np.abs(ts.q[:, 1] - ts.q[:, 0]).max() * 1e3),
+        "start_error_rad_max": float(np.abs(ts.q[:, 0] - gt.q[:, 0]).max()),
+        "outside_limits": int(((ts.q < lo - 1e-9) | (ts.q > hi + 1e-9)).any(axis=(1, 2)).sum()),
+    }
+
+
+def evaluate(out: Path, kind: str) -> None:
+    from motioncomp.diffusion.checkpoint import load_policy
+    from motioncomp.io import load_trajectories
+    from motioncomp.sampling.rollout import sample_policy
+
+    gt = load_trajectories(out / "gt")
+    if kind == "gt2":
+        res = measures(load_trajectories(out / "gt2"), gt)
+    else:
+        policy = load_policy(run_dir(out, kind))
+        t0 = time.perf_counter()
+        ts = sample_policy(policy, gt.q0, sampler="ddpm", seed=0)
+        res = {"sample_s": time.perf_counter() - t0, **measures(ts, gt)}
+        summary = run_dir(out, kind) / "summary.json"
+        if summary.exists():
+            res["train_s"] = json.loads(summary.read_text())["seconds"]
+    res["kind"] = kind
+    print(json.dumps(res, indent=1))
+    (out / f"eval_{kind.replace(':', '_')}.json").write_text(json.dumps(res, indent=1))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("what", choices=["data", "train", "eval"])
+    ap.add_argument("out", type=Path)
+    ap.add_argument("kind", nargs="?", default="bspline")
+    ap.add_argument("--steps", type=int, default=None)
+    ap.add_argument("--preset", default="cpu")
+    a = ap.parse_args()
+    import torch
+
+    torch.set_num_threads(1)
+    if a.what == "data":
+        make_data(a.out)
+    elif a.what == "train":
+        train(a.out, a.kind, a.steps, a.preset)
+    else:
+        evaluate(a.out, a.kind)
+
+
+if __name__ == "__main__":
+    main()
