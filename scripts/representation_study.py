@@ -4,6 +4,7 @@ same reach+x demonstrations, sample at held-out initial states and measure again
     python scripts/representation_study.py data  OUT_DIR                  # demos + ground truth
     python scripts/representation_study.py train OUT_DIR KIND [--steps N]  # delta_q, bspline:16, sine:16
     python scripts/representation_study.py eval  OUT_DIR KIND              # sample + metrics -> JSON
+    (KIND/LABEL, e.g. bspline:16/p2 with --patch 2, names a variant's run dir)
 
 Demonstrations: 250 reach+x, seed 0, minus the ones whose largest |Δ³q| exceeds CHATTER (IK chatter).
 Ground truth: 100 reach+x demonstrations drawn with seed 1 (so their q0 are held out of training),
@@ -37,13 +38,27 @@ def make_data(out: Path) -> None:
 
 
 def run_dir(out: Path, kind: str) -> Path:
-    return out / ("run_" + kind.replace(":", "_"))
+    return out / ("run_" + kind.replace(":", "_").replace("/", "_"))
 
 
-def train(out: Path, kind: str, steps: int | None, preset: str) -> None:
+def variant(preset: str, patch: int | None) -> str:
+    """The name of ``preset`` with its patch size replaced by ``patch`` (registered for this process)."""
+    from dataclasses import replace
+
+    from motioncomp.model.presets import PRESETS
+
+    if patch is None:
+        return preset
+    name = f"{preset}-p{patch}"
+    PRESETS[name] = replace(PRESETS[preset], name=name, patch=patch)
+    return name
+
+
+def train(out: Path, kind: str, steps: int | None, preset: str, patch: int | None) -> None:
     from motioncomp.diffusion.train import TrainConfig, train_policy
 
-    config = TrainConfig(preset=preset, steps=steps, threads=1, representation=kind)
+    rep = kind.split("/")[0]  # KIND or KIND/LABEL: the label only names the run dir
+    config = TrainConfig(preset=variant(preset, patch), steps=steps, threads=1, representation=rep)
     summary = train_policy(out / "train", run_dir(out, kind), config, progress=False)
     print(json.dumps(summary))
     (run_dir(out, kind) / "summary.json").write_text(json.dumps(summary))
@@ -100,7 +115,7 @@ def evaluate(out: Path, kind: str) -> None:
             res["train_s"] = json.loads(summary.read_text())["seconds"]
     res["kind"] = kind
     print(json.dumps(res, indent=1))
-    (out / f"eval_{kind.replace(':', '_')}.json").write_text(json.dumps(res, indent=1))
+    (out / f"eval_{run_dir(out, kind).name[4:]}.json").write_text(json.dumps(res, indent=1))
 
 
 def main() -> None:
@@ -110,6 +125,7 @@ def main() -> None:
     ap.add_argument("kind", nargs="?", default="bspline")
     ap.add_argument("--steps", type=int, default=None)
     ap.add_argument("--preset", default="cpu")
+    ap.add_argument("--patch", type=int, default=None, help="override the preset's patch size")
     a = ap.parse_args()
     import torch
 
@@ -117,7 +133,7 @@ def main() -> None:
     if a.what == "data":
         make_data(a.out)
     elif a.what == "train":
-        train(a.out, a.kind, a.steps, a.preset)
+        train(a.out, a.kind, a.steps, a.preset, a.patch)
     else:
         evaluate(a.out, a.kind)
 

@@ -112,6 +112,12 @@ def test_configs_round_trip_and_old_configs_load_as_delta_q():
     assert new["kind"] == "bspline" and new["horizon"] == L and new["coeffs"] == 12
     assert Representation.from_dict(new) == bspline(12)
     assert parse_kind("bspline") == ("bspline", DEFAULT_COEFFS) and parse_kind("delta_q") == ("delta_q", 0)
+    # old checkpoints decode bit for bit as before: q0, then q0 + x * scale
+    rng = np.random.default_rng(3)
+    x, q0 = rng.standard_normal((2, 8, 7)), rng.standard_normal((2, 7))
+    assert np.array_equal(rep.decode(x, q0), np.concatenate([q0[:, None], q0[:, None] + x * 0.25], axis=1))
+    xt, q0t = torch.from_numpy(x).float(), torch.from_numpy(q0).float()
+    assert torch.equal(rep.decode(xt, q0t), torch.cat([q0t[:, None], q0t[:, None] + xt * 0.25], dim=1))
 
 
 @pytest.mark.parametrize("bad, match", [
