@@ -4,6 +4,7 @@ same reach+x demonstrations, sample at held-out initial states and measure again
     python scripts/representation_study.py data  OUT_DIR                  # demos + ground truth
     python scripts/representation_study.py train OUT_DIR KIND [--steps N]  # delta_q, bspline:16, sine:16
     python scripts/representation_study.py eval  OUT_DIR KIND              # sample + metrics -> JSON
+    python scripts/representation_study.py table OUT_DIR                  # the eval JSONs as markdown
     (KIND/LABEL, e.g. bspline:16/p2 with --patch 2, names a variant's run dir)
 
 Demonstrations: 250 reach+x, seed 0, minus the ones whose largest |Δ³q| exceeds CHATTER (IK chatter).
@@ -110,6 +111,9 @@ def evaluate(out: Path, kind: str) -> None:
         t0 = time.perf_counter()
         ts = sample_policy(policy, gt.q0, sampler="ddpm", seed=0)
         res = {"sample_s": time.perf_counter() - t0, **measures(ts, gt)}
+        from motioncomp.model.dit import DiT1D
+
+        res["mflop_per_sample"] = DiT1D(policy.model.config).flops_per_sample() / 1e6
         summary = run_dir(out, kind) / "summary.json"
         if summary.exists():
             res["train_s"] = json.loads(summary.read_text())["seconds"]
@@ -118,9 +122,30 @@ def evaluate(out: Path, kind: str) -> None:
     (out / f"eval_{run_dir(out, kind).name[4:]}.json").write_text(json.dumps(res, indent=1))
 
 
+COLUMNS = (("MMD-FK γ=1", "mmd_fk", "{:+.4f}"), ("MMD-FK γ=100", "mmd_fk_g100", "{:+.4f}"),
+           ("jerk ×GT", "jerk_ratio", "{:.2f}"), ("duration ×GT", "duration_ratio", "{:.2f}"),
+           ("off-axis end median / p95 [mm]", ("offaxis_mm_median", "offaxis_mm_p95"), "{:.1f} / {:.1f}"),
+           ("reach [mm]", "reach_mm_median", "{:.0f}"), ("first step max [mrad]", "first_step_mrad_max", "{:.2f}"),
+           ("outside limits", "outside_limits", "{}"), ("MFLOP / sample", "mflop_per_sample", "{:.1f}"),
+           ("train [s]", "train_s", "{:.0f}"))
+
+
+def table(out: Path) -> str:
+    """The eval JSONs in ``out`` as one markdown table, a row each."""
+    rows = [json.loads(p.read_text()) for p in sorted(out.glob("eval_*.json"))]
+    lines = ["| representation | " + " | ".join(c[0] for c in COLUMNS) + " |", "|---" * (len(COLUMNS) + 1) + "|"]
+    for r in rows:
+        cells = []
+        for _, key, fmt in COLUMNS:
+            keys = key if isinstance(key, tuple) else (key,)
+            cells.append(fmt.format(*(r[k] for k in keys)) if all(k in r for k in keys) else "–")
+        lines.append(f"| {r['kind']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=["data", "train", "eval"])
+    ap.add_argument("what", choices=["data", "train", "eval", "table"])
     ap.add_argument("out", type=Path)
     ap.add_argument("kind", nargs="?", default="bspline")
     ap.add_argument("--steps", type=int, default=None)
@@ -134,8 +159,10 @@ def main() -> None:
         make_data(a.out)
     elif a.what == "train":
         train(a.out, a.kind, a.steps, a.preset, a.patch)
-    else:
+    elif a.what == "eval":
         evaluate(a.out, a.kind)
+    else:
+        print(table(a.out))
 
 
 if __name__ == "__main__":
