@@ -9,7 +9,8 @@ same reach+x demonstrations, sample at held-out initial states and measure again
 
 Demonstrations: 250 reach+x, seed 0, minus the ones whose largest |Δ³q| exceeds CHATTER (IK chatter).
 Ground truth: 100 reach+x demonstrations drawn with seed 1 (so their q0 are held out of training),
-the same filter; ``eval OUT gt2`` scores a second draw at the same q0 (seed 2), the noise floor. Samples: DDPM (all T steps), one per ground-truth q0, seed 0.
+the same filter; ``eval OUT gt2`` scores a second draw at the same q0 (seed 2), the noise floor.
+Samples: DDPM (all T steps), one per ground-truth q0, seed 0.
 """
 
 from __future__ import annotations

@@ -93,7 +93,8 @@ def test_bounds_keep_decoded_trajectories_inside_the_joint_box(kind):
     q = rep.decode(np.clip(x, blo, bhi), q0)
     assert np.all(q >= lo - 1e-12) and np.all(q <= hi + 1e-12)
     if kind == "delta_q":  # exact: the bounds are the box itself
-        np.testing.assert_allclose(rep.decode(np.broadcast_to(bhi, x.shape), q0)[:, 1:], np.broadcast_to(hi, (50, L, 7)))
+        at_upper = rep.decode(np.broadcast_to(bhi, x.shape), q0)[:, 1:]
+        np.testing.assert_allclose(at_upper, np.broadcast_to(hi, (50, L, 7)))
     tlo, thi = rep.bounds(torch.from_numpy(q0), lo, hi)
     assert isinstance(tlo, torch.Tensor) and torch.allclose(thi, torch.from_numpy(bhi))
 
@@ -139,7 +140,8 @@ def test_training_records_the_representation_and_sampling_decodes_full_trajector
     from motioncomp.sampling.rollout import sample_policy
 
     q = smooth_moves(n=12, horizon=16)
-    save_trajectories(tmp_path / "data", TrajectorySet(q=q, ee=np.zeros(q.shape[:2] + (3,)), meta={"robot": "franka_fr3"}))
+    ts = TrajectorySet(q=q, ee=np.zeros(q.shape[:2] + (3,)), meta={"robot": "franka_fr3"})
+    save_trajectories(tmp_path / "data", ts)
     for kind, rows in (("delta_q", 16), ("bspline:8", 8)):
         run = tmp_path / kind.replace(":", "_")
         train_policy(tmp_path / "data", run, TrainConfig(preset="tiny", steps=2, batch_size=4, threads=1,
