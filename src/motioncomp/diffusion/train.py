@@ -51,7 +51,7 @@ class _Data:
         preset = get_train_preset(c.preset)
         ts = load_trajectories(data)
         check_dataset(ts, preset.model.patch, str(data))
-        rep = Representation.for_robot(c.scale, c.clip_range)
+        rep = Representation.for_robot(c.scale, c.clip_range, kind=c.representation, horizon=ts.horizon)
         self.schedule = Schedule(c.schedule)
         self.weights = loss_weights(self.schedule, c.loss).to(device)
         train_idx, val_idx = split_indices(len(ts), c.val_fraction, c.split_seed)
@@ -59,7 +59,7 @@ class _Data:
         c_all = torch.from_numpy(rep.normalise_obs(ts.q0)).float()
         self.x_train, self.c_train = x_all[train_idx].to(device), c_all[train_idx].to(device)
         self.x_val, self.c_val = x_all[val_idx].to(device), c_all[val_idx].to(device)
-        self.model_config = preset.model.model_config(ts.horizon, DOF)
+        self.model_config = preset.model.model_config(rep.rows(ts.horizon), DOF)
         self.run_config = {
             "preset": c.preset, "model": self.model_config.to_dict(), "parameterisation": c.parameterisation,
             "schedule": c.schedule.to_dict(),

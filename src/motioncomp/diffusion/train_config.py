@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from motioncomp.data.split import DEFAULT_SPLIT_SEED, DEFAULT_VAL_FRACTION
 from motioncomp.diffusion.eps_model import DEFAULT_PARAMETERISATION
 from motioncomp.diffusion.losses import DEFAULT_LOSS
-from motioncomp.diffusion.representation import DEFAULT_CLIP, DEFAULT_SCALE
+from motioncomp.diffusion.representation import DEFAULT_CLIP, DEFAULT_KIND, DEFAULT_SCALE
 from motioncomp.diffusion.schedule import ScheduleConfig
 from motioncomp.diffusion.train_presets import get_train_preset
 from motioncomp.errors import MotioncompError
@@ -42,6 +42,7 @@ class TrainConfig:
     loss: str = DEFAULT_LOSS  # "eps": plain ε-MSE; "v": ε-MSE / ᾱ_t (= v-MSE); see diffusion.losses
     scale: float = DEFAULT_SCALE
     clip_range: float = DEFAULT_CLIP
+    representation: str = DEFAULT_KIND  # delta_q, bspline or bspline:K; see motioncomp.diffusion.representation
     schedule: ScheduleConfig = field(default_factory=ScheduleConfig)
 
     def resolved(self) -> "TrainConfig":
