@@ -41,3 +41,28 @@ def cm(metres: float) -> str:
 def pct(fraction: float) -> str:
     """A fraction as a whole percentage."""
     return f"{100 * fraction:.0f}%" if finite(fraction) else "nan"
+
+
+def pct_interval(d: dict) -> str:
+    """A fraction interval (:func:`motioncomp.study.claims.fraction_interval`) as '88% [53–98%] of 8'."""
+    return f"{pct(d['value'])} [{100 * d['low']:.0f}–{pct(d['high'])}] of {d['n']}"
+
+
+def interval(m: dict) -> str:
+    """An MMD interval as 'value [low, high]' to 3 significant digits (without its protocol), for the scoreboard."""
+    v, lo, hi = (f"{m[k]:.3g}" if finite(m[k]) else "nan" for k in ("value", "low", "high"))
+    return f"{v} [{lo}, {hi}]"
+
+
+def mmd_pair(a: dict, b: dict) -> str:
+    """Two MMD intervals as 'a [lo, hi] vs b [lo, hi]'."""
+    return f"{interval(a)} vs {interval(b)}"
+
+
+def ours_cell(v) -> str:
+    """A scoreboard's 'ours' cell: fraction intervals as percentages, MMD intervals as 'v [lo, hi]', text as is."""
+    if isinstance(v, dict) and "n" in v and {"value", "low", "high"} <= v.keys():
+        return pct_interval(v)
+    if isinstance(v, dict) and {"value", "low", "high"} <= v.keys():
+        return interval(v)
+    return format_cell(v)

@@ -46,8 +46,8 @@ def direction_summary(ts: TrajectorySet, along: str = "+x") -> dict:
     dirs = directions(ts)
     length = np.linalg.norm(final_displacement(ts), axis=1)
     on = dirs == along
-    return {"fraction": float(on.mean()), "per_direction": {a: float((dirs == a).mean()) for a in AXES},
-            "mean_length_m": float(length.mean()),
+    return {"fraction": float(on.mean()), "n": int(len(dirs)),
+            "per_direction": {a: float((dirs == a).mean()) for a in AXES}, "mean_length_m": float(length.mean()),
             "mean_length_along_m": float(length[on].mean()) if on.any() else float("nan")}
 
 

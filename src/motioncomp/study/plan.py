@@ -35,7 +35,7 @@ CODE: dict[str, tuple[str, ...]] = {
     "data": ("motioncomp.robot", "motioncomp.data", "motioncomp.io"),
     "train": ("motioncomp.model", "motioncomp.diffusion", "motioncomp.data.split", "motioncomp.device"),
     "sample": ("motioncomp.sampling", "motioncomp.diffusion", "motioncomp.model", "motioncomp.workflows", "motioncomp.io"),
-    "video": ("motioncomp.viz.video", "motioncomp.robot"),
+    "video": ("motioncomp.viz.video", "motioncomp.viz.framing", "motioncomp.robot"),
     "toy2d": ("motioncomp.toy", "motioncomp.sampling"),
 }
 
@@ -198,12 +198,13 @@ class Study:
         def run(ctx: StageContext) -> dict:
             from motioncomp.viz.video import write_video
 
-            q = np.concatenate([load_set(ctx, k).q[: p.video_samples] for k in sample_keys.values()])
-            q = q[:, :: p.video_stride]
+            parts = [(lab, load_set(ctx, k).q[: p.video_samples]) for lab, k in sample_keys.items()]
+            q = np.concatenate([x for _, x in parts])[:, :: p.video_stride]
             w, h = p.video_size
-            write_video(ctx.dir / file, q, fps=20.0 / p.video_stride, width=w, height=h)
-            return {"file": ctx.rel(ctx.dir / file), "tiles": [f"{lab} #{i}" for lab in sample_keys
-                                                              for i in range(p.video_samples)]}
+            tiles = [f"{exp} {name} · {lab}" + (f" #{i}" if p.video_samples > 1 else "") for lab, x in parts
+                     for i in range(len(x))]
+            write_video(ctx.dir / file, q, fps=20.0 / p.video_stride, width=w, height=h, labels=tiles)
+            return {"file": ctx.rel(ctx.dir / file), "tiles": tiles}
 
         return self.pipeline.add(Stage(layout.video_key(exp, name), f"video {exp} {name}", cfg, run,
                                        deps=tuple(sample_keys.values())))

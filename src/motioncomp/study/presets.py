@@ -67,7 +67,7 @@ PRESETS: dict[str, ReproducePreset] = {
     ),
     "quick": ReproducePreset(
         "quick", n_demos=250, model_preset="cpu", train_steps=QUICK_TRAINING, n_eval=100, sampling_steps=50,
-        ula=dict(QUICK_ULA), gen_workers=2, video_samples=1, video_size=(192, 144), video_stride=4,
+        ula=dict(QUICK_ULA), gen_workers=2, video_samples=1, video_size=(320, 240), video_stride=4,
     ),
     "paper": ReproducePreset(
         "paper", n_demos=250, model_preset="paper", train_steps=30_000, n_eval=250, toy_n=100, n_boot=500,

@@ -5,46 +5,98 @@ The results hold one entry per experiment::
     {"title": str, "text": str,                       # a paragraph of context
      "tables": [{"title", "columns": [...], "rows": [[...]], "note": str}],
      "figures": ["fig.png", ...], "videos": ["clip.mp4", ...],   # relative to the report dir
-     "claims": [{"claim": str, "holds": bool | None, "evidence": str}]}
+     "claims": [{"claim", "holds": bool | None, "evidence", "short", "paper", "ours"}]}
 
 plus top-level ``"meta"`` (preset, seeds, gamma, machine, timings). The renderer knows nothing
-about any single experiment, so every number in the report comes from ``results.json``.
+about any single experiment: the scoreboard that opens the report has one row per claim of
+every experiment in the results, in their order, so a new experiment's claims appear in it
+without any change here (see :mod:`motioncomp.study.claims` for the claim fields; older
+results without ``short``/``paper``/``ours`` still render). Every number comes from
+``results.json``; :func:`render_report` re-renders a run's report from it without running stages.
 """
 
 from __future__ import annotations
 
-import base64
-import html
 from pathlib import Path
 
-from motioncomp.io import atomic_write_text
-from motioncomp.study.formatting import format_cell
+from motioncomp.errors import MotioncompError
+from motioncomp.io import atomic_write_text, read_json
+from motioncomp.study.formatting import format_cell, ours_cell
 
-MAX_EMBEDDED_VIDEO_BYTES = 4 * 2**20  # per video; larger ones are linked, not embedded
+TITLE = "motioncomp: reproduction of Patil & Gopalan (RSS 2024 workshop)"
+SCOREBOARD_HEADING = "What reproduced and what didn't"
+# holds -> (verdict, css class, markdown badge)
+VERDICTS = {True: ("reproduced", "ok", "🟢"), False: ("did not reproduce", "bad", "🔴"),
+            None: ("inconclusive", "meh", "🟡")}
+SCOREBOARD_COLUMNS = ("experiment", "claim", "paper", "ours (95% interval)", "verdict")
 
 
-def _verdict(holds) -> str:
-    return {True: "reproduced", False: "did not reproduce", None: "inconclusive"}[holds]
+def scoreboard(results: dict) -> list[dict]:
+    """One row per claim of every experiment, in order: experiment key and title, the claim in a few words
+    (``short``), the paper's number (``paper``, '–' if none), ours (``ours``), the verdict, full text, evidence."""
+    rows = []
+    for name, exp in results.get("experiments", {}).items():
+        for c in exp.get("claims", []):
+            verdict, css, badge = VERDICTS[c.get("holds")]
+            rows.append({"experiment": name, "title": exp.get("title", name), "short": c.get("short") or c["claim"],
+                         "paper": format_cell(c.get("paper")), "ours": ours_cell(c.get("ours")),
+                         "verdict": verdict, "css": css, "badge": badge, "claim": c["claim"],
+                         "evidence": c.get("evidence", "")})
+    return rows
+
+
+def verdict_counts(rows: list[dict]) -> dict[str, int]:
+    """How many scoreboard rows have each verdict (every verdict present, zeros included)."""
+    return {v: sum(r["verdict"] == v for r in rows) for v, _, _ in VERDICTS.values()}
+
+
+def paper_beside(columns: list[str]) -> list[int]:
+    """Column order with each ``paper X`` column moved right after the last column ending in ``X``.
+
+    Tables list the paper's values at the end (``MMD-FK to A`` ... ``paper A``); the report shows
+    each next to ours. Columns without a match keep their place.
+    """
+    order = [i for i, c in enumerate(columns) if not c.startswith("paper ")]
+    for i, c in enumerate(columns):
+        if not c.startswith("paper "):
+            continue
+        suffix = c[len("paper "):]
+        matches = [k for k, j in enumerate(order) if columns[j].endswith(suffix) and not columns[j].startswith("paper")]
+        order.insert(matches[-1] + 1 if matches else len(order), i)
+    return order
+
+
+def _md_cell(v) -> str:
+    return format_cell(v).replace("|", "\\|").replace("\n", " ")
 
 
 def _md_table(table: dict) -> list[str]:
-    cols = table["columns"]
-    lines = [f"**{table['title']}**", "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    lines += ["| " + " | ".join(format_cell(c) for c in row) + " |" for row in table["rows"]]
+    order = paper_beside(table["columns"])
+    cols = [table["columns"][i] for i in order]
+    lines = [f"**{table['title']}**", "", "| " + " | ".join(map(_md_cell, cols)) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(_md_cell(row[i]) for i in order) + " |" for row in table["rows"]]
     if table.get("note"):
         lines += ["", f"*{table['note']}*"]
     return lines + [""]
 
 
+def _md_scoreboard(rows: list[dict]) -> list[str]:
+    n = verdict_counts(rows)
+    counts = ", ".join(f"{badge} {n[v]} {v}" for v, _, badge in VERDICTS.values())
+    out = [f"## {SCOREBOARD_HEADING}", "", f"**{len(rows)} claims:** {counts}.", ""]
+    out += ["| " + " | ".join(SCOREBOARD_COLUMNS) + " |", "|" + "---|" * len(SCOREBOARD_COLUMNS)]
+    out += [f"| {r['experiment']} | {_md_cell(r['short'])} | {_md_cell(r['paper'])} | {_md_cell(r['ours'])} | "
+            f"{r['badge']} {r['verdict']} |" for r in rows]
+    out += ["", "<details><summary>Evidence for each claim</summary>", ""]
+    out += [f"- **{r['experiment']}** — {r['claim']}: **{r['verdict']}**. {r['evidence']}" for r in rows]
+    return out + ["", "</details>"]
+
+
 def render_markdown(results: dict) -> str:
-    """The report as Markdown, figures and videos referenced by relative path."""
+    """The report as Markdown: the scoreboard, then each experiment; figures and videos by relative path."""
     meta = results.get("meta", {})
-    out = ["# motioncomp: reproduction of Patil & Gopalan (RSS 2024 workshop)", ""]
+    out = [f"# {TITLE}", "", *_md_scoreboard(scoreboard(results)), "", "## Run settings", ""]
     out += [f"- {k}: {format_cell(v)}" for k, v in meta.items() if not isinstance(v, dict)]
-    out += ["", "## What reproduced and what didn't", ""]
-    for name, exp in results.get("experiments", {}).items():
-        for c in exp.get("claims", []):
-            out.append(f"- **{name}** — {c['claim']}: **{_verdict(c.get('holds'))}**. {c.get('evidence', '')}")
     for name, exp in results.get("experiments", {}).items():
         out += ["", f"## {exp.get('title', name)}", ""]
         if exp.get("text"):
@@ -59,64 +111,22 @@ def render_markdown(results: dict) -> str:
     return "\n".join(out) + "\n"
 
 
-def _embed(path: Path, mime: str) -> str:
-    return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode()
-
-
-def render_html(results: dict, root: Path) -> str:
-    """The report as one HTML page with PNG figures (and small videos) embedded as data URIs."""
-    esc = html.escape
-    meta = results.get("meta", {})
-    body = ["<h1>motioncomp: reproduction of Patil &amp; Gopalan (RSS 2024 workshop)</h1><ul>"]
-    body += [f"<li>{esc(k)}: {esc(format_cell(v))}</li>" for k, v in meta.items() if not isinstance(v, dict)]
-    body += ["</ul><h2>What reproduced and what didn't</h2><ul>"]
-    for name, exp in results.get("experiments", {}).items():
-        for c in exp.get("claims", []):
-            cls = {True: "ok", False: "bad", None: "meh"}[c.get("holds")]
-            body.append(
-                f"<li><b>{esc(name)}</b> — {esc(c['claim'])}: <span class='{cls}'>{_verdict(c.get('holds'))}</span>."
-                f" {esc(c.get('evidence', ''))}</li>"
-            )
-    body.append("</ul>")
-    for name, exp in results.get("experiments", {}).items():
-        body.append(f"<h2>{esc(exp.get('title', name))}</h2>")
-        if exp.get("text"):
-            body.append(f"<p>{esc(exp['text'])}</p>")
-        for t in exp.get("tables", []):
-            body.append(f"<p><b>{esc(t['title'])}</b></p><table><tr>")
-            body += [f"<th>{esc(c)}</th>" for c in t["columns"]]
-            body.append("</tr>")
-            for row in t["rows"]:
-                body.append("<tr>" + "".join(f"<td>{esc(format_cell(c))}</td>" for c in row) + "</tr>")
-            body.append("</table>")
-            if t.get("note"):
-                body.append(f"<p class='note'>{esc(t['note'])}</p>")
-        for f in exp.get("figures", []):
-            p = root / f
-            if p.is_file():
-                body.append(f"<figure><img src='{_embed(p, 'image/png')}'><figcaption>{esc(f)}</figcaption></figure>")
-        for v in exp.get("videos", []):
-            p = root / v
-            if p.is_file() and p.stat().st_size <= MAX_EMBEDDED_VIDEO_BYTES:
-                body.append(f"<video controls loop muted src='{_embed(p, 'video/mp4')}'></video><p>{esc(v)}</p>")
-            elif p.is_file():
-                body.append(f"<p><a href='{esc(v)}'>{esc(v)}</a></p>")
-    style = (
-        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
-        "table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #bbb;padding:3px 8px;font-size:90%}"
-        "img,video{max-width:100%}.ok{color:#080;font-weight:bold}.bad{color:#b00;font-weight:bold}"
-        ".meh{color:#a60;font-weight:bold}.note{font-size:85%;color:#555}"
-    )
-    return (
-        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>motioncomp report</title>"
-        f"<style>{style}</style></head><body>" + "\n".join(body) + "</body></html>\n"
-    )
-
-
 def write_report(results: dict, out_dir: Path) -> tuple[Path, Path]:
     """Write ``report.md`` and ``report.html`` into ``out_dir`` (atomically); returns both paths."""
+    from motioncomp.study.report_html import render_html
+
     out_dir = Path(out_dir)
     md, page = out_dir / "report.md", out_dir / "report.html"
     atomic_write_text(md, render_markdown(results))
     atomic_write_text(page, render_html(results, out_dir))
     return md, page
+
+
+def render_report(out_dir: Path) -> tuple[Path, Path]:
+    """Re-render ``report.md`` and ``report.html`` of a finished run from its ``results.json`` (no stage runs)."""
+    from motioncomp.study.layout import RESULTS_FILE
+
+    path = Path(out_dir) / RESULTS_FILE
+    if not path.is_file():
+        raise MotioncompError(f"no {RESULTS_FILE} in {out_dir} (run `motioncomp reproduce` there first)")
+    return write_report(read_json(path), Path(out_dir))

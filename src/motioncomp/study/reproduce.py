@@ -20,7 +20,7 @@ from pathlib import Path
 from motioncomp.errors import MotioncompError
 from motioncomp.io import atomic_write_json, read_json
 from motioncomp.metrics import DEFAULT_GAMMA
-from motioncomp.study import formatting, report
+from motioncomp.study import formatting, report, report_html
 from motioncomp.study.cache import STAGE_FILE, Pipeline, Stage, StageContext, source_hash
 from motioncomp.study.experiments import modes, table1, table2, toy2d
 from motioncomp.study.layout import RESULT_FILE, RESULTS_FILE
@@ -102,7 +102,7 @@ def _report_stage(pipeline: Pipeline, study: Study, results: dict[str, str], mac
         "preset_config": p.to_dict(), "stage_seeds": _seeds(pipeline, used), "machine_info": machine,
         "timings": timings, "total_s": timings["total (compute, all stages)"],
     }
-    cfg = {"experiments": hashes, "meta": meta, "code": source_hash(report, formatting)}
+    cfg = {"experiments": hashes, "meta": meta, "code": source_hash(report, report_html, formatting)}
 
     def run(ctx: StageContext) -> dict:
         exps = {name: read_json(ctx.path(key) / RESULT_FILE) for name, key in results.items()}

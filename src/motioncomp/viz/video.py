@@ -1,81 +1,137 @@
 """Offscreen MP4 videos of FR3 joint trajectories, rendered with ``mujoco.Renderer``.
 
-Each video tiles a few trajectories side by side; every tile shows the arm and the end-effector
-path traced so far. Needs an OpenGL backend: ``MUJOCO_GL=egl`` works headless (on a CPU with
-Debian's ``libegl1 libegl-mesa0 libgl1-mesa-dri``).
+Each video tiles a few trajectories side by side. One camera, shared by the tiles so they
+compare, frames the arm over every frame and the end-effector paths (:mod:`motioncomp.viz.framing`).
+Each tile shows the path still to come as a thin pale line, the path traced so far as a thick
+bright one with a ball at the end effector, and a label saying what it shows. Needs an OpenGL
+backend: ``MUJOCO_GL=egl`` works headless (on a CPU with Debian's ``libegl1 libegl-mesa0
+libgl1-mesa-dri``).
 """
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
 from motioncomp.errors import MotioncompError
 from motioncomp.robot.fr3 import DOF, SCENE_ENTRY, load_fr3
+from motioncomp.viz.framing import fit_camera, make_camera, view_angles
 
-TRACE_RGBA = np.array([0.95, 0.35, 0.1, 1.0], dtype=np.float32)
+TRACE_RGBA = np.array([1.0, 0.4, 0.0, 1.0], dtype=np.float32)  # path traced so far
+AHEAD_RGBA = np.array([0.95, 0.9, 0.75, 0.55], dtype=np.float32)  # path still to come
+TIP_RGBA = np.array([1.0, 0.85, 0.0, 1.0], dtype=np.float32)  # the end effector now
+TRACE_WIDTH = 0.007  # capsule radius per metre of camera distance
 
 
-def _camera(lookat: np.ndarray):
+def _geom(scene, kind, rgba: np.ndarray, emission: float):
+    """The next free user geom of ``scene`` initialised as ``kind``, or None when the scene is full."""
     import mujoco
 
-    cam = mujoco.MjvCamera()
-    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-    cam.lookat[:] = lookat
-    cam.distance = 1.35
-    cam.azimuth = 150.0
-    cam.elevation = -22.0
-    return cam
+    if scene.ngeom >= scene.maxgeom:
+        return None
+    g = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(g, kind, np.zeros(3), np.zeros(3), np.eye(3).flatten(), rgba)
+    g.emission = emission
+    scene.ngeom += 1
+    return g
 
 
-def _add_trace(scene, points: np.ndarray, radius: float = 0.006) -> None:
-    """Append small spheres at ``points`` to the scene's user geoms (as many as fit)."""
+def add_path(scene, points: np.ndarray, radius: float, rgba: np.ndarray, emission: float = 0.5) -> None:
+    """Append a polyline of capsules through ``points`` (n, 3) to the scene's user geoms (as many as fit)."""
     import mujoco
 
-    for p in points:
-        if scene.ngeom >= scene.maxgeom:
-            break
-        mujoco.mjv_initGeom(
-            scene.geoms[scene.ngeom],
-            mujoco.mjtGeom.mjGEOM_SPHERE,
-            np.array([radius, 0, 0], dtype=np.float64),
-            p.astype(np.float64),
-            np.eye(3).flatten(),
-            TRACE_RGBA,
-        )
-        scene.ngeom += 1
+    for a, b in zip(points[:-1], points[1:]):
+        if np.allclose(a, b):
+            continue
+        g = _geom(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, rgba, emission)
+        if g is None:
+            return
+        mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, radius, a.astype(np.float64), b.astype(np.float64))
 
 
-def render_frames(q: np.ndarray, width: int = 320, height: int = 240) -> np.ndarray:
-    """Frames (T, height, K*width, 3) uint8 for K trajectories ``q`` (K, T, 7) tiled side by side."""
+def add_ball(scene, centre: np.ndarray, radius: float, rgba: np.ndarray) -> None:
+    """Append a sphere at ``centre`` to the scene's user geoms (if one fits)."""
     import mujoco
 
+    g = _geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, rgba, 0.6)
+    if g is not None:
+        g.size[:] = radius
+        g.pos[:] = centre
+
+
+def label_overlay(text: str, width: int, height: int) -> np.ndarray:
+    """An RGBA overlay (height, width, 4) float in [0, 1]: ``text`` in white on a dark box at the top left."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    size = max(9, height // 16)
+    font = ImageFont.load_default(size=size)
+    img = Image.new("RGBA", (width, height), (0, 0, 0, 0))
+    draw = ImageDraw.Draw(img)
+    box = draw.textbbox((0, 0), text, font=font)
+    m = max(2, size // 3)
+    draw.rectangle((0, 0, min(width, box[2] + 2 * m), box[3] + 2 * m), fill=(20, 24, 31, 190))
+    draw.text((m, m), text, font=font, fill=(255, 255, 255, 255))
+    return np.asarray(img, dtype=np.float32) / 255.0
+
+
+def _composite(frame: np.ndarray, overlay: np.ndarray) -> np.ndarray:
+    a = overlay[..., 3:]
+    return (frame * (1 - a) + 255.0 * overlay[..., :3] * a).round().astype(np.uint8)
+
+
+def _kinematics(model, data, q: np.ndarray, site: int) -> tuple[np.ndarray, np.ndarray]:
+    """End-effector paths (K, T, 3) and every body's positions (K, T, nbody, 3) of trajectories ``q``."""
+    import mujoco
+
+    K, T, _ = q.shape
+    ee, bodies = np.zeros((K, T, 3)), np.zeros((K, T, model.nbody, 3))
+    for k in range(K):
+        for i in range(T):
+            data.qpos[:DOF] = q[k, i]
+            mujoco.mj_kinematics(model, data)
+            ee[k, i], bodies[k, i] = data.site_xpos[site], data.xpos
+    return ee, bodies
+
+
+def _check(q: np.ndarray, labels: Sequence[str] | None) -> np.ndarray:
     q = np.asarray(q, dtype=np.float64)
-    if q.ndim == 2:
-        q = q[None]
+    q = q[None] if q.ndim == 2 else q
     if q.ndim != 3 or q.shape[-1] != DOF:
         raise MotioncompError(f"render_frames expects joint trajectories (K, T, {DOF}), got {q.shape}")
+    if labels is not None and len(labels) != len(q):
+        raise MotioncompError(f"{len(labels)} labels for {len(q)} trajectories")
+    return q
+
+
+def render_frames(q: np.ndarray, width: int = 320, height: int = 240,
+                  labels: Sequence[str] | None = None) -> np.ndarray:
+    """Frames (T, height, K*width, 3) uint8 for K trajectories ``q`` (K, T, 7) tiled side by side.
+
+    ``labels`` (one per trajectory) are drawn into the top left of each tile.
+    """
+    import mujoco
+
+    q = _check(q, labels)
     model = load_fr3(SCENE_ENTRY)
     data = mujoco.MjData(model)
-    site = model.site("attachment_site").id
     try:
-        renderer = mujoco.Renderer(model, height, width)
+        renderer = mujoco.Renderer(model, height, width, max_geom=10000)
     except Exception as e:  # no GL context available
         gl = os.environ.get("MUJOCO_GL", "unset")
         raise MotioncompError(f"cannot create an offscreen renderer (MUJOCO_GL={gl}): {e}") from None
     K, T, _ = q.shape
+    ee, bodies = _kinematics(model, data, q, model.site("attachment_site").id)
+    az, el = view_angles(ee)
+    lookat, dist = fit_camera(np.concatenate([bodies[:, :, 1:].reshape(-1, 3), ee.reshape(-1, 3)]), az, el,
+                              width / height, fovy=float(model.vis.global_.fovy))
+    cam, r = make_camera(lookat, dist, az, el), TRACE_WIDTH * dist
+    overlays = [label_overlay(t, width, height) for t in labels] if labels else None
     frames = np.zeros((T, height, K * width, 3), dtype=np.uint8)
     try:
         for k in range(K):
-            trace = np.zeros((T, 3))
-            for i in range(T):
-                data.qpos[:DOF] = q[k, i]
-                mujoco.mj_kinematics(model, data)
-                trace[i] = data.site_xpos[site]
-            # Look between the base and the mean end-effector position, so arm and path both fit.
-            cam = _camera(lookat=np.array([0.6 * trace[:, 0].mean(), 0.6 * trace[:, 1].mean(), 0.4]))
             for i in range(T):
                 data.qpos[:DOF] = q[k, i]
                 mujoco.mj_forward(model, data)
@@ -83,18 +139,22 @@ def render_frames(q: np.ndarray, width: int = 320, height: int = 240) -> np.ndar
                 # Shadows and reflections cost ~4x per frame in software GL and add nothing here.
                 renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
                 renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-                _add_trace(renderer.scene, trace[: i + 1])
-                frames[i, :, k * width : (k + 1) * width] = renderer.render()
+                add_path(renderer.scene, ee[k, i:], 0.4 * r, AHEAD_RGBA, 0.3)
+                add_path(renderer.scene, ee[k, : i + 1], r, TRACE_RGBA)
+                add_ball(renderer.scene, ee[k, i], 2.2 * r, TIP_RGBA)
+                img = renderer.render()
+                frames[i, :, k * width : (k + 1) * width] = _composite(img, overlays[k]) if overlays else img
     finally:
         renderer.close()
     return frames
 
 
-def write_video(path: Path, q: np.ndarray, fps: float = 20.0, width: int = 320, height: int = 240) -> Path:
-    """Render trajectories ``q`` (K, T, 7) to an H.264 MP4 at ``path`` (written atomically)."""
+def write_video(path: Path, q: np.ndarray, fps: float = 20.0, width: int = 320, height: int = 240,
+                labels: Sequence[str] | None = None) -> Path:
+    """Render trajectories ``q`` (K, T, 7) to an H.264 MP4 at ``path`` (written atomically), tiles labelled."""
     import imageio.v2 as iio
 
-    frames = render_frames(q, width=width, height=height)
+    frames = render_frames(q, width=width, height=height, labels=labels)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")

@@ -21,22 +21,22 @@ gap between single-primitive demonstrations of each mode and of the circle from 
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
-
-from pathlib import Path
 
 from motioncomp.errors import MotioncompError
 from motioncomp.metrics import DEFAULT_GAMMA
 from motioncomp.metrics.table import MMDTable
 from motioncomp.study.cache import StageContext
-from motioncomp.study.claims import claim, threshold
+from motioncomp.study.claims import claim, fraction_interval, threshold
 from motioncomp.study.figures import path_panels
 from motioncomp.study.formatting import pct, show
 from motioncomp.study.measures import agreement, mode_overlap, nearest_reference
 from motioncomp.study.plan import Evaluation, Study
 
 INTERP = "interpolate-config"
+FORMS = ("scaled", "full")  # ground truths scaled by the blend weights, and full superpositions
 ISOLATED, NOT_ISOLATED = 0.7, 0.5  # fraction nearer one mode: >= isolates, <= does not, between: inconclusive
 
 EXPERIMENTS = {
@@ -67,9 +67,7 @@ def predicted_mode(modes: list[str], circle: str) -> str:
 
 def superposition(mode: str, circle: str, weights: tuple[float, float] | None) -> str:
     """``mode*w1&circle*w2`` (scaled by the blend weights) or ``mode&circle`` when ``weights`` is None."""
-    if weights is None:
-        return f"{mode}&{circle}"
-    return f"{mode}*{weights[0]:g}&{circle}*{weights[1]:g}"
+    return f"{mode}&{circle}" if weights is None else f"{mode}*{weights[0]:g}&{circle}*{weights[1]:g}"
 
 
 def plan(study: Study, name: str) -> Evaluation:
@@ -97,9 +95,6 @@ def plan(study: Study, name: str) -> Evaluation:
     cfg = {"experiment": name, "gamma": DEFAULT_GAMMA, "n_boot": p.n_boot, "seed": study.seed("mmd", name), "weights": list(w),
            "samplers": list(p.samplers), "figure_paths": p.figure_paths, "thresholds": [ISOLATED, NOT_ISOLATED]}
     return Evaluation(cfg, keys, videos)
-
-
-FORMS = ("scaled", "full")
 
 
 def _modes(config: dict) -> list[str]:
@@ -135,46 +130,53 @@ def _verdict(fraction: float) -> bool | None:
     return threshold(fraction, ISOLATED, NOT_ISOLATED)
 
 
-def _direction_claims(numbers: dict, m: str) -> list[dict]:
-    circles = list(numbers)
-    main, mirror = circles
+def _near(numbers: dict, c: str, m: str, mode: str) -> dict:
+    near = numbers[c]["methods"][m]["nearest"]["scaled"]  # the fraction nearer mode (scaled), with its interval
+    return fraction_interval(near["fraction"][mode], len(near["assigned"]))
+
+
+def _direction_claims(numbers: dict, m: str, fig: str) -> list[dict]:
+    main, mirror = circles = list(numbers)
     pred = {c: numbers[c]["predicted_mode"] for c in circles}
-    fr = {c: numbers[c]["methods"][m]["nearest"]["scaled"]["fraction"][pred[c]] for c in circles}
+    fr = {c: _near(numbers, c, m, pred[c]) for c in circles}
     out = [claim(f"blend with {c} ({m}) isolates {pred[c]}, the mode most aligned with the circle's centre direction",
-                 _verdict(fr[c]), f"{pct(fr[c])} of samples nearer {pred[c]} "
-                 f"(isolated: >= {pct(ISOLATED)}, not: <= {pct(NOT_ISOLATED)}).") for c in circles]
-    both = [_verdict(fr[c]) for c in circles]
+                 _verdict(fr[c]["value"]), f"{pct(fr[c]['value'])} of samples nearer {pred[c]} "
+                 f"(isolated: >= {pct(ISOLATED)}, not: <= {pct(NOT_ISOLATED)}).", short=f"{c} blend ({m}) keeps "
+                 f"{pred[c]}", paper=f"{pred[c]} kept ({fig})" if c == main else None, ours=fr[c]) for c in circles]
+    both = [_verdict(fr[c]["value"]) for c in circles]
     out.append(claim(
         f"directional similarity picks the mode ({m}): mirroring the circle's centre changes the isolated mode",
         (False if False in both else (None if None in both else True)) if pred[main] != pred[mirror] else None,
-        f"{main}: {pct(fr[main])} nearer {pred[main]}; {mirror}: {pct(fr[mirror])} nearer {pred[mirror]}."))
+        f"{main}: {pct(fr[main]['value'])} nearer {pred[main]}; {mirror}: {pct(fr[mirror]['value'])} nearer "
+        f"{pred[mirror]}.", short=f"mirroring the centre switches the mode ({m})",
+        ours=f"{pred[main]} {pct(fr[main]['value'])}, {pred[mirror]} {pct(fr[mirror]['value'])}"))
     return out
 
 
 def _overlap_claim(numbers: dict, m: str, c: str) -> dict:
-    ov = numbers[c]["overlap"]
-    near = ov["nearest_joint"]
-    f = numbers[c]["methods"][m]["nearest"]["scaled"]["fraction"][near]
+    ov, near = numbers[c]["overlap"], numbers[c]["overlap"]["nearest_joint"]
+    f = _near(numbers, c, m, near)
     return claim(
         f"our alternative to directional similarity: blend with {c} ({m}) isolates {near}, the mode whose "
-        "demonstrations lie nearest the circle's in joint space (where the scores are added)", _verdict(f),
-        f"{pct(f)} of samples nearer {near}; mean joint gaps "
+        "demonstrations lie nearest the circle's in joint space (where the scores are added)", _verdict(f["value"]),
+        f"{pct(f['value'])} of samples nearer {near}; mean joint gaps "
         + ", ".join(f"{k} {v:.4f} rad^2" for k, v in ov["mean_gap"]["joint"].items())
         + f"; sample by sample, {pct(numbers[c]['methods'][m]['agreement_joint'])} of samples took the mode "
-        "nearest the circle at their own q0.")
+        "nearest the circle at their own q0.", short=f"{c} blend ({m}) keeps the joint-nearest {near}", ours=f)
 
 
 def claims(numbers: dict, config: dict) -> list[dict]:
     """Directional similarity, the joint-space overlap alternative, and interpolate-config not isolating."""
-    out = [c for m in config["samplers"] for c in _direction_claims(numbers, m)]
+    fig = EXPERIMENTS[config["experiment"]]["title"].split(" /")[0]
+    out = [c for m in config["samplers"] for c in _direction_claims(numbers, m, fig)]
     out += [_overlap_claim(numbers, m, c) for m in config["samplers"] for c in numbers]
     for c, data in numbers.items():
         f_int = max(data["methods"][INTERP]["nearest"]["scaled"]["fraction"].values())
-        out.append(claim(
-            f"interpolate-config with {c} does not isolate a mode (the paper's argument against it)",
-            f_int < ISOLATED,
-            f"its largest fraction nearer one mode is {pct(f_int)}; MMD-FK to the predicted mode "
-            f"{show(data['methods'][INTERP]['mmd'][data['predicted_mode'] + ' scaled'])}."))
+        mmd = show(data["methods"][INTERP]["mmd"][data["predicted_mode"] + " scaled"])
+        out.append(claim(f"interpolate-config with {c} does not isolate a mode (the paper's argument against it)",
+                         f_int < ISOLATED, f"its largest fraction nearer one mode is {pct(f_int)}; MMD-FK to the "
+                         f"predicted mode {mmd}.", short=f"interpolate-config ({c}) isolates no mode",
+                         ours=f"largest share {pct(f_int)}"))
     return out
 
 

@@ -16,9 +16,9 @@ from pathlib import Path
 from motioncomp.metrics import DEFAULT_GAMMA
 from motioncomp.metrics.table import MMDTable
 from motioncomp.study.cache import StageContext
-from motioncomp.study.claims import ci_less, claim
+from motioncomp.study.claims import ci_less, claim, fraction_interval
 from motioncomp.study.figures import path_panels
-from motioncomp.study.formatting import cm, pct, show
+from motioncomp.study.formatting import cm, interval, mmd_pair, pct, pct_interval, show
 from motioncomp.study.measures import direction_summary
 from motioncomp.study.plan import Evaluation, Study
 
@@ -72,13 +72,19 @@ def _ula_claims(numbers: dict) -> list[dict]:
         claim("ULA gives lower MMD-FK to A and to B than reverse diffusion (paper: 0.0518 < 0.055, 0.0529 < 0.056)",
               None if None in lower else all(lower),
               f"to A: ULA {show(u['mmd']['A'])} vs ddpm {show(d['mmd']['A'])}; to B: ULA {show(u['mmd']['B'])} "
-              f"vs ddpm {show(d['mmd']['B'])} (inconclusive when the intervals overlap)."),
+              f"vs ddpm {show(d['mmd']['B'])} (inconclusive when the intervals overlap).",
+              short="ULA < ddpm in MMD-FK to A and B (product)", paper="A: 0.0518 < 0.055; B: 0.0529 < 0.056",
+              ours=f"A: {mmd_pair(u['mmd']['A'], d['mmd']['A'])}; B: {mmd_pair(u['mmd']['B'], d['mmd']['B'])}"),
         claim("ULA gives a higher MMD-FK to +X than reverse diffusion (paper: 0.061 > 0.0578)",
               ci_less(d["mmd"]["+X"], u["mmd"]["+X"]),
-              f"ULA {show(u['mmd']['+X'])} vs ddpm {show(d['mmd']['+X'])}; floor {show(floors['+X'])}."),
+              f"ULA {show(u['mmd']['+X'])} vs ddpm {show(d['mmd']['+X'])}; floor {show(floors['+X'])}.",
+              short="ULA > ddpm in MMD-FK to +X (product)", paper="0.061 > 0.0578",
+              ours=mmd_pair(u["mmd"]["+X"], d["mmd"]["+X"])),
         claim("ULA recovers the demonstrations' displacement length better than reverse diffusion "
               "(our prototype: ddpm 8 cm, ULA 16 cm, demos 17 cm)",
-              abs(ul - gl) < abs(dl - gl), f"mean final displacement: ddpm {cm(dl)}, ULA {cm(ul)}, +X demos {cm(gl)}."),
+              abs(ul - gl) < abs(dl - gl), f"mean final displacement: ddpm {cm(dl)}, ULA {cm(ul)}, +X demos {cm(gl)}.",
+              short="ULA's displacement length nearer the demos' (product)",
+              paper=None, ours=f"ULA {cm(ul)}, ddpm {cm(dl)}, demos {cm(gl)}"),
     ]
 
 
@@ -94,7 +100,11 @@ def claims(numbers: dict, config: dict) -> list[dict]:
             f"A·B ({mode}, {s}) samples sit in the shared mode +X",
             frac >= 0.8 and mx["value"] < best_ref,
             f"{pct(frac)} move along +x; MMD-FK to +X {show(mx)} vs policy A {show(refs['policy A vs +X'])} "
-            f"and policy B {show(refs['policy B vs +X'])} to +X; floor {show(floors['+X'])}."))
+            f"and policy B {show(refs['policy B vs +X'])} to +X; floor {show(floors['+X'])}.",
+            short=f"A·B {mode} ({s}) samples the shared mode +X",
+            paper=f"MMD-FK to +X {PAPER[s][2]}" if mode == "product" and s in PAPER else None,
+            ours=f"{pct_interval(fraction_interval(frac, c['direction']['n']))} along +x; MMD-FK to +X "
+                 f"{interval(mx)}"))
     if {"ddpm", "ula"} <= set(config["samplers"]):
         out += _ula_claims(numbers)
     return out

@@ -17,7 +17,7 @@ from motioncomp.metrics.table import MMDTable
 from motioncomp.study.cache import StageContext
 from motioncomp.study.claims import ci_overlap, claim
 from motioncomp.study.figures import mmd_vs_weight, path_panels
-from motioncomp.study.formatting import show
+from motioncomp.study.formatting import interval, mmd_pair, show
 from motioncomp.study.measures import is_monotone
 from motioncomp.study.plan import Evaluation, Study
 
@@ -94,13 +94,19 @@ def _blend_claims(numbers: dict, weights: list[float], m: str) -> list[dict]:
         claim(f"blends ({m}) move monotonically with w: MMD-FK to reach falls and to circle rises as w grows",
               is_monotone(to_r, increasing=False) and is_monotone(to_c, increasing=True),
               f"w = {', '.join(f'{w:g}' for w in weights)}: to reach {', '.join(f'{v:.4g}' for v in to_r)}; "
-              f"to circle {', '.join(f'{v:.4g}' for v in to_c)}."),
+              f"to circle {', '.join(f'{v:.4g}' for v in to_c)}.", short=f"blends ({m}) move monotonically with w",
+              ours=f"w {weights[0]:g}→{weights[-1]:g}: to reach {to_r[0]:.3g}→{to_r[-1]:.3g}, "
+                   f"to circle {to_c[0]:.3g}→{to_c[-1]:.3g}"),
         claim(f"blends ({m}) land nearer the scaled superposition w·reach ⊕ (1-w)·circle than the full spiral",
               all(a < b for a, b in zip(sc, sp)) if inner else None,
-              "; ".join(f"w={weights[i]:g}: {a:.4g} vs {b:.4g}" for i, a, b in zip(inner, sc, sp)) + "."),
+              "; ".join(f"w={weights[i]:g}: {a:.4g} vs {b:.4g}" for i, a, b in zip(inner, sc, sp)) + ".",
+              short=f"blends ({m}) nearer the scaled superposition than the spiral",
+              ours="; ".join(f"w={weights[i]:g}: {a:.3g} vs {b:.3g}" for i, a, b in zip(inner, sc, sp))),
         claim(f"blends ({m}) lie within 0.01 of the scaled superposition's noise floor (our prototype's finding)",
               all(a - f <= 0.01 for a, f in zip(sc, fl)) if inner else None,
-              "; ".join(f"w={weights[i]:g}: {a:.4g} (floor {f:.4g})" for i, a, f in zip(inner, sc, fl)) + "."),
+              "; ".join(f"w={weights[i]:g}: {a:.4g} (floor {f:.4g})" for i, a, f in zip(inner, sc, fl)) + ".",
+              short=f"blends ({m}) within 0.01 of the superposition's floor",
+              ours=f"largest excess {max(a - f for a, f in zip(sc, fl)):.3g}" if inner else None),
     ]
 
 
@@ -115,7 +121,8 @@ def claims(numbers: dict, config: dict) -> list[dict]:
             f"{spec} rollouts reproduce their demonstrations (paper: {PAPER_BASELINE[spec]})",
             base[spec]["value"] <= bar,
             f"MMD-FK {show(base[spec])}, floor {show(base_floor[spec])}; bar = floor + half the reach/circle "
-            f"separation ({separation['value']:.4g}) = {bar:.4g}."))
+            f"separation ({separation['value']:.4g}) = {bar:.4g}.", short=f"{spec} rollouts match their demos",
+            paper=PAPER_BASELINE[spec], ours=f"{interval(base[spec])} (bar {bar:.3g})"))
     if {"ddpm", "ula"} <= set(samplers) and 0.5 in weights:
         i = weights.index(0.5)
         series = numbers["series"]
@@ -125,7 +132,9 @@ def claims(numbers: dict, config: dict) -> list[dict]:
             "(paper: 0.1674 vs 0.1662, 0.1394 vs 0.1393)",
             all(ci_overlap(u, d) for u, d in pairs),
             "; ".join(f"{t}: ULA {show(u)} vs ddpm {show(d)}" for t, (u, d) in zip(("to reach", "to circle"), pairs))
-            + " (holds when the intervals overlap)."))
+            + " (holds when the intervals overlap).", short="ULA ≈ ddpm at w = 0.5",
+            paper="reach: 0.1674 vs 0.1662; circle: 0.1394 vs 0.1393",
+            ours="; ".join(f"{t[3:]}: {mmd_pair(u, d)}" for t, (u, d) in zip(("to reach", "to circle"), pairs))))
     return out
 
 

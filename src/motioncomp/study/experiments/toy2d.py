@@ -60,6 +60,14 @@ def _max_errors(stats: dict) -> list[float]:
     return [float(np.abs(np.asarray(r["mean"]) - np.asarray(r["exact_mean"])).max()) for r in stats["weightings"]]
 
 
+def _worst(stats: dict) -> str:
+    """The largest mean error in standard errors and the largest relative variance error over the weightings."""
+    se = max(float((np.abs(np.subtract(r["mean"], r["exact_mean"])) / np.asarray(r["mean_se"])).max())
+             for r in stats["weightings"])
+    var = max(float(np.abs(np.diag(r["cov"]) / np.diag(r["exact_cov"]) - 1).max()) for r in stats["weightings"])
+    return f"mean off by ≤ {se:.1f} SE, variance by ≤ {100 * var:.0f}%"
+
+
 def claims(numbers: dict, config: dict) -> list[dict]:
     """Per sampler: analytic experts match the closed form; learned experts' means lie within ``LEARNED_TOL``."""
     from motioncomp.toy.toy2d import check_against_exact
@@ -73,11 +81,14 @@ def claims(numbers: dict, config: dict) -> list[dict]:
         out.append(claim(
             f"analytic experts ({sampler}): the blend samples N(w1 μ1 + w2 μ2, I) (means within {MEAN_SE:g} standard "
             f"errors, variances within {100 * tol:.0f}%, 3 standard errors at n = {n})", not fails,
-            "; ".join(fails) or "all weightings within tolerance."))
+            "; ".join(fails) or "all weightings within tolerance.", short=f"analytic experts ({sampler}) blend "
+            "to the closed form", paper="closed form (Fig. 2, plot)", ours=_worst(analytic)))
         errs = _max_errors(numbers[f"{sampler} learned"])
         out.append(claim(
             f"learned experts ({sampler}): composed means within {LEARNED_TOL} of the exact ones",
-            max(errs) <= LEARNED_TOL, "largest mean error per weighting: " + ", ".join(f"{e:.3f}" for e in errs) + "."))
+            max(errs) <= LEARNED_TOL, "largest mean error per weighting: " + ", ".join(f"{e:.3f}" for e in errs) + ".",
+            short=f"learned experts ({sampler}) blend to the closed form", paper="closed form (Fig. 2, plot)",
+            ours=f"largest |mean error| {max(errs):.3f} (tolerance {LEARNED_TOL:g})"))
     return out
 
 
