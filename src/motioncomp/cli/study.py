@@ -57,6 +57,7 @@ def reproduce(
     device: str = "auto",
     progress: bool = True,
     threads: int | None = None,
+    report_only: bool = False,
 ) -> None:
     """Reproduce the paper: generate the datasets, train the policies, compose, evaluate, plot, render, report.
 
@@ -73,8 +74,16 @@ def reproduce(
         device: auto (cuda, then mps, then cpu), cpu, cuda, ...
         progress: Show progress bars inside the stages.
         threads: torch CPU threads (default: torch's, all cores; 1 is much faster on a busy shared machine).
+        report_only: Only re-render report.md and report.html from OUT/results.json; runs no stage.
     """
     from motioncomp.study.reproduce import reproduce as run
+
+    if report_only:
+        from motioncomp.study.report import render_report
+
+        md, page = render_report(out)
+        print(f"report: {md} and {page}")
+        return
 
     result = run(preset=preset, out=out, only=only, device=device, progress=progress,
               threads=threads)

@@ -1,7 +1,7 @@
 """A camera that frames what moves: the arm's links and the end-effector paths, nothing else.
 
-:func:`view_angles` picks the viewing direction from the paths (look across the main horizontal
-direction of motion, from the front of the robot, a little obliquely; look down more when the
+:func:`view_angles` picks the viewing direction from the paths (from the robot's front side, at
+the angle where every tile's motion spreads most across the image; looking down more when the
 motion is flat), and :func:`fit_camera` picks the look-at point and distance so that every given
 point (the arm's bodies over all frames, the paths, the base) lands inside the image with a margin.
 MuJoCo's free camera looks along ``(cos az cos el, sin az cos el, sin el)`` from
@@ -13,8 +13,11 @@ from __future__ import annotations
 import numpy as np
 
 DEFAULT_AZIMUTH = 150.0  # from the front right of the robot (which faces +x)
-OBLIQUE_DEG = 30.0  # turn the side view this far toward the front
+MAX_SIDE_DEG = 60.0  # how far the camera may turn from straight in front of the robot
+OBLIQUE_DEG = 30.0  # the preferred turn when views are otherwise equal
 MIN_MOTION_M = 0.01  # below this spread of motion the default azimuth is used
+ELEVATION = (10.0, 28.0)  # degrees below the horizon for vertical and for flat motion (from higher up, the
+# forearm hides the flange's path beneath it)
 
 
 def _basis(azimuth: float, elevation: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -27,27 +30,28 @@ def _basis(azimuth: float, elevation: float) -> tuple[np.ndarray, np.ndarray, np
 def view_angles(paths: np.ndarray) -> tuple[float, float]:
     """Azimuth and elevation (degrees) to watch end-effector ``paths`` (K, T, 3) move.
 
-    The camera sits to the side of the main horizontal direction of motion (so that motion
-    crosses the image), on the robot's front side, turned ``OBLIQUE_DEG`` toward the front;
-    the elevation goes from -15° (mostly vertical motion) to -40° (flat motion).
+    The elevation goes from -10° (mostly vertical motion) to -28° (flat motion). The camera
+    stays on the robot's front side, within ``MAX_SIDE_DEG`` of straight ahead (from behind or
+    straight from the side the arm hides the end effector), at the angle where the path that is
+    seen worst is seen best: the largest smallest spread of the tiles' motions across the image.
+    Ties go to the view nearest ``OBLIQUE_DEG`` to the side, from -y first.
     """
-    d = (paths - paths[:, :1]).reshape(-1, 3)
-    horizontal, vertical = float(np.linalg.norm(d[:, :2].std(0))), float(d[:, 2].std())
-    elevation = -(15.0 + 25.0 * horizontal / max(horizontal + vertical, 1e-9))
-    if max(horizontal, vertical) < MIN_MOTION_M or horizontal < 0.25 * vertical:
+    d = paths - paths[:, :1]
+    horizontal = float(np.linalg.norm(d[..., :2].reshape(-1, 2).std(0)))
+    vertical = float(d[..., 2].std())
+    elevation = -(ELEVATION[0] + (ELEVATION[1] - ELEVATION[0]) * horizontal / max(horizontal + vertical, 1e-9))
+    if max(horizontal, vertical) < MIN_MOTION_M:
         return DEFAULT_AZIMUTH, elevation
-    w, v = np.linalg.eigh(np.cov(d[:, :2].T))
-    axis = v[:, np.argmax(w)]
-    side = np.array([-axis[1], axis[0]])  # where the camera sits, seen from the look-at point
-    if abs(side[0]) < 0.1:
-        side = side if side[1] < 0 else -side  # motion along x: watch from -y
-    elif side[0] < 0:
-        side = -side  # from the front
-    turns = [np.radians(a) for a in (OBLIQUE_DEG, -OBLIQUE_DEG)]
-    rotated = [np.array([np.cos(t) * side[0] - np.sin(t) * side[1], np.sin(t) * side[0] + np.cos(t) * side[1]])
-               for t in turns]
-    side = max(rotated, key=lambda s: s[0])
-    return float(np.degrees(np.arctan2(-side[1], -side[0]))), elevation
+    covs = [np.cov(tile.T) for tile in d]  # each tile's 3x3 covariance of its motion
+    best, best_score = DEFAULT_AZIMUTH, -np.inf
+    for side in np.arange(-MAX_SIDE_DEG, MAX_SIDE_DEG + 1e-9, 5.0):  # camera direction from the look-at point
+        azimuth = 180.0 + side  # looking back toward the robot
+        _, up, right = _basis(azimuth, elevation)
+        seen = min(float(up @ c @ up + right @ c @ right) for c in covs)
+        score = round(seen, 8) - 1e-9 * abs(abs(side) - OBLIQUE_DEG)
+        if score > best_score:
+            best, best_score = azimuth, score
+    return float(best), elevation
 
 
 def fit_camera(points: np.ndarray, azimuth: float, elevation: float, aspect: float, fovy: float = 45.0,

@@ -82,18 +82,29 @@ def _composite(frame: np.ndarray, overlay: np.ndarray) -> np.ndarray:
     return (frame * (1 - a) + 255.0 * overlay[..., :3] * a).round().astype(np.uint8)
 
 
+def _corners(model) -> tuple[np.ndarray, np.ndarray]:
+    """The arm's geoms (not the floor) and the 8 corners of each one's bounding box in its own frame, (n, 8, 3)."""
+    geoms = np.flatnonzero(model.geom_bodyid > 0)
+    centre, half = model.geom_aabb[geoms, :3], model.geom_aabb[geoms, 3:]
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
+    return geoms, centre[:, None] + signs[None] * half[:, None]
+
+
 def _kinematics(model, data, q: np.ndarray, site: int) -> tuple[np.ndarray, np.ndarray]:
-    """End-effector paths (K, T, 3) and every body's positions (K, T, nbody, 3) of trajectories ``q``."""
+    """End-effector paths (K, T, 3), and the corners of the arm's geoms' bounding boxes (K, T, n, 3)."""
     import mujoco
 
     K, T, _ = q.shape
-    ee, bodies = np.zeros((K, T, 3)), np.zeros((K, T, model.nbody, 3))
+    geoms, corners = _corners(model)
+    ee, arm = np.zeros((K, T, 3)), np.zeros((K, T, corners.shape[0] * 8, 3))
     for k in range(K):
         for i in range(T):
             data.qpos[:DOF] = q[k, i]
             mujoco.mj_kinematics(model, data)
-            ee[k, i], bodies[k, i] = data.site_xpos[site], data.xpos
-    return ee, bodies
+            rot = data.geom_xmat[geoms].reshape(-1, 3, 3)
+            world = np.einsum("gij,gcj->gci", rot, corners) + data.geom_xpos[geoms][:, None]
+            ee[k, i], arm[k, i] = data.site_xpos[site], world.reshape(-1, 3)
+    return ee, arm
 
 
 def _check(q: np.ndarray, labels: Sequence[str] | None) -> np.ndarray:
@@ -123,10 +134,10 @@ def render_frames(q: np.ndarray, width: int = 320, height: int = 240,
         gl = os.environ.get("MUJOCO_GL", "unset")
         raise MotioncompError(f"cannot create an offscreen renderer (MUJOCO_GL={gl}): {e}") from None
     K, T, _ = q.shape
-    ee, bodies = _kinematics(model, data, q, model.site("attachment_site").id)
+    ee, arm = _kinematics(model, data, q, model.site("attachment_site").id)
     az, el = view_angles(ee)
-    lookat, dist = fit_camera(np.concatenate([bodies[:, :, 1:].reshape(-1, 3), ee.reshape(-1, 3)]), az, el,
-                              width / height, fovy=float(model.vis.global_.fovy))
+    lookat, dist = fit_camera(np.concatenate([arm.reshape(-1, 3), ee.reshape(-1, 3)]), az, el,
+                              width / height, fovy=float(model.vis.global_.fovy), pad=0.02)
     cam, r = make_camera(lookat, dist, az, el), TRACE_WIDTH * dist
     overlays = [label_overlay(t, width, height) for t in labels] if labels else None
     frames = np.zeros((T, height, K * width, 3), dtype=np.uint8)
