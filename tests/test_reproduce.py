@@ -74,6 +74,11 @@ def test_report_files_exist(smoke):
     for name in ("Table I", "Table II", "Fig. 2", "Fig. 4", "Fig. 5"):
         assert name in md
     assert html.count("data:image/png;base64,") >= 10 and "<video" in html
+    # The scoreboard comes first and every claim of every experiment carries its scoreboard fields.
+    assert html.index("id='scoreboard'") < html.index("id='exp-toy2d'")
+    claims = [c for e in json.loads((out / "results.json").read_text())["experiments"].values() for c in e["claims"]]
+    assert claims and all(c["short"] and c["ours"] is not None and "paper" in c for c in claims)
+    assert html.count("class='badge ") == len(claims) + 3  # one per row, plus the three counts
     assert list((out / "videos").rglob("*.mp4"))
 
 
