@@ -28,7 +28,8 @@ h3{font-size:15px;margin:14px 0 4px}.sub{color:#57606a;font-size:13px;margin:0 0
 table{border-collapse:collapse;margin:4px 0 10px;font-size:13px}td,th{border:1px solid #d0d7de;padding:3px 7px;
  vertical-align:top;text-align:left}th{background:#f6f8fa}
 table.score{width:100%;font-size:13px}table.score td{padding:2px 7px}table.score tr:nth-child(even){background:#f9fafb}
-table.score td.exp{white-space:nowrap}table.score tr.first td{border-top:2px solid #8c959f}table.score td.exp a{color:#0969da;text-decoration:none}
+table.score td.exp{white-space:nowrap}table.score tr.first td{border-top:2px solid #8c959f}
+table.score td.exp a{color:#0969da;text-decoration:none}
 table.score td.num{font-variant-numeric:tabular-nums;color:#24292f}
 details summary{cursor:pointer}details[open] summary{font-weight:600}details p{margin:3px 0 4px;color:#424a53}
 .badge{display:inline-block;padding:1px 8px;border-radius:10px;color:#fff;font-weight:600;font-size:12px;
@@ -59,7 +60,8 @@ def _scoreboard(results: dict) -> list[str]:
     for i, r in enumerate(rows):
         first = i == 0 or rows[i - 1]["experiment"] != r["experiment"]
         out.append(
-            f"<tr{' class=first' if first else ''}><td class='exp'><a href='#exp-{esc(r['experiment'])}' title='{esc(r['title'])}'>"
+            f"<tr{' class=first' if first else ''}><td class='exp'>"
+            f"<a href='#exp-{esc(r['experiment'])}' title='{esc(r['title'])}'>"
             f"{esc(r['experiment'])}</a></td><td><details><summary>{esc(r['short'])}</summary>"
             f"<p>{esc(r['claim'])}</p><p>{esc(r['evidence'])}</p></details></td>"
             f"<td class='num'>{esc(r['paper'])}</td><td class='num'>{esc(r['ours'])}</td>"
