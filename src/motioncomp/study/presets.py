@@ -6,7 +6,7 @@
 - ``quick``: the default, for a 2-core CPU. 250 demonstrations per policy as in the paper, the
   ``cpu`` model preset with a shortened training budget (``QUICK_TRAINING`` steps instead of its
   1500), 100 held-out initial states per composition, a 50-level sampling grid, a lighter
-  annealed ULA (``QUICK_ULA``) and one sample per sampler in each video.
+  annealed ULA (``QUICK_ULA``) and one sample per sampler in each video, 320x240 tiles.
 - ``paper``: the DiT-S ``paper`` model preset with long training and the samplers' full default
   settings, 250 evaluation states; meant for a GPU.
 
@@ -68,7 +68,7 @@ PRESETS: dict[str, ReproducePreset] = {
     ),
     "quick": ReproducePreset(
         "quick", n_demos=250, model_preset="cpu", train_steps=QUICK_TRAINING, n_eval=100, sampling_steps=50,
-        ula=dict(QUICK_ULA), gen_workers=2, video_samples=1, video_size=(192, 144), video_stride=4,
+        ula=dict(QUICK_ULA), gen_workers=2, video_samples=1, video_size=(320, 240), video_stride=4,
     ),
     "paper": ReproducePreset(
         "paper", n_demos=250, model_preset="paper", train_steps=30_000, n_eval=250, toy_n=100, n_boot=500,

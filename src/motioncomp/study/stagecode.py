@@ -11,7 +11,7 @@ CODE: dict[str, tuple[str, ...]] = {
     "train": ("motioncomp.model", "motioncomp.diffusion", "motioncomp.data.split", "motioncomp.device"),
     "sample": ("motioncomp.sampling", "motioncomp.diffusion", "motioncomp.model", "motioncomp.workflows", "motioncomp.io"),
     "toy2d": ("motioncomp.toy", "motioncomp.sampling"),
-    "video": ("motioncomp.viz.video", "motioncomp.robot"),
+    "video": ("motioncomp.viz.video", "motioncomp.viz.framing", "motioncomp.robot"),
     "physics": ("motioncomp.execution", "motioncomp.viz", "motioncomp.robot"),
 }
 

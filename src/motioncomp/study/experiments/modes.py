@@ -20,14 +20,14 @@ gap between single-primitive demonstrations of each mode and of the circle from 
 
 from __future__ import annotations
 
-import numpy as np
-
 from pathlib import Path
+
+import numpy as np
 
 from motioncomp.metrics import DEFAULT_GAMMA
 from motioncomp.metrics.table import MMDTable
 from motioncomp.study.cache import StageContext
-from motioncomp.study.claims import claim, threshold
+from motioncomp.study.claims import claim, fraction_interval, threshold
 from motioncomp.study.figures import path_panels
 from motioncomp.study.formatting import pct, show
 from motioncomp.study.measures import agreement, mode_overlap, nearest_reference, predicted_mode
@@ -35,6 +35,7 @@ from motioncomp.study.plan import Evaluation, Study
 from motioncomp.study.smoothness import COLUMNS as RATIO_COLUMNS, note as ratio_note, ratio_cells
 
 INTERP = "interpolate-config"
+FORMS = ("scaled", "full")  # ground truths scaled by the blend weights, and full superpositions
 ISOLATED, NOT_ISOLATED = 0.7, 0.5  # fraction nearer one mode: >= isolates, <= does not, between: inconclusive
 
 EXPERIMENTS = {
@@ -43,13 +44,9 @@ EXPERIMENTS = {
     "fig5": {"title": "Fig. 5 / Table III: (reach+x|reach-y) blended with circle-xy@-y",
              "multi": "reach+x|reach-y", "circles": ("circle-xy@-y", "circle-xy@+y")},
 }
-
-
 def superposition(mode: str, circle: str, weights: tuple[float, float] | None) -> str:
     """``mode*w1&circle*w2`` (scaled by the blend weights) or ``mode&circle`` when ``weights`` is None."""
-    if weights is None:
-        return f"{mode}&{circle}"
-    return f"{mode}*{weights[0]:g}&{circle}*{weights[1]:g}"
+    return f"{mode}&{circle}" if weights is None else f"{mode}*{weights[0]:g}&{circle}*{weights[1]:g}"
 
 
 def plan(study: Study, name: str) -> Evaluation:
@@ -81,25 +78,21 @@ def plan(study: Study, name: str) -> Evaluation:
 
 
 def pairs(config: dict) -> dict[str, list[str]]:
-    """Each sampled set and its candidate ground truths: a blend's are the scaled superpositions of both modes
-    (the nearer one is its reference), a circle policy's its own demonstrations."""
+    """Each sampled set and its candidate ground truths: a blend's are both modes' scaled superpositions
+    (the nearer is its reference), a circle policy's its own demonstrations."""
     out = {}
-    for c in _circles(config):
+    for c in EXPERIMENTS[config["experiment"]]["circles"]:
         out[f"policy {c}"] = [f"gt {c}"]
-        out.update({f"{c} {m}": [f"{c} {mode} scaled" for mode in _modes(config)]
-                    for m in [*config["samplers"], INTERP]})
+        out.update({f"{c} {m}": [f"{c} {mode} scaled" for mode in _modes(config)] for m in [*config["samplers"], INTERP]})
     return out
 
 
-FORMS = ("scaled", "full")
+def _circles(numbers: dict) -> dict:
+    return {c: d for c, d in numbers.items() if c != "smoothness"}  # numbers per circle, without the ratio columns
 
 
 def _modes(config: dict) -> list[str]:
     return EXPERIMENTS[config["experiment"]]["multi"].split("|")
-
-
-def _circles(config: dict) -> tuple[str, ...]:
-    return EXPERIMENTS[config["experiment"]]["circles"]
 
 
 def _measure_circle(mmd: MMDTable, sets: dict, config: dict, circle: str) -> dict:
@@ -124,60 +117,67 @@ def _measure_circle(mmd: MMDTable, sets: dict, config: dict, circle: str) -> dic
 def measure(ctx: StageContext, sets: dict, config: dict) -> dict:
     """Per circle: the predicted mode, each method's nearest-mode fractions and MMD-FK, floors and overlap."""
     mmd = MMDTable(sets, config["gamma"], config["n_boot"], config["seed"])
-    return {c: _measure_circle(mmd, sets, config, c) for c in _circles(config)}
+    return {c: _measure_circle(mmd, sets, config, c) for c in EXPERIMENTS[config["experiment"]]["circles"]}
 
 
 def _verdict(fraction: float) -> bool | None:
     return threshold(fraction, ISOLATED, NOT_ISOLATED)
 
 
-def _direction_claims(numbers: dict, m: str, circles: tuple[str, ...]) -> list[dict]:
-    main, mirror = circles
+def _near(numbers: dict, c: str, m: str, mode: str) -> dict:
+    near = numbers[c]["methods"][m]["nearest"]["scaled"]  # the fraction nearer mode (scaled), with its interval
+    return fraction_interval(near["fraction"][mode], len(near["assigned"]))
+
+
+def _direction_claims(numbers: dict, m: str, fig: str) -> list[dict]:
+    main, mirror = circles = list(_circles(numbers))
     pred = {c: numbers[c]["predicted_mode"] for c in circles}
-    fr = {c: numbers[c]["methods"][m]["nearest"]["scaled"]["fraction"][pred[c]] for c in circles}
+    fr = {c: _near(numbers, c, m, pred[c]) for c in circles}
     out = [claim(f"blend with {c} ({m}) isolates {pred[c]}, the mode most aligned with the circle's centre direction",
-                 _verdict(fr[c]), f"{pct(fr[c])} of samples nearer {pred[c]} "
-                 f"(isolated: >= {pct(ISOLATED)}, not: <= {pct(NOT_ISOLATED)}).") for c in circles]
-    both = [_verdict(fr[c]) for c in circles]
+                 _verdict(fr[c]["value"]), f"{pct(fr[c]['value'])} of samples nearer {pred[c]} "
+                 f"(isolated: >= {pct(ISOLATED)}, not: <= {pct(NOT_ISOLATED)}).", short=f"{c} blend ({m}) keeps "
+                 f"{pred[c]}", paper=f"{pred[c]} kept ({fig})" if c == main else None, ours=fr[c]) for c in circles]
+    both = [_verdict(fr[c]["value"]) for c in circles]
     out.append(claim(
         f"directional similarity picks the mode ({m}): mirroring the circle's centre changes the isolated mode",
         (False if False in both else (None if None in both else True)) if pred[main] != pred[mirror] else None,
-        f"{main}: {pct(fr[main])} nearer {pred[main]}; {mirror}: {pct(fr[mirror])} nearer {pred[mirror]}."))
+        f"{main}: {pct(fr[main]['value'])} nearer {pred[main]}; {mirror}: {pct(fr[mirror]['value'])} nearer "
+        f"{pred[mirror]}.", short=f"mirroring the centre switches the mode ({m})",
+        ours=f"{pred[main]} {pct(fr[main]['value'])}, {pred[mirror]} {pct(fr[mirror]['value'])}"))
     return out
 
 
 def _overlap_claim(numbers: dict, m: str, c: str) -> dict:
-    ov = numbers[c]["overlap"]
-    near = ov["nearest_joint"]
-    f = numbers[c]["methods"][m]["nearest"]["scaled"]["fraction"][near]
+    ov, near = numbers[c]["overlap"], numbers[c]["overlap"]["nearest_joint"]
+    f = _near(numbers, c, m, near)
     return claim(
         f"our alternative to directional similarity: blend with {c} ({m}) isolates {near}, the mode whose "
-        "demonstrations lie nearest the circle's in joint space (where the scores are added)", _verdict(f),
-        f"{pct(f)} of samples nearer {near}; mean joint gaps "
+        "demonstrations lie nearest the circle's in joint space (where the scores are added)", _verdict(f["value"]),
+        f"{pct(f['value'])} of samples nearer {near}; mean joint gaps "
         + ", ".join(f"{k} {v:.4f} rad^2" for k, v in ov["mean_gap"]["joint"].items())
         + f"; sample by sample, {pct(numbers[c]['methods'][m]['agreement_joint'])} of samples took the mode "
-        "nearest the circle at their own q0.")
+        "nearest the circle at their own q0.", short=f"{c} blend ({m}) keeps the joint-nearest {near}", ours=f)
 
 
 def claims(numbers: dict, config: dict) -> list[dict]:
     """Directional similarity, the joint-space overlap alternative, and interpolate-config not isolating."""
-    circles = _circles(config)
-    out = [c for m in config["samplers"] for c in _direction_claims(numbers, m, circles)]
-    out += [_overlap_claim(numbers, m, c) for m in config["samplers"] for c in circles]
-    for c, data in ((c, numbers[c]) for c in circles):
+    fig = EXPERIMENTS[config["experiment"]]["title"].split(" /")[0]
+    out = [c for m in config["samplers"] for c in _direction_claims(numbers, m, fig)]
+    out += [_overlap_claim(numbers, m, c) for m in config["samplers"] for c in _circles(numbers)]
+    for c, data in _circles(numbers).items():
         f_int = max(data["methods"][INTERP]["nearest"]["scaled"]["fraction"].values())
-        out.append(claim(
-            f"interpolate-config with {c} does not isolate a mode (the paper's argument against it)",
-            f_int < ISOLATED,
-            f"its largest fraction nearer one mode is {pct(f_int)}; MMD-FK to the predicted mode "
-            f"{show(data['methods'][INTERP]['mmd'][data['predicted_mode'] + ' scaled'])}."))
+        mmd = show(data["methods"][INTERP]["mmd"][data["predicted_mode"] + " scaled"])
+        out.append(claim(f"interpolate-config with {c} does not isolate a mode (the paper's argument against it)",
+                         f_int < ISOLATED, f"its largest fraction nearer one mode is {pct(f_int)}; MMD-FK to the "
+                         f"predicted mode {mmd}.", short=f"interpolate-config ({c}) isolates no mode",
+                         ours=f"largest share {pct(f_int)}"))
     return out
 
 
 def _rows(numbers: dict, config: dict) -> tuple[list, list, list]:
     modes, methods, w = _modes(config), [*config["samplers"], INTERP], tuple(config["weights"])
     rows, floor_rows, overlap_rows = [], [], []
-    for circle, data in ((c, numbers[c]) for c in _circles(config)):
+    for circle, data in _circles(numbers).items():
         pred, ov, res = data["predicted_mode"], data["overlap"], data["methods"]
         floor_rows += [[superposition(mode, circle, w if form == "scaled" else None), data["floors"][f"{mode} {form}"]]
                        for mode in modes for form in FORMS]
@@ -208,7 +208,7 @@ def report(numbers: dict, config: dict) -> dict:
     rows, floor_rows, overlap_rows = _rows(numbers, config)
     columns = ["circle", "method", *(f"nearer {m} (scaled)" for m in modes), "nearer predicted (full)",
                *(f"MMD-FK to {m} (scaled)" for m in modes), *(f"MMD-FK to {m} (full)" for m in modes), *RATIO_COLUMNS]
-    predicted = ", ".join(f"{c}: {numbers[c]['predicted_mode']}" for c in _circles(config))
+    predicted = ", ".join(f"{c}: {d['predicted_mode']}" for c, d in _circles(numbers).items())
     return {
         "title": EXPERIMENTS[config["experiment"]]["title"],
         "text": (f"Blend weights {wa:g} (multi-modal policy) / {wb:g} (circle), samples at the held-out initial "
@@ -235,7 +235,7 @@ def report(numbers: dict, config: dict) -> dict:
 def figures(ctx: StageContext, sets: dict, numbers: dict, config: dict) -> list[Path]:
     """Per circle: path panels of both policies, each method's blend and each mode's scaled ground truth."""
     exp, w, out = EXPERIMENTS[config["experiment"]], tuple(config["weights"]), []
-    for circle in _circles(config):
+    for circle in _circles(numbers):
         panels = [(f"policy {exp['multi']}", sets["policy multi"]), (f"policy {circle}", sets[f"policy {circle}"])]
         panels += [(f"blend {w[0]:g}/{w[1]:g} ({m})", sets[f"{circle} {m}"]) for m in [*config["samplers"], INTERP]]
         panels += [(f"ground truth {superposition(mode, circle, w)}", sets[f"{circle} {mode} scaled"])
