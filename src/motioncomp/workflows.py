@@ -135,8 +135,12 @@ def _sample_composition(comp: Composition, q0: np.ndarray, generator: torch.Gene
     if settings is not None:
         meta[sampler] = settings
     obs_t = torch.as_tensor(q0, dtype=torch.float32, device=device)
+    stats: dict = {}
     x = sample(comp, len(q0), obs=obs_t, sampler=sampler, steps=steps, eta=eta, generator=generator,
-               event_shape=comp.event_shape, device=device, progress=progress, precision=precision, **ula)
+               event_shape=comp.event_shape, device=device, progress=progress, precision=precision, stats=stats,
+               **ula)
+    if stats:
+        meta["sampler_stats"] = stats
     return to_trajectory_set(x, q0, comp.denoisers[0].representation, meta)
 
 

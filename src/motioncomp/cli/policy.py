@@ -7,6 +7,10 @@ from typing import Annotated, Literal, Optional
 
 import tyro
 
+from motioncomp.sampling.registry import SAMPLERS
+
+SampleSampler = Literal[tuple(SAMPLERS)]  # every registered sampler (sampling/registry.py)
+
 
 def train(
     data_dir: Annotated[Path, tyro.conf.arg(metavar="DATA_DIR"), tyro.conf.Positional],
@@ -50,7 +54,7 @@ def sample(
     out: Path,
     obs: str = "home",
     n: int = 100,
-    sampler: Literal["ddpm", "ddim"] = "ddpm",
+    sampler: SampleSampler = "ddpm",
     steps: Optional[int] = None,
     eta: float = 0.0,
     seed: int = 0,
@@ -65,7 +69,7 @@ def sample(
         out: Output .npz (q (N, L+1, 7) with q0 first, ee (N, L+1, 3), meta).
         obs: Initial states: home, data:DIR (DIR's held-out demonstrations), or FILE.npy ((m, 7) or (7,)).
         n: Number of trajectories.
-        sampler: ddpm (ancestral, all T steps by default) or ddim (trailing spacing).
+        sampler: A registered sampler: ddpm (ancestral, all T steps by default), ddim (trailing spacing), ula, uhmc, ...
         steps: Number of reverse steps (default: all T for ddpm, 10 for ddim).
         eta: DDIM noise (0 = deterministic).
         seed: Seed of the sampler's noise (and of the q0 subset for data:/FILE obs).

@@ -70,13 +70,22 @@ class PolicyGroup:
     def _expanded_conds(self, obs: torch.Tensor, batch: int) -> list[torch.Tensor]:
         return [c.expand(batch, -1) if c.shape[0] == 1 and batch > 1 else c for c in self.conds(obs)]
 
+    def _vmap_eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None) -> torch.Tensor:
+        cond = torch.stack(self._expanded_conds(obs, x.shape[0]))
+        with warnings.catch_warnings():  # torch warns at every call that CPU flash attention has no vmap rule
+            warnings.filterwarnings("ignore", message=".*batching rule.*")
+            return self._call(self.params, self.buffers, x, t, cond)  # (N, B, *event)
+
+    def expert_eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None) -> list[torch.Tensor]:
+        """Each policy's own (unweighted) ε(x, t, obs), in expert order."""
+        if self.kind == "vmap":
+            return list(self._vmap_eps(x, t, obs).unbind(0))
+        return [e.model(x, t, c) for e, c in zip(self.experts, self._expanded_conds(obs, x.shape[0]))]
+
     def weighted_eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None) -> torch.Tensor:
         """Σ_i w_i ε_i(x, t, obs) over this group."""
         if self.kind == "vmap":
-            cond = torch.stack(self._expanded_conds(obs, x.shape[0]))
-            with warnings.catch_warnings():  # torch warns at every call that CPU flash attention has no vmap rule
-                warnings.filterwarnings("ignore", message=".*batching rule.*")
-                eps = self._call(self.params, self.buffers, x, t, cond)  # (N, B, *event)
+            eps = self._vmap_eps(x, t, obs)
             return torch.tensordot(self._weights(eps), eps, dims=1)
         out = None
         for e, w, c in zip(self.experts, self.weights, self._expanded_conds(obs, x.shape[0])):

@@ -96,6 +96,18 @@ class Composition:
             out = e if out is None else out + e
         return out
 
+    def expert_eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None) -> list[tuple[float, torch.Tensor]]:
+        """(w_i, ε_i(x, t, obs)) for every leaf expert, group by group (the order of :attr:`groups`).
+
+        Groups that offer ``expert_eps`` evaluate their experts together; for the others each expert's
+        ``eps`` is called. Σ_i w_i ε_i equals :meth:`eps` up to the order of summation.
+        """
+        out: list[tuple[float, torch.Tensor]] = []
+        for g in self.groups:
+            each = g.expert_eps(x, t, obs) if hasattr(g, "expert_eps") else [e.eps(x, t, obs) for e in g.experts]
+            out += list(zip(g.weights, each))
+        return out
+
     def spec(self) -> dict:
         """JSON-able description: mode, the weights as given after normalisation, and the leaf weights."""
         return {"mode": self.mode, "weights": self.weights, "leaf_weights": self.leaf_weights,

@@ -61,6 +61,11 @@ class ExpertGroup(Protocol):
         """Σ_i w_i ε_i(x, t, obs) over this group."""
         ...
 
+    def expert_eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None) -> list[torch.Tensor]:
+        """Each expert's own (unweighted) ε(x, t, obs), in the order of ``experts`` (optional: see
+        :meth:`~motioncomp.sampling.composition.Composition.expert_eps`)."""
+        ...
+
 
 GroupFactory = Callable[[Sequence, Sequence[float], str], ExpertGroup]
 

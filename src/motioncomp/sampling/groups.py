@@ -36,6 +36,10 @@ class LoopGroup:
             out = term if out is None else out + term
         return out
 
+    def expert_eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None) -> list[torch.Tensor]:
+        """Each expert's own (unweighted) ε(x, t, obs), in expert order."""
+        return [e.eps(x, t, obs) for e in self.experts]
+
 
 def group_experts(experts: Sequence, weights: Sequence[float], batching: Batching = "auto") -> list[ExpertGroup]:
     """Groups of experts that offer group evaluation (see the module docstring), then one loop group for the rest.

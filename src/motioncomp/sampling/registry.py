@@ -19,12 +19,14 @@ from motioncomp.errors import MotioncompError
 class Sampler:
     """A registered sampler: ``module.function`` runs it; ``options`` are the keyword options it takes beyond
     ``steps``; ``settings`` (optional) names ``module.settings(T, **options) -> dict``, those options checked and
-    with defaults, as recorded in metadata."""
+    with defaults, as recorded in metadata; ``records_stats``: the function takes ``stats: dict`` and fills it
+    (ε-evaluations per sample, acceptance rates, ESS traces)."""
 
     module: str
     function_name: str
     options: tuple[str, ...] = ()
     settings: str | None = None
+    records_stats: bool = False
 
     def function(self) -> Callable:
         """The sampler's function (imports its module)."""
@@ -42,6 +44,12 @@ SAMPLERS: dict[str, Sampler] = {
     "ddim": Sampler("motioncomp.sampling.ddim", "ddim", options=("eta",)),
     "ula": Sampler("motioncomp.sampling.ula", "ula", options=("mcmc_steps", "step_scale", "levels", "max_step",
                                                                 "stable"), settings="ula_settings"),
+    "uhmc": Sampler("motioncomp.sampling.uhmc", "uhmc", options=("mcmc_steps", "leapfrog", "step_scale", "damping",
+                                                                  "levels"), settings="uhmc_settings",
+                    records_stats=True),
+    "smc": Sampler("motioncomp.sampling.smc", "smc", options=("particles", "ess_threshold", "moves", "move_every",
+                                                               "mcmc_steps", "leapfrog", "step_scale", "damping",
+                                                               "levels"), settings="settings", records_stats=True),
 }
 
 # What `motioncomp compose --sampler` takes: every sampler plus the joint-space baseline (sampling/baselines.py).
@@ -62,6 +70,7 @@ def check_options(name: str, options: dict) -> Sampler:
     bad = [k for k in options if k not in entry.options]
     if bad:
         owners = [s for s, e in SAMPLERS.items() if all(k in e.options for k in bad)]
-        where = f"the {owners[0]} sampler only" if len(owners) == 1 else "other samplers"
+        where = (f"the {owners[0]} sampler only" if len(owners) == 1 else
+                 f"the {', '.join(owners)} samplers" if owners else "other samplers")
         raise MotioncompError(f"{', '.join(bad)} {'applies' if len(bad) == 1 else 'apply'} to {where}, not '{name}'")
     return entry

@@ -28,15 +28,18 @@ def sample_policy(policy, q0: np.ndarray, *, sampler: str = "ddpm", steps: int |
 
     The noise comes from ``torch.Generator().manual_seed(seed)`` on the CPU and the policy sees
     ``obs = torch.as_tensor(q0, dtype=torch.float32)``: a one-policy composition that does the same
-    gives the same samples.
+    gives the same samples. Samplers that record statistics (ε-evaluations, ESS, acceptance) put them
+    under ``sampler_stats`` in the metadata.
     """
     q0 = np.asarray(q0, dtype=np.float64)
     if q0.ndim != 2 or q0.shape[0] <= 0:
         raise MotioncompError(f"q0 must have shape (n > 0, dof), got {q0.shape}")
     generator = torch.Generator().manual_seed(seed)
     obs = torch.as_tensor(q0, dtype=torch.float32, device=policy.device)
+    stats: dict = {}
     x = sample(policy, q0.shape[0], obs=obs, sampler=sampler, steps=steps, eta=eta, generator=generator,
-               event_shape=policy.event_shape, device=policy.device, progress=progress, precision=precision)
+               event_shape=policy.event_shape, device=policy.device, progress=progress, precision=precision,
+               stats=stats)
     data_meta = policy.config.get("dataset", {}).get("meta", {})
     info = {
         "kind": "samples", "sampler": sampler, "steps": steps, "eta": eta, "seed": seed, "precision": precision,
@@ -44,5 +47,7 @@ def sample_policy(policy, q0: np.ndarray, *, sampler: str = "ddpm", steps: int |
         "robot": policy.config.get("robot"), "L": policy.event_shape[0],
         "dt": data_meta.get("dt"), "spec": data_meta.get("spec"), "policy_step": policy.config.get("step"),
     }
+    if stats:
+        info["sampler_stats"] = stats
     info.update(meta or {})
     return to_trajectory_set(x, q0, policy.representation, info)

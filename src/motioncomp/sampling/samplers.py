@@ -35,7 +35,7 @@ def _device(denoiser, obs, device) -> torch.device:
 def sample(denoiser, n: int, *, obs: torch.Tensor | None, sampler: str = "ddpm", steps: int | None = None,
            eta: float = 0.0, generator: torch.Generator, event_shape: tuple[int, ...] | None = None,
            device: str | torch.device | None = None, progress: bool = False, precision: str = "fp32",
-           **sampler_options) -> torch.Tensor:
+           stats: dict | None = None, **sampler_options) -> torch.Tensor:
     """Draw ``n`` x0 samples (n, *event_shape) from ``denoiser`` with the registered ``sampler``.
 
     ``obs`` is the (n, obs_dim) conditioning (or ``None``); it is moved to the device. ``steps``
@@ -43,12 +43,16 @@ def sample(denoiser, n: int, *, obs: torch.Tensor | None, sampler: str = "ddpm",
     go to the sampler, which must accept them (ula: ``mcmc_steps``, ``step_scale``, ``levels``,
     ``max_step``, ``stable``; see :mod:`motioncomp.sampling.ula`). x_T and every later noise draw
     come from ``generator`` (CPU). ``precision`` is the network's: ``fp32`` (default) or ``bf16``
-    (autocast; see ``StepContext``).
+    (autocast; see ``StepContext``). ``stats``, when given, is filled by samplers that record statistics
+    (``Sampler.records_stats``: ε-evaluations per sample, acceptance rates, ESS traces) and left alone by the others.
     """
     check_generator_and_n(n)
     check_precision(precision)
     options = ({"eta": eta} if eta != 0.0 else {}) | sampler_options
-    run = check_options(sampler, options).function()
+    entry = check_options(sampler, options)
+    run = entry.function()
+    if stats is not None and entry.records_stats:
+        options["stats"] = stats
     dev = _device(denoiser, obs, device)
     if obs is not None:
         obs = torch.as_tensor(obs, dtype=torch.float32).to(dev)
