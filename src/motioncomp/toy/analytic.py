@@ -70,8 +70,9 @@ class GaussianMixtureDenoiser:
             logdet = torch.log(var_t).sum(-1)
         else:
             eye = torch.eye(xd.shape[-1], dtype=torch.float64, device=xd.device)
-            cov_t = a[:, None, None, None] * self._cov.to(xd.device) + (1 - a)[:, None, None, None] * eye
-            chol = torch.linalg.cholesky(cov_t)
+            au, inv = torch.unique(a, return_inverse=True)  # factorise once per distinct level, not per row
+            cov_t = au[:, None, None, None] * self._cov.to(xd.device) + (1 - au)[:, None, None, None] * eye
+            chol = torch.linalg.cholesky(cov_t)[inv]
             sol = torch.cholesky_solve(diff[..., None], chol)[..., 0]  # Σ_t^{-1} diff
             logdet = 2 * torch.log(torch.diagonal(chol, dim1=-2, dim2=-1)).sum(-1)
         logp = self._logmix.to(xd.device) - 0.5 * ((diff * sol).sum(-1) + logdet)  # (B,K), constants cancel

@@ -1,0 +1,156 @@
+"""Samplers II: U-HMC and FK-corrected SMC on analytic products, particle groups, stats, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from motioncomp.bench.products import PRODUCTS, product_errors, product_target
+from motioncomp.errors import MotioncompError
+from motioncomp.sampling.composition import Composition
+from motioncomp.sampling.particles import ess_fraction, particle_groups, systematic_resample
+from motioncomp.sampling.registry import SAMPLERS
+from motioncomp.sampling.samplers import sample
+from motioncomp.sampling.smc import ExpertContext, _increment, settings
+from motioncomp.sampling.uhmc import uhmc_settings
+from motioncomp.toy.analytic import GaussianMixtureDenoiser
+
+
+def _run(comp, n, sampler, seed=0, obs=None, **kw):
+    stats: dict = {}
+    x = sample(comp, n, obs=obs, sampler=sampler, generator=torch.Generator().manual_seed(seed), stats=stats, **kw)
+    return x, stats
+
+
+@pytest.mark.parametrize("product,sampler,mean_tol,var_tol", [
+    ("2d", "uhmc", 0.01, 0.03), ("2d", "smc", 0.01, 0.03), ("3d", "uhmc", 0.015, 0.03), ("3d", "smc", 0.01, 0.03)])
+def test_defaults_reach_the_target_on_analytic_products(product, sampler, mean_tol, var_tol):
+    comp, mean, cov = product_target(product)
+    x, stats = _run(comp, 6000, sampler)
+    err = product_errors(x.numpy(), mean, cov)
+    assert stats["evals_per_sample"] <= 300
+    assert err["mean_err"] <= mean_tol and err["var_err"] <= var_tol, err
+    ddpm = product_errors(_run(comp, 6000, "ddpm")[0].numpy(), mean, cov)
+    assert ddpm["mean_err"] > 5 * err["mean_err"]  # reverse diffusion is far off: the test can tell
+
+
+def test_3d_product_closed_form():
+    _, mean, cov = product_target("3d")
+    prec = sum(np.linalg.inv(np.asarray(c)) for c in PRODUCTS["3d"][1])
+    assert np.allclose(np.linalg.inv(cov), prec) and not np.allclose(cov, np.diag(np.diag(cov)))
+    assert np.all(np.abs(mean) > 0.5)
+
+
+def test_fk_increment_is_beta_times_score_inner_product():
+    e1, e2 = GaussianMixtureDenoiser.gaussian((1.0, 2.0), 1.0), GaussianMixtureDenoiser.gaussian((-1.0, 0.0), 2.0)
+    comp = Composition([e1, e2], (1.0, 1.0), "product")
+    x = torch.randn(64, 2, generator=torch.Generator().manual_seed(0))
+    ctx = ExpertContext(comp, None, 64, torch.device("cpu"), "smc")
+    t, prev = 40, 39
+    eps_c, inc = _increment(ctx, x, t, prev)
+    tb = torch.full((64,), t)
+    s1, s2 = e1.score(x, tb).double(), e2.score(x, tb).double()
+    ab = comp.schedule.alphas_cumprod
+    beta = 1 - float(ab[t] / ab[prev])
+    assert torch.allclose(inc, beta * (s1 * s2).sum(1), rtol=1e-4, atol=1e-6)
+    assert torch.allclose(eps_c, comp.eps(x, tb, None), atol=1e-6)
+    single = ExpertContext(e1, None, 64, torch.device("cpu"), "smc")
+    assert torch.all(_increment(single, x, t, prev)[1].abs() < 1e-9)  # one expert: nothing to correct
+
+
+def test_expert_eps_reuses_groups_and_sums_to_eps():
+    from motioncomp.bench.sampling import random_policies
+
+    pols = random_policies(2, "tiny", horizon=16)
+    comp = Composition(pols, (0.7, 0.3), "product")
+    x = torch.randn(3, 16, 7, generator=torch.Generator().manual_seed(0))
+    t, obs = torch.full((3,), 20), torch.zeros(3, 7)
+    terms = comp.expert_eps(x, t, obs)
+    assert [w for w, _ in terms] == [0.7, 0.3] and comp.groups[0].kind == "models"
+    assert torch.allclose(sum(w * e for w, e in terms), comp.eps(x, t, obs), atol=1e-5)
+    assert torch.allclose(terms[1][1], pols[1].eps(x, t, obs), atol=1e-5)
+
+
+class ObsGaussian:
+    """N(obs, var I) with an exact ε (conditioned on obs, per row)."""
+
+    def __init__(self, sign: float, var: float):
+        from motioncomp.diffusion.schedule import Schedule
+
+        self.sign, self.var, self.schedule, self.event_shape = sign, var, Schedule(), (2,)
+
+    def eps(self, x, t, obs):
+        a = self.schedule.alphas_cumprod[t].to(x.dtype)[:, None]
+        return (1 - a).sqrt() * (x - a.sqrt() * self.sign * obs) / (a * self.var + 1 - a)
+
+
+def test_smc_groups_keep_each_output_with_its_own_obs():
+    comp = Composition([ObsGaussian(1.0, 1.0), ObsGaussian(-0.5, 1.0)], (1.0, 1.0), "product")
+    obs = torch.tensor([[4.0, 0.0], [0.0, -6.0]]).repeat_interleave(600, 0)[torch.randperm(1200, generator=torch.Generator().manual_seed(1))]
+    x, stats = _run(comp, 1200, "smc", obs=obs)
+    assert stats["groups"] == 2 and stats["resamplings"] >= 1 and len(stats["ess"]) == 100
+    for row in (torch.tensor([4.0, 0.0]), torch.tensor([0.0, -6.0])):
+        sel = (obs == row).all(1)
+        exact = 0.25 * row  # (obs - 0.5 obs) / 2: the product of N(obs, I) and N(-0.5 obs, I)
+        assert torch.allclose(x[sel].mean(0), exact, atol=0.1)
+    x2, stats2 = _run(comp, 4, "smc", obs=obs[:4], particles=8)
+    assert x2.shape == (4, 2) and stats2["particles"] == 8 and stats2["evals_per_sample"] == 8 * 300
+
+
+def test_particle_utilities():
+    assert [g.tolist() for g in particle_groups(torch.tensor([[1.0], [2.0], [1.0]]), 3)] == [[0, 2], [1]]
+    assert particle_groups(None, 4)[0].tolist() == [0, 1, 2, 3]
+    assert ess_fraction(torch.zeros(10)) == pytest.approx(1.0)
+    assert ess_fraction(torch.tensor([0.0, -1e9, -1e9, -1e9])) == pytest.approx(0.25)
+    idx = systematic_resample(torch.log(torch.tensor([0.5, 0.25, 0.25, 0.0])), 4, torch.Generator().manual_seed(0))
+    assert sorted(idx.tolist()) == [0, 0, 1, 2]
+
+
+def test_determinism_registry_and_settings():
+    comp, _, _ = product_target("2d")
+    for sampler in ("uhmc", "smc"):
+        a, b = _run(comp, 50, sampler, seed=3)[0], _run(comp, 50, sampler, seed=3)[0]
+        assert torch.equal(a, b) and not torch.equal(a, _run(comp, 50, sampler, seed=4)[0])
+        assert SAMPLERS[sampler].records_stats
+    assert uhmc_settings(100) == {"mcmc_steps": 2, "leapfrog": 4, "step_scale": 4.0, "damping": 0.9,
+                                  "levels": [0, 24]}
+    assert settings(100)["levels"] == [0, 24] and SAMPLERS["smc"].settings_of(100, particles=2)["particles"] == 2
+
+
+class NaNAt:
+    def __init__(self, inner, t_bad):
+        self.inner, self.t_bad, self.schedule, self.event_shape = inner, t_bad, inner.schedule, inner.event_shape
+
+    def eps(self, x, t, obs):
+        e = self.inner.eps(x, t, obs)
+        return e * math.inf if int(t[0]) == self.t_bad else e
+
+
+@pytest.mark.parametrize("sampler,kw,match", [
+    ("smc", {"particles": 0}, "smc particles must be a positive integer, got 0"),
+    ("smc", {"particles": -2}, "smc particles must be a positive integer"),
+    ("smc", {"step_scale": 0.0}, "smc step_scale must be a positive number"),
+    ("uhmc", {"step_scale": -1.0}, "uhmc step_scale must be a positive number"),
+    ("uhmc", {"damping": 1.0}, "uhmc damping must be in [0, 1)"),
+    ("uhmc", {"leapfrog": 0}, "uhmc leapfrog must be a positive integer"),
+    ("smc", {"moves": "gibbs"}, "unknown smc moves 'gibbs'"),
+    ("smc", {"ess_threshold": 1.5}, "smc ess_threshold must be in [0, 1]"),
+    ("uhmc", {"levels": (30, 10)}, "uhmc levels must satisfy"),
+])
+def test_bad_input_is_one_line(sampler, kw, match):
+    comp, _, _ = product_target("2d")
+    with pytest.raises(MotioncompError, match=match.replace("[", r"\[").replace("(", r"\(").replace(")", r"\)")) as e:
+        _run(comp, 4, sampler, **kw)
+    assert "\n" not in str(e.value)
+
+
+def test_nan_weights_name_the_step_and_the_ess():
+    e1, e2 = GaussianMixtureDenoiser.gaussian((5.0, 5.0), 1.0), GaussianMixtureDenoiser.gaussian((-5.0, -5.0), 4.0)
+    comp = Composition([NaNAt(e1, 37), e2], (1.0, 1.0), "product")
+    with pytest.raises(MotioncompError, match=r"smc particle weights became NaN/inf at step 63 \(t=37, ESS before it "
+                                              r"[0-9.e-]+;") as e:
+        _run(comp, 20, "smc")
+    assert "\n" not in str(e.value)
+    with pytest.raises(MotioncompError, match=r"uhmc sampling produced NaN/inf at step 63 \(t=37"):
+        _run(comp, 20, "uhmc", levels=(0, 10))
