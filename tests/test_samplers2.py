@@ -154,3 +154,81 @@ def test_nan_weights_name_the_step_and_the_ess():
     assert "\n" not in str(e.value)
     with pytest.raises(MotioncompError, match=r"uhmc sampling produced NaN/inf at step 63 \(t=37"):
         _run(comp, 20, "uhmc", levels=(0, 10))
+
+
+def _energy_product(name):
+    from motioncomp.toy.energy import GaussianMixtureEnergy
+
+    means, covs, w = PRODUCTS[name]
+    comp = Composition([GaussianMixtureEnergy.gaussian(m, np.asarray(c)) for m, c in zip(means, covs)], w, "product")
+    _, mean, cov = product_target(name)
+    return comp, mean, cov
+
+
+def test_toy_energy_gradient_is_minus_the_score():
+    from motioncomp.toy.energy import GaussianMixtureEnergy
+
+    e = GaussianMixtureEnergy([(1.0, 2.0), (-1.0, 0.0)], [1.0, [[2.0, 0.5], [0.5, 1.0]]])
+    x = torch.randn(6, 2, dtype=torch.float64, generator=torch.Generator().manual_seed(0)).requires_grad_(True)
+    t = torch.tensor([0, 5, 30, 60, 90, 99])
+    (g,) = torch.autograd.grad(e.energy(x, t).sum(), x)
+    assert torch.allclose(g, -e.score(x.detach(), t), atol=1e-10)
+
+
+@pytest.mark.parametrize("sampler,mean_tol,var_tol,evals", [("hmc", 0.01, 0.03, 300), ("mala", 0.025, 0.04, 200)])
+def test_metropolis_samplers_on_the_energy_product(sampler, mean_tol, var_tol, evals):
+    comp, mean, cov = _energy_product("2d")
+    x, stats = _run(comp, 3000, sampler)
+    err = product_errors(x.numpy(), mean, cov)
+    assert err["mean_err"] <= mean_tol and err["var_err"] <= var_tol, err
+    assert stats["evals_per_sample"] == evals and 0.5 < stats["acceptance"] < 1.0
+    assert len(stats["acceptance_by_level"]) == 25
+    # an absurd step is rejected almost always, and the acceptance rate says so
+    _, bad = _run(comp, 200, sampler, step_scale=1e4, cap_scale=1e4, levels=(0, 4))
+    assert bad["acceptance"] < 0.2
+
+
+def test_energy_sampler_on_an_eps_model_is_one_line():
+    from motioncomp.bench.sampling import random_policies
+
+    comp, _, _ = product_target("2d")
+    with pytest.raises(MotioncompError, match="mala needs energy-parameterised denoisers .* parameterisation 'ε only'"):
+        _run(comp, 4, "mala")
+    pol = random_policies(1, "tiny", horizon=16)[0]
+    pol.model.parameterisation = "v"
+    with pytest.raises(MotioncompError, match="hmc needs energy-parameterised denoisers \\(train with "
+                                              "--parameterisation energy\\); this one has parameterisation 'v'"):
+        sample(pol, 2, obs=torch.zeros(2, 7), sampler="hmc", generator=torch.Generator().manual_seed(0))
+
+
+def test_energy_parameterisation_of_the_dit():
+    from motioncomp.diffusion.eps_model import EpsModel
+    from motioncomp.diffusion.policy import Policy
+    from motioncomp.diffusion.representation import Representation
+    from motioncomp.diffusion.schedule import Schedule
+    from motioncomp.model.dit import DiT1D
+    from motioncomp.model.presets import get_model_preset
+
+    sched = Schedule()
+    torch.manual_seed(0)
+    m = EpsModel(DiT1D(get_model_preset("tiny").model_config(16, 7)), sched, "energy")
+    x, t, c = torch.randn(3, 16, 7), torch.tensor([3, 40, 90]), torch.randn(3, 7)
+    sigma = (1 - sched.alphas_cumprod[t]).sqrt().float()[:, None, None]
+    assert torch.allclose(m(x, t, c), sigma * x, atol=1e-6)  # adaLN-Zero: a fresh DiT outputs 0, ε = σ x
+    with torch.no_grad():
+        for p in m.parameters():
+            p.add_(0.05 * torch.randn(p.shape))
+    xg = x.clone().requires_grad_(True)
+    (g,) = torch.autograd.grad(m.energy(xg, t, c).sum(), xg)
+    with torch.inference_mode():
+        eps = m(x, t, c)
+    assert torch.allclose(eps, sigma * g, atol=1e-5) and not torch.allclose(eps, sigma * x, atol=1e-3)
+    m.train()
+    loss = (m(x, t, c) - torch.randn_like(x)).square().mean()
+    loss.backward()  # double backward through the DiT (math attention kernel)
+    assert all(p.grad is not None for p in m.net.parameters() if p.requires_grad)
+    pol = Policy(m, sched, Representation.for_robot(), {"robot": "fr3"})
+    st: dict = {}
+    out = sample(pol, 2, obs=torch.zeros(2, 7), sampler="mala", generator=torch.Generator().manual_seed(0), stats=st,
+                 steps=10, levels=(0, 30), mcmc_steps=1)
+    assert out.shape == (2, 16, 7) and torch.isfinite(out).all() and st["evals_per_sample"] == 10 + 3

@@ -22,6 +22,7 @@ def train(
     seed: int = 0,
     device: str = "auto",
     threads: Optional[int] = None,
+    parameterisation: Literal["v", "direct", "energy"] = "v",
     resume: bool = False,
     progress: bool = True,
 ) -> None:
@@ -37,13 +38,15 @@ def train(
         seed: Seed of initialisation, batches and noise.
         device: auto (cuda, then mps, then cpu), cpu, cuda, cuda:1, mps.
         threads: CPU threads for torch (default: all cores; 1 is faster on a busy shared machine).
+        parameterisation: How the DiT's output becomes ε: v (default), direct, or energy (a scalar energy whose
+            gradient is the score; needed by the mala and hmc samplers; ~2x the training cost per step).
         resume: Continue the run in OUT from its last save.
         progress: Show a progress bar.
     """
     from motioncomp.diffusion.train import TrainConfig, train_policy
 
     config = TrainConfig(preset=preset, steps=steps, batch_size=batch_size, lr=lr, seed=seed, device=device,
-                         threads=threads)
+                         threads=threads, parameterisation=parameterisation)
     summary = train_policy(data_dir, out, config, resume=resume, progress=progress)
     print(f"trained {summary['run_dir']}: step {summary['step']}, loss {summary['loss']:.4f}, "
           f"val loss {summary['val_loss']:.4f}, {summary['samples_per_s']:.0f} samples/s")

@@ -6,6 +6,11 @@ training loss is a weighted ε-MSE in both cases (:mod:`motioncomp.diffusion.los
 - ``direct``: ε = F.
 - ``v`` (default): ε = σ_t x_t + α_t F, with α_t = sqrt(ᾱ_t), σ_t = sqrt(1 - ᾱ_t), so F predicts
   v = α_t ε - σ_t x0 (Salimans & Ho 2022) and the implied estimate is x0 = α_t x_t - σ_t F.
+- ``energy``: a scalar energy E(x, t) = ½‖x‖² + (α_t/σ_t)⟨x, F(x, t)⟩ whose gradient is minus the
+  score (as in Du et al.'s R3), so ε = σ_t ∇_x E = σ_t x + α_t ∇_x⟨x, F⟩: the ``v`` readout with F
+  replaced by ∇_x⟨x, F⟩ (a fresh DiT again gives ε = σ_t x). :meth:`EpsModel.energy` returns E,
+  which the Metropolis-adjusted samplers (:mod:`motioncomp.sampling.metropolis`) need; ε costs a
+  backward pass through the DiT (a double backward in training).
 
 The ``v`` default bounds the x0 estimate at high noise (-F, where a direct ε-model's estimate is
 its ε error times 1/sqrt(ᾱ_t), ~2000 at t = T-1); a fresh DiT outputs F = 0, i.e. ε = σ_t x_t, the
@@ -16,13 +21,16 @@ it: docs/core-measurements.md.
 
 from __future__ import annotations
 
+import contextlib
+
 import torch
+from torch.nn.attention import SDPBackend, sdpa_kernel
 
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.errors import MotioncompError
 from motioncomp.model.dit import DiT1D
 
-PARAMETERISATIONS = ("v", "direct")
+PARAMETERISATIONS = ("v", "direct", "energy")
 DEFAULT_PARAMETERISATION = "v"  # what new runs train (TrainConfig) and EpsModel builds by default
 # What a config.json without a "parameterisation" field was trained with (runs from before the field existed).
 LEGACY_PARAMETERISATION = "direct"
@@ -42,7 +50,26 @@ class EpsModel(torch.nn.Module):
         self.register_buffer("alpha", ab.sqrt().float(), persistent=False)
         self.register_buffer("sigma", (1 - ab).sqrt().float(), persistent=False)
 
+    def energy(self, x: torch.Tensor, t: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
+        """E(x, t) per sample (B,) of an ``energy`` model; one-line error for the other parameterisations."""
+        if self.parameterisation != "energy":
+            raise MotioncompError(f"this policy predicts ε (parameterisation '{self.parameterisation}'); an energy "
+                                  f"needs one trained with --parameterisation energy")
+        ratio = (self.alpha[t] / self.sigma[t])[:, None, None]
+        return (0.5 * x.square() + ratio * x * self.net(x, t, cond)).flatten(1).sum(1)
+
+    def _energy_eps(self, x: torch.Tensor, t: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
+        create = torch.is_grad_enabled()  # training: keep the graph for the parameters' gradients
+        # Flash attention has no double backward on CPU; the math kernel has.
+        kernels = sdpa_kernel(SDPBackend.MATH) if create else contextlib.nullcontext()
+        with torch.inference_mode(False), torch.enable_grad(), kernels:
+            xg = x if create and x.requires_grad else x.detach().clone().requires_grad_(True)
+            (grad,) = torch.autograd.grad(self.energy(xg, t, cond).sum(), xg, create_graph=create)
+        return self.sigma[t][:, None, None] * (grad if create else grad.detach())
+
     def forward(self, x: torch.Tensor, t: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
+        if self.parameterisation == "energy":
+            return self._energy_eps(x, t, cond)
         f = self.net(x, t, cond)
         if self.parameterisation == "direct":
             return f

@@ -64,6 +64,20 @@ class Policy:
             c = c.expand(B, -1)
         return self.model(x, t, c)
 
+    def energy(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
+        """E(x, t | q0) per sample (B,) of an energy-parameterised policy (score = -∇_x E); differentiable in x."""
+        energy = getattr(self.model, "energy", None)
+        if energy is None:
+            raise MotioncompError("this policy's model has no energy (train with --parameterisation energy)")
+        c = self.cond(obs)
+        t = torch.as_tensor(t, device=self.device).long().reshape(-1).expand(x.shape[0])
+        return energy(x.to(device=self.device, dtype=torch.float32), t, c.expand(x.shape[0], -1) if c.shape[0] == 1 else c)
+
+    @property
+    def parameterisation(self) -> str | None:
+        """How the model's output becomes ε (``v``, ``direct``, ``energy``), or None when it does not say."""
+        return getattr(self.model, "parameterisation", None)
+
     def batch_key(self) -> tuple:
         """Policies with equal keys (same network architecture) can be evaluated as one :class:`PolicyGroup`."""
         return architecture_key(self.model)

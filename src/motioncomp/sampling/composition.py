@@ -108,6 +108,16 @@ class Composition:
             out += list(zip(g.weights, each))
         return out
 
+    def energy(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None) -> torch.Tensor:
+        """Σ_i w_i E_i(x, t, obs) per sample over the leaf experts, which must all have an ``energy``."""
+        out = None
+        for d, w in zip(self.leaves, self.leaf_weights):
+            if not callable(getattr(d, "energy", None)):
+                raise MotioncompError(f"expert {type(d).__name__} has no energy (needs --parameterisation energy)")
+            term = w * d.energy(x, t, obs)
+            out = term if out is None else out + term
+        return out
+
     def spec(self) -> dict:
         """JSON-able description: mode, the weights as given after normalisation, and the leaf weights."""
         return {"mode": self.mode, "weights": self.weights, "leaf_weights": self.leaf_weights,

@@ -50,6 +50,11 @@ SAMPLERS: dict[str, Sampler] = {
     "smc": Sampler("motioncomp.sampling.smc", "smc", options=("particles", "ess_threshold", "moves", "move_every",
                                                                "mcmc_steps", "leapfrog", "step_scale", "damping",
                                                                "levels"), settings="settings", records_stats=True),
+    "mala": Sampler("motioncomp.sampling.metropolis", "mala", options=("mcmc_steps", "step_scale", "levels",
+                                                                        "cap_scale"), settings="mala_settings", records_stats=True),
+    "hmc": Sampler("motioncomp.sampling.metropolis", "hmc", options=("mcmc_steps", "leapfrog", "step_scale", "damping",
+                                                                      "levels", "cap_scale"), settings="hmc_settings",
+                   records_stats=True),
 }
 
 # What `motioncomp compose --sampler` takes: every sampler plus the joint-space baseline (sampling/baselines.py).

@@ -1,0 +1,164 @@
+"""Metropolis-adjusted annealed MCMC on energy-parameterised denoisers: ``mala`` and ``hmc``, after Du et al.,
+"Reduce, Reuse, Recycle" (ICML 2023).
+
+An energy model gives E_t(x) with score -∇E_t (``energy(x, t, obs) -> (B,)``; for policies:
+``--parameterisation energy``, :mod:`motioncomp.diffusion.eps_model`; a composition's energy is
+Σ_i w_i E_i). Knowing E lets each MCMC move be accepted or rejected so that the level's composed
+density is left exactly invariant, which ULA/U-HMC only approximate:
+
+- ``mala``: K Langevin proposals x' = x - η ∇E + sqrt(2η) ξ per level, accepted with probability
+  min(1, exp(E(x) - E(x') + log q(x|x') - log q(x'|x)));
+- ``hmc``: fresh momentum per level, K times partial refreshment (damping γ) and L leapfrog steps,
+  accepted on the change of E + ½‖v‖²; a rejection flips the momentum (generalised HMC).
+
+Step sizes as ULA / U-HMC (η_t = step_scale·β_t capped at cap_scale·(1-ᾱ_t)/Σw, h_t = sqrt(2 η_t));
+the acceptance test allows cap_scale > 1, past the unadjusted samplers' no-overshoot cap. One
+evaluation of E and ∇E counts as one ε-evaluation (it costs about a forward and a backward pass).
+The acceptance rate, overall and per MCMC level, goes to ``stats``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from tqdm.auto import tqdm
+
+from motioncomp.errors import MotioncompError
+from motioncomp.sampling.steps import (NoiseSource, StepContext, check_levels, check_positive, ddpm_step_from_eps,
+                                       grid, inv_sigma)
+from motioncomp.sampling.uhmc import check_hmc_options
+from motioncomp.sampling.ula import curvature_bound
+
+DEFAULTS = {"mcmc_steps": 4, "leapfrog": 2, "step_scale": 16.0, "damping": 0.9, "levels": None, "cap_scale": 2.0}
+DEFAULT_LEVEL_FRACTION = 0.25
+
+
+def require_energy(denoiser, sampler: str) -> None:
+    """One-line error unless every expert of ``denoiser`` is energy-parameterised."""
+    for leaf in getattr(denoiser, "leaves", [denoiser]):
+        kind = getattr(leaf, "parameterisation", "energy" if callable(getattr(leaf, "energy", None)) else "ε only")
+        if kind != "energy" or not callable(getattr(leaf, "energy", None)):
+            raise MotioncompError(f"{sampler} needs energy-parameterised denoisers (train with --parameterisation "
+                                  f"energy); this one has parameterisation '{kind}'")
+
+
+def energy_and_eps(ctx: StepContext, x: torch.Tensor, t: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """(E_t(x) per sample, ε = sqrt(1-ᾱ_t) ∇E_t(x)) of the denoiser; counts one evaluation."""
+    ctx.evals += 1
+    with torch.inference_mode(False), torch.enable_grad():
+        xg = x.detach().clone().requires_grad_(True)
+        e = ctx.denoiser.energy(xg, ctx.t_batch(t), ctx.obs)
+        (g,) = torch.autograd.grad(e.sum(), xg)
+    return e.detach().double(), g.detach() / inv_sigma(ctx.schedule, t)
+
+
+def _eta(denoiser, t: int, o: dict) -> float:
+    """η_t = step_scale·β_t, capped at cap_scale / curvature bound."""
+    return min(o["step_scale"] * float(denoiser.schedule.betas[t]), o["cap_scale"] / curvature_bound(denoiser, t))
+
+
+def _sq(v: torch.Tensor) -> torch.Tensor:
+    return v.double().flatten(1).square().sum(1)
+
+
+def _where(mask: torch.Tensor, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    return torch.where(mask.reshape(-1, *([1] * (a.ndim - 1))), a, b)
+
+
+def _accept(log_ratio: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+    u = torch.rand(log_ratio.shape, generator=generator, dtype=torch.float64)
+    return torch.log(u).to(log_ratio.device) < log_ratio
+
+
+def mala_level(ctx, x, t, o, noise, generator) -> tuple[torch.Tensor, torch.Tensor, float]:
+    """``mcmc_steps`` MALA steps at level t; returns (x, ε at x, acceptance rate)."""
+    eta, s = _eta(ctx.denoiser, t, o), inv_sigma(ctx.schedule, t)
+    e, eps = energy_and_eps(ctx, x, t)
+    accepted = 0.0
+    for _ in range(o["mcmc_steps"]):
+        xp = x - (eta * s) * eps + math.sqrt(2 * eta) * noise(x.shape)
+        ep, epsp = energy_and_eps(ctx, xp, t)
+        fwd, bwd = _sq(xp - x + (eta * s) * eps), _sq(x - xp + (eta * s) * epsp)
+        ok = _accept(e - ep + (fwd - bwd) / (4 * eta), generator)
+        x, eps, e = _where(ok, xp, x), _where(ok, epsp, eps), torch.where(ok, ep, e)
+        accepted += float(ok.double().mean())
+    return x, eps, accepted / max(o["mcmc_steps"], 1)
+
+
+def hmc_level(ctx, x, t, o, noise, generator) -> tuple[torch.Tensor, torch.Tensor, float]:
+    """``mcmc_steps`` Metropolis-adjusted, partially refreshed leapfrog runs at level t; (x, ε at x, acceptance)."""
+    h, s, g = math.sqrt(2 * _eta(ctx.denoiser, t, o)), inv_sigma(ctx.schedule, t), o["damping"]
+    e, eps = energy_and_eps(ctx, x, t)
+    v, accepted = noise(x.shape), 0.0
+    for _ in range(o["mcmc_steps"]):
+        v = g * v + math.sqrt(1 - g * g) * noise(x.shape)
+        xp, vp, epsp = x, v, eps
+        for _ in range(o["leapfrog"]):
+            vp = vp - (0.5 * h * s) * epsp
+            xp = xp + h * vp
+            ep, epsp = energy_and_eps(ctx, xp, t)
+            vp = vp - (0.5 * h * s) * epsp
+        ok = _accept(e + 0.5 * _sq(v) - ep - 0.5 * _sq(vp), generator)
+        x, eps, e, v = _where(ok, xp, x), _where(ok, epsp, eps), torch.where(ok, ep, e), _where(ok, vp, -v)
+        accepted += float(ok.double().mean())
+    return x, eps, accepted / max(o["mcmc_steps"], 1)
+
+
+def metropolis_settings(T: int, sampler: str = "mala", **options) -> dict:
+    """The options of ``mala`` / ``hmc`` with defaults filled in and checked (one-line errors)."""
+    bad = [k for k in options if k not in DEFAULTS]
+    if bad:
+        raise MotioncompError(f"{sampler} takes no option {', '.join(bad)} (valid: {', '.join(DEFAULTS)})")
+    o = DEFAULTS | options
+    check_hmc_options(sampler, o["mcmc_steps"], o["leapfrog"], o["step_scale"], o["damping"])
+    o["levels"] = list(check_levels(sampler, o["levels"], T, DEFAULT_LEVEL_FRACTION))
+    check_positive(sampler, "cap_scale", o["cap_scale"])
+    if sampler == "mala":
+        o.pop("leapfrog"), o.pop("damping")
+    return o
+
+
+def _run(name, level_fn, denoiser, x_T, obs, generator, steps, stats, progress, precision, options) -> torch.Tensor:
+    require_energy(denoiser, name)
+    o = DEFAULTS | metropolis_settings(denoiser.schedule.T, name, **options)
+    lo, hi = o["levels"]
+    ctx = StepContext(denoiser, obs, x_T.shape[0], x_T.device, name, precision)
+    noise, x, by_level = NoiseSource(generator, x_T.device, x_T.dtype), x_T, {}
+    with torch.inference_mode():
+        for i, (t, prev) in enumerate(tqdm(grid(ctx, steps), desc=name, disable=not progress, leave=False)):
+            eps = None
+            if o["mcmc_steps"] and lo <= t <= hi:
+                x, eps, by_level[t] = level_fn(ctx, x, t, o, noise, generator)
+                ctx.record(f"step {i + 1} (t={t}, {name})", x)
+            x = ddpm_step_from_eps(ctx, x, ctx.eps(x, t) if eps is None else eps, t, prev, noise)
+            ctx.record(f"step {i + 1} (t={t})", x)
+    ctx.check()
+    if stats is not None:
+        rates = list(by_level.values())
+        stats.update(evals_per_sample=ctx.evals, acceptance=sum(rates) / len(rates) if rates else None,
+                     acceptance_by_level={str(k): v for k, v in by_level.items()})
+    return x
+
+
+def mala(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, steps: int | None = None,
+         stats: dict | None = None, progress: bool = False, precision: str = "fp32", **options) -> torch.Tensor:
+    """Annealed MALA (see the module docstring); ``options``: ``mcmc_steps``, ``step_scale``, ``levels``."""
+    return _run("mala", mala_level, denoiser, x_T, obs, generator, steps, stats, progress, precision, options)
+
+
+def hmc(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, steps: int | None = None,
+        stats: dict | None = None, progress: bool = False, precision: str = "fp32", **options) -> torch.Tensor:
+    """Annealed Metropolis-adjusted HMC (see the module docstring); ``options``: :data:`DEFAULTS`."""
+    return _run("hmc", hmc_level, denoiser, x_T, obs, generator, steps, stats, progress, precision, options)
+
+
+
+def mala_settings(T: int, **options) -> dict:
+    """:func:`metropolis_settings` for ``mala``."""
+    return metropolis_settings(T, "mala", **options)
+
+
+def hmc_settings(T: int, **options) -> dict:
+    """:func:`metropolis_settings` for ``hmc``."""
+    return metropolis_settings(T, "hmc", **options)
