@@ -103,7 +103,7 @@ def test_ula_and_interpolate_config(runs, capsys, tmp_path):
     (["b", "--weights", "1,-1"], "positive sum"),
     (["b", "--weights", "1,x"], "--weights must be numbers"),
     (["b", "--weights", "1,1,1"], "got 3 weights for 2"),
-    (["b", "--ula-steps", "2"], "mcmc_steps applies to the ula, uhmc, smc samplers, not 'ddpm'"),
+    (["b", "--ula-steps", "2"], "mcmc_steps applies to the ula, uhmc, smc, mala, hmc samplers, not 'ddpm'"),
     (["b", "--sampler", "interpolate-config", "--mode", "product"], "needs --mode blend"),
 ])
 def test_compose_errors_are_one_line(runs, capsys, tmp_path, extra, match):

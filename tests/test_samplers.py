@@ -142,7 +142,7 @@ def test_custom_schedule_and_short_ddpm():
     ({"sampler": "euler"}, "unknown sampler 'euler'"),
     ({"n": 0}, "n must be a positive integer"),
     ({"eta": 0.5}, "eta applies to the ddim sampler only"),
-    ({"mcmc_steps": 3}, "mcmc_steps applies to the ula, uhmc, smc samplers, not 'ddpm'"),
+    ({"mcmc_steps": 3}, "mcmc_steps applies to the ula, uhmc, smc, mala, hmc samplers, not 'ddpm'"),
     ({"sampler": "ddim", "eta": 2.0}, r"eta must be in \[0, 1\]"),
     ({"steps": 101}, r"steps must be in \[1, 100\]"),
     ({"sampler": "ula", "levels": (60, 10)}, "ula levels must satisfy"),

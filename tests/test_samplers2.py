@@ -95,7 +95,7 @@ def test_smc_groups_keep_each_output_with_its_own_obs():
         exact = 0.25 * row  # (obs - 0.5 obs) / 2: the product of N(obs, I) and N(-0.5 obs, I)
         assert torch.allclose(x[sel].mean(0), exact, atol=0.1)
     x2, stats2 = _run(comp, 4, "smc", obs=obs[:4], particles=8)
-    assert x2.shape == (4, 2) and stats2["particles"] == 8 and stats2["evals_per_sample"] == 8 * 300
+    assert x2.shape == (4, 2) and stats2["particles"] == 8 and stats2["evals_per_sample"] == 8 * 200
 
 
 def test_particle_utilities():

@@ -37,17 +37,23 @@ CONFIGS = [
       for k, lf, hi in [(1, 2, 24), (1, 4, 24), (2, 4, 24), (4, 4, 24), (4, 4, 49)]],
     *[(f"smc K={k} L=2 levels 0-{hi}", "smc", {"mcmc_steps": k, "levels": (0, hi)}) for k, hi in
       [(0, 24), (1, 24), (2, 24), (4, 24), (4, 49)]],
+    *[(f"mala K={k} levels 0-24", "mala", {"mcmc_steps": k}) for k in (2, 4, 8)],
+    *[(f"hmc K={k} L=2 levels 0-24", "hmc", {"mcmc_steps": k}) for k in (1, 2, 4)],
 ]
+ENERGY_SAMPLERS = ("mala", "hmc")  # these get the products' energy-parameterised experts (toy/energy.py)
 
 
-def product_target(name: str):
-    """(composition of the product's analytic experts, exact mean, exact covariance) of product ``name``."""
+def product_target(name: str, energy: bool = False):
+    """(composition of the product's analytic experts, exact mean, exact covariance) of product ``name``;
+    ``energy``: experts that also give their energy (for mala / hmc)."""
     from motioncomp.sampling.composition import Composition
     from motioncomp.toy.analytic import GaussianMixtureDenoiser, gaussian_product
+    from motioncomp.toy.energy import GaussianMixtureEnergy
 
     means, covs, weights = PRODUCTS[name]
     covs = [np.asarray(c, dtype=np.float64) for c in covs]
-    experts = [GaussianMixtureDenoiser.gaussian(m, c) for m, c in zip(means, covs)]
+    cls = GaussianMixtureEnergy if energy else GaussianMixtureDenoiser
+    experts = [cls.gaussian(m, c) for m, c in zip(means, covs)]
     mean, cov = gaussian_product(means, covs, weights)
     return Composition(experts, weights, "product"), mean, cov
 
@@ -64,7 +70,7 @@ def measure(product: str, sampler: str, n: int, seed: int, **options) -> dict:
     """Sample ``n`` points of ``product`` with ``sampler``; errors, ε-evaluations per sample and the sampler's stats."""
     from motioncomp.sampling.samplers import sample
 
-    comp, mean, cov = product_target(product)
+    comp, mean, cov = product_target(product, energy=sampler in ENERGY_SAMPLERS)
     stats: dict = {}
     x = sample(comp, n, obs=None, sampler=sampler, generator=torch.Generator().manual_seed(seed), stats=stats,
                **options).numpy()
@@ -72,7 +78,7 @@ def measure(product: str, sampler: str, n: int, seed: int, **options) -> dict:
     if evals is None:  # ddpm / ula record nothing: one evaluation per level plus K per MCMC level
         lo, hi = options.get("levels", (0, comp.schedule.T // 2 - 1))
         evals = comp.schedule.T + (options.get("mcmc_steps", 10) * (hi - lo + 1) if sampler == "ula" else 0)
-    small = {k: v for k, v in stats.items() if k != "ess"}
+    small = {k: v for k, v in stats.items() if k not in ("ess", "acceptance_by_level")}
     return {**product_errors(x, mean, cov), "evals": int(evals), **small}
 
 
@@ -121,9 +127,11 @@ def render_error_plot(rows: list[dict]) -> bytes:
     return buf.getvalue()
 
 
-if __name__ == "__main__":
+if __name__ == "__main__":  # OUT_DIR [N [SAMPLER,...]]: only the configs of those samplers
     out = Path(sys.argv[1] if len(sys.argv) > 1 else ".")
     torch.set_num_threads(1)
-    result = bench_products(n=int(sys.argv[2]) if len(sys.argv) > 2 else 20000)
+    only = sys.argv[3].split(",") if len(sys.argv) > 3 else None
+    result = bench_products(n=int(sys.argv[2]) if len(sys.argv) > 2 else 20000,
+                            configs=[c for c in CONFIGS if only is None or c[1] in only])
     atomic_write_json(out / "products.json", result)
     atomic_write_bytes(out / "samplers_error.png", render_error_plot(result))

@@ -19,7 +19,7 @@ resampling or at every such level, ``move_every``), the weights take the step's 
 particles the DDPM move. At the end each group is resampled once more to equal weights. Groups:
 :mod:`motioncomp.sampling.particles` (equal obs rows; ``particles`` copies of each row).
 
-Defaults: BENCHMARKS.md (measured on the analytic products).
+Defaults, the derivation and the measurements: docs/samplers.md, BENCHMARKS.md.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ from motioncomp.sampling.uhmc import check_hmc_options, leapfrog_size, underdamp
 
 MOVES = ("ula", "uhmc", "none")
 MOVE_EVERY = ("resample", "level")
-DEFAULTS = {"particles": 1, "ess_threshold": 0.5, "moves": "uhmc", "move_every": "level", "mcmc_steps": 4,
+DEFAULTS = {"particles": 1, "ess_threshold": 0.5, "moves": "uhmc", "move_every": "level", "mcmc_steps": 2,
             "leapfrog": 2, "step_scale": 4.0, "damping": 0.5, "levels": None}
 DEFAULT_LEVEL_FRACTION = 0.25
 

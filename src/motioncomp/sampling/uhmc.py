@@ -14,7 +14,7 @@ limit 2/sqrt(curvature). The score at the end of a leapfrog step is the one the 
 starts from and the one the ancestral step uses, so an MCMC level costs 1 + K·L ε-evaluations
 and every other level 1.
 
-Defaults (K, L, γ, c, levels) were chosen by measurement on the analytic product: BENCHMARKS.md.
+Defaults (K, L, γ, c, levels) were chosen by measurement on the analytic product: docs/samplers.md.
 """
 
 from __future__ import annotations
