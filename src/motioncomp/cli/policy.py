@@ -7,6 +7,10 @@ from typing import Annotated, Literal, Optional
 
 import tyro
 
+from motioncomp.sampling.registry import SAMPLERS
+
+SampleSampler = Literal[tuple(SAMPLERS)]  # every registered sampler (sampling/registry.py)
+
 
 def train(
     data_dir: Annotated[Path, tyro.conf.arg(metavar="DATA_DIR"), tyro.conf.Positional],
@@ -18,6 +22,7 @@ def train(
     seed: int = 0,
     device: str = "auto",
     threads: Optional[int] = None,
+    parameterisation: Literal["v", "direct", "energy"] = "v",
     resume: bool = False,
     progress: bool = True,
 ) -> None:
@@ -33,13 +38,15 @@ def train(
         seed: Seed of initialisation, batches and noise.
         device: auto (cuda, then mps, then cpu), cpu, cuda, cuda:1, mps.
         threads: CPU threads for torch (default: all cores; 1 is faster on a busy shared machine).
+        parameterisation: How the DiT's output becomes ε: v (default), direct, or energy (a scalar energy whose
+            gradient is the score; needed by the mala and hmc samplers; ~2x the training cost per step).
         resume: Continue the run in OUT from its last save.
         progress: Show a progress bar.
     """
     from motioncomp.diffusion.train import TrainConfig, train_policy
 
     config = TrainConfig(preset=preset, steps=steps, batch_size=batch_size, lr=lr, seed=seed, device=device,
-                         threads=threads)
+                         threads=threads, parameterisation=parameterisation)
     summary = train_policy(data_dir, out, config, resume=resume, progress=progress)
     print(f"trained {summary['run_dir']}: step {summary['step']}, loss {summary['loss']:.4f}, "
           f"val loss {summary['val_loss']:.4f}, {summary['samples_per_s']:.0f} samples/s")
@@ -50,7 +57,7 @@ def sample(
     out: Path,
     obs: str = "home",
     n: int = 100,
-    sampler: Literal["ddpm", "ddim"] = "ddpm",
+    sampler: SampleSampler = "ddpm",
     steps: Optional[int] = None,
     eta: float = 0.0,
     seed: int = 0,
@@ -65,7 +72,7 @@ def sample(
         out: Output .npz (q (N, L+1, 7) with q0 first, ee (N, L+1, 3), meta).
         obs: Initial states: home, data:DIR (DIR's held-out demonstrations), or FILE.npy ((m, 7) or (7,)).
         n: Number of trajectories.
-        sampler: ddpm (ancestral, all T steps by default) or ddim (trailing spacing).
+        sampler: A registered sampler: ddpm (ancestral, all T steps by default), ddim (trailing spacing), ula, uhmc, ...
         steps: Number of reverse steps (default: all T for ddpm, 10 for ddim).
         eta: DDIM noise (0 = deterministic).
         seed: Seed of the sampler's noise (and of the q0 subset for data:/FILE obs).
