@@ -94,8 +94,10 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
                      sampler: Literal["ddpm", "ddim", "ula", "interpolate-config"] = "ddpm", n: int = 100,
                      obs: str = "home", seed: int = 0, steps: int | None = None, eta: float = 0.0,
                      ula: dict | None = None, device: str = "auto", progress: bool = False,
-                     precision: str = "fp32") -> TrajectorySet:
+                     precision: str = "fp32", weights_from: Path | None = None) -> TrajectorySet:
     """Sample ``n`` trajectories from the composition of the policies in ``runs`` (weights default to equal).
+
+    ``weights_from`` names a FIT.json (``motioncomp fit``) whose weights to use; it must match ``runs``.
 
     ``precision`` is the networks' (``fp32`` or ``bf16``, see ``motioncomp.sampling.steps``).
     ``ula`` holds ULA options (``mcmc_steps``, ``step_scale``, ``levels``, ``max_step``, ``stable``).
@@ -108,6 +110,10 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
 
     runs, ula = [Path(r) for r in runs], dict(ula or {})
     _check_compose(runs, sampler, n, steps, eta, ula)
+    if weights_from is not None:
+        from motioncomp.fit.policies import weights_from_fit
+
+        weights, mode = weights_from_fit(weights_from, runs, weights, mode)
     weights = [1.0] * len(runs) if weights is None else list(weights)
     q0 = resolve_obs(obs, n, seed)
     dev = resolve_device(device)
@@ -115,6 +121,8 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
     generator = torch.Generator().manual_seed(seed)
     meta = composition_meta(comp, runs, weights, sampler=sampler, steps=steps, eta=eta, seed=seed, obs=obs, n=n)
     meta["precision"] = precision
+    if weights_from is not None:
+        meta["weights_from"] = str(Path(weights_from).resolve())
     if sampler == "interpolate-config":
         from motioncomp.sampling.baselines import interpolate_config
 

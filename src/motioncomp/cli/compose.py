@@ -16,6 +16,7 @@ def compose(
     runs: Annotated[list[Path], tyro.conf.arg(metavar="RUN_DIR"), tyro.conf.Positional],
     out: Path,
     weights: Optional[str] = None,
+    weights_from: Optional[Path] = None,
     mode: Literal["blend", "product"] = "blend",
     sampler: ComposeSampler = "ddpm",
     n: int = 100,
@@ -36,6 +37,7 @@ def compose(
         runs: Two or more run directories written by `motioncomp train` (one also works).
         out: Output trajectory-set .npz; its meta records the composition.
         weights: Comma-separated weights, one per run (default: equal), e.g. 0.5,0.5 or 1,-0.5.
+        weights_from: A FIT.json written by `motioncomp fit` for exactly these runs (content hashes checked).
         mode: blend (weights normalised to sum 1: p1^w1 p2^w2 ...) or product (weights as given; negative subtracts).
         sampler: ddpm, ddim, ula (annealed Langevin) or interpolate-config (baseline: joint-space average).
         n: Number of trajectories.
@@ -60,7 +62,7 @@ def compose(
     if ula_levels is not None:
         ula["levels"] = parse_levels(ula_levels)
     ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
-                         mode=mode, sampler=sampler, n=n, obs=obs, seed=seed, steps=steps, eta=eta, ula=ula,
+                         weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed, steps=steps, eta=eta, ula=ula,
                          device=device, progress=progress, precision=precision)
     print(f"wrote {len(ts)} composed trajectories ({ts.meta['spec']}, {sampler}) to {out}")
 

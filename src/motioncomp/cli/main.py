@@ -15,7 +15,7 @@ from typing import Callable, Sequence
 from motioncomp.errors import MotioncompError
 
 # Pipeline order, which is also the order of `motioncomp --help`.
-CLI_MODULES = ("data", "metrics", "policy", "compose", "study", "bench")
+CLI_MODULES = ("data", "metrics", "policy", "compose", "fit", "study", "bench")
 
 
 def collect_commands() -> dict[str, Callable]:
