@@ -8,7 +8,8 @@ recorded config still matches (see :mod:`motioncomp.study.cache`), so a second r
 a run after an interruption, only does what is missing; training resumes where it stopped.
 
 Experiments: ``toy2d`` (Fig. 2), ``table1``, ``table2``, ``fig4`` and ``fig5`` (with Table III;
-``table3`` selects both). ``only`` runs a subset; the report then holds every experiment whose
+``table3`` selects both), and ``fewshot`` (weights fitted to a few demonstrations, DSE). ``only`` runs
+a subset; the report then holds every experiment whose
 results are up to date in the output directory.
 """
 
@@ -22,21 +23,22 @@ from motioncomp.io import atomic_write_json, read_json
 from motioncomp.metrics import DEFAULT_GAMMA
 from motioncomp.study import formatting, report
 from motioncomp.study.cache import STAGE_FILE, Pipeline, Stage, StageContext, source_hash
-from motioncomp.study.experiments import modes, table1, table2, toy2d
+from motioncomp.study.experiments import fewshot, modes, table1, table2, toy2d
 from motioncomp.study.layout import RESULT_FILE, RESULTS_FILE
 from motioncomp.study.plan import Study
 from motioncomp.study.presets import get_preset
 
-EXPERIMENTS = ("toy2d", "table1", "table2", "fig4", "fig5")
+EXPERIMENTS = ("toy2d", "table1", "table2", "fig4", "fig5", "fewshot")
 ALIASES = {"table3": ("fig4", "fig5"), "fig2": ("toy2d",), "all": EXPERIMENTS}
 REPORT_FILES = (RESULTS_FILE, "report.md", "report.html")
 # Each experiment's module (measure, claims, report, figures) and its planner.
 PLANS = {"toy2d": (toy2d, toy2d.plan), "table1": (table1, table1.plan), "table2": (table2, table2.plan),
-         "fig4": (modes, lambda s: modes.plan(s, "fig4")), "fig5": (modes, lambda s: modes.plan(s, "fig5"))}
+         "fig4": (modes, lambda s: modes.plan(s, "fig4")), "fig5": (modes, lambda s: modes.plan(s, "fig5")),
+         "fewshot": (fewshot, fewshot.plan)}
 # Stage-key prefixes and how the report's timing table groups them.
 TIMING_GROUPS = (("eval/", "initial states"), ("data/", "generate datasets"), ("policies/", "train policies"),
                  ("gt/", "ground truths"), ("samples/", "sample and compose"), ("toy2d/", "toy2d"),
-                 ("videos/", "videos"), ("results/", "evaluate"))
+                 ("videos/", "videos"), ("results/", "evaluate"), ("fewshot/", "few-shot fits"))
 
 
 def select_experiments(only: str | None) -> list[str]:
