@@ -32,7 +32,7 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
     "sampling": ("motioncomp.model",),
     "toy": ("motioncomp.model",),
 }
-PACKAGES = ("errors", "io", "device", "robot", "data", "metrics", "model", "diffusion", "sampling", "toy", "viz",
+PACKAGES = ("errors", "io", "device", "robot", "data", "metrics", "model", "diffusion", "sampling", "toy", "viz", "fit",
             "workflows", "bench", "study", "cli")
 
 

@@ -67,6 +67,17 @@ def test_results_hold_every_experiment(smoke):
     assert results["meta"]["preset"] == "smoke" and results["meta"]["stage_seeds"]
 
 
+def test_fewshot_reports_every_method_per_target_and_the_sweep(smoke):
+    exp = json.loads((smoke["out"] / "results.json").read_text())["experiments"]["fewshot"]
+    rows = exp["tables"][0]["rows"]
+    assert [r[0].split()[0] for r in rows] == [t for t in ("T1", "T2", "T3") for _ in range(5)]
+    assert all(r[2]["protocol"] == "paired" for r in rows)
+    assert [r[0] for r in exp["tables"][1]["rows"]] == [2, 5]
+    fits = exp["data"]["targets"]["T1"]["weights"]
+    assert len(fits["c"]) == 2 and len(fits["d"]) == 3 and abs(sum(fits["d"]) - 1) < 1e-9
+    assert (smoke["out"] / "report.md").read_text().count("Few-shot skills") == 1
+
+
 def test_report_files_exist(smoke):
     out = smoke["out"]
     md, html = (out / "report.md").read_text(), (out / "report.html").read_text()

@@ -33,7 +33,7 @@ SWEEP = "T1"
 # Per preset: samples per objective evaluation (split over the k states), the inner sampler's levels,
 # the optimiser's budget, fine-tuning steps, oracle grid points and the sweep's k.
 SIZES = {"smoke": {"samples": 8, "steps": 5, "budget": 6, "finetune_steps": 5, "grid": 5, "ks": (2, 5)},
-         "quick": {"samples": 40, "steps": 10, "budget": 20, "finetune_steps": 150, "grid": 21, "ks": (2, 5, 10, 25)},
+         "quick": {"samples": 40, "steps": 10, "budget": 20, "finetune_steps": 100, "grid": 21, "ks": (2, 5, 10, 25)},
          "paper": {"samples": 64, "steps": 10, "budget": 30, "finetune_steps": 500, "grid": 41, "ks": (2, 5, 10, 25)}}
 METHODS = {"a": "(a) few-shot policy alone", "b": "(b) best single base policy", "c": "(c) fitted composition",
            "d": "(d) fitted composition + few-shot (DSE)", "e": "(e) oracle weight (held-out ground truth)"}
