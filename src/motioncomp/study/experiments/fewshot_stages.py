@@ -15,7 +15,7 @@ from typing import Sequence
 
 import numpy as np
 
-from motioncomp.io import load_trajectories, read_json, save_trajectories
+from motioncomp.io import read_json, save_trajectories
 from motioncomp.study import layout
 from motioncomp.study.cache import Stage, StageContext
 from motioncomp.study.layout import Q0_FILE, SET_FILE, load_set
@@ -149,7 +149,3 @@ def method_samples(study: Study, name: str, source: str, method: str, bases: Seq
     return study.pipeline.add(Stage(layout.samples_key(name, "ddpm"), f"sample {name}", cfg, run,
                                     deps=(q0, source, *runs)))
 
-
-def demo_set(root: Path, key: str, k: int):
-    """The first ``k`` demonstrations of the demos stage ``key``."""
-    return load_trajectories(Path(root) / key / SET_FILE).subset(np.arange(k))
