@@ -35,7 +35,7 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
     "toy": ("motioncomp.model",),
 }
 PACKAGES = ("errors", "io", "device", "robot", "data", "metrics", "execution", "export", "model", "diffusion",
-            "sampling", "toy", "viz", "workflows", "bench", "study", "explore", "cli")
+            "sampling", "toy", "viz", "fit", "workflows", "bench", "study", "explore", "cli")
 TOP = ("study", "explore")  # only cli imports these
 
 
