@@ -125,3 +125,16 @@ def test_toy2d_cli_analytic(capsys, tmp_path):
         assert set(z.files) == {"expert_1", "expert_2", "w_1_1", "w_2_1"} and z["w_2_1"].shape == (300, 2)
     assert (tmp_path / "toy2d.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "exact (1.67, 1.67)" in cap.out
+
+
+def test_negated_product_stays_inside_the_joint_limits(runs, capsys, tmp_path):
+    from motioncomp.metrics import joint_limit_violations
+
+    for sampler in ("ddpm", "ula"):
+        out = tmp_path / f"neg_{sampler}.npz"
+        code, cap = _run(["compose", str(runs["a"]), str(runs["b"]), "--mode", "product", "--weights", "3,-2.5",
+                          "--sampler", sampler, "--steps", "10", "--n", "16", "--out", str(out), "--no-progress",
+                          "--device", "cpu"], capsys)
+        assert code == 0, cap.err
+        q = load_trajectories(out).q
+        assert joint_limit_violations(q)["outside"] == 0 and np.isfinite(q).all()

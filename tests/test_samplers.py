@@ -224,3 +224,24 @@ def test_bf16_network_precision_stays_close_to_fp32(sampler):
     assert half.dtype == torch.float32 and half.shape == full.shape
     assert not torch.equal(full, half)  # bf16 really ran
     assert (half - full).abs().mean() < 0.02 * full.abs().mean()
+
+
+class _Boxed(GaussianMixtureDenoiser):
+    """A Gaussian at (5, 5) whose samples must stay in the box [-1, 1] x [-2, 0.5] (a joint box stand-in)."""
+
+    def x0_bounds(self, obs):
+        lo = torch.tensor([-1.0, -2.0]).expand(obs.shape[0], 2)
+        return lo, torch.tensor([1.0, 0.5]).expand(obs.shape[0], 2)
+
+
+@pytest.mark.parametrize("sampler,options", [("ddpm", {}), ("ddim", {}), ("ula", {"mcmc_steps": 2}),
+                                             ("uhmc", {}), ("smc", {})])
+def test_samplers_keep_samples_inside_the_denoisers_bounds(sampler, options):
+    free = GaussianMixtureDenoiser.gaussian([5.0, 5.0], 1.0, SCHED)
+    boxed = _Boxed([[5.0, 5.0]], [1.0], schedule=SCHED)
+    obs = torch.zeros(64, 1)
+    x_free = sample(free, 64, obs=obs, sampler=sampler, steps=20, generator=torch.Generator().manual_seed(0), **options)
+    x_box = sample(boxed, 64, obs=obs, sampler=sampler, steps=20, generator=torch.Generator().manual_seed(0), **options)
+    assert (x_free[:, 0] > 1.0).float().mean() > 0.9  # unbounded, the samples sit near 5, far outside the box
+    assert x_box[:, 0].min() >= -1.0 and x_box[:, 0].max() <= 1.0
+    assert x_box[:, 1].min() >= -2.0 and x_box[:, 1].max() <= 0.5

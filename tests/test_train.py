@@ -206,3 +206,18 @@ def test_bad_checkpoints(run_dir, tmp_path):
     (broken / "train_state.pt").write_bytes(b"garbage")
     with pytest.raises(MotioncompError, match="corrupt training state"):
         load_train_state(broken)
+
+
+def test_resuming_a_delta_q_run_needs_its_representation(data_dir, tmp_path):
+    import json
+
+    out = tmp_path / "legacy"
+    train_policy(data_dir, out, tiny(steps=4, representation="delta_q"), progress=False)
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["representation"]["kind"] == "delta_q"
+    del cfg["train"]["representation"]  # as written before the field existed
+    (out / "config.json").write_text(json.dumps(cfg))
+    with pytest.raises(MotioncompError, match="--representation delta_q"):
+        train_policy(data_dir, out, tiny(steps=8), resume=True, progress=False)
+    assert train_policy(data_dir, out, tiny(steps=8, representation="delta_q"), resume=True,
+                        progress=False)["step"] == 8

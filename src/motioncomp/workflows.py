@@ -83,7 +83,7 @@ def composition_meta(comp: Composition, runs: Sequence[Path], weights: Sequence[
         "kind": "composition", "runs": [str(r.resolve()) for r in runs], "weights": [float(w) for w in weights],
         "normalised_weights": comp.weights, "mode": comp.mode, "sampler": sampler, "steps": steps, "eta": eta,
         "seed": seed, "obs": obs, "n": int(n), "robot": policies[0].config.get("robot"),
-        "L": policies[0].event_shape[0], "dt": data_meta[0].get("dt"), "specs": [m.get("spec") for m in data_meta],
+        "L": policies[0].signature["horizon"], "dt": data_meta[0].get("dt"), "specs": [m.get("spec") for m in data_meta],
         "spec": f"{comp.mode}({label})" if sampler != "interpolate-config" else f"interpolate-config({label})",
         "batching": [g.kind for g in comp.groups],
     }

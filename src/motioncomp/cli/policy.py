@@ -23,6 +23,7 @@ def train(
     device: str = "auto",
     threads: Optional[int] = None,
     parameterisation: Literal["v", "direct", "energy"] = "v",
+    representation: str = "bspline",
     resume: bool = False,
     progress: bool = True,
 ) -> None:
@@ -40,13 +41,16 @@ def train(
         threads: CPU threads for torch (default: all cores; 1 is faster on a busy shared machine).
         parameterisation: How the DiT's output becomes ε: v (default), direct, or energy (a scalar energy whose
             gradient is the score; needed by the mala and hmc samplers; ~2x the training cost per step).
+        representation: What the policy denoises: bspline (default: 16 clamped cubic B-spline control points per
+            joint, pinned at q0, so samples are smooth; bspline:K for K), or delta_q (every joint displacement,
+            the representation of checkpoints made before bspline). Policies compose only within one.
         resume: Continue the run in OUT from its last save.
         progress: Show a progress bar.
     """
     from motioncomp.diffusion.train import TrainConfig, train_policy
 
     config = TrainConfig(preset=preset, steps=steps, batch_size=batch_size, lr=lr, seed=seed, device=device,
-                         threads=threads, parameterisation=parameterisation)
+                         threads=threads, parameterisation=parameterisation, representation=representation)
     summary = train_policy(data_dir, out, config, resume=resume, progress=progress)
     print(f"trained {summary['run_dir']}: step {summary['step']}, loss {summary['loss']:.4f}, "
           f"val loss {summary['val_loss']:.4f}, {summary['samples_per_s']:.0f} samples/s")

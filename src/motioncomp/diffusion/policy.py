@@ -42,6 +42,14 @@ class Policy:
             "representation": representation.to_dict(),
         }
 
+    def x0_bounds(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The FR3's joint box in model units for initial states ``obs`` (B, dof): each bound (B, 1, dof)."""
+        from motioncomp.robot.fr3 import joint_limits
+
+        lower, upper = joint_limits()
+        obs = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
+        return self.representation.bounds(obs, lower, upper)
+
     def cond(self, obs: torch.Tensor) -> torch.Tensor:
         """The model's conditioning for raw q0: (q0 - q_home) / obs_scale, (B, dof) float32 on the policy's device."""
         obs = torch.as_tensor(obs, device=self.device)

@@ -32,16 +32,25 @@ def dataset_info(ts: TrajectorySet, path: Path, c: TrainConfig, n_train: int, n_
             "val_fraction": c.val_fraction, "split_seed": c.split_seed, "meta": ts.meta}
 
 
+# Train settings added after some runs were made, with the value those runs used.
+LEGACY_TRAIN = {"representation": "delta_q"}
+
+
 def check_resume(stored: dict, run_config: dict, run_dir: Path) -> None:
     """One-line error unless the stored run's config matches ``run_config`` (up to :data:`RESUMABLE` settings)."""
+    old, new = stored.get("representation", {}).get("kind"), run_config["representation"]["kind"]
+    if old != new:
+        raise MotioncompError(f"cannot resume {run_dir}: it uses the '{old}' representation, this run '{new}' "
+                              f"(pass --representation {old})")
     for key in ("model", "schedule", "representation", "parameterisation"):
         if stored.get(key) != run_config[key]:
             raise MotioncompError(f"cannot resume {run_dir}: its {key} config differs from this one")
     if stored["dataset"]["sha256"] != run_config["dataset"]["sha256"]:
         raise MotioncompError(f"cannot resume {run_dir}: it was trained on different data ({stored['dataset']['path']})")
     for k, v in run_config["train"].items():
-        if k not in RESUMABLE and stored["train"].get(k) != v:
-            raise MotioncompError(f"cannot resume {run_dir}: train setting '{k}' was {stored['train'].get(k)}, now {v}")
+        was = stored["train"].get(k, LEGACY_TRAIN.get(k))
+        if k not in RESUMABLE and was != v:
+            raise MotioncompError(f"cannot resume {run_dir}: train setting '{k}' was {was}, now {v}")
 
 
 def truncate_log(path: Path, step: int) -> None:

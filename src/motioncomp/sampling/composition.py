@@ -64,6 +64,7 @@ class Composition:
         first = denoiser_info(denoisers[0])
         self.schedule = first.schedule
         self.clip_range = first.clip_range
+        self.x0_bounds = first.x0_bounds  # compatible denoisers share one representation, so one joint box
         self.signature = first.signature
         self.event_shape = first.event_shape
         self.device = first.device

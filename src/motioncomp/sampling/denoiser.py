@@ -11,6 +11,9 @@ Required: ``schedule`` (:class:`~motioncomp.diffusion.schedule.Schedule`) and ``
 Optional attributes (read only through :func:`denoiser_info`, which fills in the defaults):
 
 - ``clip_range: float | None`` (default None): samplers clip x0 estimates to [-clip_range, clip_range];
+- ``x0_bounds(obs) -> (lo, hi) | None`` (default None): elementwise bounds, broadcastable to x, that
+  samplers clamp every x0 estimate and the returned sample to (for policies: the robot's joint box
+  in the model's units, so no sample leaves the joint limits);
 - ``signature: dict | None`` (default None): what composition compares for compatibility
   (horizon, dof, robot, schedule, representation); without one, anything of equal schedule fits;
 - ``event_shape: tuple[int, ...] | None`` (default None): the shape of one sample, used when the
@@ -76,6 +79,7 @@ class DenoiserInfo:
 
     schedule: Schedule
     clip_range: float | None = None
+    x0_bounds: Callable | None = None
     signature: dict | None = None
     event_shape: tuple[int, ...] | None = None
     device: torch.device | str | None = None
@@ -87,6 +91,7 @@ def denoiser_info(d) -> DenoiserInfo:
     return DenoiserInfo(
         schedule=d.schedule,
         clip_range=getattr(d, "clip_range", None),
+        x0_bounds=getattr(d, "x0_bounds", None),
         signature=getattr(d, "signature", None),
         event_shape=getattr(d, "event_shape", None),
         device=getattr(d, "device", None),

@@ -44,7 +44,7 @@ def sample_policy(policy, q0: np.ndarray, *, sampler: str = "ddpm", steps: int |
     info = {
         "kind": "samples", "sampler": sampler, "steps": steps, "eta": eta, "seed": seed, "precision": precision,
         "n": int(q0.shape[0]),
-        "robot": policy.config.get("robot"), "L": policy.event_shape[0],
+        "robot": policy.config.get("robot"), "L": policy.signature["horizon"],
         "dt": data_meta.get("dt"), "spec": data_meta.get("spec"), "policy_step": policy.config.get("step"),
     }
     if stats:

@@ -13,7 +13,7 @@ import torch
 from motioncomp.errors import MotioncompError
 from motioncomp.sampling.denoiser import denoiser_info
 from motioncomp.sampling.registry import check_options
-from motioncomp.sampling.steps import NoiseSource, check_generator_and_n, check_precision
+from motioncomp.sampling.steps import NoiseSource, check_generator_and_n, check_precision, clamp_to
 
 
 def _event_shape(denoiser, event_shape) -> tuple[int, ...]:
@@ -59,5 +59,7 @@ def sample(denoiser, n: int, *, obs: torch.Tensor | None, sampler: str = "ddpm",
         if obs.shape[0] != n:
             raise MotioncompError(f"obs has {obs.shape[0]} rows but n={n} samples were requested")
     x_T = NoiseSource(generator, dev)((n, *_event_shape(denoiser, event_shape)))
-    return run(denoiser, x_T, obs=obs, generator=generator, steps=steps, progress=progress, precision=precision,
-               **options)
+    x = run(denoiser, x_T, obs=obs, generator=generator, steps=steps, progress=progress, precision=precision,
+            **options)
+    bounds = denoiser_info(denoiser).x0_bounds
+    return x if bounds is None or obs is None else clamp_to(x, bounds(obs))

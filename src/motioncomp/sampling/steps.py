@@ -56,6 +56,13 @@ def check_precision(precision: str) -> None:
         raise MotioncompError(f"unknown precision '{precision}' (valid: {', '.join(PRECISIONS)})")
 
 
+def clamp_to(x: torch.Tensor, bounds: tuple[torch.Tensor, torch.Tensor] | None) -> torch.Tensor:
+    """``x`` clamped elementwise into ``bounds`` = (lo, hi), broadcast against x; ``x`` itself when None."""
+    if bounds is None:
+        return x
+    return torch.minimum(torch.maximum(x, bounds[0]), bounds[1])
+
+
 class StepContext:
     """Per-run state: the denoiser, obs, one batched ``t`` tensor per level, the clip range, the NaN guard.
 
@@ -70,8 +77,9 @@ class StepContext:
         self.denoiser, self.obs, self.sampler, self.precision = denoiser, obs, sampler, precision
         self.schedule: Schedule = denoiser.schedule
         self.n, self.device = n, device
-        clip = denoiser_info(denoiser).clip_range
-        self.clip = None if clip is None else float(clip)
+        info = denoiser_info(denoiser)
+        self.clip = None if info.clip_range is None else float(info.clip_range)
+        self.bounds = None if info.x0_bounds is None or obs is None else info.x0_bounds(obs)
         self._t_cache: dict[int, torch.Tensor] = {}
         self._flags: list[torch.Tensor] = []
         self._labels: list[str] = []
@@ -94,10 +102,14 @@ class StepContext:
         return eps.float()
 
     def x0(self, x: torch.Tensor, eps: torch.Tensor, t: int) -> torch.Tensor:
-        """x0 estimate from ε, clipped to the denoiser's ``clip_range`` when it has one."""
+        """x0 estimate from ε, clipped to the denoiser's ``clip_range`` and clamped to its ``x0_bounds``."""
         a = alpha_bar(self.schedule, t)
         x0 = (x - math.sqrt(1.0 - a) * eps) / math.sqrt(a)
-        return x0 if self.clip is None else x0.clamp(-self.clip, self.clip)
+        return self.project(x0 if self.clip is None else x0.clamp(-self.clip, self.clip))
+
+    def project(self, x: torch.Tensor) -> torch.Tensor:
+        """``x`` clamped elementwise into the denoiser's ``x0_bounds`` (unchanged when it has none)."""
+        return clamp_to(x, self.bounds)
 
     def record(self, label: str, *tensors: torch.Tensor) -> None:
         """Check that ``tensors`` are finite after step ``label``: at once on the CPU; on an accelerator the
