@@ -37,6 +37,7 @@ class Term:
 
     @property
     def name(self) -> str:
+        """Canonical name: the primitive's, with its ``*scale`` unless 1."""
         return self.primitive.name + ("" if self.scale == 1.0 else f"*{_fmt(self.scale)}")
 
 
@@ -49,10 +50,12 @@ class Part:
 
     @property
     def name(self) -> str:
+        """Canonical name: the terms joined by ``&``."""
         return "&".join(t.name for t in self.terms)
 
     @property
     def n_params(self) -> int:
+        """Number of sampled parameters over all terms."""
         return sum(len(t.primitive.param_names) for t in self.terms)
 
     def sample_params(self, rng: np.random.Generator) -> np.ndarray:

@@ -68,6 +68,7 @@ class EpsModel(torch.nn.Module):
         return self.sigma[t][:, None, None] * (grad if create else grad.detach())
 
     def forward(self, x: torch.Tensor, t: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
+        """ε for x (B, rows, dof) at steps t (B,) given cond, from the DiT's output under the parameterisation."""
         if self.parameterisation == "energy":
             return self._energy_eps(x, t, cond)
         f = self.net(x, t, cond)

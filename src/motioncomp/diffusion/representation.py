@@ -114,6 +114,7 @@ class Representation:
 
     @property
     def dof(self) -> int:
+        """Joints per state."""
         return len(self.obs_center)
 
     def rows(self, horizon: int) -> int:

@@ -49,9 +49,11 @@ class DiTConfig:
 
     @property
     def tokens(self) -> int:
+        """Sequence length seen by the transformer: horizon / patch."""
         return self.horizon // self.patch
 
     def to_dict(self) -> dict:
+        """The config as a JSON-able dict."""
         return asdict(self)
 
     @classmethod
@@ -64,6 +66,7 @@ class DiTConfig:
 
 
 def modulate(x: torch.Tensor, shift: torch.Tensor, scale: torch.Tensor) -> torch.Tensor:
+    """adaLN modulation: x·(1 + scale) + shift, broadcast over the tokens."""
     return x * (1 + scale.unsqueeze(1)) + shift.unsqueeze(1)
 
 
@@ -86,11 +89,13 @@ class TimestepEmbedder(nn.Module):
         self.register_buffer("freqs", freqs, persistent=False)
 
     def forward(self, t: torch.Tensor) -> torch.Tensor:
+        """Sinusoidal embedding of the diffusion steps t (B,), then the MLP: (B, hidden)."""
         args = t.float()[:, None] * self.freqs[None]
         return self.mlp(torch.cat([torch.cos(args), torch.sin(args)], dim=-1))
 
 
 class Attention(nn.Module):
+    """Multi-head self-attention over the tokens (PyTorch's scaled_dot_product_attention)."""
     def __init__(self, hidden: int, heads: int):
         super().__init__()
         self.heads = heads
@@ -98,6 +103,7 @@ class Attention(nn.Module):
         self.proj = nn.Linear(hidden, hidden)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Self-attention of x (B, N, C): (B, N, C)."""
         B, N, C = x.shape
         q, k, v = self.qkv(x).view(B, N, 3, self.heads, C // self.heads).permute(2, 0, 3, 1, 4)
         y = F.scaled_dot_product_attention(q, k, v)
@@ -117,12 +123,14 @@ class DiTBlock(nn.Module):
         self.adaLN_modulation = nn.Sequential(nn.SiLU(), nn.Linear(hidden, 6 * hidden))
 
     def forward(self, x: torch.Tensor, c: torch.Tensor) -> torch.Tensor:
+        """One adaLN-Zero block: gated attention and MLP, both modulated by the conditioning c (B, hidden)."""
         shift_a, scale_a, gate_a, shift_m, scale_m, gate_m = self.adaLN_modulation(c).chunk(6, dim=1)
         x = x + gate_a.unsqueeze(1) * self.attn(modulate(self.norm1(x), shift_a, scale_a))
         return x + gate_m.unsqueeze(1) * self.mlp(modulate(self.norm2(x), shift_m, scale_m))
 
 
 class FinalLayer(nn.Module):
+    """adaLN-modulated LayerNorm and a linear map from tokens back to patches."""
     def __init__(self, hidden: int, out: int):
         super().__init__()
         self.norm = nn.LayerNorm(hidden, elementwise_affine=False, eps=1e-6)
@@ -130,6 +138,7 @@ class FinalLayer(nn.Module):
         self.adaLN_modulation = nn.Sequential(nn.SiLU(), nn.Linear(hidden, 2 * hidden))
 
     def forward(self, x: torch.Tensor, c: torch.Tensor) -> torch.Tensor:
+        """Tokens (B, N, hidden) to patches (B, N, patch·dof), modulated by c."""
         shift, scale = self.adaLN_modulation(c).chunk(2, dim=1)
         return self.linear(modulate(self.norm(x), shift, scale))
 
@@ -150,6 +159,7 @@ class DiT1D(nn.Module):
         self.initialize_weights()
 
     def initialize_weights(self) -> None:
+        """Xavier-uniform linears, the fixed positional embedding, and zeroed adaLN and output layers (DiT's init)."""
         def _basic_init(m: nn.Module):
             if isinstance(m, nn.Linear):
                 nn.init.xavier_uniform_(m.weight)
@@ -167,6 +177,7 @@ class DiT1D(nn.Module):
             nn.init.zeros_(layer.bias)
 
     def forward(self, x: torch.Tensor, t: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
+        """The network output for x (B, horizon, dof) at steps t (B,) given cond (B, obs_dim): same shape as x."""
         c = self.config
         B = x.shape[0]
         h = self.x_embedder(x.reshape(B, c.tokens, c.patch * c.dof)) + self.pos_embed
@@ -176,6 +187,7 @@ class DiT1D(nn.Module):
         return self.final_layer(h, cvec).reshape(B, c.horizon, c.dof)
 
     def num_params(self) -> int:
+        """Number of parameters."""
         return sum(p.numel() for p in self.parameters())
 
     def flops_per_sample(self) -> float:

@@ -61,6 +61,7 @@ class _StepLimit(mink.Limit):
         self._G = np.vstack([np.eye(dof), -np.eye(dof)])
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
+        """|accumulated + Δq| <= bound on every joint, as mink's G·Δq <= h."""
         h = np.concatenate([self.bound - self.accumulated, self.bound + self.accumulated])
         return mink.Constraint(G=self._G, h=np.maximum(h, 0.0))
 
