@@ -76,6 +76,8 @@ def test_engine_is_deterministic_weights_move_the_paths_and_parents_are_reused(e
     assert a.parents[0].q.shape == (6, 17, 7)
     d = engine.compose(Request(weights=(0.2, 1.0), n=6, seed=4))
     assert d.parents is not a.parents and a.executability["n"] == 6
+    x = a.executability
+    assert x["inside_limits"] == 6 and x["jerk_ratio"] > 0 and x["duration_s"] > 0 and len(x["parent_durations_s"]) == 2
 
 
 def test_a_parent_is_that_policy_composed_alone(engine, tiny_runs):  # noqa: F811

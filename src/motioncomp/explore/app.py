@@ -24,6 +24,10 @@ FPS = 30.0
 END_PAUSE_S = 0.7  # the arm rests at the end of a sample before replaying it
 
 
+def _num(x: float | None) -> str:
+    return "–" if x is None or x != x else f"{x:.3g}"
+
+
 class ExplorerApp:
     """The GUI and scene of one explorer on ``server`` for ``engine``'s policies."""
 
@@ -113,8 +117,9 @@ class ExplorerApp:
         x = result.executability
         self.status.content = (
             f"**{req.n} samples** in {result.seconds:.2f} s · paths digest: `{result.digest}`  \n"
-            f"within FR3 limits (at dt {self.engine.dt:g} s): position {x['position']}/{x['n']}, "
-            f"velocity {x['velocity']}/{x['n']}, acceleration {x['acceleration']}/{x['n']}")
+            f"inside the FR3's joint limits: {x['inside_limits']}/{x['n']} · jerk ×{_num(x['jerk_ratio'])} "
+            f"the policies' alone · time-optimal duration of sample 0: {_num(x['duration_s'])} s "
+            f"(policies alone: {', '.join(_num(d) for d in x['parent_durations_s'])} s)")
 
     def _fail(self, seq: int, req: Request, error: BaseException) -> None:
         self.error = str(error).splitlines()[0] if str(error) else type(error).__name__

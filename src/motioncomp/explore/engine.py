@@ -23,7 +23,6 @@ from motioncomp.diffusion.checkpoint import load_policy
 from motioncomp.errors import MotioncompError
 from motioncomp.io import TrajectorySet, atomic_write_bytes
 from motioncomp.robot.fr3 import DOF, home_qpos, joint_limits, load_fr3  # noqa: F401 (re-exported for scene/app)
-from motioncomp.robot.limits import fr3_limits
 from motioncomp.sampling.composition import MODES, Composition
 from motioncomp.sampling.obs import resolve_obs
 from motioncomp.sampling.registry import SAMPLERS
@@ -71,15 +70,17 @@ def paths_digest(ts: TrajectorySet) -> str:
     return hashlib.sha256(np.ascontiguousarray(ts.ee, dtype=np.float64).tobytes()).hexdigest()[:12]
 
 
-def executability(ts: TrajectorySet, dt: float) -> dict:
-    """How many samples stay inside the FR3's position limits and, at the nominal ``dt``, its velocity/acceleration limits."""
-    lim = fr3_limits()
-    q = np.asarray(ts.q, dtype=np.float64)
-    vel = np.abs(np.diff(q, axis=1)) / dt / lim.velocity
-    acc = np.abs(np.diff(q, 2, axis=1)) / dt**2 / lim.acceleration
-    return {"n": int(len(q)), "position": int((lim.margin(q).min(axis=1) >= 0).sum()),
-            "velocity": int((vel.max(axis=(1, 2)) <= 1).sum()),
-            "acceleration": int((acc.max(axis=(1, 2)) <= 1).sum()) if q.shape[1] > 2 else int(len(q))}
+def executability(ts: TrajectorySet, parents: list[TrajectorySet]) -> dict:
+    """Samples inside the FR3's joint limits, mean jerk against the parents' (each policy alone), and the
+    time-optimal duration (toppra, FR3 limits) of the first sample and of the first parent samples."""
+    from motioncomp.metrics import joint_limit_violations, time_optimal_durations, trajectory_jerk
+
+    jerk = float(trajectory_jerk(ts.q).mean())
+    parent_jerk = float(np.mean([trajectory_jerk(p.q).mean() for p in parents]))
+    return {"n": int(len(ts)), "inside_limits": int(len(ts) - joint_limit_violations(ts.q)["outside"]),
+            "jerk_ratio": jerk / parent_jerk if parent_jerk > 0 else None,
+            "duration_s": float(time_optimal_durations(ts.q, max_paths=1)[0]),
+            "parent_durations_s": [float(time_optimal_durations(p.q, max_paths=1)[0]) for p in parents]}
 
 
 class Engine:
@@ -161,7 +162,7 @@ class Engine:
         composed = self._sample(comp, req, q0)
         parents = self.parents(req, q0)
         return Result(req, composed, parents, time.perf_counter() - start, paths_digest(composed),
-                      executability(composed, self.dt))
+                      executability(composed, parents))
 
     def obs_argument(self, req: Request, out: Path) -> str:
         """The ``--obs`` value that reproduces the request's q0: home, data:DIR, or a q0 file saved beside ``out``."""
