@@ -22,17 +22,27 @@ def resolve_device(name: str = "auto") -> torch.device:
         return torch.device("cpu")
     try:
         dev = torch.device(name)
-    except RuntimeError as e:
-        raise MotioncompError(f"unknown device '{name}': {e}") from None
-    if dev.type == "cuda" and not torch.cuda.is_available():
-        raise MotioncompError("device 'cuda' requested but CUDA is not available (use --device auto or cpu)")
+    except (RuntimeError, TypeError, ValueError) as e:
+        raise MotioncompError(f"unknown device '{name}': {str(e).splitlines()[0]} (use auto, cpu, cuda, cuda:N or mps)") from None
+    if dev.type == "cpu":
+        return dev
+    if dev.type == "cuda":
+        if not torch.cuda.is_available():
+            raise MotioncompError(f"device '{name}' requested but CUDA is not available (use --device auto or cpu)")
+        if dev.index is not None and dev.index >= torch.cuda.device_count():
+            raise MotioncompError(f"device '{name}' requested but there are {torch.cuda.device_count()} CUDA devices")
+        return dev
+    backend = getattr(torch.backends, dev.type, None) or getattr(torch, dev.type, None)
+    available = getattr(backend, "is_available", None)
+    if available is None or not available():
+        raise MotioncompError(f"device '{name}' is not available on this machine (use --device auto or cpu)")
     return dev
 
 
 def seed_everything(seed: int) -> None:
     """Seed Python, NumPy and torch global RNGs."""
     random.seed(seed)
-    np.random.seed(seed % (2**32))
+    np.random.seed(seed % (2**32))  # seeds are already in [0, 2**32 - 1] (motioncomp.validate.check_seed)
     torch.manual_seed(seed)
 
 

@@ -20,6 +20,8 @@ from typing import Any, Callable
 import numpy as np
 
 from motioncomp.errors import MotioncompError
+from motioncomp.faults import fault_point
+from motioncomp.io_validate import check_meta, check_set, joint_limit_excess, q0_array_error, real_array
 
 EPISODES_FILE = "episodes.npz"
 META_FILE = "meta.json"
@@ -36,11 +38,22 @@ def _atomic_write(path: Path, write: Callable[[Any], None], mode: str = "wb") ->
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp creates 0600; give the usual permissions
+        fault_point(f"atomic:{path.name}")
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def remove_stale_temporaries(directory: Path, names: tuple[str, ...]) -> list[Path]:
+    """Delete the temp files :func:`_atomic_write` leaves for ``names`` in ``directory`` when a process is killed."""
+    removed = []
+    for name in names:
+        for tmp in Path(directory).glob(f".{name}.*.tmp"):
+            tmp.unlink(missing_ok=True)
+            removed.append(tmp)
+    return removed
 
 
 def _umask() -> int:
@@ -86,6 +99,8 @@ def read_json(path: Path) -> dict:
         raise MotioncompError(f"file not found: {path}")
     try:
         return json.loads(path.read_text())
+    except PermissionError:
+        raise MotioncompError(f"cannot read {path}: permission denied") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise MotioncompError(f"corrupt JSON file {path}: {e}") from None
 
@@ -132,6 +147,10 @@ class TrajectorySet:
         """Initial joint states, (N, dof)."""
         return self.q[:, 0]
 
+    def outside_limits(self) -> tuple[int, float]:
+        """(number of trajectories that leave the FR3's joint limits, largest excess in rad)."""
+        return joint_limit_excess(self.q)
+
     def subset(self, index: np.ndarray) -> "TrajectorySet":
         """The trajectories at ``index`` (indices or a boolean mask), sharing the metadata."""
         pick = lambda a: None if a is None else a[index]  # noqa: E731
@@ -147,60 +166,80 @@ def load_q0_array(path: Path, what: str, dof: int) -> np.ndarray:
     try:
         q0 = np.load(path, allow_pickle=False)
     except (ValueError, OSError, EOFError) as e:
-        raise MotioncompError(f"corrupt {what} {path}: {e}") from None
-    q0 = np.asarray(q0, dtype=np.float64)
+        raise q0_array_error(path, what, e) from None
+    if not isinstance(q0, np.ndarray):  # an .npz archive under a .npy name
+        q0.close()
+        raise MotioncompError(f"{what} {path} is an .npz archive, not a .npy array")
+    q0 = real_array(q0, f"{what} {path}")
     if q0.ndim == 1:
         q0 = q0[None]
     if q0.ndim != 2 or q0.shape[1] != dof or q0.shape[0] == 0:
         raise MotioncompError(f"{what} {path} must hold q0 of shape (m, {dof}) or ({dof},), got {q0.shape}")
+    if not np.isfinite(q0).all():
+        raise MotioncompError(f"{what} {path} contains NaN or inf")
     return q0
 
 
 def save_trajectories(path: Path, traj: TrajectorySet) -> None:
-    """Save a trajectory set as one ``.npz`` (metadata embedded), or as a dataset dir if ``path`` has no suffix."""
+    """Save a trajectory set as one ``.npz`` (metadata embedded), or as a dataset dir if ``path`` has no suffix.
+
+    A dataset dir's ``episodes.npz`` embeds the metadata too, and is written before ``meta.json``
+    (its readable copy): a kill between the two leaves arrays whose own metadata disagrees with the
+    stale ``meta.json``, which :func:`load_trajectories` rejects, or (in a fresh dir) a whole set.
+    """
     path = Path(path)
     arrays = {"q": traj.q}
     for name in ("ee", "label", "params"):
         if getattr(traj, name) is not None:
             arrays[name] = getattr(traj, name)
+    arrays["meta"] = np.array(json.dumps(traj.meta, default=_json_default))
     if path.suffix == ".npz":
-        arrays["meta"] = np.array(json.dumps(traj.meta, default=_json_default))
         atomic_save_npz(path, **arrays)
-    else:
-        atomic_save_npz(path / EPISODES_FILE, **arrays)
-        atomic_write_json(path / META_FILE, traj.meta)
+        return
+    path.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(path, (EPISODES_FILE, META_FILE))
+    atomic_save_npz(path / EPISODES_FILE, **arrays)
+    fault_point("dataset:between-writes")
+    atomic_write_json(path / META_FILE, traj.meta)
 
 
-def load_trajectories(path: Path) -> TrajectorySet:
-    """Load a dataset directory or a trajectory ``.npz``; one-line errors for missing/corrupt input."""
-    path = Path(path)
-    if path.is_dir():
-        npz_path, meta = path / EPISODES_FILE, None
-        if (path / META_FILE).exists():
-            meta = read_json(path / META_FILE)
-    else:
-        npz_path, meta = path, None
-    if not npz_path.is_file():
-        raise MotioncompError(f"no trajectory set at {path} (expected a dataset dir with {EPISODES_FILE} or a .npz file)")
+def _read_npz(npz_path: Path) -> dict:
+    """The arrays of a trajectory ``.npz`` (``meta`` parsed); one-line errors for unreadable or corrupt files."""
     try:
         with np.load(npz_path, allow_pickle=False) as z:
             files = set(z.files)
             if "q" not in files:
                 raise MotioncompError(f"{npz_path} has no 'q' array (keys: {sorted(files)})")
-            q = np.asarray(z["q"], dtype=np.float64)
-            ee = np.asarray(z["ee"], dtype=np.float64) if "ee" in files else None
-            label = np.asarray(z["label"]) if "label" in files else None
-            params = np.asarray(z["params"]) if "params" in files else None
-            if meta is None and "meta" in files:
-                meta = json.loads(str(z["meta"]))
-    except (zipfile.BadZipFile, ValueError, OSError, EOFError, json.JSONDecodeError) as e:
+            out = {k: np.asarray(z[k]) for k in ("q", "ee", "label", "params") if k in files}
+            if "meta" in files:
+                out["meta"] = json.loads(str(z["meta"]))
+            return out
+    except PermissionError:
+        raise MotioncompError(f"cannot read trajectory file {npz_path}: permission denied") from None
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError, json.JSONDecodeError, KeyError) as e:
         # numpy's own text for a non-npz file suggests unpickling it: never do that with an unknown file.
-        reason = "not a valid .npz archive" if "pickle" in str(e) else str(e)
+        reason = "not a valid .npz archive" if "pickle" in str(e) else str(e).splitlines()[0] if str(e) else type(e).__name__
         raise MotioncompError(f"corrupt trajectory file {npz_path}: {reason}") from None
-    if q.ndim != 3:
-        raise MotioncompError(f"{npz_path}: 'q' must have shape (N, L+1, dof), got {q.shape}")
-    if ee is not None and ee.shape != q.shape[:2] + (3,):
-        raise MotioncompError(f"{npz_path}: 'ee' has shape {ee.shape}, expected {q.shape[:2] + (3,)}")
-    if not np.isfinite(q).all():
-        raise MotioncompError(f"{npz_path}: 'q' contains NaN or inf")
-    return TrajectorySet(q=q, ee=ee, label=label, params=params, meta=meta or {})
+
+
+def load_trajectories(path: Path) -> TrajectorySet:
+    """Load a dataset directory or a trajectory ``.npz``, validated (:mod:`motioncomp.io_validate`); one-line errors."""
+    path = Path(path)
+    npz_path = path / EPISODES_FILE if path.is_dir() else path
+    if not npz_path.is_file():
+        raise MotioncompError(f"no trajectory set at {path} (expected a dataset dir with {EPISODES_FILE} or a .npz file)")
+    z = _read_npz(npz_path)
+    meta = check_meta(z.get("meta"), npz_path) if "meta" in z else None
+    if path.is_dir() and (path / META_FILE).exists():
+        stored = check_meta(read_json(path / META_FILE), path / META_FILE)
+        if meta is not None and stored != meta:
+            raise MotioncompError(f"{path}: {META_FILE} does not match the metadata inside {EPISODES_FILE} "
+                                  "(an interrupted write?); write the dataset again")
+        meta = stored
+    meta = meta or {}
+    q = real_array(z["q"], f"{npz_path}: 'q'")
+    ee = real_array(z["ee"], f"{npz_path}: 'ee'") if "ee" in z else None
+    params = real_array(z["params"], f"{npz_path}: 'params'") if "params" in z else None
+    label = z.get("label")
+    check_set(q, ee, label, params, meta, npz_path)
+    return TrajectorySet(q=q, ee=ee, label=label, params=params, meta=meta)

@@ -5,20 +5,29 @@ Seeding is shared by ``motioncomp sample`` and ``motioncomp compose``: q0 =
 the policies see q0 as float32, so one policy with weight 1 under ddpm composes to exactly what
 ``motioncomp sample`` gives. Weights are validated in one place, by the
 :class:`~motioncomp.sampling.composition.Composition` they build.
+
+Every trajectory set a command writes says how many of its trajectories leave the FR3's joint
+limits (``meta["outside_joint_limits"]``), with a warning when any do; ``evaluate`` and ``plot``
+warn about inputs that leave them. torch is imported inside the functions that need it.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal, Sequence
+from typing import TYPE_CHECKING, Literal, Sequence
 
 import numpy as np
-import torch
 
 from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet, save_trajectories
-from motioncomp.sampling.composition import Composition
+from motioncomp.io import TrajectorySet, load_trajectories, save_trajectories
+from motioncomp.resources import check_memory, sampling_bytes
 from motioncomp.sampling.registry import COMPOSE_CHOICES, check_options
+from motioncomp.validate import warn
+
+if TYPE_CHECKING:
+    import torch
+
+    from motioncomp.sampling.composition import Composition
 
 
 def parse_numbers(text: str, sep: str, what: str) -> list[float]:
@@ -35,6 +44,48 @@ def parse_levels(text: str) -> tuple[int, int]:
     if len(parts) != 2 or not all(p.strip().lstrip("-").isdigit() for p in parts):
         raise MotioncompError(f"ULA levels must look like LO:HI (e.g. 0:49), got '{text}'")
     return int(parts[0]), int(parts[1])
+
+
+def record_limits(ts: TrajectorySet, what: str) -> int:
+    """Count ``ts``'s trajectories outside the joint limits into ``ts.meta["outside_joint_limits"]``; warn if any."""
+    count, excess = ts.outside_limits()
+    ts.meta["outside_joint_limits"] = {"count": count, "max_excess_rad": round(excess, 6)}
+    if count:
+        warn(f"{count} of {len(ts)} {what} leave the FR3's joint limits (by up to {excess:.3f} rad); "
+             "the count is in the file's metadata (outside_joint_limits)")
+    return count
+
+
+def warn_limits(ts: TrajectorySet, path: Path) -> None:
+    """Warn when trajectories of the input ``path`` leave the joint limits."""
+    count, excess = ts.outside_limits()
+    if count:
+        warn(f"{count} of {len(ts)} trajectories in {path} leave the FR3's joint limits (by up to {excess:.3f} rad)")
+
+
+def plot_set(path: Path, out: Path, title: str | None = None, max_paths: int | None = None) -> Path:
+    """``motioncomp plot``: load a trajectory set (warning about joint limits) and plot its paths to ``out``."""
+    from motioncomp.viz.paths import plot_paths
+
+    ts = load_trajectories(path)
+    warn_limits(ts, path)
+    return plot_paths(ts, out, title=title, max_paths=max_paths)
+
+
+def evaluate_files(a: Path, b: Path, *, json: Path | None = None, bootstrap: int = 0, **kwargs) -> dict:
+    """``motioncomp evaluate``: load both sets (warning about joint limits), check the bootstrap fits in
+    memory, evaluate (:func:`motioncomp.metrics.evaluate.evaluate_sets`) and write ``json`` if given."""
+    from motioncomp.checks import check_bootstrap_memory
+    from motioncomp.metrics.evaluate import evaluate_sets, write_evaluation
+
+    sets = [load_trajectories(p) for p in (a, b)]
+    for ts, p in zip(sets, (a, b)):
+        warn_limits(ts, p)
+    check_bootstrap_memory(bootstrap, len(sets[0]), len(sets[1]))
+    result = evaluate_sets(*sets, bootstrap=bootstrap, **kwargs) | {"a": str(a), "b": str(b)}
+    if json is not None:
+        write_evaluation(json, result)
+    return result
 
 
 def _check_steps(n: int, steps: int | None) -> None:
@@ -54,10 +105,12 @@ def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100,
     from motioncomp.sampling.rollout import sample_policy
 
     _check_steps(n, steps)
-    q0 = resolve_obs(obs, n, seed)
     policy = load_policy(run_dir, resolve_device(device))
+    check_memory(sampling_bytes(n, policy.config["model"]), f"sampling --n {n}", "sample in smaller batches")
+    q0 = resolve_obs(obs, n, seed, dof=policy.representation.dof)
     ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, eta=eta, progress=progress,
                        precision=precision, meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs})
+    record_limits(ts, "samples")
     save_trajectories(Path(out), ts)
     return Path(out)
 
@@ -102,16 +155,21 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
     The returned set's ``meta`` records the composition (:func:`composition_meta`), the precision
     and the sampler's settings with defaults filled in (ULA).
     """
+    import torch
+
     from motioncomp.device import resolve_device
     from motioncomp.diffusion.checkpoint import load_policy
+    from motioncomp.sampling.composition import Composition
     from motioncomp.sampling.obs import resolve_obs
 
     runs, ula = [Path(r) for r in runs], dict(ula or {})
     _check_compose(runs, sampler, n, steps, eta, ula)
     weights = [1.0] * len(runs) if weights is None else list(weights)
-    q0 = resolve_obs(obs, n, seed)
     dev = resolve_device(device)
     comp = Composition([load_policy(r, dev) for r in runs], weights, mode, names=[str(r) for r in runs])
+    check_memory(sampling_bytes(n, comp.denoisers[0].config["model"], len(runs)), f"composing --n {n}",
+                 "sample in smaller batches")
+    q0 = resolve_obs(obs, n, seed, dof=comp.denoisers[0].representation.dof)
     generator = torch.Generator().manual_seed(seed)
     meta = composition_meta(comp, runs, weights, sampler=sampler, steps=steps, eta=eta, seed=seed, obs=obs, n=n)
     meta["precision"] = precision
@@ -127,6 +185,8 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
 def _sample_composition(comp: Composition, q0: np.ndarray, generator: torch.Generator, meta: dict, *,
                         sampler: str, steps: int | None, eta: float, ula: dict, device: torch.device,
                         progress: bool, precision: str) -> TrajectorySet:
+    import torch
+
     from motioncomp.sampling.registry import get_sampler
     from motioncomp.sampling.rollout import to_trajectory_set
     from motioncomp.sampling.samplers import sample
@@ -143,5 +203,6 @@ def _sample_composition(comp: Composition, q0: np.ndarray, generator: torch.Gene
 def compose_to_file(runs: Sequence[Path], out: Path, **kwargs) -> TrajectorySet:
     """:func:`compose_policies`, then save the trajectory set at ``out`` (``.npz``, or a dataset dir)."""
     ts = compose_policies(runs, **kwargs)
+    record_limits(ts, "composed trajectories")
     save_trajectories(Path(out), ts)
     return ts

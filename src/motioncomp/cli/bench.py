@@ -12,6 +12,7 @@ def bench(
     json: Path | None = None,
     device: Literal["cpu", "cuda", "auto"] = "cpu",
     reproduce_dir: Path = Path("runs/paper"),
+    overwrite: bool = False,
 ) -> None:
     """Measure FK, IK, MMD-FK, training and (composed) sampling speed against the project's targets.
 
@@ -26,7 +27,11 @@ def bench(
         json: Also write every raw number to this JSON file.
         device: Where to run the network benchmarks (auto: cuda if available).
         reproduce_dir: Output folder of the last `motioncomp reproduce` run.
+        overwrite: Replace an existing file at --json (OUT is always added to, never replaced).
     """
+    from motioncomp.checks import check_bench
+
+    check_bench(out, json, overwrite)
     from motioncomp.bench.run import run_benchmarks, write_benchmarks
     from motioncomp.device import resolve_device
     from motioncomp.study.layout import RunLayout

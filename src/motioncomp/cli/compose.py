@@ -29,6 +29,7 @@ def compose(
     device: str = "auto",
     precision: Literal["fp32", "bf16"] = "fp32",
     progress: bool = True,
+    overwrite: bool = False,
 ) -> None:
     """Sample N trajectories from a weighted composition of the policies in RUN_DIR... and save them.
 
@@ -49,7 +50,11 @@ def compose(
         device: auto, cpu, cuda, mps.
         precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
         progress: Show a progress bar.
+        overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
     """
+    from motioncomp.checks import check_sampling
+
+    check_sampling(out, n, seed, steps, overwrite)
     from motioncomp.workflows import compose_to_file, parse_levels, parse_numbers
 
     ula = {}

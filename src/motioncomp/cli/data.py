@@ -6,7 +6,7 @@ from pathlib import Path
 
 import tyro
 
-from motioncomp.data.generate import DEFAULT_DT, DEFAULT_HORIZON
+from motioncomp.data.defaults import DEFAULT_DT, DEFAULT_HORIZON
 
 
 def generate(
@@ -19,6 +19,7 @@ def generate(
     horizon: int = DEFAULT_HORIZON,
     workers: int = 1,
     progress: bool = True,
+    overwrite: bool = False,
 ) -> None:
     """Generate FR3 demonstrations of a primitive spec with differential IK.
 
@@ -36,7 +37,11 @@ def generate(
         horizon: Number of control steps L (the demonstrations have L+1 states).
         workers: Worker processes (the output does not depend on it).
         progress: Show a progress bar.
+        overwrite: Replace an existing dataset (or trajectory file) at OUT.
     """
+    from motioncomp.checks import check_generate
+
+    check_generate(out, n, seed, dt, horizon, workers, overwrite)
     from motioncomp.data.generate import generate_demonstrations, load_initial_states
     from motioncomp.io import save_trajectories
 
@@ -56,6 +61,7 @@ def plot(
     out: Path,
     title: str | None = None,
     max_paths: int | None = None,
+    overwrite: bool = False,
 ) -> None:
     """Plot the end-effector paths of a trajectory set: 3-D view plus xy, xz and yz projections.
 
@@ -63,13 +69,15 @@ def plot(
         path: A dataset dir or trajectory .npz file.
         out: Output PNG file.
         title: Figure title (default: the set's spec).
-        max_paths: Draw at most this many paths.
+        max_paths: Draw at most this many paths (>= 1).
+        overwrite: Replace an existing PNG at OUT.
     """
-    from motioncomp.io import load_trajectories
-    from motioncomp.viz.paths import plot_paths
+    from motioncomp.checks import check_plot
 
-    ts = load_trajectories(path)
-    plot_paths(ts, out, title=title, max_paths=max_paths)
+    check_plot(out, max_paths, overwrite)
+    from motioncomp.workflows import plot_set
+
+    plot_set(path, out, title=title, max_paths=max_paths)
     print(f"wrote {out}")
 
 

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import importlib
 import os
+import signal
 import sys
+import threading
 from typing import Callable, Sequence
 
 from motioncomp.errors import MotioncompError
@@ -27,11 +29,22 @@ def collect_commands() -> dict[str, Callable]:
     return commands
 
 
+def _os_error(e: OSError) -> str:
+    """One line for an OSError: what went wrong and with which path."""
+    what = e.strerror or str(e) or type(e).__name__
+    where = " -> ".join(str(f) for f in (e.filename, e.filename2) if f is not None)
+    return f"{what}: {where}" if where else what
+
+
 def main(argv: Sequence[str] | None = None) -> None:
-    """Run the CLI; exits non-zero with ``motioncomp: error: ...`` on bad input."""
+    """Run the CLI; exits 2 with ``motioncomp: error: ...`` on bad input, 130 on Ctrl-C, 143 on SIGTERM."""
     import tyro
 
+    from motioncomp.interrupts import Terminated, raise_terminated
+
     os.environ.setdefault("MUJOCO_GL", "egl")
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, raise_terminated) if in_main else None
     try:
         tyro.extras.subcommand_cli_from_dict(
             collect_commands(),
@@ -40,14 +53,23 @@ def main(argv: Sequence[str] | None = None) -> None:
             args=argv,
         )
     except MotioncompError as e:
-        print(f"motioncomp: error: {e}", file=sys.stderr)
-        sys.exit(2)
-    except (FileNotFoundError, PermissionError, IsADirectoryError, NotADirectoryError) as e:
-        print(f"motioncomp: error: {e}", file=sys.stderr)
-        sys.exit(2)
-    except KeyboardInterrupt:
-        print("motioncomp: interrupted", file=sys.stderr)
-        sys.exit(130)
+        _exit(f"error: {e}", 2)
+    except OSError as e:  # missing, unreadable or unwritable paths, a full disk: the input, not a bug
+        _exit(f"error: {_os_error(e)}", 2)
+    except MemoryError:
+        _exit("error: out of memory (try a smaller --n, --horizon or --bootstrap)", 2)
+    except KeyboardInterrupt as e:
+        _exit(f"interrupted{f' ({e})' if str(e) else ''}", 130)
+    except Terminated as e:
+        _exit(f"terminated{f' ({e})' if str(e) not in ('', 'terminated') else ''}", 143)
+    finally:
+        if in_main:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _exit(message: str, code: int) -> None:
+    print(f"motioncomp: {message}", file=sys.stderr)
+    sys.exit(code)
 
 
 if __name__ == "__main__":

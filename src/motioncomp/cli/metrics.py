@@ -18,6 +18,7 @@ def evaluate(
     seed: int = 0,
     level: float = 0.95,
     json: Path | None = None,
+    overwrite: bool = False,
 ) -> None:
     """Compare two trajectory sets (dataset dirs or .npz files) with MMD-FK.
 
@@ -33,13 +34,16 @@ def evaluate(
         seed: Seed of the bootstrap resampling.
         level: Confidence level of the interval.
         json: Also write the result to this JSON file.
+        overwrite: Replace an existing JSON file at --json.
     """
-    from motioncomp.metrics.evaluate import evaluate_sets, format_evaluation, write_evaluation
+    from motioncomp.checks import check_evaluate
 
-    result = evaluate_sets(a, b, gamma=gamma, bootstrap=bootstrap, seed=seed, level=level)
+    check_evaluate(json, bootstrap, seed, level, gamma, overwrite)
+    from motioncomp.metrics.evaluate import format_evaluation
+    from motioncomp.workflows import evaluate_files
+
+    result = evaluate_files(a, b, json=json, gamma=gamma, bootstrap=bootstrap, seed=seed, level=level)
     print(format_evaluation(result))
-    if json is not None:
-        write_evaluation(json, result)
 
 
 COMMANDS = {"evaluate": evaluate}

@@ -20,6 +20,7 @@ def train(
     threads: Optional[int] = None,
     resume: bool = False,
     progress: bool = True,
+    overwrite: bool = False,
 ) -> None:
     """Train a diffusion policy on DATA_DIR (a dataset dir or trajectory .npz) into the run dir OUT.
 
@@ -30,17 +31,24 @@ def train(
         steps: Total optimisation steps (default: the preset's); with --resume, the new total.
         batch_size: Batch size (default: the preset's).
         lr: Peak learning rate (default: the preset's).
-        seed: Seed of initialisation, batches and noise.
+        seed: Seed of initialisation, batches and noise (0 to 2**32-1).
         device: auto (cuda, then mps, then cpu), cpu, cuda, cuda:1, mps.
         threads: CPU threads for torch (default: all cores; 1 is faster on a busy shared machine).
-        resume: Continue the run in OUT from its last save.
+        resume: Continue the run in OUT from its last save (SIGTERM and Ctrl-C save the current step).
         progress: Show a progress bar.
+        overwrite: Start OUT again if it already holds a run (its checkpoint and log are deleted).
     """
+    from motioncomp.checks import check_train
+
+    check_train(data_dir, out, seed, steps, resume, overwrite)
     from motioncomp.diffusion.train import TrainConfig, train_policy
 
     config = TrainConfig(preset=preset, steps=steps, batch_size=batch_size, lr=lr, seed=seed, device=device,
                          threads=threads)
-    summary = train_policy(data_dir, out, config, resume=resume, progress=progress)
+    summary = train_policy(data_dir, out, config, resume=resume, progress=progress, overwrite=overwrite)
+    if summary.get("already_done"):
+        print(f"{summary['run_dir']} is already at step {summary['step']}: nothing to train")
+        return
     print(f"trained {summary['run_dir']}: step {summary['step']}, loss {summary['loss']:.4f}, "
           f"val loss {summary['val_loss']:.4f}, {summary['samples_per_s']:.0f} samples/s")
 
@@ -57,6 +65,7 @@ def sample(
     device: str = "auto",
     precision: Literal["fp32", "bf16"] = "fp32",
     progress: bool = True,
+    overwrite: bool = False,
 ) -> None:
     """Sample N trajectories from the policy in RUN_DIR and save them as a trajectory-set .npz.
 
@@ -72,7 +81,11 @@ def sample(
         device: auto, cpu, cuda, mps.
         precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
         progress: Show a progress bar.
+        overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
     """
+    from motioncomp.checks import check_sampling
+
+    check_sampling(out, n, seed, steps, overwrite)
     from motioncomp.workflows import sample_to_file
 
     path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, eta=eta, seed=seed,

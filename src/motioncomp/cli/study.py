@@ -16,6 +16,7 @@ def toy2d(
     stds: str = "1,1",
     seed: int = 0,
     progress: bool = True,
+    overwrite: bool = False,
 ) -> None:
     """The 2-D toy (paper Fig. 2): compose the diffusion models of N((5,5), s1^2 I) and N((-5,-5), s2^2 I).
 
@@ -32,8 +33,12 @@ def toy2d(
         stds: The experts' standard deviations s1,s2.
         seed: Seed of training and sampling.
         progress: Show progress bars.
+        overwrite: Replace an earlier toy2d output in OUT.
     """
+    from motioncomp.checks import check_toy2d
     from motioncomp.errors import MotioncompError
+
+    check_toy2d(out, n, seed, overwrite)
     from motioncomp.toy.toy2d import toy2d as run_toy2d
     from motioncomp.workflows import parse_numbers
 
@@ -74,6 +79,9 @@ def reproduce(
         progress: Show progress bars inside the stages.
         threads: torch CPU threads (default: torch's, all cores; 1 is much faster on a busy shared machine).
     """
+    from motioncomp.checks import check_reproduce
+
+    check_reproduce(out, threads)
     from motioncomp.study.reproduce import reproduce as run
 
     result = run(preset=preset, out=out, only=only, device=device, progress=progress,

@@ -14,6 +14,7 @@ from __future__ import annotations
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 import multiprocessing
+import os
 import sys
 from pathlib import Path
 
@@ -21,15 +22,18 @@ import numpy as np
 from tqdm.auto import tqdm
 
 import motioncomp
+from motioncomp.data.defaults import DEFAULT_DT, DEFAULT_HORIZON
 from motioncomp.errors import MotioncompError
+from motioncomp.faults import fault_point
 from motioncomp.io import TrajectorySet, load_q0_array, load_trajectories
 from motioncomp.data.spec import Spec, parse_spec
 from motioncomp.robot import workspace
 from motioncomp.robot.fr3 import DOF, EE_SITE, MODEL_ENTRY, ROBOT_NAME
 from motioncomp.robot.ik import DiffIK, IKConfig
+from motioncomp.resources import check_memory, demonstrations_bytes
+from motioncomp.validate import check_finite, check_seed
+from motioncomp.workers import guard_worker, stop_pool
 
-DEFAULT_DT = 1.0 / 20.0
-DEFAULT_HORIZON = 64
 MAX_ERROR = 5e-3  # m
 MAX_ATTEMPTS = 50  # per demonstration
 
@@ -71,7 +75,9 @@ def make_demo(
 _WORKER: dict = {}
 
 
-def _init_worker(spec_text: str, ik_config: IKConfig, horizon: int, max_error: float, max_attempts: int) -> None:
+def _init_worker(parent: int, spec_text: str, ik_config: IKConfig, horizon: int, max_error: float,
+                 max_attempts: int) -> None:
+    guard_worker(parent)  # die with the parent; Ctrl-C is the parent's to handle
     _WORKER.update(spec=parse_spec(spec_text), ik=DiffIK(ik_config), horizon=horizon,
                    max_error=max_error, max_attempts=max_attempts)
 
@@ -126,8 +132,8 @@ def generate_demonstrations(
     spec = parse_spec(spec) if isinstance(spec, str) else spec
     if horizon < 1:
         raise MotioncompError(f"horizon must be >= 1, got {horizon}")
-    if not dt > 0:
-        raise MotioncompError(f"dt must be > 0, got {dt}")
+    check_finite(dt, "dt", positive=True)
+    check_seed(seed)
     if workers < 1:
         raise MotioncompError(f"workers must be >= 1, got {workers}")
     ik_config = IKConfig(dt=dt) if ik_config is None else replace(ik_config, dt=dt)
@@ -139,6 +145,7 @@ def generate_demonstrations(
         n = len(q0)
     if n is None or n <= 0:
         raise MotioncompError(f"n must be a positive number of demonstrations, got {n}")
+    check_memory(demonstrations_bytes(n, horizon, workers), f"generating {n} demonstrations of {horizon + 1} states")
     seqs = np.random.SeedSequence(seed).spawn(n)
     jobs = [(seqs[i], None if q0 is None else q0[i]) for i in range(n)]
     bar = tqdm(total=n, desc=f"generate {spec.canonical}", unit="demo", disable=not progress)
@@ -149,11 +156,17 @@ def generate_demonstrations(
             bar.update()
     else:
         ctx = multiprocessing.get_context(_start_method())
-        init = (spec.canonical, ik_config, horizon, max_error, max_attempts)
-        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=init) as pool:
+        init = (os.getpid(), spec.canonical, ik_config, horizon, max_error, max_attempts)
+        pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=init)
+        try:
             for demo in pool.map(_work, jobs, chunksize=max(1, n // (8 * workers))):
                 demos.append(demo)
                 bar.update()
+                fault_point("generate:demo")
+        except BaseException:
+            stop_pool(pool)  # an error or Ctrl-C: do not wait for the queued demonstrations
+            raise
+        pool.shutdown()
     bar.close()
     return _assemble(spec, demos, seed, dt, horizon, q0 is not None, max_error, ik_config)
 

@@ -7,7 +7,9 @@
 - ``log.jsonl``: one JSON object per logged step (train loss, periodic validation loss).
 
 Every file is written to a temp file and renamed, so a kill at any moment leaves the previous
-save intact. The training state is written first: if a kill separates it from the weights, resume
+save intact. Loading checks that ``config.json`` agrees with itself, with the weights' shapes and
+with the sizes recorded inside the weights file (:func:`check_config`), naming the field that does
+not. The training state is written first: if a kill separates it from the weights, resume
 starts from the older of the two, losing only the steps since it.
 """
 
@@ -17,7 +19,7 @@ import io
 from pathlib import Path
 
 import torch
-from safetensors import SafetensorError
+from safetensors import SafetensorError, safe_open
 from safetensors.torch import load_file, save
 
 from motioncomp import __version__
@@ -40,8 +42,20 @@ def save_weights(run_dir: Path, model: torch.nn.Module, config: dict) -> None:
     """Write the (EMA) weights and ``config.json`` atomically, weights first."""
     run_dir = Path(run_dir)
     tensors = {k: v.detach().to("cpu").contiguous() for k, v in model.state_dict().items()}
-    atomic_write_bytes(run_dir / WEIGHTS_FILE, save(tensors, metadata={"step": str(config.get("step", 0))}))
+    atomic_write_bytes(run_dir / WEIGHTS_FILE, save(tensors, metadata=_weights_metadata(config)))
     atomic_write_json(run_dir / CONFIG_FILE, {"format": FORMAT, "version": __version__, **config})
+
+
+def _weights_metadata(config: dict) -> dict[str, str]:
+    """What the weights file records about the config it was saved with (checked on load)."""
+    meta = {"step": str(config.get("step", 0))}
+    if "horizon" in config:
+        meta["horizon"] = str(config["horizon"])
+    if "schedule" in config:
+        meta["T"] = str(config["schedule"].get("num_train_timesteps"))
+    if "model" in config:
+        meta["patch"] = str(config["model"].get("patch"))
+    return meta
 
 
 def save_train_state(run_dir: Path, state: dict) -> None:
@@ -71,9 +85,55 @@ def read_config(run_dir: Path) -> dict:
     if not isinstance(config, dict) or config.get("format") != FORMAT:
         raise MotioncompError(f"{run_dir / CONFIG_FILE} is not a motioncomp policy config (format {FORMAT})")
     for key in ("model", "schedule", "representation"):
-        if key not in config:
-            raise MotioncompError(f"{run_dir / CONFIG_FILE} lacks '{key}'")
+        if not isinstance(config.get(key), dict):
+            raise MotioncompError(f"{run_dir / CONFIG_FILE} lacks '{key}' (or it is not an object)")
+    check_config(config, run_dir / CONFIG_FILE)
     return config
+
+
+def _field(config: dict, path: str):
+    value = config
+    for part in path.split("."):
+        if not isinstance(value, dict) or part not in value:
+            return None
+        value = value[part]
+    return value
+
+
+def check_config(config: dict, where: Path) -> None:
+    """One-line error naming the field unless the config's sizes are positive integers that agree with each other."""
+    model = config["model"]
+    for key in ("horizon", "dof", "cond_dim", "patch", "hidden", "depth", "heads"):
+        v = model.get(key)
+        if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
+            raise MotioncompError(f"{where}: model.{key} must be a positive integer, got {v!r}")
+    if model["horizon"] % model["patch"]:
+        raise MotioncompError(f"{where}: model.patch {model['patch']} does not divide model.horizon {model['horizon']}")
+    T = config["schedule"].get("num_train_timesteps")
+    if isinstance(T, bool) or not isinstance(T, int) or T <= 0:
+        raise MotioncompError(f"{where}: schedule.num_train_timesteps must be a positive integer, got {T!r}")
+    agree = (("horizon", model["horizon"]), ("dof", model["dof"]), ("dataset.meta.L", model["horizon"]),
+             ("train.schedule", config["schedule"]))
+    for path, expected in agree:
+        stored = _field(config, path)
+        if stored is not None and stored != expected:
+            raise MotioncompError(f"{where}: {path} = {stored} disagrees with the model's {expected}")
+    centre = _field(config, "representation.obs_center")
+    if isinstance(centre, list) and len(centre) != model["dof"]:
+        raise MotioncompError(f"{where}: representation.obs_center has {len(centre)} joints, model.dof is {model['dof']}")
+
+
+def check_weights_metadata(config: dict, path: Path) -> None:
+    """One-line error if the sizes recorded in the weights file differ from ``config`` (older files record none)."""
+    try:
+        with safe_open(str(path), "pt") as f:
+            meta = f.metadata() or {}
+    except (SafetensorError, OSError):
+        return  # load_state_dict reports unreadable files
+    for key, value in _weights_metadata(config).items():
+        if key != "step" and key in meta and meta[key] != value:
+            raise MotioncompError(f"{path.parent / CONFIG_FILE}: {key} is {value} but the weights were saved with "
+                                  f"{key} {meta[key]}")
 
 
 def build_model(config: dict) -> EpsModel:
@@ -90,6 +150,8 @@ def load_state_dict(path: Path) -> dict[str, torch.Tensor]:
         raise MotioncompError(f"no weights at {path}")
     try:
         tensors = load_file(path)
+    except PermissionError:
+        raise MotioncompError(f"cannot read weights file {path}: permission denied") from None
     except (SafetensorError, OSError, ValueError) as e:
         raise MotioncompError(f"corrupt weights file {path}: {e}") from None
     for name, t in tensors.items():
@@ -104,6 +166,7 @@ def load_policy(run_dir: Path, device: str | torch.device = "cpu") -> Policy:
     config = read_config(run_dir)
     model = build_model(config)
     tensors = load_state_dict(run_dir / WEIGHTS_FILE)
+    check_weights_metadata(config, run_dir / WEIGHTS_FILE)
     try:
         model.load_state_dict(tensors, strict=True)
     except RuntimeError as e:

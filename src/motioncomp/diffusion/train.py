@@ -6,12 +6,14 @@ x_t = sqrt(ᾱ_t) x0 + sqrt(1 - ᾱ_t) ε and regress the network's ε (v-parame
 (v-MSE by default). AdamW with warm-up then cosine decay (:func:`lr_at`), gradient clipping and an
 EMA of the weights (the EMA is what gets saved for sampling). All randomness comes from one
 ``torch.Generator`` per process, saved with the training state, so ``--resume`` reproduces the
-uninterrupted run step for step (same device and thread count).
+uninterrupted run step for step (same device and thread count). SIGTERM and Ctrl-C are held until
+the current step ends; the run is then saved at that step before the interrupt goes on.
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 import time
@@ -32,7 +34,9 @@ from motioncomp.diffusion.train_config import TrainConfig, lr_at
 from motioncomp.diffusion.train_data import check_dataset, check_resume, dataset_info, truncate_log
 from motioncomp.diffusion.train_presets import get_train_preset
 from motioncomp.errors import MotioncompError
-from motioncomp.io import atomic_write_text, load_trajectories
+from motioncomp.faults import fault_point
+from motioncomp.interrupts import deferred
+from motioncomp.io import atomic_write_text, load_trajectories, remove_stale_temporaries
 from motioncomp.model.dit import DiT1D
 from motioncomp.robot.fr3 import DOF, ROBOT_NAME
 
@@ -152,13 +156,21 @@ class _Trainer:
         return rec
 
 
+RUN_FILES = (ckpt.WEIGHTS_FILE, ckpt.CONFIG_FILE, ckpt.STATE_FILE, ckpt.LOG_FILE)
+
+
 def train_policy(data: Path, out: Path, config: TrainConfig = TrainConfig(), *, resume: bool = False,
-                 progress: bool = True) -> dict:
+                 progress: bool = True, overwrite: bool = False) -> dict:
     """Train (or with ``resume`` continue) a policy on the trajectory set ``data``; writes the run dir ``out``.
 
+    ``overwrite`` deletes a run already in ``out`` and starts again. Resuming a run that is past
+    ``config.steps`` is an error; one exactly at it returns at once with ``already_done``.
     Returns a summary: run_dir, step, loss (last logged window), val_loss, seconds, samples_per_s.
     """
     c = config.resolved()
+    if overwrite and not resume:
+        for name in RUN_FILES:
+            (Path(out) / name).unlink(missing_ok=True)
     threads = torch.get_num_threads()
     if c.threads is not None:
         torch.set_num_threads(c.threads)
@@ -172,37 +184,58 @@ def _train(c: TrainConfig, data: Path, out: Path, resume: bool, progress: bool) 
     from accelerate import Accelerator
 
     accelerator = Accelerator(cpu=resolve_device(c.device).type == "cpu")
+    c = dataclasses.replace(c, device=str(accelerator.device))  # record the device used, not the one asked for
+    if accelerator.is_main_process and out.is_dir():
+        remove_stale_temporaries(out, RUN_FILES)  # left by a process killed mid-write
     d = _Data(c, data, accelerator.device)
     tr = _Trainer(c, d, out, accelerator, resume)
+    summary = {"run_dir": str(out), "step": tr.step, "loss": float("nan"), "val_loss": float("nan"), "seconds": 0.0,
+               "samples_per_s": 0.0}
+    if tr.step > c.steps:
+        raise MotioncompError(f"{out} is already at step {tr.step}, past --steps {c.steps}: "
+                              f"pass --steps above {tr.step} to train it further")
+    if resume and tr.step == c.steps:
+        return summary | {"already_done": True}
     if tr.main:
         out.mkdir(parents=True, exist_ok=True)
         if not resume:
             atomic_write_text(out / ckpt.LOG_FILE, "")
             tr.save()  # step 0: the run dir is valid (and resumable) from the start
+    t0, start_step = time.perf_counter(), tr.step
+    summary.update(_loop(tr, c, out, progress, t0))
+    accelerator.wait_for_everyone()
+    seconds = time.perf_counter() - t0
+    done = tr.step - start_step
+    return summary | {"step": tr.step, "seconds": seconds,
+                      "samples_per_s": done * c.batch_size * accelerator.num_processes / seconds if done else 0.0}
+
+
+def _loop(tr: _Trainer, c: TrainConfig, out: Path, progress: bool, t0: float) -> dict:
+    """Train to ``c.steps``, logging and saving; a signal saves the current step, then interrupts."""
     log = open(out / ckpt.LOG_FILE, "a") if tr.main else None
     bar = tqdm(total=c.steps, initial=tr.step, desc=f"train {out.name}", disable=not (progress and tr.main), unit="step")
-    t0, start_step = time.perf_counter(), tr.step
     last_loss, val_loss = float("nan"), float("nan")
     tr.model.train()
     try:
-        while tr.step < c.steps:
-            lr = tr.train_step()
-            bar.update(1)
-            if tr.step % c.log_every == 0 or tr.step == c.steps:
-                rec = tr.close_window(lr, t0)
-                last_loss, val_loss = rec["loss"], rec.get("val_loss", val_loss)
-                if log:
-                    log.write(json.dumps(rec) + "\n")
-                    log.flush()
-                bar.set_postfix(loss=f"{last_loss:.4f}", val=f"{val_loss:.4f}")
-            if tr.step % c.save_every == 0 or tr.step == c.steps:
-                tr.save()
+        with deferred() as pending:
+            while tr.step < c.steps:
+                lr = tr.train_step()
+                bar.update(1)
+                if tr.step % c.log_every == 0 or tr.step == c.steps:
+                    rec = tr.close_window(lr, t0)
+                    last_loss, val_loss = rec["loss"], rec.get("val_loss", val_loss)
+                    if log:
+                        log.write(json.dumps(rec) + "\n")
+                        log.flush()
+                    bar.set_postfix(loss=f"{last_loss:.4f}", val=f"{val_loss:.4f}")
+                if tr.step % c.save_every == 0 or tr.step == c.steps:
+                    tr.save()
+                fault_point("train:step")
+                if pending.signum is not None:
+                    tr.save()
+                    pending.raise_now(f"saved {out} at step {tr.step}; --resume continues")
     finally:
         bar.close()
         if log:
             log.close()
-    accelerator.wait_for_everyone()
-    seconds = time.perf_counter() - t0
-    done = tr.step - start_step
-    return {"run_dir": str(out), "step": tr.step, "loss": last_loss, "val_loss": val_loss, "seconds": seconds,
-            "samples_per_s": done * c.batch_size * accelerator.num_processes / seconds if done else 0.0}
+    return {"loss": last_loss, "val_loss": val_loss}

@@ -32,8 +32,8 @@ def _take(q0: np.ndarray, n: int, seed: int) -> np.ndarray:
     return q0[pick]
 
 
-def resolve_obs(spec: str, n: int, seed: int = 0) -> np.ndarray:
-    """q0 (n, 7) in radians for an ``--obs`` spec.
+def resolve_obs(spec: str, n: int, seed: int = 0, dof: int = DOF) -> np.ndarray:
+    """q0 (n, dof) in radians for an ``--obs`` spec (``dof``: the policy's joints, the FR3's 7).
 
     ``data:DIR`` gives the initial states of DIR's held-out demonstrations (the same split that
     ``train`` holds out), in order, repeated cyclically when ``n`` exceeds their number; when ``n``
@@ -46,10 +46,12 @@ def resolve_obs(spec: str, n: int, seed: int = 0) -> np.ndarray:
     elif spec.startswith("data:"):
         q0 = held_out(Path(spec[len("data:"):])).q0
     elif spec.endswith(".npy"):
-        q0 = load_q0_array(Path(spec), "obs file", DOF)
+        q0 = load_q0_array(Path(spec), "obs file", dof)
     else:
         raise MotioncompError(f"unknown --obs '{spec}': use {OBS_FORMS}")
     q0 = np.asarray(q0, dtype=np.float64)
+    if q0.shape[-1] != dof:
+        raise MotioncompError(f"obs '{spec}' has initial states of {q0.shape[-1]} joints, the policy takes {dof}")
     if not np.isfinite(q0).all():
         raise MotioncompError(f"obs '{spec}' contains NaN or inf")
     lo, hi = joint_limits()

@@ -90,6 +90,10 @@ def plot_paths(
     sets = [sets] if isinstance(sets, TrajectorySet) else list(sets)
     if not sets:
         raise MotioncompError("plot_paths needs at least one trajectory set")
+    if max_paths is not None and max_paths < 1:
+        raise MotioncompError(f"max_paths must be at least 1, got {max_paths}")
+    if any(len(ts) == 0 for ts in sets):
+        raise MotioncompError("cannot plot a trajectory set with no trajectories")
     if names is not None and len(names) != len(sets):
         raise MotioncompError(f"got {len(names)} names for {len(sets)} trajectory sets")
     limits = path_limits([ts.ee_paths()[:max_paths] for ts in sets])

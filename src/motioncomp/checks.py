@@ -1,0 +1,104 @@
+"""Argument checks of each command, run before any heavy import: bad input fails in a fraction of a second.
+
+Each ``check_<command>`` raises a one-line :class:`~motioncomp.errors.MotioncompError` naming the
+offending flag; the rules themselves (seeds, counts, output paths, memory) are in
+:mod:`motioncomp.validate` and :mod:`motioncomp.resources`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from motioncomp.errors import MotioncompError
+from motioncomp.resources import bootstrap_bytes, check_memory, demonstrations_bytes
+from motioncomp.validate import (
+    RUN, STUDY, TOY2D, check_finite, check_out, check_positive, check_seed, output_kind, trajectory_kind,
+)
+
+
+def check_generate(out: Path, n: int | None, seed: int, dt: float, horizon: int, workers: int,
+                   overwrite: bool) -> None:
+    """``motioncomp generate``: OUT, --n, --seed, --dt, --horizon, --workers and the memory it would take."""
+    check_out(out, trajectory_kind(out), overwrite)
+    check_seed(seed)
+    check_positive(n, "--n", allow_none=True)
+    check_positive(horizon, "--horizon")
+    check_positive(workers, "--workers")
+    check_finite(dt, "--dt", positive=True)
+    if n is not None:
+        check_memory(demonstrations_bytes(n, horizon, workers), f"--n {n} --horizon {horizon}")
+
+
+def check_plot(out: Path, max_paths: int | None, overwrite: bool) -> None:
+    """``motioncomp plot``: OUT is a .png that may be written, --max-paths >= 1."""
+    if Path(out).suffix.lower() != ".png":
+        raise MotioncompError(f"--out {out}: the figure is a PNG, name it *.png")
+    check_out(out, "PNG figure", overwrite)
+    check_positive(max_paths, "--max-paths", allow_none=True)
+
+
+def check_evaluate(json: Path | None, bootstrap: int, seed: int, level: float, gamma: float,
+                   overwrite: bool) -> None:
+    """``motioncomp evaluate``: --json, --bootstrap, --seed, --level, --gamma."""
+    if json is not None:
+        if Path(json).suffix.lower() != ".json":
+            raise MotioncompError(f"--json {json}: name the result file *.json")
+        check_out(json, "JSON file", overwrite, flag="--json")
+    check_positive(bootstrap, "--bootstrap", minimum=0)
+    check_seed(seed)
+    check_finite(gamma, "--gamma", positive=True)
+    if not 0.0 < level < 1.0:
+        raise MotioncompError(f"--level must lie strictly between 0 and 1, got {level}")
+
+
+def check_bootstrap_memory(bootstrap: int, m: int, n: int) -> None:
+    """One-line error if ``bootstrap`` replicates over sets of m and n trajectories cannot fit in memory."""
+    check_memory(bootstrap_bytes(bootstrap, m, n), f"--bootstrap {bootstrap} over {m} and {n} trajectories",
+                 "use fewer replicates")
+
+
+def check_train(data: Path, out: Path, seed: int, steps: int | None, resume: bool, overwrite: bool) -> None:
+    """``motioncomp train``: OUT (a run dir: new, --resume or --overwrite), --seed, --steps."""
+    if resume and overwrite:
+        raise MotioncompError("--resume and --overwrite exclude each other: continue the run, or start it again")
+    if output_kind(out) == RUN and not (resume or overwrite):
+        raise MotioncompError(f"{out} already holds a run: pass --resume to continue it, or --overwrite to start again")
+    check_out(out, RUN, overwrite or resume)
+    if resume and not (Path(out) / "train_state.pt").is_file():
+        raise MotioncompError(f"nothing to resume: no train_state.pt in {out}")
+    if Path(data).resolve() == Path(out).resolve():
+        raise MotioncompError(f"--out {out} is the training data itself")
+    check_seed(seed)
+    check_positive(steps, "--steps", allow_none=True)
+
+
+def check_sampling(out: Path, n: int, seed: int, steps: int | None, overwrite: bool) -> None:
+    """``motioncomp sample`` and ``compose``: OUT, --n, --seed, --steps."""
+    check_out(out, trajectory_kind(out), overwrite)
+    check_positive(n, "--n")
+    check_seed(seed)
+    check_positive(steps, "--steps", allow_none=True)
+
+
+def check_toy2d(out: Path, n: int, seed: int, overwrite: bool) -> None:
+    """``motioncomp toy2d``: OUT (its own output dir), --n, --seed."""
+    check_out(out, TOY2D, overwrite)
+    check_positive(n, "--n", minimum=2)
+    check_seed(seed)
+
+
+def check_reproduce(out: Path, threads: int | None) -> None:
+    """``motioncomp reproduce``: OUT is new, empty or an earlier reproduce output (which it updates)."""
+    check_out(out, STUDY, reuse=True)
+    check_positive(threads, "--threads", allow_none=True)
+
+
+def check_bench(out: Path, json: Path | None, overwrite: bool) -> None:
+    """``motioncomp bench``: OUT is a Markdown file (new, or one it adds a section to), --json a .json file."""
+    if Path(out).suffix.lower() != ".md":
+        raise MotioncompError(f"--out {out}: the benchmarks are Markdown, name the file *.md")
+    check_out(out, "Markdown file", reuse=True)
+    if json is not None:
+        if Path(json).suffix.lower() != ".json":
+            raise MotioncompError(f"--json {json}: name the file *.json")
+        check_out(json, "JSON file", overwrite, flag="--json")

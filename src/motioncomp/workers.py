@@ -1,0 +1,51 @@
+"""Worker processes that die with their parent and stop at once on Ctrl-C.
+
+:func:`guard_worker` runs first in every pool worker: on Linux it asks the kernel to SIGKILL the
+worker when its parent dies (``prctl(PR_SET_PDEATHSIG)``), elsewhere (and as a back-up) a daemon
+thread polls the parent's pid; the worker ignores SIGINT, which the terminal sends to the whole
+process group, so only the parent handles Ctrl-C. :func:`stop_pool` ends a pool's workers now
+instead of waiting for their queued work, for the parent's error and interrupt paths.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import sys
+import threading
+import time
+
+PR_SET_PDEATHSIG = 1
+POLL_S = 0.5
+
+
+def _watch_parent(parent: int) -> None:
+    while True:
+        if os.getppid() != parent:
+            os._exit(1)
+        time.sleep(POLL_S)
+
+
+def guard_worker(parent: int) -> None:
+    """Make this worker process exit when process ``parent`` dies, and leave SIGINT to the parent."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+
+
+def stop_pool(pool) -> None:
+    """Kill a ``ProcessPoolExecutor``'s workers and drop its queued work, without waiting for it."""
+    processes = list(getattr(pool, "_processes", {}).values())
+    for p in processes:
+        if p.is_alive():
+            p.kill()
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in processes:
+        p.join(timeout=1.0)
