@@ -129,7 +129,7 @@ def test_cli_generate_with_q0_round_trip(tmp_path, capsys):
           "--seed", "3", "--no-progress"])
     assert "wrote 3 demonstrations" in capsys.readouterr().out
     with np.load(out / "episodes.npz") as z:
-        assert set(z.files) == {"q", "ee", "label", "params"}
+        assert set(z.files) == {"q", "ee", "label", "params", "meta"}  # the metadata is inside too
         np.testing.assert_array_equal(z["q"][:, 0], q0)
         assert z["params"].shape == (3, 2)
     meta = json.loads((out / "meta.json").read_text())
@@ -147,8 +147,8 @@ def test_cli_generate_with_q0_round_trip(tmp_path, capsys):
 @pytest.mark.parametrize("args,needle", [
     (["--primitive", "reach+w"], "valid: reach+x"),
     (["--primitive", "reach+x", "--q0", "/nonexistent/q0.npy"], "not found"),
-    (["--primitive", "reach+x", "--n", "0"], "positive"),
-    (["--primitive", "reach+x", "--n", "-5"], "positive"),
+    (["--primitive", "reach+x", "--n", "0"], "--n must be > 0"),
+    (["--primitive", "reach+x", "--n", "-5"], "--n must be > 0"),
     (["--primitive", "reach+x", "--horizon", "0"], "horizon"),
 ])
 def test_cli_bad_input_exits_2_with_one_line(tmp_path, capsys, args, needle):

@@ -38,7 +38,8 @@ def check_positive(value, flag: str, allow_none: bool = False, minimum: float = 
     if value is None and allow_none:
         return
     if value is None or not (isinstance(value, (int, float)) and math.isfinite(value) and value >= minimum):
-        raise MotioncompError(f"{flag} must be >= {minimum:g}, got {value}")
+        bound = "> 0" if minimum == 1 else f">= {minimum:g}"
+        raise MotioncompError(f"{flag} must be {bound}, got {value}")
 
 
 def check_finite(value: float, flag: str, positive: bool = False) -> None:
