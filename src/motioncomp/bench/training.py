@@ -17,14 +17,14 @@ from motioncomp.io import TrajectorySet, save_trajectories
 
 def _synthetic(n: int = 250, horizon: int = 64, seed: int = 0) -> TrajectorySet:
     """Smooth joint moves from random starts near home; throughput does not depend on the data's content."""
-    from motioncomp.robot.fr3 import home_qpos
+    from motioncomp.robot.fr3 import home_qpos, joint_limits
 
     rng = np.random.default_rng(seed)
     q0 = home_qpos() + 0.1 * rng.standard_normal((n, 7))
     s = np.linspace(0, 1, horizon + 1)
     d = 0.4 * rng.standard_normal((n, 1, 7))
-    return TrajectorySet(q=q0[:, None] + d * (10 * s**3 - 15 * s**4 + 6 * s**5)[None, :, None],
-                         meta={"spec": "synthetic"})
+    q = q0[:, None] + d * (10 * s**3 - 15 * s**4 + 6 * s**5)[None, :, None]
+    return TrajectorySet(q=np.clip(q, *joint_limits()), meta={"spec": "synthetic"})  # training data lies within them
 
 
 def bench_training(preset: str = "cpu", window: int = 20, repeats: int = 5, batch_size: int | None = None,

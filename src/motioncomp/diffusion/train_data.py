@@ -15,7 +15,7 @@ from motioncomp.robot.fr3 import DOF
 
 
 def check_dataset(ts: TrajectorySet, patch: int, where: str) -> None:
-    """Shape checks with one-line errors: (N >= 2, L+1, 7), L a multiple of the patch size."""
+    """One-line errors unless the set is (N >= 2, L+1, 7), L a multiple of the patch size, within the joint limits."""
     N, L1, dof = ts.q.shape
     if dof != DOF:
         raise MotioncompError(f"{where}: trajectories have {dof} joints, the FR3 has {DOF}")
@@ -23,6 +23,10 @@ def check_dataset(ts: TrajectorySet, patch: int, where: str) -> None:
         raise MotioncompError(f"{where}: need at least 2 trajectories to train, got {N}")
     if L1 < 2 or (L1 - 1) % patch:
         raise MotioncompError(f"{where}: horizon L = {L1 - 1} must be a positive multiple of the patch size {patch}")
+    count, excess = ts.outside_limits()
+    if count:
+        raise MotioncompError(f"{where}: {count} of {N} trajectories leave the FR3's joint limits (by up to "
+                              f"{excess:.3f} rad); training data must lie within them")
 
 
 def dataset_info(ts: TrajectorySet, path: Path, c: TrainConfig, n_train: int, n_val: int) -> dict:
