@@ -16,6 +16,7 @@ starts from the older of the two, losing only the steps since it.
 from __future__ import annotations
 
 import io
+import json
 from pathlib import Path
 
 import torch
@@ -42,20 +43,25 @@ def save_weights(run_dir: Path, model: torch.nn.Module, config: dict) -> None:
     """Write the (EMA) weights and ``config.json`` atomically, weights first."""
     run_dir = Path(run_dir)
     tensors = {k: v.detach().to("cpu").contiguous() for k, v in model.state_dict().items()}
-    atomic_write_bytes(run_dir / WEIGHTS_FILE, save(tensors, metadata=_weights_metadata(config)))
+    atomic_write_bytes(run_dir / WEIGHTS_FILE, save(tensors, metadata=_metadata_header(config)))
     atomic_write_json(run_dir / CONFIG_FILE, {"format": FORMAT, "version": __version__, **config})
 
 
-def _weights_metadata(config: dict) -> dict[str, str]:
-    """What the weights file records about the config it was saved with (checked on load)."""
-    meta = {"step": str(config.get("step", 0))}
+def _weights_metadata(config: dict) -> dict:
+    """What the weights file records about the config it was saved with (checked on load): step and sizes."""
+    meta = {"step": config.get("step", 0)}
     if "horizon" in config:
-        meta["horizon"] = str(config["horizon"])
+        meta["horizon"] = config["horizon"]
     if "schedule" in config:
-        meta["T"] = str(config["schedule"].get("num_train_timesteps"))
+        meta["T"] = config["schedule"].get("num_train_timesteps")
     if "model" in config:
-        meta["patch"] = str(config["model"].get("patch"))
+        meta["patch"] = config["model"].get("patch")
     return meta
+
+
+def _metadata_header(config: dict) -> dict[str, str]:
+    # One key only: safetensors stores metadata in a hash map whose order varies between processes.
+    return {"motioncomp": json.dumps(_weights_metadata(config), sort_keys=True)}
 
 
 def save_train_state(run_dir: Path, state: dict) -> None:
@@ -127,13 +133,13 @@ def check_weights_metadata(config: dict, path: Path) -> None:
     """One-line error if the sizes recorded in the weights file differ from ``config`` (older files record none)."""
     try:
         with safe_open(str(path), "pt") as f:
-            meta = f.metadata() or {}
-    except (SafetensorError, OSError):
+            stored = json.loads((f.metadata() or {}).get("motioncomp", "{}"))
+    except (SafetensorError, OSError, json.JSONDecodeError):
         return  # load_state_dict reports unreadable files
     for key, value in _weights_metadata(config).items():
-        if key != "step" and key in meta and meta[key] != value:
+        if key != "step" and key in stored and stored[key] != value:
             raise MotioncompError(f"{path.parent / CONFIG_FILE}: {key} is {value} but the weights were saved with "
-                                  f"{key} {meta[key]}")
+                                  f"{key} {stored[key]}")
 
 
 def build_model(config: dict) -> EpsModel:

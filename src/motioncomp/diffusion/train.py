@@ -194,6 +194,8 @@ def _train(c: TrainConfig, data: Path, out: Path, resume: bool, progress: bool) 
     if tr.step > c.steps:
         raise MotioncompError(f"{out} is already at step {tr.step}, past --steps {c.steps}: "
                               f"pass --steps above {tr.step} to train it further")
+    if resume and tr.main and ckpt.read_config(out).get("step") != tr.step:
+        tr.save()  # a kill between the state and the weights left them apart: bring the weights up to the state
     if resume and tr.step == c.steps:
         return summary | {"already_done": True}
     if tr.main:

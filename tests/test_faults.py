@@ -1,0 +1,221 @@
+"""Fault injection: kills and signals at named points (``MOTIONCOMP_FAULT``, see motioncomp.faults), never timing.
+
+- ``generate --workers 2`` killed with SIGKILL leaves no worker behind; Ctrl-C stops it at once;
+- a kill between a dataset's two files leaves a set that loads whole or is rejected, never a mix;
+- SIGTERM or Ctrl-C during ``train`` saves the current step, and ``--resume`` is bitwise equal
+  to an uninterrupted run (also after a kill mid-write left a temp file);
+- ``reproduce`` killed mid-pipeline and rerun gives the uninterrupted run's results.json.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from motioncomp.errors import MotioncompError
+from motioncomp.io import TrajectorySet, load_trajectories, save_trajectories
+
+_SCRIPT = Path(sys.executable).with_name("motioncomp")
+EXE = [str(_SCRIPT)] if _SCRIPT.is_file() else [sys.executable, "-m", "motioncomp.cli.main"]
+ENV = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def run(*args, fault: str | None = None, **kw) -> subprocess.CompletedProcess:
+    env = {**ENV, **({"MOTIONCOMP_FAULT": fault} if fault else {})}
+    return subprocess.run([*EXE, *map(str, args)], capture_output=True, text=True, env=env, timeout=600, **kw)
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state not in ("Z", "X")
+
+
+def _start_generate(tmp_path: Path) -> tuple[subprocess.Popen, list[int]]:
+    """``generate --workers 2`` on far more demonstrations than it will finish; returns it once both workers run."""
+    p = subprocess.Popen([*EXE, "generate", "--primitive", "reach+x", "--n", "2000", "--workers", "2",
+                          "--out", str(tmp_path / "ds"), "--no-progress"], env=ENV, start_new_session=True,
+                         stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(_children(p.pid)) < 2:
+        assert p.poll() is None, p.stderr.read()
+        time.sleep(0.1)
+    workers = _children(p.pid)
+    assert len(workers) >= 2
+    return p, workers
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_killed_generate_leaves_no_workers(tmp_path):
+    p, workers = _start_generate(tmp_path)
+    time.sleep(0.5)  # let the workers get busy: the point is that busy workers die too
+    os.kill(p.pid, signal.SIGKILL)
+    p.wait()
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and any(map(_alive, workers)):
+        time.sleep(0.05)
+    assert not any(map(_alive, workers)), [w for w in workers if _alive(w)]
+    assert not (tmp_path / "ds").exists()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_ctrl_c_stops_generate_and_its_workers_at_once(tmp_path):
+    p, workers = _start_generate(tmp_path)
+    time.sleep(0.5)
+    t0 = time.monotonic()
+    os.killpg(p.pid, signal.SIGINT)  # what the terminal does: the whole process group
+    code = p.wait(timeout=30)
+    took = time.monotonic() - t0
+    err = p.stderr.read()
+    assert code == 130 and "Traceback" not in err, err
+    assert took < 2.0, took  # "within a second", with slack for a loaded machine
+    time.sleep(0.2)
+    assert not any(map(_alive, workers))
+
+
+def _small_set(spec: str, seed: int) -> TrajectorySet:
+    from motioncomp.robot.fr3 import home_qpos
+
+    q = home_qpos() + 0.01 * np.random.default_rng(seed).standard_normal((3, 5, 7))
+    return TrajectorySet(q=q, ee=np.zeros((3, 5, 3)), label=np.zeros(3, dtype=np.int64),
+                         meta={"spec": spec, "L": 4, "seed": seed})
+
+
+def _write_in_child(path: Path, spec: str, seed: int, fault: str) -> int:
+    """Save a small set at ``path`` in a child process that dies at ``fault``; its exit code."""
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); from test_faults import _small_set; "
+            "from motioncomp.io import save_trajectories; from pathlib import Path; "
+            "save_trajectories(Path(sys.argv[2]), _small_set(sys.argv[3], int(sys.argv[4])))")
+    env = {**ENV, "MOTIONCOMP_FAULT": fault}
+    return subprocess.run([sys.executable, "-c", code, str(Path(__file__).parent), str(path), spec, str(seed)],
+                          env=env, timeout=120).returncode
+
+
+# (kill point, over an existing set?, what loading then gives)
+DATASET_KILLS = [
+    ("atomic:episodes.npz", False, "absent"), ("dataset:between-writes", False, "new"), ("atomic:meta.json", False, "new"),
+    ("atomic:episodes.npz", True, "old"), ("dataset:between-writes", True, "rejected"), ("atomic:meta.json", True, "rejected"),
+]
+
+
+@pytest.mark.parametrize("fault, over, expected", DATASET_KILLS)
+def test_killed_dataset_write_loads_whole_or_is_rejected(tmp_path, fault, over, expected):
+    old, new = _small_set("reach+x", 0), _small_set("circle-yz", 1)
+    path = tmp_path / "ds"
+    if over:
+        save_trajectories(path, old)
+    assert _write_in_child(path, "circle-yz", 1, fault) == -signal.SIGKILL
+    if expected in ("absent", "rejected"):
+        with pytest.raises(MotioncompError, match="no trajectory set" if expected == "absent" else "does not match"):
+            load_trajectories(path)
+        return
+    ts, want = load_trajectories(path), {"old": old, "new": new}[expected]
+    assert ts.meta == want.meta and np.array_equal(ts.q, want.q)  # one set's arrays with that set's metadata
+    save_trajectories(path, new)  # a later write cleans up the killed one's temp files
+    assert not list(path.glob(".*.tmp"))
+
+
+@pytest.fixture(scope="module")
+def train_data(tmp_path_factory) -> Path:
+    import sys as _sys
+
+    _sys.path.insert(0, str(Path(__file__).parent))
+    from test_train import synthetic
+
+    path = tmp_path_factory.mktemp("faults") / "data"
+    save_trajectories(path, synthetic(n=12, L=16))
+    return path
+
+
+TRAIN = ("--preset", "tiny", "--steps", "12", "--batch-size", "4", "--threads", "1", "--device", "cpu",
+         "--no-progress")
+
+
+def _log(run_dir: Path) -> list[dict]:
+    return [{k: v for k, v in json.loads(l).items() if k != "elapsed_s"}
+            for l in (run_dir / "log.jsonl").read_text().splitlines()]
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(train_data, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("faults") / "run"
+    assert run("train", train_data, "--out", out, *TRAIN).returncode == 0
+    return out
+
+
+@pytest.mark.parametrize("sig, code", [("TERM", 143), ("INT", 130)])
+def test_signal_during_train_saves_the_step_and_resume_is_bitwise_equal(train_data, uninterrupted, tmp_path,
+                                                                       sig, code):
+    from motioncomp.diffusion.checkpoint import load_train_state
+
+    out = tmp_path / "run"
+    p = run("train", train_data, "--out", out, *TRAIN, fault=f"train:step@7!{sig}")
+    assert p.returncode == code and "Traceback" not in p.stderr, p.stderr
+    assert "step 7" in p.stderr and "--resume" in p.stderr
+    assert load_train_state(out)["step"] == 7  # saved at the step it stopped, not at the last save_every
+    assert json.loads((out / "config.json").read_text())["step"] == 7
+    p = run("train", train_data, "--out", out, *TRAIN, "--resume")
+    assert p.returncode == 0, p.stderr
+    assert (out / "model.safetensors").read_bytes() == (uninterrupted / "model.safetensors").read_bytes()
+    assert _log(out) == _log(uninterrupted)
+
+
+def test_kill_mid_checkpoint_leaves_a_temp_that_resume_removes(train_data, uninterrupted, tmp_path):
+    out = tmp_path / "run"
+    p = run("train", train_data, "--out", out, *TRAIN, fault="atomic:model.safetensors@2")  # the last save
+    assert p.returncode == -signal.SIGKILL
+    assert list(out.glob(".model.safetensors.*.tmp"))  # and train_state.pt is at step 12, the weights at 0
+    p = run("train", train_data, "--out", out, *TRAIN, "--resume")
+    assert p.returncode == 0, p.stderr
+    assert not list(out.glob(".*.tmp"))
+    assert (out / "model.safetensors").read_bytes() == (uninterrupted / "model.safetensors").read_bytes()
+
+
+def test_recorded_device_is_the_one_used(uninterrupted):
+    assert json.loads((uninterrupted / "config.json").read_text())["train"]["device"] == "cpu"
+
+
+def test_resume_at_the_requested_step_says_so(train_data, uninterrupted):
+    p = run("train", train_data, "--out", uninterrupted, *TRAIN, "--resume")
+    assert p.returncode == 0 and "already at step 12" in p.stdout, (p.stdout, p.stderr)
+
+
+def _results(out: Path) -> dict:
+    doc = json.loads((out / "results.json").read_text())
+    drop = {"timings", "total_s", "machine", "machine_info"}
+    doc["meta"] = {k: v for k, v in doc["meta"].items() if k not in drop}
+    return doc
+
+
+def test_interrupted_reproduce_then_rerun_gives_the_same_results(tmp_path):
+    """The toy2d part of the smoke study: killed as its second stage commits, then rerun."""
+    args = ("reproduce", "--preset", "smoke", "--only", "toy2d", "--threads", "1", "--device", "cpu", "--no-progress")
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    assert run(*args, "--out", whole).returncode == 0
+    p = run(*args, "--out", cut, fault="atomic:stage.json@2")
+    assert p.returncode == -signal.SIGKILL and not (cut / "results.json").exists()
+    p = run(*args, "--out", cut)
+    assert p.returncode == 0, p.stderr
+    assert _results(cut) == _results(whole)
