@@ -209,13 +209,30 @@ def _results(out: Path) -> dict:
     return doc
 
 
+# The smoke preset's toy2d experiment with one sampler: the cheapest whole pipeline (stages, evaluation, report).
+REPRODUCE = """
+import dataclasses, sys
+from motioncomp.cli.main import main
+from motioncomp.study import presets, reproduce
+presets.PRESETS["faults"] = dataclasses.replace(presets.PRESETS["smoke"], name="faults", samplers=("ddpm",))
+try:
+    reproduce.reproduce(preset="faults", out=sys.argv[1], only="toy2d", device="cpu", progress=False, threads=1)
+except KeyboardInterrupt:
+    sys.exit(130)
+"""
+
+
+def _reproduce(out: Path, fault: str | None = None) -> int:
+    env = {**ENV, **({"MOTIONCOMP_FAULT": fault} if fault else {})}
+    return subprocess.run([sys.executable, "-c", REPRODUCE, str(out)], env=env, timeout=600,
+                          capture_output=True).returncode
+
+
 def test_interrupted_reproduce_then_rerun_gives_the_same_results(tmp_path):
-    """The toy2d part of the smoke study: killed as its second stage commits, then rerun."""
-    args = ("reproduce", "--preset", "smoke", "--only", "toy2d", "--threads", "1", "--device", "cpu", "--no-progress")
+    """Killed inside its first stage (its samples computed, not yet written), then rerun: the uninterrupted results."""
     whole, cut = tmp_path / "whole", tmp_path / "cut"
-    assert run(*args, "--out", whole).returncode == 0
-    p = run(*args, "--out", cut, fault="atomic:stage.json@2")
-    assert p.returncode == -signal.SIGKILL and not (cut / "results.json").exists()
-    p = run(*args, "--out", cut)
-    assert p.returncode == 0, p.stderr
+    assert _reproduce(whole) == 0
+    assert _reproduce(cut, "atomic:samples.npz@1") == -signal.SIGKILL and not (cut / "results.json").exists()
+    assert list(cut.rglob(".samples.npz.*.tmp")) and list(cut.rglob(".pending.json"))  # it stopped mid-stage
+    assert _reproduce(cut) == 0
     assert _results(cut) == _results(whole)
