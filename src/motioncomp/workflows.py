@@ -63,15 +63,6 @@ def warn_limits(ts: TrajectorySet, path: Path) -> None:
         warn(f"{count} of {len(ts)} trajectories in {path} leave the FR3's joint limits (by up to {excess:.3f} rad)")
 
 
-def plot_set(path: Path, out: Path, title: str | None = None, max_paths: int | None = None) -> Path:
-    """``motioncomp plot``: load a trajectory set (warning about joint limits) and plot its paths to ``out``."""
-    from motioncomp.viz.paths import plot_paths
-
-    ts = load_trajectories(path)
-    warn_limits(ts, path)
-    return plot_paths(ts, out, title=title, max_paths=max_paths)
-
-
 def evaluate_files(a: Path, b: Path, *, json: Path | None = None, bootstrap: int = 0, **kwargs) -> dict:
     """``motioncomp evaluate``: load both sets (warning about joint limits), check the bootstrap fits in
     memory, evaluate (:func:`motioncomp.metrics.evaluate.evaluate_sets`) and write ``json`` if given."""

@@ -75,9 +75,13 @@ def plot(
     from motioncomp.checks import check_plot
 
     check_plot(out, max_paths, overwrite)
-    from motioncomp.workflows import plot_set
+    from motioncomp.io import load_trajectories
+    from motioncomp.viz.paths import plot_paths
+    from motioncomp.workflows import warn_limits
 
-    plot_set(path, out, title=title, max_paths=max_paths)
+    ts = load_trajectories(path)
+    warn_limits(ts, path)
+    plot_paths(ts, out, title=title, max_paths=max_paths)
     print(f"wrote {out}")
 
 
