@@ -7,10 +7,11 @@ offending flag; the rules themselves (seeds, counts, output paths, memory) are i
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from motioncomp.errors import MotioncompError
-from motioncomp.resources import bootstrap_bytes, check_memory, demonstrations_bytes
+from motioncomp.resources import bootstrap_bytes, check_memory, demonstrations_bytes, sampling_bytes
 from motioncomp.validate import (
     RUN, STUDY, TOY2D, check_finite, check_out, check_positive, check_seed, output_kind, trajectory_kind,
 )
@@ -57,8 +58,10 @@ def check_bootstrap_memory(bootstrap: int, m: int, n: int) -> None:
                  "use fewer replicates")
 
 
-def check_train(data: Path, out: Path, seed: int, steps: int | None, resume: bool, overwrite: bool) -> None:
-    """``motioncomp train``: OUT (a run dir: new, --resume or --overwrite), --seed, --steps."""
+def check_train(data: Path, out: Path, seed: int, steps: int | None, resume: bool, overwrite: bool, *,
+                batch_size: int | None = None, threads: int | None = None, lr: float | None = None,
+                device: str = "auto") -> None:
+    """``motioncomp train``: OUT (a run dir: new, --resume or --overwrite), --seed, --steps, and DATA loads."""
     if resume and overwrite:
         raise MotioncompError("--resume and --overwrite exclude each other: continue the run, or start it again")
     if output_kind(out) == RUN and not (resume or overwrite):
@@ -70,14 +73,41 @@ def check_train(data: Path, out: Path, seed: int, steps: int | None, resume: boo
         raise MotioncompError(f"--out {out} is the training data itself")
     check_seed(seed)
     check_positive(steps, "--steps", allow_none=True)
+    check_device_name(device)
+    for value, flag in ((batch_size, "--batch-size"), (threads, "--threads")):
+        check_positive(value, flag, allow_none=True)
+    if lr is not None:
+        check_finite(lr, "--lr", positive=True)
+    from motioncomp.io import load_trajectories  # numpy only: a bad dataset fails before torch loads
+
+    load_trajectories(data)
 
 
-def check_sampling(out: Path, n: int, seed: int, steps: int | None, overwrite: bool) -> None:
-    """``motioncomp sample`` and ``compose``: OUT, --n, --seed, --steps."""
+def check_sampling(out: Path, n: int, seed: int, steps: int | None, overwrite: bool, runs: list[Path],
+                   device: str, obs: str) -> None:
+    """``motioncomp sample`` and ``compose``: OUT, --n, --seed, --steps, --device, each run's config.json, the
+    memory it would take and --obs."""
+    from motioncomp.diffusion.run_config import read_config  # json only: a bad run fails before torch loads
+
     check_out(out, trajectory_kind(out), overwrite)
     check_positive(n, "--n")
     check_seed(seed)
     check_positive(steps, "--steps", allow_none=True)
+    check_device_name(device)
+    configs = [read_config(run) for run in runs]
+    if configs:
+        check_memory(sampling_bytes(n, configs[0]["model"], len(configs)), f"sampling --n {n}",
+                     "sample in smaller batches")
+    from motioncomp.sampling.obs import resolve_obs  # numpy and the robot model, no torch
+
+    resolve_obs(obs, n, seed, dof=configs[0]["model"]["dof"] if configs else 7)
+
+
+def check_device_name(device: str) -> None:
+    """Errors that need no torch: an MPS device off macOS (torch checks every other device)."""
+    if device.split(":")[0] == "mps" and sys.platform != "darwin":
+        raise MotioncompError(f"device '{device}' is not available on this machine (MPS is macOS only; "
+                              "use --device auto or cpu)")
 
 
 def check_toy2d(out: Path, n: int, seed: int, overwrite: bool) -> None:
@@ -87,10 +117,11 @@ def check_toy2d(out: Path, n: int, seed: int, overwrite: bool) -> None:
     check_seed(seed)
 
 
-def check_reproduce(out: Path, threads: int | None) -> None:
+def check_reproduce(out: Path, threads: int | None, device: str = "auto") -> None:
     """``motioncomp reproduce``: OUT is new, empty or an earlier reproduce output (which it updates)."""
     check_out(out, STUDY, reuse=True)
     check_positive(threads, "--threads", allow_none=True)
+    check_device_name(device)
 
 
 def check_bench(out: Path, json: Path | None, overwrite: bool) -> None:

@@ -54,7 +54,7 @@ def compose(
     """
     from motioncomp.checks import check_sampling
 
-    check_sampling(out, n, seed, steps, overwrite)
+    check_sampling(out, n, seed, steps, overwrite, runs, device, obs)
     from motioncomp.workflows import compose_to_file, parse_levels, parse_numbers
 
     ula = {}

@@ -40,7 +40,8 @@ def train(
     """
     from motioncomp.checks import check_train
 
-    check_train(data_dir, out, seed, steps, resume, overwrite)
+    check_train(data_dir, out, seed, steps, resume, overwrite, batch_size=batch_size, threads=threads, lr=lr,
+                device=device)
     from motioncomp.diffusion.train import TrainConfig, train_policy
 
     config = TrainConfig(preset=preset, steps=steps, batch_size=batch_size, lr=lr, seed=seed, device=device,
@@ -85,7 +86,7 @@ def sample(
     """
     from motioncomp.checks import check_sampling
 
-    check_sampling(out, n, seed, steps, overwrite)
+    check_sampling(out, n, seed, steps, overwrite, [run_dir], device, obs)
     from motioncomp.workflows import sample_to_file
 
     path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, eta=eta, seed=seed,

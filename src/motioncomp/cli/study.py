@@ -81,7 +81,7 @@ def reproduce(
     """
     from motioncomp.checks import check_reproduce
 
-    check_reproduce(out, threads)
+    check_reproduce(out, threads, device)
     from motioncomp.study.reproduce import reproduce as run
 
     result = run(preset=preset, out=out, only=only, device=device, progress=progress,

@@ -1,0 +1,58 @@
+"""A run directory's ``config.json``: read and checked without importing torch, so bad runs fail fast."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from motioncomp.errors import MotioncompError
+from motioncomp.io import read_json
+
+CONFIG_FILE = "config.json"
+FORMAT = "motioncomp-policy/1"
+
+
+def read_config(run_dir: Path) -> dict:
+    """``config.json`` of a run, checked to be a motioncomp policy."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise MotioncompError(f"no run directory at {run_dir}")
+    config = read_json(run_dir / CONFIG_FILE)
+    if not isinstance(config, dict) or config.get("format") != FORMAT:
+        raise MotioncompError(f"{run_dir / CONFIG_FILE} is not a motioncomp policy config (format {FORMAT})")
+    for key in ("model", "schedule", "representation"):
+        if not isinstance(config.get(key), dict):
+            raise MotioncompError(f"{run_dir / CONFIG_FILE} lacks '{key}' (or it is not an object)")
+    check_config(config, run_dir / CONFIG_FILE)
+    return config
+
+
+def _field(config: dict, path: str):
+    value = config
+    for part in path.split("."):
+        if not isinstance(value, dict) or part not in value:
+            return None
+        value = value[part]
+    return value
+
+
+def check_config(config: dict, where: Path) -> None:
+    """One-line error naming the field unless the config's sizes are positive integers that agree with each other."""
+    model = config["model"]
+    for key in ("horizon", "dof", "cond_dim", "patch", "hidden", "depth", "heads"):
+        v = model.get(key)
+        if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
+            raise MotioncompError(f"{where}: model.{key} must be a positive integer, got {v!r}")
+    if model["horizon"] % model["patch"]:
+        raise MotioncompError(f"{where}: model.patch {model['patch']} does not divide model.horizon {model['horizon']}")
+    T = config["schedule"].get("num_train_timesteps")
+    if isinstance(T, bool) or not isinstance(T, int) or T <= 0:
+        raise MotioncompError(f"{where}: schedule.num_train_timesteps must be a positive integer, got {T!r}")
+    agree = (("horizon", model["horizon"]), ("dof", model["dof"]), ("dataset.meta.L", model["horizon"]),
+             ("train.schedule", config["schedule"]))
+    for path, expected in agree:
+        stored = _field(config, path)
+        if stored is not None and stored != expected:
+            raise MotioncompError(f"{where}: {path} = {stored} disagrees with the model's {expected}")
+    centre = _field(config, "representation.obs_center")
+    if isinstance(centre, list) and len(centre) != model["dof"]:
+        raise MotioncompError(f"{where}: representation.obs_center has {len(centre)} joints, model.dof is {model['dof']}")
