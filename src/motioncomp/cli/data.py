@@ -76,11 +76,12 @@ def plot(
 
     check_plot(out, max_paths, overwrite)
     from motioncomp.io import load_trajectories
-    from motioncomp.viz.paths import plot_paths
     from motioncomp.workflows import warn_limits
 
-    ts = load_trajectories(path)
+    ts = load_trajectories(path)  # before matplotlib loads: a bad set fails fast
     warn_limits(ts, path)
+    from motioncomp.viz.paths import plot_paths
+
     plot_paths(ts, out, title=title, max_paths=max_paths)
     print(f"wrote {out}")
 

@@ -39,13 +39,15 @@ def toy2d(
     from motioncomp.errors import MotioncompError
 
     check_toy2d(out, n, seed, overwrite)
-    from motioncomp.toy.toy2d import toy2d as run_toy2d
     from motioncomp.workflows import parse_numbers
 
     pairs = [parse_numbers(w, ":", "--weights") for w in weights.split(",")]
     if any(len(p) != 2 for p in pairs):
         raise MotioncompError(f"--weights must be pairs w1:w2 separated by commas, got '{weights}'")
-    result = run_toy2d(pairs, sampler, analytic, n, out, seed, mode, parse_numbers(stds, ",", "--stds"), progress)
+    std_values = parse_numbers(stds, ",", "--stds")
+    from motioncomp.toy.toy2d import toy2d as run_toy2d
+
+    result = run_toy2d(pairs, sampler, analytic, n, out, seed, mode, std_values, progress)
     for row in result["weightings"]:
         mean = ", ".join(f"{v:.2f}" for v in row["mean"])
         exact = ", ".join(f"{v:.2f}" for v in row["exact_mean"])
