@@ -7,41 +7,60 @@
 - ``log.jsonl``: one JSON object per logged step (train loss, periodic validation loss).
 
 Every file is written to a temp file and renamed, so a kill at any moment leaves the previous
-save intact. The training state is written first: if a kill separates it from the weights, resume
+save intact. Loading checks that ``config.json`` agrees with itself, with the weights' shapes and
+with the sizes recorded inside the weights file (:func:`check_config`), naming the field that does
+not. The training state is written first: if a kill separates it from the weights, resume
 starts from the older of the two, losing only the steps since it.
 """
 
 from __future__ import annotations
 
 import io
+import json
 from pathlib import Path
 
 import torch
-from safetensors import SafetensorError
+from safetensors import SafetensorError, safe_open
 from safetensors.torch import load_file, save
 
 from motioncomp import __version__
 from motioncomp.diffusion.eps_model import LEGACY_PARAMETERISATION, EpsModel
 from motioncomp.diffusion.policy import Policy
 from motioncomp.diffusion.representation import Representation
+from motioncomp.diffusion.run_config import CONFIG_FILE, FORMAT, check_config, read_config  # noqa: F401 (re-exported)
 from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
 from motioncomp.errors import MotioncompError
-from motioncomp.io import atomic_write_bytes, atomic_write_json, read_json
+from motioncomp.io import atomic_write_bytes, atomic_write_json
 from motioncomp.model.dit import DiT1D, DiTConfig
 
 WEIGHTS_FILE = "model.safetensors"
-CONFIG_FILE = "config.json"
 STATE_FILE = "train_state.pt"
 LOG_FILE = "log.jsonl"
-FORMAT = "motioncomp-policy/1"
 
 
 def save_weights(run_dir: Path, model: torch.nn.Module, config: dict) -> None:
     """Write the (EMA) weights and ``config.json`` atomically, weights first."""
     run_dir = Path(run_dir)
     tensors = {k: v.detach().to("cpu").contiguous() for k, v in model.state_dict().items()}
-    atomic_write_bytes(run_dir / WEIGHTS_FILE, save(tensors, metadata={"step": str(config.get("step", 0))}))
+    atomic_write_bytes(run_dir / WEIGHTS_FILE, save(tensors, metadata=_metadata_header(config)))
     atomic_write_json(run_dir / CONFIG_FILE, {"format": FORMAT, "version": __version__, **config})
+
+
+def _weights_metadata(config: dict) -> dict:
+    """What the weights file records about the config it was saved with (checked on load): step and sizes."""
+    meta = {"step": config.get("step", 0)}
+    if "horizon" in config:
+        meta["horizon"] = config["horizon"]
+    if "schedule" in config:
+        meta["T"] = config["schedule"].get("num_train_timesteps")
+    if "model" in config:
+        meta["patch"] = config["model"].get("patch")
+    return meta
+
+
+def _metadata_header(config: dict) -> dict[str, str]:
+    # One key only: safetensors stores metadata in a hash map whose order varies between processes.
+    return {"motioncomp": json.dumps(_weights_metadata(config), sort_keys=True)}
 
 
 def save_train_state(run_dir: Path, state: dict) -> None:
@@ -62,18 +81,17 @@ def load_train_state(run_dir: Path) -> dict:
         raise MotioncompError(f"corrupt training state {path}: {type(e).__name__}: {e}") from None
 
 
-def read_config(run_dir: Path) -> dict:
-    """``config.json`` of a run, checked to be a motioncomp policy."""
-    run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise MotioncompError(f"no run directory at {run_dir}")
-    config = read_json(run_dir / CONFIG_FILE)
-    if not isinstance(config, dict) or config.get("format") != FORMAT:
-        raise MotioncompError(f"{run_dir / CONFIG_FILE} is not a motioncomp policy config (format {FORMAT})")
-    for key in ("model", "schedule", "representation"):
-        if key not in config:
-            raise MotioncompError(f"{run_dir / CONFIG_FILE} lacks '{key}'")
-    return config
+def check_weights_metadata(config: dict, path: Path) -> None:
+    """One-line error if the sizes recorded in the weights file differ from ``config`` (older files record none)."""
+    try:
+        with safe_open(str(path), "pt") as f:
+            stored = json.loads((f.metadata() or {}).get("motioncomp", "{}"))
+    except (SafetensorError, OSError, json.JSONDecodeError):
+        return  # load_state_dict reports unreadable files
+    for key, value in _weights_metadata(config).items():
+        if key != "step" and key in stored and stored[key] != value:
+            raise MotioncompError(f"{path.parent / CONFIG_FILE}: {key} is {value} but the weights were saved with "
+                                  f"{key} {stored[key]}")
 
 
 def build_model(config: dict) -> EpsModel:
@@ -90,6 +108,8 @@ def load_state_dict(path: Path) -> dict[str, torch.Tensor]:
         raise MotioncompError(f"no weights at {path}")
     try:
         tensors = load_file(path)
+    except PermissionError:
+        raise MotioncompError(f"cannot read weights file {path}: permission denied") from None
     except (SafetensorError, OSError, ValueError) as e:
         raise MotioncompError(f"corrupt weights file {path}: {e}") from None
     for name, t in tensors.items():
@@ -104,6 +124,7 @@ def load_policy(run_dir: Path, device: str | torch.device = "cpu") -> Policy:
     config = read_config(run_dir)
     model = build_model(config)
     tensors = load_state_dict(run_dir / WEIGHTS_FILE)
+    check_weights_metadata(config, run_dir / WEIGHTS_FILE)
     try:
         model.load_state_dict(tensors, strict=True)
     except RuntimeError as e:
