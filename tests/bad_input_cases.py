@@ -160,4 +160,28 @@ CASES = [
     ("bench-out-dir", "bench --quick --out {otherdir}", ".md"),
     ("bench-device-bogus", "bench --quick --device mps --out {out}/b.md", "--device", "usage"),
     ("unknown-command", "frobnicate", "frobnicate", "usage"),
+    # execute
+    ("exec-speed-zero", "execute {traj} --out {out}/e.npz --speed 0", "speed"),
+    ("exec-nan", "execute {nan} --out {out}/e.npz", "NaN"),
+    ("exec-six-joints", "execute {six_joints} --out {out}/e.npz", "shape"),
+    ("exec-out-not-npz", "execute {traj} --out {out}/e.txt", ".npz"),
+    ("exec-out-existing", "execute {traj} --out {traj}", "--overwrite"),
+    ("exec-missing", "execute {out}/none --out {out}/e.npz", "no trajectory set"),
+    # export
+    ("export-over-dataset", "export {data} --format lerobot --out {data}", "--overwrite"),
+    ("export-format", "export {data} --format csv --out {out}/l", "--format", "usage"),
+    ("export-missing", "export {out}/none --format lerobot --out {out}/l", "no trajectory set"),
+    ("export-fps-zero", "export {data} --format lerobot --out {out}/l --fps 0", "--fps"),
+    # explore
+    ("explore-not-a-run", "explore {data} --port 18765", "config.json"),
+    ("explore-missing", "explore {out}/none --port 18766", "no run directory"),
+    ("explore-port-zero", "explore {run} --port 0", "--port"),
+    # fit
+    ("fit-budget-zero", "fit {run} {run} --demos {data} --budget 0 --out {out}/f.json", "--budget"),
+    ("fit-six-joints", "fit {run} {run} --demos {six_joints} --out {out}/f.json", "6 joints"),
+    ("fit-demos-missing", "fit {run} {run} --demos {out}/none --out {out}/f.json", "no trajectory set"),
+    ("fit-out-existing", "fit {run} {run} --demos {data} --out {json}", "--overwrite"),
+    ("fit-out-not-json", "fit {run} {run} --demos {data} --out {out}/f.txt", ".json"),
+    ("fit-seed-negative", "fit {run} {run} --demos {data} --seed -1 --out {out}/f.json", "--seed"),
+    ("compose-weights-from-text", "compose {run} {run} --weights-from {afile} --out {out}/c.npz", "afile.txt"),
 ]

@@ -21,6 +21,7 @@ def fit(
     steps: int = 10,
     seed: int = 0,
     device: str = "auto",
+    overwrite: bool = False,
 ) -> None:
     """Fit the weights of a composition of POLICY... so that its samples match the demonstrations DEMOS.
 
@@ -37,11 +38,21 @@ def fit(
         steps: Levels of the respaced ddpm of the inner loop (cheap; 10 by default).
         seed: Seed of the common random numbers (and of fine-tuning).
         device: auto, cpu, cuda, mps.
+        overwrite: Replace an existing FIT.json at OUT (and the few-shot run directory).
     """
+    from motioncomp.errors import MotioncompError
+    from motioncomp.validate import RUN, check_out, check_seed
+
+    check_seed(seed)
+    if out.suffix != ".json":
+        raise MotioncompError(f"--out must be a .json file, got {out}")
+    check_out(out, "JSON file", overwrite)
+    target = fewshot_out or out.with_name(out.stem + "_fewshot")
+    if include_fewshot:
+        check_out(target, RUN, overwrite, flag="--fewshot-out")
     from motioncomp.fit.fewshot import FinetuneConfig
     from motioncomp.fit.policies import ObjectiveSettings, fit_to_file
 
-    target = fewshot_out or out.with_name(out.stem + "_fewshot")
     doc = fit_to_file(runs, demos, out, mode=mode, include_fewshot=include_fewshot, budget=budget,
                       settings=ObjectiveSettings(samples_per_state=samples_per_state, steps=steps, seed=seed),
                       fewshot_out=target if include_fewshot else None,
