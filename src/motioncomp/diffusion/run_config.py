@@ -35,6 +35,17 @@ def _field(config: dict, path: str):
     return value
 
 
+def _trajectory_horizon(config: dict, where: Path) -> int:
+    """The trajectories' L: the model's rows for delta_q; for a basis representation its own ``horizon``,
+    whose ``coeffs`` must be the model's rows."""
+    rep, rows = config["representation"], config["model"]["horizon"]
+    if rep.get("kind", "delta_q") == "delta_q":
+        return rows
+    if rep.get("coeffs") != rows:
+        raise MotioncompError(f"{where}: representation.coeffs = {rep.get('coeffs')} disagrees with the model's {rows}")
+    return rep.get("horizon")
+
+
 def check_config(config: dict, where: Path) -> None:
     """One-line error naming the field unless the config's sizes are positive integers that agree with each other."""
     model = config["model"]
@@ -47,8 +58,8 @@ def check_config(config: dict, where: Path) -> None:
     T = config["schedule"].get("num_train_timesteps")
     if isinstance(T, bool) or not isinstance(T, int) or T <= 0:
         raise MotioncompError(f"{where}: schedule.num_train_timesteps must be a positive integer, got {T!r}")
-    agree = (("horizon", model["horizon"]), ("dof", model["dof"]), ("dataset.meta.L", model["horizon"]),
-             ("train.schedule", config["schedule"]))
+    L = _trajectory_horizon(config, where)
+    agree = (("horizon", L), ("dof", model["dof"]), ("dataset.meta.L", L), ("train.schedule", config["schedule"]))
     for path, expected in agree:
         stored = _field(config, path)
         if stored is not None and stored != expected:
