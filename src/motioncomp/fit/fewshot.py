@@ -46,7 +46,7 @@ class FinetuneConfig:
 
 
 def _check(base, demos: TrajectorySet, c: FinetuneConfig) -> None:
-    L, dof = base.event_shape
+    L, dof = base.signature["horizon"], base.event_shape[1]  # the trajectories' L, not the model's rows
     if demos.q.ndim != 3 or demos.q.shape[1:] != (L + 1, dof):
         raise MotioncompError(f"demonstrations have shape {demos.q.shape[1:]} per trajectory, the policies "
                               f"({L + 1}, {dof}) (horizon L = {L}, {dof} joints)")

@@ -53,7 +53,7 @@ def content_hash(run_dir: Path) -> str:
 
 def check_demos(demos: TrajectorySet, policy, where: str = "demonstrations") -> None:
     """One-line errors unless ``demos`` are >= 2 trajectories of the policy's horizon and dof."""
-    L, dof = policy.event_shape
+    L, dof = policy.signature["horizon"], policy.event_shape[1]  # the trajectories' L, not the model's rows
     if demos.q.ndim != 3 or demos.q.shape[2] != dof:
         raise MotioncompError(f"{where} have {demos.q.shape[-1]} joints per state, the policies {dof}")
     if demos.q.shape[1] != L + 1:
