@@ -20,6 +20,7 @@ def evaluate(
     sharp_gamma: float = SHARP_GAMMA,
     duration_paths: int = 20,
     json: Path | None = None,
+    overwrite: bool = False,
 ) -> None:
     """Compare two trajectory sets (dataset dirs or .npz files): MMD-FK, smoothness, limits, end points.
 
@@ -44,14 +45,17 @@ def evaluate(
         sharp_gamma: Kernel width in 1/m^2 of the sharp MMD-FK.
         duration_paths: Time the first N paths of each set (about 40 ms of CPU each); 0 skips durations.
         json: Also write the result to this JSON file.
+        overwrite: Replace an existing JSON file at --json.
     """
-    from motioncomp.metrics.evaluate import evaluate_sets, format_evaluation, write_evaluation
+    from motioncomp.checks import check_evaluate
 
-    result = evaluate_sets(a, b, gamma=gamma, bootstrap=bootstrap, seed=seed, level=level,
-                           sharp_gamma=sharp_gamma, duration_paths=duration_paths)
+    check_evaluate(json, bootstrap, seed, level, gamma, overwrite)
+    from motioncomp.metrics.evaluate import format_evaluation
+    from motioncomp.workflows import evaluate_files
+
+    result = evaluate_files(a, b, json=json, gamma=gamma, bootstrap=bootstrap, seed=seed, level=level,
+                            sharp_gamma=sharp_gamma, duration_paths=duration_paths)
     print(format_evaluation(result))
-    if json is not None:
-        write_evaluation(json, result)
 
 
 COMMANDS = {"evaluate": evaluate}

@@ -16,6 +16,7 @@ def toy2d(
     stds: str = "1,1",
     seed: int = 0,
     progress: bool = True,
+    overwrite: bool = False,
 ) -> None:
     """The 2-D toy (paper Fig. 2): compose the diffusion models of N((5,5), s1^2 I) and N((-5,-5), s2^2 I).
 
@@ -32,15 +33,21 @@ def toy2d(
         stds: The experts' standard deviations s1,s2.
         seed: Seed of training and sampling.
         progress: Show progress bars.
+        overwrite: Replace an earlier toy2d output in OUT.
     """
+    from motioncomp.checks import check_toy2d
     from motioncomp.errors import MotioncompError
-    from motioncomp.toy.toy2d import toy2d as run_toy2d
+
+    check_toy2d(out, n, seed, overwrite)
     from motioncomp.workflows import parse_numbers
 
     pairs = [parse_numbers(w, ":", "--weights") for w in weights.split(",")]
     if any(len(p) != 2 for p in pairs):
         raise MotioncompError(f"--weights must be pairs w1:w2 separated by commas, got '{weights}'")
-    result = run_toy2d(pairs, sampler, analytic, n, out, seed, mode, parse_numbers(stds, ",", "--stds"), progress)
+    std_values = parse_numbers(stds, ",", "--stds")
+    from motioncomp.toy.toy2d import toy2d as run_toy2d
+
+    result = run_toy2d(pairs, sampler, analytic, n, out, seed, mode, std_values, progress)
     for row in result["weightings"]:
         mean = ", ".join(f"{v:.2f}" for v in row["mean"])
         exact = ", ".join(f"{v:.2f}" for v in row["exact_mean"])
@@ -76,6 +83,9 @@ def reproduce(
         threads: torch CPU threads (default: torch's, all cores; 1 is much faster on a busy shared machine).
         report_only: Only re-render report.md and report.html from OUT/results.json; runs no stage.
     """
+    from motioncomp.checks import check_reproduce
+
+    check_reproduce(out, threads, device)
     from motioncomp.study.reproduce import reproduce as run
 
     if report_only:

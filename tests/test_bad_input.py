@@ -1,0 +1,98 @@
+"""Bad input through the real console script: exit 2, one short message naming the input, no traceback, nothing written.
+
+Every case runs ``motioncomp`` in a subprocess (a small thread pool runs them side by side) on the
+tiny fixtures of ``bad_input_fixtures.py``, built once. ``{name}`` in a case is a fixture's path,
+``{out}`` a fresh path in the case's own folder. A case marked ``usage`` is a malformed argument
+that tyro reports with its usage box; every other case must end with one ``motioncomp: error:``
+line that contains the needle (any lines before it must be ``motioncomp: warning:`` lines).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+
+from bad_input_cases import CASES
+from bad_input_fixtures import build, snapshot
+
+# The console script next to this interpreter (a venv's bin/), else the same entry point through -c.
+_SCRIPT = Path(sys.executable).with_name("motioncomp")
+EXE = [str(_SCRIPT)] if _SCRIPT.is_file() else [
+    sys.executable, "-c", "import sys; from motioncomp.cli.main import main; sys.argv[0] = 'motioncomp'; main()"]
+NP = "--no-progress"
+
+
+@pytest.fixture(scope="module")
+def fixtures(tmp_path_factory):
+    root = tmp_path_factory.mktemp("bad_input")
+    f = build(root / "in")
+    return root, f
+
+
+def _run_case(root: Path, f: dict, case: tuple) -> tuple:
+    name, args, needle = case[:3]
+    out = root / "cases" / name
+    out.mkdir(parents=True)
+    argv = [a.format(out=out, **f) for a in args.split()]
+    if argv[0] in ("generate", "train", "sample", "compose", "toy2d", "reproduce"):
+        argv.append(NP)
+    before = snapshot(root / "in")
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "PYTHONWARNINGS": "ignore"}
+    p = subprocess.run(EXE + argv, capture_output=True, text=True, env=env, timeout=300)
+    changed = snapshot(root / "in") != before or snapshot(out) != {}
+    return p.returncode, p.stderr, changed
+
+
+@pytest.fixture(scope="module")
+def results(fixtures):
+    root, f = fixtures
+    workers = int(os.environ.get("MOTIONCOMP_TEST_WORKERS", "4"))
+    with ThreadPoolExecutor(workers) as pool:
+        done = pool.map(lambda c: _run_case(root, f, c), CASES)
+        return {c[0]: r for c, r in zip(CASES, done)}
+
+
+def test_there_are_enough_cases_and_every_command_is_covered():
+    from motioncomp.cli.main import collect_commands
+
+    assert len(CASES) >= 80 and len({c[0] for c in CASES}) == len(CASES)
+    covered = {c[1].split()[0] for c in CASES}
+    assert set(collect_commands()) <= covered
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+def test_bad_input(results, case):
+    code, err, changed = results[case[0]]
+    assert code == 2, (code, err[-2000:])
+    assert "Traceback" not in err, err[-2000:]
+    assert not changed, "an output was created or changed"
+    if len(case) > 3:  # tyro's usage box
+        assert case[2] in err, err
+        return
+    lines = err.strip().splitlines()
+    assert lines and lines[-1].startswith("motioncomp: error: "), err
+    assert all(l.startswith("motioncomp: warning: ") for l in lines[:-1]), err
+    assert len(lines[-1]) < 400 and case[2] in lines[-1], lines[-1]
+
+
+def test_sets_outside_the_joint_limits_are_counted_and_warned_about(fixtures):
+    """Analysis commands accept them with a warning; written sets record the count (training refuses: a case above)."""
+    from motioncomp.io import TrajectorySet, load_trajectories
+    from motioncomp.workflows import record_limits
+
+    root, f = fixtures
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    p = subprocess.run(EXE + ["evaluate", str(f["outside_limits"]), str(f["data"])], capture_output=True, text=True,
+                       env=env, timeout=300)
+    assert p.returncode == 0 and "motioncomp: warning: 6 of 6 trajectories" in p.stderr, p.stderr
+    assert load_trajectories(f["traj"]).meta["outside_joint_limits"]["count"] == 0  # written by `sample`
+    ts = load_trajectories(f["data"])
+    bad = TrajectorySet(q=ts.q.copy(), meta={})
+    bad.q[1, 3, 0] += 4.0
+    assert record_limits(bad, "samples") == 1
+    assert bad.meta["outside_joint_limits"]["count"] == 1 and bad.meta["outside_joint_limits"]["max_excess_rad"] > 1
