@@ -79,7 +79,8 @@ def _save(fig: Figure, out_png: Path) -> Path:
 
 def ratio_bars(out_png: Path, labels: Sequence[str], series: dict[str, Sequence[float | None]],
                targets: dict[str, float], title: str) -> Path:
-    """Horizontal bars of each series (log scale, one panel per series) per label, the target as a dashed line."""
+    """Horizontal bars of each series (one panel per series; log scale where it spans a decade) per label, the target
+    as a dashed line; bars past their target are red."""
     fig = Figure(figsize=(4.2 * len(series) + 3.0, 0.22 * len(labels) + 1.2), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, len(series), squeeze=False, sharey=True)[0]
@@ -90,7 +91,9 @@ def ratio_bars(out_png: Path, labels: Sequence[str], series: dict[str, Sequence[
         ax.barh(y, v, color=np.where(ok, "tab:green", "tab:red"))
         if name in targets:
             ax.axvline(targets[name], ls="--", color="k", lw=1)
-        ax.set_xscale("log")
+        finite = v[np.isfinite(v) & (v > 0)]
+        if finite.size and finite.max() > 10 * finite.min():  # a log axis only where the ratios span a decade
+            ax.set_xscale("log")
         ax.set_title(name)
         ax.grid(alpha=0.3, axis="x")
     axes[0].set_yticks(y, labels, fontsize=7)
