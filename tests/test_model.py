@@ -154,6 +154,7 @@ def test_ddpm_chain_matches_diffusers_scheduler():
     from motioncomp.sampling.samplers import sample
 
     policy = _tiny_policy()
+    policy.x0_bounds = None  # the joint-box clamp is ours, not diffusers' (tested in test_samplers)
     obs = torch.from_numpy(np.tile(Representation.for_robot().obs_center, (3, 1))).float()
     ours = sample(policy, 3, obs=obs, sampler="ddpm", generator=torch.Generator().manual_seed(5))
     sched = policy.schedule.diffusers_scheduler(DDPMScheduler, clip_sample=True, clip_sample_range=policy.clip_range)
@@ -172,6 +173,7 @@ def test_ddim_matches_diffusers_trailing():
     from motioncomp.sampling.samplers import sample
 
     policy = _tiny_policy()
+    policy.x0_bounds = None  # the joint-box clamp is ours, not diffusers'
     obs = torch.from_numpy(np.tile(Representation.for_robot().obs_center, (3, 1))).float()
     ours = sample(policy, 3, obs=obs, sampler="ddim", steps=10, generator=torch.Generator().manual_seed(6))
     sched = policy.schedule.diffusers_scheduler(DDIMScheduler, clip_sample=True, clip_sample_range=policy.clip_range,

@@ -57,7 +57,12 @@ def test_results_hold_every_experiment(smoke):
         for cell in r[2:5]:
             assert cell["low"] <= cell["high"] and cell["protocol"] == "paired"
         assert 0.0 <= r[5] <= 1.0
-    assert rows[0][7:10] == [0.055, 0.056, 0.0578] and rows[1][7:10] == [0.0518, 0.0529, 0.061]
+    assert rows[0][-3:] == [0.055, 0.056, 0.0578] and rows[1][-3:] == [0.0518, 0.0529, 0.061]
+    assert all(r[7] > 0 and r[8] > 0 for r in rows)  # jerk ratio and duration ratio against the +X ground truth
+    ex = exps["executability"]["data"]["rows"]
+    assert {r["experiment"] for r in ex} == {"table1", "table2", "fig4", "fig5"} and len(ex) == len({
+        (r["experiment"], r["set"]) for r in ex})
+    assert all(0.0 <= r["execution"]["fraction_executable"] <= 1.0 and r["outside_limits"] == 0 for r in ex)
     # Table II: every w for each sampler and interpolate-config.
     t2 = exps["table2"]["tables"][0]["rows"]
     assert sorted({r[0] for r in t2}) == ["ddpm", "interpolate-config", "ula"]

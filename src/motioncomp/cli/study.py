@@ -85,15 +85,14 @@ def reproduce(
     """
     from motioncomp.checks import check_reproduce
 
-    check_reproduce(out, threads, device)
-    from motioncomp.study.reproduce import reproduce as run
-
-    if report_only:
+    if report_only:  # re-renders the report of an existing OUT; writes nothing else
         from motioncomp.study.report import render_report
 
         md, page = render_report(out)
         print(f"report: {md} and {page}")
         return
+    check_reproduce(out, threads, device)
+    from motioncomp.study.reproduce import reproduce as run
 
     result = run(preset=preset, out=out, only=only, device=device, progress=progress,
               threads=threads)

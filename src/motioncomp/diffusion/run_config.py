@@ -42,7 +42,8 @@ def _trajectory_horizon(config: dict, where: Path) -> int:
     if rep.get("kind", "delta_q") == "delta_q":
         return rows
     if rep.get("coeffs") != rows:
-        raise MotioncompError(f"{where}: representation.coeffs = {rep.get('coeffs')} disagrees with the model's {rows}")
+        raise MotioncompError(f"{where}: model.horizon = {rows} rows disagrees with representation.coeffs = "
+                              f"{rep.get('coeffs')}")
     return rep.get("horizon")
 
 

@@ -84,10 +84,13 @@ def _target_claim(rows: list[dict], group: str, key: str, target: float, what: s
     values = [(r["experiment"], r["set"], r[key]) for r in rows if r["kind"] == group]
     known = [v for *_, v in values if v is not None]
     worst = max(values, key=lambda v: -1 if v[2] is None else v[2]) if values else None
+    met = f"{sum(v <= target for v in known)} of {len(values)} sets"
     return claim(f"every {group} sample set has {what} <= {target:g} against its ground truth (smooth-motion target)",
                  all(v <= target for v in known) if known and len(known) == len(values) else None,
-                 f"{sum(v <= target for v in known)} of {len(values)} sets meet it; worst: "
-                 + (f"{worst[0]} {worst[1]} at {worst[2]:.3g}." if worst and worst[2] is not None else "n/a."))
+                 f"{met} meet it; worst: "
+                 + (f"{worst[0]} {worst[1]} at {worst[2]:.3g}." if worst and worst[2] is not None else "n/a."),
+                 short=f"{group}: {what} ≤ {target:g}",
+                 ours=met + (f"; worst {worst[2]:.3g}" if worst and worst[2] is not None else ""))
 
 
 def claims(numbers: dict, config: dict) -> list[dict]:
@@ -97,12 +100,14 @@ def claims(numbers: dict, config: dict) -> list[dict]:
            for k, t, w in (("jerk_ratio", jt, "jerk ratio"), ("duration_ratio", dt, "duration ratio"))]
     outside = sum(r["outside_limits"] for r in rows)
     out.append(claim("no sampled trajectory leaves the FR3's joint limits", outside == 0,
-                     f"{outside} trajectories outside, over {len(rows)} sets."))
+                     f"{outside} trajectories outside, over {len(rows)} sets.", short="inside the joint limits",
+                     ours=f"{outside} outside"))
     ex = [r["execution"]["fraction_executable"] for r in rows if r["kind"] != "baseline"]
     out.append(claim("at least 90% of every policy's and composition's trajectories execute in physics",
                      min(ex) >= 0.9 if ex else None,
                      f"lowest executable fraction {min(ex):.0%}, median {sorted(ex)[len(ex) // 2]:.0%} "
-                     f"(first {config['exec_paths']} trajectories per set)." if ex else "no sets."))
+                     f"(first {config['exec_paths']} trajectories per set)." if ex else "no sets.",
+                     short="≥ 90% executable in physics", ours=f"lowest {min(ex):.0%}" if ex else "–"))
     return out
 
 

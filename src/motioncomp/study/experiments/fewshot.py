@@ -91,15 +91,19 @@ def _target_claims(tag: str, t: dict) -> list[dict]:
     v, e = m[best]["value"], m["e"]
     shown = f"(a) {show(m['a'])}, (c) {show(m['c'])}, (d) {show(m['d'])}, floor {show(t['floor'])}"
     out = [claim(f"{tag}: ({best}), the better of (c) and (d), is at least 50% below (a) on MMD-FK",
-                 v <= 0.5 * a if a > 0 else None, shown + f"; ratio {v / a:.2f}." if a > 0 else shown + "."),
+                 v <= 0.5 * a if a > 0 else None, shown + f"; ratio {v / a:.2f}." if a > 0 else shown + ".",
+                 short=f"{tag}: fitted composition ≥ 50% below few-shot alone", ours=m[best]),
            claim(f"{tag}: DSE (d) is more than 30% below (a) (the DSE paper's reduction)",
-                 d < 0.7 * a if a > 0 else None, shown + (f"; ratio {d / a:.2f}." if a > 0 else ".")),
+                 d < 0.7 * a if a > 0 else None, shown + (f"; ratio {d / a:.2f}." if a > 0 else "."),
+                 short=f"{tag}: DSE > 30% below few-shot alone", paper="> 30% lower MMD-FK (DSE)", ours=m["d"]),
            claim(f"{tag}: ({best}) lies inside (or below) the oracle's bootstrap interval",
-                 v <= e["high"], f"({best}) {show(m[best])} vs oracle (e) {show(e)}.")]
+                 v <= e["high"], f"({best}) {show(m[best])} vs oracle (e) {show(e)}.",
+                 short=f"{tag}: fitted composition within the oracle's interval", ours=m[best])]
     if tag in ("T1", "T2"):
         wc, we = t["weights"]["c"][0], t["weights"]["e"][0]
         out.append(claim(f"{tag}: the fitted blend weight is within 0.1 of the oracle's", abs(wc - we) <= 0.1,
-                         f"fitted w = {wc:.3f}, oracle w = {we:.3f} (grid), difference {abs(wc - we):.3f}."))
+                         f"fitted w = {wc:.3f}, oracle w = {we:.3f} (grid), difference {abs(wc - we):.3f}.",
+                         short=f"{tag}: fitted weight within 0.1 of the oracle's", ours=f"{wc:.3f} vs {we:.3f}"))
     return out
 
 
@@ -114,7 +118,9 @@ def claims(numbers: dict, config: dict) -> list[dict]:
                          "neighbours (w ± 0.1) with the study's sampler", cheap == study,
                          f"w = {', '.join(f'{w:.3f}' for w in check['weights'])}: cheap "
                          f"{', '.join(f'{v:.4g}' for v in check['cheap'])}; study sampler "
-                         f"{', '.join(f'{v:.4g}' for v in check['study'])}."))
+                         f"{', '.join(f'{v:.4g}' for v in check['study'])}.",
+                         short=f"{SWEEP}: cheap-sampler optimum holds with the study's sampler",
+                         ours=f"w = {check['weights'][study]:.3f}"))
     return out
 
 
