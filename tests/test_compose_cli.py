@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from motioncomp.cli.main import main
+from cli_helpers import run_cli
 from motioncomp.diffusion.train import TrainConfig, train_policy
 from motioncomp.io import TrajectorySet, load_trajectories, save_trajectories
 from motioncomp.robot.fr3 import home_qpos
@@ -38,12 +38,7 @@ def runs(tmp_path_factory):
 
 
 def _run(argv, capsys):
-    try:
-        main(argv)
-        code = 0
-    except SystemExit as e:
-        code = e.code
-    return code, capsys.readouterr()
+    return run_cli(argv, capsys)
 
 
 def test_compose_two_policies_writes_a_trajectory_set(runs, capsys, tmp_path):

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from motioncomp.cli.main import main
+from cli_helpers import run_cli
 from motioncomp.diffusion.train import TrainConfig, train_policy
 from motioncomp.errors import MotioncompError
 from motioncomp.fit.objective import CRNObjective
@@ -68,12 +68,7 @@ def runs(tmp_path_factory):
 
 
 def _run(argv, capsys):
-    try:
-        main(argv)
-        code = 0
-    except SystemExit as e:
-        code = e.code
-    return code, capsys.readouterr()
+    return run_cli(argv, capsys)
 
 
 FAST = ["--budget", "4", "--samples-per-state", "2", "--steps", "4", "--device", "cpu"]
