@@ -11,25 +11,10 @@ the squared distance is summed over the states. The same kernel on end-effector 
 task-space and configuration-space baselines. All three share :func:`kernel_gram` and
 :func:`mmd_from_grams`.
 
-``DEFAULT_GAMMA = 1`` per m^2 (per rad^2 for :func:`mmd_config`), chosen by measurement on
-250-demonstration sets of L = 64 (65 states) drawn with the project's IK and start box
-(``bench_gamma`` in ``motioncomp.bench.metrics`` reproduces it). The squared path distance,
-summed over the states, has a median of 0.09-0.65 m^2 (shoulder-near link3 .. end effector)
-between demonstrations of one reach+x, and 0.6-2.4 m^2 between different primitives; the
-kernel is most sensitive where gamma/2 * d^2 is about 1. With gamma = 1 two independent draws
-of one primitive (reach+x, circle-yz, shake+z) give |MMD-FK| <= 0.001 (bootstrap 95% CI about
-+-0.005), scaled superpositions vs a parent 0.07-0.49, and different primitives 0.63-0.70.
-gamma = 0.3 squeezes the close comparisons (0.03-0.27) and gamma = 3 saturates the far ones
-(reach+x vs reach+y falls from 0.66 to 0.64), so gamma = 1 separates both ranges best; that is
-also the order of magnitude the paper reports (0.01-0.17). Because distances are summed over
-states, scale gamma by about 65/(L+1) for other horizons.
-
-gamma = 1 cannot see centimetre errors: a 1 cm offset at all 65 states adds
-gamma/2 * 65 * 1e-4 = 0.003 to the kernel's argument. ``SHARP_GAMMA = 100`` per m^2 makes the
-same offset 0.33, so the sharp MMD-FK reported next to the paper's gamma resolves centimetre
-differences between paths that are otherwise close (nearby initial states). Between paths
-from different initial states of the start box the sharp kernel is near 0 (median 0.013 within
-a reach+x set), so for independent draws it stays near its noise floor too; see BENCHMARKS.md.
+``DEFAULT_GAMMA = 1`` per m^2 (per rad^2 for :func:`mmd_config`) separates repeat draws of one
+primitive from different primitives best; ``SHARP_GAMMA = 100`` per m^2, reported beside it,
+resolves centimetre differences between nearby paths. Scale gamma by about 65/(L+1) for other
+horizons. How both were chosen: docs/measurements.md ("MMD-FK gamma").
 """
 
 from __future__ import annotations
