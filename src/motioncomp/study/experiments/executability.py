@@ -19,7 +19,7 @@ from motioncomp.study.claims import claim
 from motioncomp.study.experiments import modes, table1, table2
 from motioncomp.study.figures import ratio_bars
 from motioncomp.study.plan import Evaluation, Study
-from motioncomp.study.smoothness import compact, nearest
+from motioncomp.study.smoothness import smoothness_rows
 
 NAME = "executability"
 TITLE = "Executability: smoothness, time-optimal duration and physics execution of every sampled set"
@@ -68,15 +68,14 @@ def _execute(q, paths: int) -> dict:
 
 def measure(ctx: StageContext, sets: dict, config: dict) -> dict:
     """Per row: the reference picked, smoothness against it, and the physics execution summary."""
-    from motioncomp.metrics import smoothness_summary
-
-    paths, out = config["exec_paths"], []
-    for row in config["rows"]:
-        label = f"{row['experiment']}: {row['set']}"
-        ref = nearest(sets[label], {r: sets[r] for r in row["refs"]})
-        sm = compact(smoothness_summary(sets[label], sets[ref], max_duration_paths=paths))
-        out.append({**{k: row[k] for k in ("experiment", "set", "kind")}, "reference": ref.split(": ", 1)[1],
-                    **sm, "execution": _execute(sets[label].q, paths)})
+    paths = config["exec_paths"]
+    labels = [f"{row['experiment']}: {row['set']}" for row in config["rows"]]
+    smooth = smoothness_rows(sets, {lab: row["refs"] for lab, row in zip(labels, config["rows"])}, paths)
+    out = []
+    for lab, row in zip(labels, config["rows"]):
+        sm = smooth[lab]
+        out.append({**{k: row[k] for k in ("experiment", "set", "kind")}, **sm,
+                    "reference": sm["reference"].split(": ", 1)[1], "execution": _execute(sets[lab].q, paths)})
     return {"rows": out}
 
 
