@@ -136,6 +136,9 @@ CASES = [
     ("compose-patch0", "compose {run} {run_patch0} --n 2 --out {out}/x.npz --device cpu", "model.patch"),
     ("compose-device-mps", "compose {run} {run} --n 2 --out {out}/x.npz --device mps", "mps"),
     ("compose-levels", "compose {run} {run} --n 2 --sampler ula --ula-levels 3 --out {out}/x.npz", "LO:HI"),
+    ("compose-particles-0", "compose {run} {run} --n 2 --sampler smc --particles 0 --out {out}/x.npz --device cpu",
+     "particles"),
+    ("compose-particles-ddpm", "compose {run} {run} --n 2 --particles 4 --out {out}/x.npz", "smc"),
     ("compose-out-suffix", "compose {run} {run} --n 2 --out {out}/out.txt", "suffix"),
     # toy2d
     ("toy-seed-negative", "toy2d --out {out}/t --analytic --seed -1", "--seed"),
@@ -149,6 +152,8 @@ CASES = [
     ("repro-out-file", "reproduce --preset smoke --out {afile}", "afile.txt"),
     ("repro-out-dataset", "reproduce --preset smoke --out {data}", "dataset directory"),
     ("repro-out-under-file", "reproduce --preset smoke --out {afile}/r", "is a file"),
+    ("repro-samplers-bogus", "reproduce --preset smoke --out {out}/r --samplers ddpm,foo", "foo"),
+    ("repro-samplers-energy", "reproduce --preset smoke --out {out}/r --samplers mala", "energy"),
     ("repro-only-bogus", "reproduce --preset smoke --out {out}/r --only table9", "table9"),
     ("repro-threads-zero", "reproduce --preset smoke --out {out}/r --threads 0", "--threads"),
     ("repro-device-mps", "reproduce --preset smoke --out {out}/r --device mps", "mps"),

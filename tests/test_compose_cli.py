@@ -93,6 +93,19 @@ def test_ula_and_interpolate_config(runs, capsys, tmp_path):
     assert np.allclose(ts.q, 0.75 * qs[0] + 0.25 * qs[1], atol=1e-9)
 
 
+
+def test_smc_particles_from_the_cli(runs, capsys, tmp_path):
+    out = tmp_path / "smc.npz"
+    code, cap = _run(["compose", str(runs["a"]), str(runs["b"]), "--mode", "product", "--sampler", "smc",
+                      "--particles", "3", "--steps", "10", "--n", "2", "--out", str(out), "--no-progress",
+                      "--device", "cpu"], capsys)
+    assert code == 0, cap.err
+    ts = load_trajectories(out)
+    stats = ts.meta["sampler_stats"]
+    assert ts.q.shape == (2, 17, 7) and stats["particles"] == 3
+    assert stats["groups"] == 1  # both rows start at home: one group of 2 x 3 particles
+    assert ts.meta["smc"]["particles"] == 3 and np.allclose(ts.q[:, 0], home_qpos()[None])
+
 @pytest.mark.parametrize("extra,match", [
     (["h24"], "horizon differs (16 vs 24)"),
     (["b", "--weights", "1,-1"], "positive sum"),

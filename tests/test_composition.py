@@ -128,6 +128,29 @@ def test_product_of_unequal_gaussians_needs_ula():
     assert torch.all((ddpm.mean(0) / 3.0 - 1).abs() > 0.15) and torch.all((ddpm.var(0) / 0.8 - 1).abs() > 0.15)
 
 
+
+@pytest.mark.parametrize("sampler", ["ddpm", "ddim", "ula", "uhmc", "smc"])
+@pytest.mark.parametrize("weights", [(1.0, 1.0), (2.0, 1.0), (0.7, 0.7)])
+def test_the_last_step_of_a_product_leaves_no_noise_where_the_data_has_none(sampler, weights):
+    # Both experts' data has (almost) no spread along y, so the target does not either. The composed ε
+    # counts the noise there sum(w) times; without dividing it out at the last step, y keeps noise of
+    # the last level's size (σ ≈ 0.04 at t = 1 of 50 levels on squaredcos T = 100).
+    flat = [G.gaussian([1.0, 0.0], [1.0, 1e-8]), G.gaussian([-1.0, 0.0], [1.0, 1e-8])]
+    comp = Composition(flat, weights, "product")
+    assert comp.weight_sum == pytest.approx(sum(weights))
+    x = sample(comp, 500, obs=None, sampler=sampler, steps=50,
+               generator=torch.Generator().manual_seed(0)).double()
+    assert x[:, 1].abs().max() < 1e-3, (sampler, x[:, 1].abs().max())
+    if sampler != "ddim":  # DDIM's deterministic flow on a summed score collapses the spread; the others keep it
+        assert 0.1 < x[:, 0].var() < 2.0
+
+
+def test_a_blend_last_step_is_unchanged():
+    comp = Composition([A, B], [2, 1], "blend")
+    assert comp.weight_sum == pytest.approx(1.0)
+    from motioncomp.sampling.steps import StepContext
+    assert StepContext(comp, None, 4, torch.device("cpu"), "ddpm").final_scale is None
+
 class _Shift:
     """An analytic expert that offers group evaluation: ε = x - mu, grouped by dimension."""
 

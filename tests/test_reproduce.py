@@ -63,6 +63,10 @@ def test_results_hold_every_experiment(smoke):
     assert {r["experiment"] for r in ex} == {"table1", "table2", "fig4", "fig5"} and len(ex) == len({
         (r["experiment"], r["set"]) for r in ex})
     assert all(0.0 <= r["execution"]["fraction_executable"] <= 1.0 and r["outside_limits"] == 0 for r in ex)
+    # Sets judged against a pure reach (the Table I compositions against +X, the reach policy) get end points.
+    reach = {(r["experiment"], r["set"]) for r in ex if r["endpoint"]}
+    assert {("table1", "product ddpm"), ("table2", "policy reach")} <= reach and ("table2", "policy circle") not in reach
+    assert all(0 <= r["endpoint"]["off_axis_median"] <= r["endpoint"]["off_axis_p95"] for r in ex if r["endpoint"])
     # Table II: every w for each sampler and interpolate-config.
     t2 = exps["table2"]["tables"][0]["rows"]
     assert sorted({r[0] for r in t2}) == ["ddpm", "interpolate-config", "ula"]
@@ -273,3 +277,21 @@ def test_sampler_quality_bench_reads_a_reproduce_run(smoke, tmp_path):
     assert "MMD-FK to spiral" in table[0] and len(table) == 1 + len(configs) + 2
     assert table[2].startswith("| ddim-4 bf16 | 4 (0.04x) |")
     assert quality_section({"skipped": "no run"}) == "Sampler quality: skipped (no run)."
+
+
+def test_samplers_option_adds_only_the_new_samplers_stages(smoke, tmp_path):
+    import shutil
+
+    from motioncomp.cli.main import main
+
+    out = tmp_path / "run"
+    shutil.copytree(smoke["out"], out)
+    n_before = len(_stage_log(out))
+    main(["reproduce", "--preset", "smoke", "--out", str(out), "--only", "table1", "--samplers", "ddpm,smc",
+          "--no-progress", "--threads", "1"])
+    ran = {r["stage"] for r in _stage_log(out)[n_before:] if r["status"] == "ran"}
+    assert not any(k.startswith(("policies/", "data/", "gt/")) for k in ran), ran
+    assert {"samples/table1ABproduct/smc", "samples/table1ABblend/smc"} <= ran
+    assert not any(k.endswith("/ddpm") for k in ran if k.startswith("samples/")), ran
+    rows = json.loads((out / "results.json").read_text())["experiments"]["table1"]["tables"][0]["rows"]
+    assert [(r[0], r[1]) for r in rows] == [(m, s) for m in ("product", "blend") for s in ("ddpm", "smc")]

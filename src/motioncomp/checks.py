@@ -117,8 +117,12 @@ def check_toy2d(out: Path, n: int, seed: int, overwrite: bool) -> None:
     check_seed(seed)
 
 
-def check_reproduce(out: Path, threads: int | None, device: str = "auto") -> None:
-    """``motioncomp reproduce``: OUT is new, empty or an earlier reproduce output (which it updates)."""
+def check_reproduce(out: Path, threads: int | None, device: str = "auto", samplers: str | None = None) -> None:
+    """``motioncomp reproduce``: OUT is new, empty or an earlier reproduce output (which it updates); --samplers known."""
+    if samplers is not None:
+        from motioncomp.study.presets import parse_samplers
+
+        parse_samplers(samplers)
     check_out(out, STUDY, reuse=True)
     check_positive(threads, "--threads", allow_none=True)
     check_device_name(device)

@@ -27,6 +27,7 @@ def compose(
     ula_steps: Optional[int] = None,
     ula_step_scale: Optional[float] = None,
     ula_levels: Optional[str] = None,
+    particles: Optional[int] = None,
     device: str = "auto",
     precision: Literal["fp32", "bf16"] = "fp32",
     progress: bool = True,
@@ -40,15 +41,18 @@ def compose(
         weights: Comma-separated weights, one per run (default: equal), e.g. 0.5,0.5 or 1,-0.5.
         weights_from: A FIT.json written by `motioncomp fit` for exactly these runs (content hashes checked).
         mode: blend (weights normalised to sum 1: p1^w1 p2^w2 ...) or product (weights as given; negative subtracts).
-        sampler: ddpm, ddim, ula (annealed Langevin) or interpolate-config (baseline: joint-space average).
+        sampler: ddpm, ddim, ula (annealed Langevin), uhmc (underdamped HMC), smc (Feynman-Kac corrected SMC),
+            mala / hmc (Metropolis-adjusted; energy-parameterised policies only) or interpolate-config (baseline:
+            joint-space average). docs/samplers.md compares them.
         n: Number of trajectories.
         obs: Initial states: home, data:DIR (DIR's held-out demonstrations), or FILE.npy.
         seed: Seed of the noise (and of the q0 subset for data:/FILE obs), as in `motioncomp sample`.
         steps: Reverse steps (default: all T for ddpm/ula/interpolate-config, 10 for ddim).
         eta: DDIM noise (0 = deterministic).
-        ula_steps: ULA Langevin steps K per level (default 10).
-        ula_step_scale: ULA step size c in eta_t = c * beta_t (default 4).
-        ula_levels: ULA levels LO:HI that get Langevin steps (default: the less noisy half, 0:T/2-1).
+        ula_steps: MCMC steps K per level of ula, uhmc, smc, mala, hmc (ula default 10; the others' in docs/samplers.md).
+        ula_step_scale: MCMC step size c in eta_t = c * beta_t (default 4).
+        ula_levels: MCMC levels LO:HI (ula default: the less noisy half, 0:T/2-1; uhmc/smc: the lowest quarter).
+        particles: smc only: particles per initial state (default 1; each output trajectory is drawn from its own q0's).
         device: auto, cpu, cuda, mps.
         precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
         progress: Show a progress bar.
@@ -66,6 +70,8 @@ def compose(
         ula["step_scale"] = ula_step_scale
     if ula_levels is not None:
         ula["levels"] = parse_levels(ula_levels)
+    if particles is not None:
+        ula["particles"] = particles
     ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
                          weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed, steps=steps, eta=eta, ula=ula,
                          device=device, progress=progress, precision=precision)

@@ -64,6 +64,7 @@ def reproduce(
     device: str = "auto",
     progress: bool = True,
     threads: int | None = None,
+    samplers: str | None = None,
     report_only: bool = False,
 ) -> None:
     """Reproduce the paper: generate the datasets, train the policies, compose, evaluate, plot, render, report.
@@ -81,6 +82,8 @@ def reproduce(
         device: auto (cuda, then mps, then cpu), cpu, cuda, ...
         progress: Show progress bars inside the stages.
         threads: torch CPU threads (default: torch's, all cores; 1 is much faster on a busy shared machine).
+        samplers: Samplers of the compositions, comma-separated (default: the preset's, ddpm,ula), from ddpm, ddim,
+            ula, uhmc, smc; each with its defaults (docs/samplers.md). Stages already run are reused.
         report_only: Only re-render report.md and report.html from OUT/results.json; runs no stage.
     """
     from motioncomp.checks import check_reproduce
@@ -91,11 +94,11 @@ def reproduce(
         md, page = render_report(out)
         print(f"report: {md} and {page}")
         return
-    check_reproduce(out, threads, device)
+    check_reproduce(out, threads, device, samplers)
     from motioncomp.study.reproduce import reproduce as run
 
     result = run(preset=preset, out=out, only=only, device=device, progress=progress,
-              threads=threads)
+                 threads=threads, samplers=samplers)
     ran = sum(s == "ran" for s in result["stages"].values())
     print(f"report: {result['report_md']} and {result['report_html']} (results: {result['results']}); "
           f"{ran} stages ran, {len(result['stages']) - ran} reused, {result['seconds']:.1f} s")

@@ -72,6 +72,8 @@ class Composition:
         # Bounds the curvature of the composed log-density (used by the ULA step-size cap).
         self.positive_weight_sum = sum(w * denoiser_info(d).positive_weight_sum
                                        for d, w in zip(self.leaves, self.leaf_weights) if w > 0)
+        # Counts how often the noise enters the composed ε; the samplers' last step divides it out.
+        self.weight_sum = sum(w * denoiser_info(d).weight_sum for d, w in zip(self.leaves, self.leaf_weights))
         self.groups: list[ExpertGroup] = group_experts(self.leaves, self.leaf_weights, batching)
 
     def _flatten(self) -> tuple[list, list[float]]:

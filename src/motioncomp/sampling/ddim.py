@@ -31,7 +31,7 @@ def ddim(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, s
         levels = grid(ctx, DEFAULT_STEPS if steps is None else steps)
         for i, (t, prev) in enumerate(tqdm(levels, desc="ddim", disable=not progress, leave=False)):
             eps = ctx.eps(x, t)
-            x0 = ctx.x0(x, eps, t)
+            x0 = ctx.x0(x, eps, t, final=prev < 0)
             a_t, a_p = alpha_bar(ctx.schedule, t), alpha_bar(ctx.schedule, prev)
             std = eta * math.sqrt((1.0 - a_p) / (1.0 - a_t) * (1.0 - a_t / a_p))
             x = math.sqrt(a_p) * x0 + math.sqrt(max(1.0 - a_p - std**2, 0.0)) * eps

@@ -20,7 +20,12 @@ Optional attributes (read only through :func:`denoiser_info`, which fills in the
   sampler is not told it;
 - ``device: torch.device | str | None`` (default None, meaning CPU): where ``eps`` wants its inputs;
 - ``positive_weight_sum: float`` (default 1.0): Σ of the positive weights behind this density
-  (1 for one expert); bounds its curvature for the ULA step-size cap.
+  (1 for one expert); bounds its curvature for the ULA step-size cap;
+- ``weight_sum: float`` (default 1.0): Σ of all the weights behind this density (1 for one expert).
+  The last step of every sampler divides the composed ε by it (when it is positive) before taking
+  the x0 estimate: in directions where every expert's data has no spread (the noise directions of
+  smooth trajectories), each expert's ε is the noise itself and the weighted sum counts it
+  ``weight_sum`` times (docs/samplers.md, "the last step of a composition").
 
 Optional group evaluation (read only through :func:`batch_support`): a denoiser may offer
 
@@ -84,6 +89,7 @@ class DenoiserInfo:
     event_shape: tuple[int, ...] | None = None
     device: torch.device | str | None = None
     positive_weight_sum: float = 1.0
+    weight_sum: float = 1.0
 
 
 def denoiser_info(d) -> DenoiserInfo:
@@ -96,6 +102,7 @@ def denoiser_info(d) -> DenoiserInfo:
         event_shape=getattr(d, "event_shape", None),
         device=getattr(d, "device", None),
         positive_weight_sum=float(getattr(d, "positive_weight_sum", 1.0)),
+        weight_sum=float(getattr(d, "weight_sum", 1.0)),
     )
 
 

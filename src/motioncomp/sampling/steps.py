@@ -80,6 +80,8 @@ class StepContext:
         info = denoiser_info(denoiser)
         self.clip = None if info.clip_range is None else float(info.clip_range)
         self.bounds = None if info.x0_bounds is None or obs is None else info.x0_bounds(obs)
+        # The last step's ε is divided by the composition's weight sum (see denoiser.py); None: unchanged.
+        self.final_scale = None if info.weight_sum <= 0 or info.weight_sum == 1.0 else 1.0 / info.weight_sum
         self._t_cache: dict[int, torch.Tensor] = {}
         self._flags: list[torch.Tensor] = []
         self._labels: list[str] = []
@@ -101,8 +103,13 @@ class StepContext:
             eps = self.denoiser.eps(x, self.t_batch(t), self.obs)
         return eps.float()
 
-    def x0(self, x: torch.Tensor, eps: torch.Tensor, t: int) -> torch.Tensor:
-        """x0 estimate from ε, clipped to the denoiser's ``clip_range`` and clamped to its ``x0_bounds``."""
+    def x0(self, x: torch.Tensor, eps: torch.Tensor, t: int, final: bool = False) -> torch.Tensor:
+        """x0 estimate from ε, clipped to the denoiser's ``clip_range`` and clamped to its ``x0_bounds``.
+
+        ``final`` marks the sampler's last step, where a composition's ε is divided by its weight sum.
+        """
+        if final and self.final_scale is not None:
+            eps = eps * self.final_scale
         a = alpha_bar(self.schedule, t)
         x0 = (x - math.sqrt(1.0 - a) * eps) / math.sqrt(a)
         return self.project(x0 if self.clip is None else x0.clamp(-self.clip, self.clip))
@@ -166,7 +173,7 @@ def ddpm_step_from_eps(ctx: StepContext, x: torch.Tensor, eps: torch.Tensor, t: 
                        noise: NoiseSource) -> torch.Tensor:
     """The ancestral step t -> prev given ``eps``, the denoiser's ε at (x, t) already evaluated."""
     c_x0, c_xt, std = ddpm_coefficients(ctx.schedule, t, prev)
-    out = c_x0 * ctx.x0(x, eps, t) + c_xt * x
+    out = c_x0 * ctx.x0(x, eps, t, final=prev < 0) + c_xt * x
     if std > 0:
         out = out + std * noise(x.shape)
     return out

@@ -4,8 +4,7 @@
   states, 2 Langevin steps per level). Numbers are meaningless; it exercises every stage in
   about a minute and is what the test suite runs.
 - ``quick``: the default, for a 2-core CPU. 250 demonstrations per policy as in the paper, the
-  ``cpu`` model preset with a shortened training budget (``QUICK_TRAINING`` steps instead of its
-  1500), 100 held-out initial states per composition, a 50-level sampling grid, a lighter
+  ``cpu`` model preset trained for ``QUICK_TRAINING`` steps (its own default is 1500), 100 held-out initial states per composition, a 50-level sampling grid, a lighter
   annealed ULA (``QUICK_ULA``) and one sample per sampler in each video, 320x240 tiles.
 - ``paper``: the DiT-S ``paper`` model preset with long training and the samplers' full default
   settings, 250 evaluation states; meant for a GPU.
@@ -23,7 +22,7 @@ from dataclasses import dataclass, field
 from motioncomp.errors import MotioncompError
 
 # Training steps per policy in the quick preset (docs/presets.md).
-QUICK_TRAINING = 800
+QUICK_TRAINING = 2000
 
 # Annealed ULA options of the quick preset (docs/presets.md).
 QUICK_ULA = {"mcmc_steps": 4}
@@ -77,9 +76,31 @@ PRESETS: dict[str, ReproducePreset] = {
 }
 
 
-def get_preset(name: str) -> ReproducePreset:
-    """The preset called ``name``; a one-line error lists the valid names."""
+# Samplers that need energy-parameterised policies; the study trains v-parameterised ones.
+ENERGY_ONLY = ("mala", "hmc")
+
+
+def parse_samplers(text: str) -> tuple[str, ...]:
+    """The comma-separated sampler names of ``reproduce --samplers``, checked against the registry."""
+    from motioncomp.sampling.registry import SAMPLERS
+
+    names = tuple(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
+    if not names:
+        raise MotioncompError(f"--samplers needs at least one sampler name, got '{text}'")
+    for n in names:
+        if n not in SAMPLERS:
+            raise MotioncompError(f"unknown sampler '{n}' for --samplers (valid: {', '.join(SAMPLERS)})")
+        if n in ENERGY_ONLY:
+            raise MotioncompError(f"--samplers {n} needs energy-parameterised policies; the study trains "
+                                  f"v-parameterised ones (use ddpm, ddim, ula, uhmc or smc)")
+    return names
+
+
+def get_preset(name: str, samplers: str | None = None) -> ReproducePreset:
+    """The preset called ``name`` (with ``samplers``, comma-separated, instead of its own when given);
+    a one-line error lists the valid names."""
     try:
-        return PRESETS[name]
+        preset = PRESETS[name]
     except KeyError:
         raise MotioncompError(f"unknown reproduce preset '{name}' (valid: {', '.join(PRESETS)})") from None
+    return preset if samplers is None else dataclasses.replace(preset, samplers=parse_samplers(samplers))

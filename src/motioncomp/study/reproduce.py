@@ -58,9 +58,11 @@ def select_experiments(only: str | None) -> list[str]:
     return [e for e in EXPERIMENTS if e in chosen]
 
 
-def plan_study(pipeline: Pipeline, preset: str, device: str) -> tuple[Study, dict[str, str]]:
-    """Plan every experiment of the study into ``pipeline``; returns the study and each experiment's result key."""
-    study = Study(pipeline, get_preset(preset), device)
+def plan_study(pipeline: Pipeline, preset: str, device: str,
+               samplers: str | None = None) -> tuple[Study, dict[str, str]]:
+    """Plan every experiment of the study into ``pipeline`` (``samplers``: comma-separated, instead of the
+    preset's); returns the study and each experiment's result key."""
+    study = Study(pipeline, get_preset(preset, samplers), device)
     study.initial_states()
     return study, {name: study.result(name, PLANS[name][0], PLANS[name][1](study)) for name in EXPERIMENTS}
 
@@ -118,11 +120,13 @@ def _report_stage(pipeline: Pipeline, study: Study, results: dict[str, str], mac
 
 
 def reproduce(preset: str = "quick", out: str | Path = "runs/paper", only: str | None = None,
-              device: str = "auto", progress: bool = True, threads: int | None = None, log=None) -> dict:
+              device: str = "auto", progress: bool = True, threads: int | None = None, log=None,
+              samplers: str | None = None) -> dict:
     """Run (or resume) the study with ``preset`` into ``out``; returns paths, per-stage status and seconds.
 
     ``only`` restricts the run to some experiments (comma-separated: toy2d, table1, table2, fig4,
-    fig5, or table3 for fig4+fig5). ``threads`` sets torch's CPU threads for the run (restored
+    fig5, or table3 for fig4+fig5). ``samplers`` (comma-separated registry names, e.g. ``ddpm,ula,smc``)
+    replaces the preset's samplers of the compositions; stages of samplers already run are reused. ``threads`` sets torch's CPU threads for the run (restored
     afterwards; None keeps torch's default). On a busy shared machine 1 thread is several times
     faster than 2, because idle-spinning intra-op threads compete with other processes.
     ``log`` receives the per-stage progress lines (default stderr).
@@ -132,22 +136,24 @@ def reproduce(preset: str = "quick", out: str | Path = "runs/paper", only: str |
     if threads is not None and threads <= 0:
         raise MotioncompError(f"threads must be > 0, got {threads}")
     chosen = select_experiments(only)
+    get_preset(preset, samplers)  # bad names fail before anything runs
     before = torch.get_num_threads()
     if threads is not None:
         torch.set_num_threads(threads)
     try:
-        return _reproduce(preset, Path(out), chosen, device, progress, log)
+        return _reproduce(preset, Path(out), chosen, device, progress, log, samplers)
     finally:
         torch.set_num_threads(before)
 
 
-def _reproduce(preset: str, out: Path, chosen: list[str], device: str, progress: bool, log) -> dict:
+def _reproduce(preset: str, out: Path, chosen: list[str], device: str, progress: bool, log,
+               samplers: str | None) -> dict:
     from motioncomp.device import machine_info, resolve_device
 
     t0 = time.perf_counter()
     dev = str(resolve_device(device))
     pipeline = Pipeline(out, progress=progress, log=log)
-    study, result_keys = plan_study(pipeline, preset, dev)
+    study, result_keys = plan_study(pipeline, preset, dev, samplers)
     keys = [result_keys[e] for e in chosen]
     total = len(pipeline.closure(keys)) + 1
     pipeline.run(keys, total=total)

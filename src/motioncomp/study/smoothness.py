@@ -44,12 +44,13 @@ def compact(summary: dict) -> dict:
 
 def smoothness_rows(sets: dict[str, TrajectorySet], pairs: dict[str, Sequence[str]], paths: int) -> dict[str, dict]:
     """For each sample set in ``pairs``: its reference (nearest candidate) and :func:`compact` numbers,
-    durations timed on the first ``paths`` trajectories of both sets."""
+    durations timed on the first ``paths`` trajectories of both sets. Samples are judged by the reference's
+    spec, so those compared with a pure reach get its end-point error (off-axis displacement)."""
     out = {}
     for name, refs in pairs.items():
         ref = nearest(sets[name], {r: sets[r] for r in refs})
-        out[name] = {"reference": ref,
-                     **compact(smoothness_summary(sets[name], sets[ref], max_duration_paths=paths))}
+        summary = smoothness_summary(sets[name], sets[ref], max_duration_paths=paths, spec=sets[ref].meta.get("spec"))
+        out[name] = {"reference": ref, **compact(summary)}
     return out
 
 

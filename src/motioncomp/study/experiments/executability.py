@@ -26,6 +26,7 @@ TITLE = "Executability: smoothness, time-optimal duration and physics execution 
 SOURCES = (("table1", table1, table1.plan), ("table2", table2, table2.plan),
            ("fig4", modes, lambda s: modes.plan(s, "fig4")), ("fig5", modes, lambda s: modes.plan(s, "fig5")))
 JERK_TARGET, DURATION_TARGET = 2.0, 1.25
+ENDPOINT_TARGETS_M = (0.005, 0.015)  # off-axis end point of samples judged against a pure reach: median, p95
 MAX_DURATION_S = 10.0  # slower paths are recorded as not executable without simulating them (cost)
 # Execution summary fields kept in the numbers (wall-clock ones are left out: results stay deterministic).
 EXEC_FIELDS = ("n", "fraction_executable", "median_track_max_m", "fraction_saturated", "fraction_self_collision",
@@ -55,7 +56,8 @@ def plan(study: Study) -> Evaluation:
             if kind(name) == "composition" and len(composed) < len(study.preset.samplers):
                 composed.append(name)
         videos.append(study.physics_video(exp, {n: ev.sets[n] for n in composed}))
-    cfg = {"rows": rows, "exec_paths": study.preset.exec_paths, "targets": [JERK_TARGET, DURATION_TARGET]}
+    cfg = {"rows": rows, "exec_paths": study.preset.exec_paths, "targets": [JERK_TARGET, DURATION_TARGET],
+           "endpoint_targets_m": list(ENDPOINT_TARGETS_M)}
     return Evaluation(cfg, sets, videos[: study.preset.videos_per_experiment or len(videos)])
 
 
@@ -92,11 +94,24 @@ def _target_claim(rows: list[dict], group: str, key: str, target: float, what: s
                  ours=met + (f"; worst {worst[2]:.3g}" if worst and worst[2] is not None else ""))
 
 
+def _endpoint_claim(rows: list[dict], targets: list[float]) -> dict:
+    reach = [r for r in rows if r["kind"] != "baseline" and r.get("endpoint")]
+    med, p95 = targets
+    ok = [r["endpoint"]["off_axis_median"] <= med and r["endpoint"]["off_axis_p95"] <= p95 for r in reach]
+    cells = "; ".join(f"{r['experiment']} {r['set']}: {1e3 * r['endpoint']['off_axis_median']:.1f} / "
+                      f"{1e3 * r['endpoint']['off_axis_p95']:.1f} mm" for r in reach)
+    return claim(f"samples judged against a pure reach end on its axis: off-axis end point <= {1e3 * med:g} mm median "
+                 f"and <= {1e3 * p95:g} mm at the 95th percentile", all(ok) if reach else None,
+                 f"median / p95: {cells or 'no reach sets'}.", short="reach end points on the axis",
+                 ours=f"{sum(ok)} of {len(reach)} sets")
+
+
 def claims(numbers: dict, config: dict) -> list[dict]:
-    """Jerk and duration targets for policies and compositions, joint limits, and physics execution."""
+    """Jerk, duration and reach end-point targets for policies and compositions, joint limits, physics execution."""
     rows, (jt, dt) = numbers["rows"], config["targets"]
     out = [_target_claim(rows, g, k, t, w) for g in ("policy", "composition")
            for k, t, w in (("jerk_ratio", jt, "jerk ratio"), ("duration_ratio", dt, "duration ratio"))]
+    out.append(_endpoint_claim(rows, config.get("endpoint_targets_m", list(ENDPOINT_TARGETS_M))))
     outside = sum(r["outside_limits"] for r in rows)
     out.append(claim("no sampled trajectory leaves the FR3's joint limits", outside == 0,
                      f"{outside} trajectories outside, over {len(rows)} sets.", short="inside the joint limits",
@@ -116,8 +131,10 @@ def report(numbers: dict, config: dict) -> dict:
     for r in numbers["rows"]:
         e = r["execution"]
         track = None if e["median_track_max_m"] is None else 1e3 * e["median_track_max_m"]
+        ep = r.get("endpoint")
+        end = [None, None] if not ep else [1e3 * ep["off_axis_median"], 1e3 * ep["off_axis_p95"]]
         rows.append([r["experiment"], r["set"], r["reference"], r["jerk_ratio"], r["duration_ratio"],
-                     1e3 * r["jerk"], 1e3 * r["reference_jerk"], r["duration_s"], r["reference_duration_s"],
+                     1e3 * r["jerk"], 1e3 * r["reference_jerk"], r["duration_s"], r["reference_duration_s"], *end,
                      r["outside_limits"], e["fraction_executable"], track, e["fraction_saturated"]])
     return {
         "title": TITLE,
@@ -127,10 +144,13 @@ def report(numbers: dict, config: dict) -> dict:
                  "time-parameterised at the FR3's limits and run in MuJoCo at 1 kHz under joint impedance with "
                  "inverse-dynamics feedforward; executable = no collision, joint-limit, torque or jerk violation "
                  "and tracking error < 5 mm; a path whose time-optimal timing takes over "
-                 f"{MAX_DURATION_S:g} s is counted as not executable without simulation."),
+                 f"{MAX_DURATION_S:g} s is counted as not executable without simulation. Off-axis end: for sets "
+                 "judged against a pure reach, the distance of the final end-effector displacement from the reach "
+                 "axis (median / 95th percentile over the set)."),
         "tables": [{"title": "Executability", "columns": [
             "experiment", "set", "reference", "jerk ratio", "duration ratio", "jerk [mrad/step³]",
-            "reference jerk", "duration [s]", "reference duration [s]", "outside limits", "executable",
+            "reference jerk", "duration [s]", "reference duration [s]", "off-axis end median [mm]",
+            "off-axis end p95 [mm]", "outside limits", "executable",
             "median max tracking [mm]", "saturated"], "rows": rows}],
     }
 
