@@ -173,3 +173,10 @@ def test_paths_slower_than_the_cap_are_recorded_without_simulation():
     assert r["duration"][0] > 0.5 and np.isnan(r["track_max"][0]) and res.length[0] == 1
     fast = execute_trajectories(straight(STEP)[None], max_duration_s=10.0)
     assert fast.records["executable"][0] and fast.records["duration"][0] < 10.0
+
+
+def test_physics_video_tiles_say_what_and_how_long():
+    from motioncomp.viz.physics_video import stream_labels
+
+    assert stream_labels(np.array([951, 1001]), 0.001) == ["#0, 0.95 s", "#1, 1.00 s"]
+    assert stream_labels(np.array([501]), 0.002, ["product ddpm #0"]) == ["product ddpm #0, 1.00 s"]

@@ -114,15 +114,33 @@ def test_ula_step_size_cap_and_defaults():
     d = GaussianMixtureDenoiser.gaussian([0.0], [1.0])
     T = SCHED.T
     assert default_levels(T) == (0, T // 2 - 1)
-    for t in (0, 1, 50, T - 1):
+    for t in (0, 1, 4, 5, 50, T - 1):
         eta = step_size(d, t, 4.0, None, True)
-        assert eta <= 1.0 / curvature_bound(d, t) + 1e-15
-        assert eta == pytest.approx(min(4.0 * float(SCHED.betas[t]), 1 - float(SCHED.alphas_cumprod[t])))
+        kappa = 0.25 if t < 5 else 1.0  # a quarter of the cap on the last 5% of the levels
+        assert eta <= kappa / curvature_bound(d, t) + 1e-15
+        assert eta == pytest.approx(min(4.0 * float(SCHED.betas[t]), kappa * (1 - float(SCHED.alphas_cumprod[t]))))
     assert step_size(d, T - 1, 4.0, None, False) == pytest.approx(4 * 0.999)
     assert step_size(d, 50, 4.0, 1e-3, False) == 1e-3
     s = ula_settings(T)
     assert s["levels"] == [0, 49] and s["mcmc_steps"] == 10 and s["step_scale"] == 4.0 and s["stable"]
 
+
+
+@pytest.mark.parametrize("t,inflation", [(1, 1 / (1 - 0.25 / 2)), (3, 1 / (1 - 0.25 / 2))])
+def test_ula_variance_inflation_in_a_stiff_direction_on_the_last_levels(t, inflation):
+    # Data without spread: p_t = N(0, 1 - ᾱ_t) exactly, the curvature bound. ULA with η = κ / bound has
+    # stationary variance (1 - ᾱ_t) / (1 - κ/2); κ = 1/4 on the last levels (1.14x instead of 2x).
+    from motioncomp.sampling.steps import NoiseSource, StepContext
+    from motioncomp.sampling.ula import langevin_steps
+
+    d = GaussianMixtureDenoiser.gaussian([0.0], [1e-10])
+    ctx = StepContext(d, None, 20000, torch.device("cpu"), "ula")
+    var_t = 1 - float(SCHED.alphas_cumprod[t])
+    gen = torch.Generator().manual_seed(0)
+    x = math.sqrt(var_t) * torch.randn(20000, 1, generator=gen)
+    with torch.inference_mode():
+        x = langevin_steps(ctx, x, t, 30, step_size(d, t, 4.0, None, True), NoiseSource(gen, torch.device("cpu")))
+    assert float(x.var()) / var_t == pytest.approx(inflation, rel=0.04)
 
 def test_ula_with_zero_mcmc_steps_is_ddpm():
     d = Wiggly(1.0)

@@ -40,6 +40,10 @@ CONFIGS = [
     *[(f"mala K={k} levels 0-24", "mala", {"mcmc_steps": k}) for k in (2, 4, 8)],
     *[(f"hmc K={k} L=2 levels 0-24", "hmc", {"mcmc_steps": k}) for k in (1, 2, 4)],
 ]
+# A few configurations per sampler, for ``motioncomp bench --quick``.
+QUICK_CONFIGS = [c for c in CONFIGS if c[0] in ("ddpm", "ula K=10 levels 0-49", "uhmc K=2 L=4 levels 0-24",
+                                                 "smc K=2 L=2 levels 0-24", "mala K=4 levels 0-24",
+                                                 "hmc K=2 L=2 levels 0-24")]
 ENERGY_SAMPLERS = ("mala", "hmc")  # these get the products' energy-parameterised experts (toy/energy.py)
 
 
@@ -82,8 +86,10 @@ def measure(product: str, sampler: str, n: int, seed: int, **options) -> dict:
     return {**product_errors(x, mean, cov), "evals": int(evals), **small}
 
 
-def bench_products(n: int = 20000, seeds: tuple[int, ...] = (0, 1), configs=CONFIGS) -> list[dict]:
-    """One row per (product, config): errors averaged over ``seeds`` (n samples each) and evaluations per sample."""
+def bench_products(n: int = 20000, seeds: tuple[int, ...] = (0, 1), configs=CONFIGS, log=None) -> list[dict]:
+    """One row per (product, config): errors averaged over ``seeds`` (n samples each) and evaluations per sample;
+    each row is also passed to ``log`` as one JSON line (default: printed)."""
+    log = log or (lambda line: print(line, flush=True))
     rows = []
     for product in PRODUCTS:
         for label, sampler, options in configs:
@@ -92,8 +98,22 @@ def bench_products(n: int = 20000, seeds: tuple[int, ...] = (0, 1), configs=CONF
                          "mean_err": float(np.mean([r["mean_err"] for r in runs])),
                          "var_err": float(np.mean([r["var_err"] for r in runs])),
                          "per_seed": runs})
-            print(json.dumps({k: v for k, v in rows[-1].items() if k != "per_seed"}), flush=True)
+            log(json.dumps({k: v for k, v in rows[-1].items() if k != "per_seed"}))
     return rows
+
+
+def products_section(rows: list[dict]) -> str:
+    """The BENCHMARKS.md paragraph and table for :func:`bench_products`: each config's errors and evaluations."""
+    from motioncomp.bench.markdown import render_rows
+
+    table = [(r["product"], r["label"], str(r["evals"]), f"{100 * r['mean_err']:.2f}", f"{100 * r['var_err']:.2f}",
+              "yes" if r["mean_err"] <= 0.01 and r["var_err"] <= 0.03 and r["evals"] <= 300 else "no")
+             for r in rows]
+    header = ("product", "sampler", "ε-evaluations per sample", "mean error [%]", "variance error [%]",
+              "<= 1% / 3% at <= 300")
+    seeds = len(rows[0]["per_seed"]) if rows else 0
+    return ("Samplers on the analytic products (2d: N((5,5), I)·N((-5,-5), 4I); 3d: correlated, unequal "
+            f"covariances; mean of {seeds} seed(s)):\n\n" + render_rows(table, header=header))
 
 
 def render_error_plot(rows: list[dict]) -> bytes:

@@ -1,8 +1,11 @@
 """``motioncomp bench``: every speed measurement of the project in one run, written to BENCHMARKS.md.
 
 Sections: the fp32 matmul peak (the ceiling for the training ratio), FK and IK, training,
-sampling and composition, MMD-FK, and the end-to-end ``reproduce`` timings read from the last
-run's ``results.json`` (not rerun). ``quick`` shrinks sizes and repeats for a look in minutes.
+sampling and composition, MMD-FK, the samplers' errors on analytic products
+(:mod:`~motioncomp.bench.products`), and the end-to-end ``reproduce`` timings read from the last
+run's ``results.json`` (not rerun); on that run's policies, cheaper samplers on a blend
+(:mod:`~motioncomp.bench.quality`) and every sampler on the Table I product
+(:mod:`~motioncomp.bench.table1_samplers`). ``quick`` shrinks sizes and repeats for a look in minutes.
 """
 
 from __future__ import annotations
@@ -68,6 +71,7 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun
     """
     from motioncomp.bench.data import bench_generate
     from motioncomp.bench.metrics import bench_fk, bench_mmd
+    from motioncomp.bench.products import CONFIGS, QUICK_CONFIGS, bench_products
     from motioncomp.bench.sampling import bench_eval_cost, bench_sampling
     from motioncomp.bench.training import bench_training
 
@@ -85,6 +89,8 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun
                                                     peak_gflops=out["peak"]["gflops"])),
         ("sampling", lambda: bench_sampling(n=50 if quick else 100, device=device, repeats=2 if quick else 3,
                                             experts=(1, 2) if quick else (1, 2, 3))),
+        ("products", lambda: bench_products(n=4000 if quick else 20000, seeds=(0,) if quick else (0, 1),
+                                            configs=QUICK_CONFIGS if quick else CONFIGS, log=log)),
     ]
     if device != "cpu" and torch.cuda.is_available():
         steps.append(("training_paper", lambda: bench_training("paper", repeats=reps)))
@@ -94,25 +100,29 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun
         out[name] = fn()
         log(f"[bench] {name} done in {time.perf_counter() - t0:.1f} s")
     out["reproduce"] = reproduce_timings(results_file) if results_file is not None else None
-    out["quality"] = _quality(reproduce, log)
+    from motioncomp.bench.quality import bench_sampler_quality
+    from motioncomp.bench.table1_samplers import bench_table1_samplers
+
+    out["quality"] = _from_run("quality (cheaper samplers vs ddpm-100 on the reproduce run's policies)",
+                               bench_sampler_quality, reproduce, log)
+    out["table1_samplers"] = _from_run("samplers on the Table I product", bench_table1_samplers, reproduce, log)
     return out
 
 
-def _quality(reproduce: StudyRun | None, log) -> dict:
-    """:func:`~motioncomp.bench.quality.bench_sampler_quality` on the last reproduce run, or why it was skipped."""
-    from motioncomp.bench.quality import bench_sampler_quality
+def _from_run(what: str, fn, reproduce: StudyRun | None, log) -> dict:
+    """``fn(reproduce, log=log)`` (a measurement on the last reproduce run's policies), or why it was skipped."""
     from motioncomp.errors import MotioncompError
 
     if reproduce is None:
         return {"skipped": "no reproduce run given"}
     t0 = time.perf_counter()
-    log("[bench] quality (cheaper samplers vs ddpm-100 on the reproduce run's policies) ...")
+    log(f"[bench] {what} ...")
     try:
-        result = bench_sampler_quality(reproduce, log=log)
+        result = fn(reproduce, log=log)
     except MotioncompError as e:
-        log(f"[bench] quality skipped: {e}")
+        log(f"[bench] {what} skipped: {e}")
         return {"skipped": str(e)}
-    log(f"[bench] quality done in {time.perf_counter() - t0:.1f} s")
+    log(f"[bench] {what} done in {time.perf_counter() - t0:.1f} s")
     return result
 
 
@@ -176,6 +186,14 @@ def write_benchmarks(result: dict, out: Path = Path("BENCHMARKS.md"), json_path:
         from motioncomp.bench.quality import quality_section
 
         lines += ["", quality_section(result["quality"])]
+    if result.get("products"):
+        from motioncomp.bench.products import products_section
+
+        lines += ["", products_section(result["products"])]
+    if result.get("table1_samplers"):
+        from motioncomp.bench.table1_samplers import table1_section
+
+        lines += ["", table1_section(result["table1_samplers"])]
     prepend_section(out, "\n".join(lines))
     if json_path is not None:
         atomic_write_json(json_path, result)

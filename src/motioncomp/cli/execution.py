@@ -47,10 +47,11 @@ def execute(
                            overwrite=overwrite, progress=progress)
     print(f"wrote {out}: {format_summary(summary)}")
     if video is not None:
-        from motioncomp.viz.physics_video import write_physics_video
+        from motioncomp.viz.physics_video import stream_labels, write_physics_video
 
         result = load_result(out)
-        write_physics_video(video, result.q_sim, result.length, result.dt, count=video_count)
+        write_physics_video(video, result.q_sim, result.length, result.dt, count=video_count,
+                            labels=stream_labels(result.length, result.dt))
         print(f"wrote {video}")
 
 

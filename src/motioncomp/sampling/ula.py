@@ -9,8 +9,10 @@ At every level t of the grid (MCMC levels only): K Langevin steps
 
 then the ancestral (DDPM) step to the next level. Costs (K + 1) ε-evaluations per MCMC level.
 
-The step is capped at 1 / (curvature bound) (``stable=True``): -∇² log p_t ≼ I/(1-ᾱ_t) for any
-diffused density, so η_t ≤ (1-ᾱ_t) / Σ_{w_i>0} w_i never overshoots. Without the cap, η = c·β_t
+The step is capped at 1 / (curvature bound) (``stable=True``, :func:`step_size`): -∇² log p_t ≼
+I/(1-ᾱ_t) for any diffused density, so η_t ≤ (1-ᾱ_t) / Σ_{w_i>0} w_i never overshoots; on the last
+levels at a quarter of it, which keeps the discretisation's variance inflation in the stiffest
+directions at 14% where the sample is finished. Without the cap, η = c·β_t
 diverges at the top levels (β_99 = 0.999 on squaredcos_cap_v2: K=20, c=4 gives NaN) and, with
 c·Σw > 2 at t = 0 (β_0 = 1 - ᾱ_0), in any direction where the data have (near) zero variance,
 which trajectory data have plenty of.
@@ -35,6 +37,10 @@ DEFAULT_STEP_SCALE = 4.0
 DEFAULT_LEVEL_FRACTION = 0.5  # default levels: 0 <= t < 0.5 T
 DEFAULT_MAX_STEP = None
 DEFAULT_STABLE = True
+# On the last levels (t < FINAL_LEVEL_FRACTION·T) the step takes at most STIFF_FRACTION of 1 / curvature
+# bound, elsewhere all of it (docs/samplers.md, "the step cap in stiff directions").
+STIFF_FRACTION = 0.25
+FINAL_LEVEL_FRACTION = 0.05
 
 
 def curvature_bound(denoiser, t: int) -> float:
@@ -49,12 +55,19 @@ def curvature_bound(denoiser, t: int) -> float:
 
 
 def step_size(denoiser, t: int, step_scale: float, max_step: float | None, stable: bool) -> float:
-    """η_t = step_scale·β_t, capped at ``max_step`` and, when ``stable``, at 1 / curvature bound (no overshoot)."""
+    """η_t = step_scale·β_t, capped at ``max_step`` and, when ``stable``, at κ / curvature bound.
+
+    κ = 1 (no overshoot), except on the last levels, t < ``FINAL_LEVEL_FRACTION``·T, where κ =
+    ``STIFF_FRACTION``: in a direction whose curvature is at the bound (data without spread there, most
+    directions of a smooth trajectory) ULA's stationary variance is the target's times 1 / (1 - κ/2),
+    2x at κ = 1, and what the last levels leave there stays in the sample as jerk.
+    """
     eta = step_scale * float(denoiser.schedule.betas[t])
     if max_step is not None:
         eta = min(eta, max_step)
     if stable:
-        eta = min(eta, 1.0 / curvature_bound(denoiser, t))
+        final = t < math.ceil(FINAL_LEVEL_FRACTION * denoiser.schedule.T)
+        eta = min(eta, (STIFF_FRACTION if final else 1.0) / curvature_bound(denoiser, t))
     return eta
 
 

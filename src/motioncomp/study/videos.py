@@ -49,15 +49,17 @@ class VideoStages:
 
         def run(ctx: StageContext) -> dict:
             from motioncomp.execution.execute import execute_trajectories
-            from motioncomp.viz.physics_video import write_physics_video
+            from motioncomp.viz.physics_video import stream_labels, write_physics_video
 
             q = np.concatenate([load_set(ctx, k).q[: p.video_samples] for k in sample_keys.values()])
             result = execute_trajectories(q, max_duration_s=PHYSICS_VIDEO_S)
             w, h = p.video_size
+            names = [f"{lab} #{i}" for lab in sample_keys for i in range(p.video_samples)]
+            labels = stream_labels(result.length, result.dt, names)
+            tiles = [f"{name} (physics)" for name in names]
             write_physics_video(ctx.dir / file, result.q_sim, result.length, result.dt, count=len(q), width=w, height=h,
-                                max_seconds=PHYSICS_VIDEO_S)
-            return {"file": ctx.rel(ctx.dir / file), "tiles": [f"{lab} #{i} (physics)" for lab in sample_keys
-                                                              for i in range(p.video_samples)]}
+                                max_seconds=PHYSICS_VIDEO_S, labels=labels)
+            return {"file": ctx.rel(ctx.dir / file), "tiles": tiles}
 
         return self.pipeline.add(Stage(layout.video_key(exp, "physics"), f"physics video {exp}", cfg, run,
                                        deps=tuple(sample_keys.values())))
