@@ -288,14 +288,15 @@ def test_table1_sampler_bench_reads_a_reproduce_run(smoke, tmp_path):
                "smc-4, 2 particles": ("smc", 4, {"particles": 2, "levels": (0, 99)})}
     r = bench_table1_samplers(RunLayout(smoke["out"]), configs=configs, n_boot=20, log=lambda s: None)
     rows = r["rows"]
-    # ula: Langevin on the grid levels t < 50 (one of 4); smc: U-HMC moves (2 x 2 leapfrog) at every level, x2 particles
-    assert [rows[k]["evals_per_sample"] for k in configs] == [4, 4 + 2, 2 * (4 + 4 * 2 * 2)]
+    # ula: K = 2 Langevin steps on the grid levels t < 50 (2 of 4); smc: U-HMC moves (2 x 2 leapfrog) at every
+    # level, 2 particles
+    assert [rows[k]["evals_per_sample"] for k in configs] == [4, 4 + 2 * 2, 2 * (4 + 4 * 2 * 2)]
     assert r["demo_length_m"] > 0.05 and r["floor"]["protocol"] == "paired"
     for row in rows.values():
         assert row["mmd_x"]["low"] <= row["mmd_x"]["high"] and row["length_m"] > 0 and row["jerk_ratio"] > 0
         assert 0 <= row["off_axis_median_m"] <= row["off_axis_p95_m"]
     table = [line for line in table1_section(r).splitlines() if line.startswith("| ")]
-    assert "MMD-FK to +X" in table[0] and len(table) == 2 + len(configs) and table[2].startswith("| ddpm-4 | 4 |")
+    assert "MMD-FK to +X" in table[0] and len(table) == 1 + len(configs) and table[1].startswith("| ddpm-4 | 4 |")
     with pytest.raises(MotioncompError, match="no finished reproduce run"):
         bench_table1_samplers(RunLayout(tmp_path))
 
