@@ -80,12 +80,16 @@ def evaluate(run: Path, out: Path) -> None:
         comp = policies[0] if len(policies) == 1 else Composition(policies, [1.0] * len(policies), "product")
         x, st = _sample(comp, q0, smp, **opts)
         sets[name] = to_trajectory_set(x, q0, policies[0].representation, {})
-        stats[name] = {k: v for k, v in st.items() if k in ("evals_per_sample", "acceptance", "acceptance_mean")}
+        stats[name] = {k: v for k, v in st.items() if k in ("evals_per_sample", "acceptance")}
+        if "step_factor_by_level" in st:
+            stats[name]["smallest_step_factor"] = min(st["step_factor_by_level"].values())
         print(f"sampled {name}: {stats[name]}", flush=True)
     table = MMDTable(sets, n_boot=200, seed=SEED)
     rows = [_score(name, sets, table, sets[name], ref) | {"stats": stats[name]} for name, *_, ref in jobs]
     floor = table(f"gt {X}", "gt +X 2nd")
-    result = {"rows": rows, "floor_x": floor, "demo_length_m": _score("gt", sets, table, sets[f"gt {X}"], f"gt {X}")["length_m"]}
+    ee = sets[f"gt {X}"].ee_paths()
+    result = {"rows": rows, "floor_x": floor,
+              "demo_length_m": float(np.linalg.norm(ee[:, -1] - ee[:, 0], axis=-1).mean())}
     (out / "energy.json").write_text(json.dumps(result, indent=1, default=float))
     for r in rows:
         m = r["mmd"]

@@ -183,9 +183,12 @@ def test_metropolis_samplers_on_the_energy_product(sampler, mean_tol, var_tol, e
     assert err["mean_err"] <= mean_tol and err["var_err"] <= var_tol, err
     assert stats["evals_per_sample"] == evals and 0.5 < stats["acceptance"] < 1.0
     assert len(stats["acceptance_by_level"]) == 25
-    # an absurd step is rejected almost always, and the acceptance rate says so
-    _, bad = _run(comp, 200, sampler, step_scale=1e4, cap_scale=1e4, levels=(0, 4))
-    assert bad["acceptance"] < 0.2
+    assert set(stats["step_factor_by_level"].values()) == {1.0}  # acceptance above 0.6: the step is never cut
+    # an absurd step is rejected almost always, the acceptance rate says so, and the step shrinks level by level
+    _, bad = _run(comp, 200, sampler, step_scale=1e4, cap_scale=1e4, levels=(0, 9))
+    acc, factor = bad["acceptance_by_level"], bad["step_factor_by_level"]
+    assert acc["9"] < 0.2 and factor["9"] == 1.0
+    assert min(factor.values()) < 0.1 and acc["0"] > acc["9"]
 
 
 def test_energy_sampler_on_an_eps_model_is_one_line():

@@ -14,7 +14,10 @@ density is left exactly invariant, which ULA/U-HMC only approximate:
 Step sizes as ULA / U-HMC (η_t = step_scale·β_t capped at cap_scale·(1-ᾱ_t)/Σw, h_t = sqrt(2 η_t));
 the acceptance test allows cap_scale > 1, past the unadjusted samplers' no-overshoot cap. One
 evaluation of E and ∇E counts as one ε-evaluation (it costs about a forward and a backward pass).
-The acceptance rate, overall and per MCMC level, goes to ``stats``.
+After each MCMC level the step factor is multiplied by exp(2 (acceptance − 0.6)), never above 1
+(:func:`adapt_step`): on the 2-D products acceptance stays above 0.9 and nothing changes; in the
+stiff directions of trajectory space the capped step is rejected every time (0% on the FR3
+policies) until the factor has shrunk. Acceptance and step factor per MCMC level go to ``stats``.
 """
 
 from __future__ import annotations
@@ -32,6 +35,8 @@ from motioncomp.sampling.ula import curvature_bound
 
 DEFAULTS = {"mcmc_steps": 4, "leapfrog": 2, "step_scale": 16.0, "damping": 0.9, "levels": None, "cap_scale": 2.0}
 DEFAULT_LEVEL_FRACTION = 0.25
+# The step shrinks after a level whose acceptance fell below this (never grows past the capped step).
+TARGET_ACCEPTANCE = 0.6
 
 
 def require_energy(denoiser, sampler: str) -> None:
@@ -54,8 +59,14 @@ def energy_and_eps(ctx: StepContext, x: torch.Tensor, t: int) -> tuple[torch.Ten
 
 
 def _eta(denoiser, t: int, o: dict) -> float:
-    """η_t = step_scale·β_t, capped at cap_scale / curvature bound."""
-    return min(o["step_scale"] * float(denoiser.schedule.betas[t]), o["cap_scale"] / curvature_bound(denoiser, t))
+    """η_t = step_scale·β_t, capped at cap_scale / curvature bound, times the adapted ``step_factor`` (<= 1)."""
+    eta = min(o["step_scale"] * float(denoiser.schedule.betas[t]), o["cap_scale"] / curvature_bound(denoiser, t))
+    return eta * o.get("step_factor", 1.0)
+
+
+def adapt_step(factor: float, acceptance: float) -> float:
+    """The next level's step factor: ×exp(2 (acceptance − TARGET_ACCEPTANCE)), at most 1 (the capped step)."""
+    return min(1.0, factor * math.exp(2.0 * (acceptance - TARGET_ACCEPTANCE)))
 
 
 def _sq(v: torch.Tensor) -> torch.Tensor:
@@ -124,12 +135,15 @@ def _run(name, level_fn, denoiser, x_T, obs, generator, steps, stats, progress, 
     o = DEFAULTS | metropolis_settings(denoiser.schedule.T, name, **options)
     lo, hi = o["levels"]
     ctx = StepContext(denoiser, obs, x_T.shape[0], x_T.device, name, precision)
-    noise, x, by_level = NoiseSource(generator, x_T.device, x_T.dtype), x_T, {}
+    noise, x, by_level, factors = NoiseSource(generator, x_T.device, x_T.dtype), x_T, {}, {}
+    factor = 1.0
     with torch.inference_mode():
         for i, (t, prev) in enumerate(tqdm(grid(ctx, steps), desc=name, disable=not progress, leave=False)):
             eps = None
             if o["mcmc_steps"] and lo <= t <= hi:
-                x, eps, by_level[t] = level_fn(ctx, x, t, o, noise, generator)
+                factors[t] = factor
+                x, eps, by_level[t] = level_fn(ctx, x, t, o | {"step_factor": factor}, noise, generator)
+                factor = adapt_step(factor, by_level[t])
                 ctx.record(f"step {i + 1} (t={t}, {name})", x)
             x = ddpm_step_from_eps(ctx, x, ctx.eps(x, t) if eps is None else eps, t, prev, noise)
             ctx.record(f"step {i + 1} (t={t})", x)
@@ -137,7 +151,8 @@ def _run(name, level_fn, denoiser, x_T, obs, generator, steps, stats, progress, 
     if stats is not None:
         rates = list(by_level.values())
         stats.update(evals_per_sample=ctx.evals, acceptance=sum(rates) / len(rates) if rates else None,
-                     acceptance_by_level={str(k): v for k, v in by_level.items()})
+                     acceptance_by_level={str(k): v for k, v in by_level.items()},
+                     step_factor_by_level={str(k): v for k, v in factors.items()})
     return x
 
 
