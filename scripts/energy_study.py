@@ -49,12 +49,11 @@ def _sample(comp, q0, sampler: str, **options):
 
 def _score(name: str, sets: dict, table, ts, ref: str) -> dict:
     from motioncomp.metrics import smoothness_summary
+    from motioncomp.study.measures import direction_summary
 
     sm = smoothness_summary(ts, sets[ref], max_duration_paths=20)
-    ee = ts.ee_paths()
     return {"set": name, "reference": ref, "mmd": table(name, ref), "jerk_ratio": sm["jerk_ratio"],
-            "duration_ratio": sm["duration_ratio"],
-            "length_m": float(np.linalg.norm(ee[:, -1] - ee[:, 0], axis=-1).mean())}
+            "duration_ratio": sm["duration_ratio"], "length_m": direction_summary(ts)["mean_length_m"]}
 
 
 def evaluate(run: Path, out: Path) -> None:
@@ -87,9 +86,9 @@ def evaluate(run: Path, out: Path) -> None:
     table = MMDTable(sets, n_boot=200, seed=SEED)
     rows = [_score(name, sets, table, sets[name], ref) | {"stats": stats[name]} for name, *_, ref in jobs]
     floor = table(f"gt {X}", "gt +X 2nd")
-    ee = sets[f"gt {X}"].ee_paths()
-    result = {"rows": rows, "floor_x": floor,
-              "demo_length_m": float(np.linalg.norm(ee[:, -1] - ee[:, 0], axis=-1).mean())}
+    from motioncomp.study.measures import direction_summary
+
+    result = {"rows": rows, "floor_x": floor, "demo_length_m": direction_summary(sets[f"gt {X}"])["mean_length_m"]}
     (out / "energy.json").write_text(json.dumps(result, indent=1, default=float))
     for r in rows:
         m = r["mmd"]

@@ -59,8 +59,9 @@ def _sample(comp, q0: np.ndarray, sampler: str, steps: int | None, options: dict
 
 
 def _length(ts) -> float:
-    ee = ts.ee_paths()
-    return float(np.linalg.norm(ee[:, -1] - ee[:, 0], axis=-1).mean())
+    from motioncomp.metrics.endpoint import final_displacement
+
+    return float(np.linalg.norm(final_displacement(ts.ee_paths()), axis=1).mean())
 
 
 def bench_table1_samplers(run: StudyRun, configs: dict | None = None, seed: int = 0, n_boot: int = 200,

@@ -31,6 +31,14 @@ def reach_axis(spec: str | None) -> np.ndarray | None:
     return np.eye(3)[AXES.index(term.primitive.axis)] * np.sign(term.primitive.sign)
 
 
+def final_displacement(ee) -> np.ndarray:
+    """End-effector displacement from the first to the last state, (N, 3) metres, of paths ``ee`` (N, L+1, 3)."""
+    ee = np.asarray(ee, dtype=np.float64)
+    if ee.ndim != 3 or ee.shape[-1] != 3 or ee.shape[1] < 2:
+        raise MotioncompError(f"end-effector paths must have shape (N, L+1 >= 2, 3), got {ee.shape}")
+    return ee[:, -1] - ee[:, 0]
+
+
 def reach_endpoint_error(ee, spec: str | None) -> dict | None:
     """Per-trajectory ``off_axis`` and ``along`` [m] (each (N,)) of end-effector paths ``ee`` (N, L+1, 3).
 
@@ -39,10 +47,7 @@ def reach_endpoint_error(ee, spec: str | None) -> dict | None:
     axis = reach_axis(spec)
     if axis is None:
         return None
-    ee = np.asarray(ee, dtype=np.float64)
-    if ee.ndim != 3 or ee.shape[-1] != 3 or ee.shape[1] < 2:
-        raise MotioncompError(f"end-effector paths must have shape (N, L+1 >= 2, 3), got {ee.shape}")
-    d = ee[:, -1] - ee[:, 0]
+    d = final_displacement(ee)
     along = d @ axis
     off = np.linalg.norm(d - along[:, None] * axis, axis=1)
     return dict(off_axis=off, along=along)

@@ -30,6 +30,7 @@ import torch
 from tqdm.auto import tqdm
 
 from motioncomp.errors import MotioncompError
+from motioncomp.sampling.denoiser import denoiser_info
 from motioncomp.sampling.particles import ParticleWeights, particle_groups
 from motioncomp.sampling.steps import (NoiseSource, StepContext, alpha_bar, check_levels, check_positive,
                                        ddpm_step_from_eps, grid)
@@ -122,7 +123,7 @@ def smc(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, st
     o = settings(denoiser.schedule.T, **options)
     n, p = x_T.shape[0], o["particles"]
     noise = NoiseSource(generator, x_T.device, x_T.dtype)
-    mass = sum(getattr(denoiser, "leaf_weights", [1.0]))
+    mass = denoiser_info(denoiser).weight_sum
     x, obs_p = _expand(x_T, obs, p, noise, mass)
     ctx = ExpertContext(denoiser, obs_p, x.shape[0], x.device, "smc", precision)
     groups = particle_groups(obs_p, x.shape[0])

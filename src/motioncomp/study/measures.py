@@ -25,6 +25,7 @@ import numpy as np
 
 from motioncomp.errors import MotioncompError
 from motioncomp.io import TrajectorySet
+from motioncomp.metrics.endpoint import final_displacement
 
 AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
 _UNIT = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
@@ -47,15 +48,9 @@ def predicted_mode(modes: list[str], circle: str) -> str:
     return max(modes, key=lambda m: float(direction(m) @ c))
 
 
-def final_displacement(ts: TrajectorySet) -> np.ndarray:
-    """End-effector displacement from the first to the last state, (N, 3) metres."""
-    ee = ts.ee_paths()
-    return ee[:, -1] - ee[:, 0]
-
-
 def directions(ts: TrajectorySet) -> np.ndarray:
     """Each trajectory's dominant direction of final displacement: one of ``AXES`` per row."""
-    d = final_displacement(ts)
+    d = final_displacement(ts.ee_paths())
     axis = np.abs(d).argmax(1)
     sign = np.take_along_axis(d, axis[:, None], 1)[:, 0] < 0
     return np.array([AXES[2 * a + int(s)] for a, s in zip(axis, sign)])
@@ -64,7 +59,7 @@ def directions(ts: TrajectorySet) -> np.ndarray:
 def direction_summary(ts: TrajectorySet, along: str = "+x") -> dict:
     """Fraction moving ``along`` (by final displacement), the fraction per direction, and lengths (m)."""
     dirs = directions(ts)
-    length = np.linalg.norm(final_displacement(ts), axis=1)
+    length = np.linalg.norm(final_displacement(ts.ee_paths()), axis=1)
     on = dirs == along
     return {"fraction": float(on.mean()), "n": int(len(dirs)),
             "per_direction": {a: float((dirs == a).mean()) for a in AXES}, "mean_length_m": float(length.mean()),

@@ -4,8 +4,9 @@
   states, 2 Langevin steps per level). Numbers are meaningless; it exercises every stage in
   about a minute and is what the test suite runs.
 - ``quick``: the default, for a 2-core CPU. 250 demonstrations per policy as in the paper, the
-  ``cpu`` model preset trained for ``QUICK_TRAINING`` steps (its own default is 1500), 100 held-out initial states per composition, a 50-level sampling grid, a lighter
-  annealed ULA (``QUICK_ULA``) and one sample per sampler in each video, 320x240 tiles.
+  ``cpu`` model preset trained for ``QUICK_TRAINING`` steps (its own default is 1500), 100 held-out
+  initial states per composition, a 50-level sampling grid, a lighter annealed ULA (``QUICK_ULA``)
+  and one sample per sampler in each video, 320x240 tiles.
 - ``paper``: the DiT-S ``paper`` model preset with long training and the samplers' full default
   settings, 250 evaluation states; meant for a GPU.
 

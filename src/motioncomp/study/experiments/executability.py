@@ -111,7 +111,7 @@ def claims(numbers: dict, config: dict) -> list[dict]:
     rows, (jt, dt) = numbers["rows"], config["targets"]
     out = [_target_claim(rows, g, k, t, w) for g in ("policy", "composition")
            for k, t, w in (("jerk_ratio", jt, "jerk ratio"), ("duration_ratio", dt, "duration ratio"))]
-    out.append(_endpoint_claim(rows, config.get("endpoint_targets_m", list(ENDPOINT_TARGETS_M))))
+    out.append(_endpoint_claim(rows, config["endpoint_targets_m"]))
     outside = sum(r["outside_limits"] for r in rows)
     out.append(claim("no sampled trajectory leaves the FR3's joint limits", outside == 0,
                      f"{outside} trajectories outside, over {len(rows)} sets.", short="inside the joint limits",
