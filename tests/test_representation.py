@@ -67,7 +67,7 @@ def test_bspline_round_trip_on_smooth_moves_and_on_its_own_curves():
     rep = bspline()
     q = smooth_moves()
     x = rep.encode(q)
-    assert x.shape == (6, 16, 7)
+    assert x.shape == (6, DEFAULT_COEFFS, 7)
     back = rep.decode(x, q[:, 0])
     assert np.sqrt(np.mean((back - q) ** 2)) < 1e-4 and np.abs(back[:, -1] - q[:, -1]).max() < 1e-4
     np.testing.assert_allclose(rep.encode(back), x, atol=1e-10)  # exact on curves it can represent

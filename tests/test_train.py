@@ -11,6 +11,7 @@ from safetensors.torch import load_file, save_file
 from motioncomp.data.split import split_indices
 from motioncomp.diffusion import train as train_mod
 from motioncomp.diffusion.checkpoint import load_policy, load_train_state, read_config
+from motioncomp.diffusion.representation import DEFAULT_COEFFS
 from motioncomp.diffusion.train import TrainConfig, train_policy
 from motioncomp.errors import MotioncompError
 from motioncomp.io import TrajectorySet, save_trajectories
@@ -90,11 +91,11 @@ def test_saved_weights_are_the_ema_and_load_identically(run_dir):
     assert any(not torch.equal(state["model"][k], state["ema"][k]) for k in saved)
     a, b = load_policy(run_dir), load_policy(run_dir)
     g = torch.Generator().manual_seed(0)
-    x, t = torch.randn(4, 16, 7, generator=g), torch.randint(0, 100, (4,), generator=g)
+    x, t = torch.randn(4, DEFAULT_COEFFS, 7, generator=g), torch.randint(0, 100, (4,), generator=g)
     q0 = torch.from_numpy(synthetic(n=4).q0).float()
     out = a.eps(x, t, q0)
     assert out.abs().sum() > 0 and torch.equal(out, b.eps(x, t, q0))
-    assert a.event_shape == (16, 7) and a.clip_range == a.representation.clip_range
+    assert a.event_shape == (DEFAULT_COEFFS, 7) and a.clip_range == a.representation.clip_range
     assert set(a.signature) == {"horizon", "dof", "robot", "schedule", "representation"}
 
 
@@ -220,4 +221,26 @@ def test_resuming_a_delta_q_run_needs_its_representation(data_dir, tmp_path):
     with pytest.raises(MotioncompError, match="--representation delta_q"):
         train_policy(data_dir, out, tiny(steps=8), resume=True, progress=False)
     assert train_policy(data_dir, out, tiny(steps=8, representation="delta_q"), resume=True,
+                        progress=False)["step"] == 8
+
+
+def test_a_sixteen_point_run_loads_and_resumes_under_the_twelve_point_default(data_dir, tmp_path):
+    import json
+
+    from motioncomp.robot.fr3 import home_qpos
+
+    out = tmp_path / "k16"
+    train_policy(data_dir, out, tiny(steps=4, representation="bspline:16"), progress=False)
+    cfg = json.loads((out / "config.json").read_text())
+    cfg["train"]["representation"] = "bspline"  # as written when the default was 16 control points
+    (out / "config.json").write_text(json.dumps(cfg))
+    policy = load_policy(out)
+    assert DEFAULT_COEFFS == 12 and policy.event_shape == (16, 7)
+    q0 = home_qpos()[None]
+    q = policy.representation.decode(np.zeros((1, 16, 7)), q0)
+    assert q.shape == (1, cfg["horizon"] + 1, 7) and np.array_equal(q[:, 0], q0)
+    with pytest.raises(MotioncompError, match="'bspline:16' representation, this run 'bspline:12' "
+                                              r"\(pass --representation bspline:16\)"):
+        train_policy(data_dir, out, tiny(steps=8), resume=True, progress=False)
+    assert train_policy(data_dir, out, tiny(steps=8, representation="bspline:16"), resume=True,
                         progress=False)["step"] == 8

@@ -42,7 +42,7 @@ def train(
         threads: CPU threads for torch (default: all cores; 1 is faster on a busy shared machine).
         parameterisation: How the DiT's output becomes ε: v (default), direct, or energy (a scalar energy whose
             gradient is the score; needed by the mala and hmc samplers; ~2x the training cost per step).
-        representation: What the policy denoises: bspline (default: 16 clamped cubic B-spline control points per
+        representation: What the policy denoises: bspline (default: 12 clamped cubic B-spline control points per
             joint, pinned at q0, so samples are smooth; bspline:K for K), or delta_q (every joint displacement,
             the representation of checkpoints made before bspline). Policies compose only within one.
         resume: Continue the run in OUT from its last save (SIGTERM and Ctrl-C save the current step).

@@ -40,9 +40,15 @@ def dataset_info(ts: TrajectorySet, path: Path, c: TrainConfig, n_train: int, n_
 LEGACY_TRAIN = {"representation": "delta_q"}
 
 
+def _spec(rep: dict) -> str | None:
+    """The ``--representation`` value of a stored representation: ``kind``, or ``kind:coeffs`` for a basis."""
+    kind, coeffs = rep.get("kind"), rep.get("coeffs")
+    return f"{kind}:{coeffs}" if coeffs else kind
+
+
 def check_resume(stored: dict, run_config: dict, run_dir: Path) -> None:
     """One-line error unless the stored run's config matches ``run_config`` (up to :data:`RESUMABLE` settings)."""
-    old, new = stored.get("representation", {}).get("kind"), run_config["representation"]["kind"]
+    old, new = (_spec(c.get("representation", {})) for c in (stored, run_config))
     if old != new:
         raise MotioncompError(f"cannot resume {run_dir}: it uses the '{old}' representation, this run '{new}' "
                               f"(pass --representation {old})")
@@ -53,7 +59,8 @@ def check_resume(stored: dict, run_config: dict, run_dir: Path) -> None:
         raise MotioncompError(f"cannot resume {run_dir}: it was trained on different data ({stored['dataset']['path']})")
     for k, v in run_config["train"].items():
         was = stored["train"].get(k, LEGACY_TRAIN.get(k))
-        if k not in RESUMABLE and was != v:
+        # the representation was compared above by value: "bspline" meant 16 control points before 12 did
+        if k not in RESUMABLE and k != "representation" and was != v:
             raise MotioncompError(f"cannot resume {run_dir}: train setting '{k}' was {was}, now {v}")
 
 

@@ -37,7 +37,7 @@ class ModelPreset:
 MODEL_PRESETS: dict[str, ModelPreset] = {
     "paper": ModelPreset("paper", patch=2, hidden=384, depth=12, heads=6),
     "cpu": ModelPreset("cpu", patch=4, hidden=128, depth=4, heads=4),
-    "tiny": ModelPreset("tiny", patch=8, hidden=32, depth=1, heads=2),
+    "tiny": ModelPreset("tiny", patch=4, hidden=32, depth=1, heads=2),
 }
 
 
