@@ -21,6 +21,7 @@ import torch
 from motioncomp.bench.common import interleaved_times, machine_info, matmul_peak_gflops
 from motioncomp.bench.markdown import prepend_section, render_rows
 from motioncomp.bench.quality import StudyRun
+from motioncomp.diffusion.representation import DEFAULT_KIND
 from motioncomp.io import atomic_write_json
 
 COMPOSED_250_TARGET_S = 8.0
@@ -30,14 +31,15 @@ REPRODUCE_TARGET_S = 20 * 60
 
 
 def bench_composed_250(n: int = 250, preset: str = "cpu", repeats: int = 3, device: str = "cpu",
-                       peak_gflops: float | None = None) -> dict:
+                       peak_gflops: float | None = None, kind: str = "delta_q") -> dict:
     """Seconds for ``n`` composed trajectories of 2 policies with ddpm-100 (target: 250 in < 8 s), with the
-    networks in fp32 and in bf16 (autocast), timed alternately; plus the fp32 FLOP floor at ``peak_gflops``."""
+    networks in fp32 and in bf16 (autocast), timed alternately; plus the fp32 FLOP floor at ``peak_gflops``.
+    ``kind``: the policies' representation (delta_q, 64 rows, is what the target was set on)."""
     from motioncomp.bench.sampling import random_policies
     from motioncomp.sampling.composition import Composition
     from motioncomp.sampling.samplers import sample
 
-    policies = random_policies(2, preset, device=device)
+    policies = random_policies(2, preset, device=device, kind=kind)
     comp = Composition(policies, [0.5, 0.5], "blend")
     obs = torch.zeros(n, 7, device=device)
     fns = {precision: lambda precision=precision: sample(comp, n, obs=obs, generator=torch.Generator().manual_seed(0),
@@ -45,7 +47,8 @@ def bench_composed_250(n: int = 250, preset: str = "cpu", repeats: int = 3, devi
     sample(comp, n, obs=obs, sampler="ddim", steps=4, generator=torch.Generator().manual_seed(0))  # warm-up
     times = interleaved_times(fns, repeats)
     flops = n * comp.schedule.T * 2 * policies[0].model.flops_per_sample()
-    out = {"n": n, "target_s": COMPOSED_250_TARGET_S, "times": times, "flops": flops,
+    out = {"n": n, "representation": kind, "rows": policies[0].event_shape[0], "target_s": COMPOSED_250_TARGET_S,
+           "times": times, "flops": flops,
            "median_s": statistics.median(times["fp32"]), "bf16_median_s": statistics.median(times["bf16"])}
     if peak_gflops:
         out["fp32_flop_floor_s"] = flops / (peak_gflops * 1e9)
@@ -87,6 +90,8 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun
         ("eval_cost", lambda: bench_eval_cost(n=100, device=device, repeats=9 if quick else 15)),
         ("composed_250", lambda: bench_composed_250(repeats=reps, device=device,
                                                     peak_gflops=out["peak"]["gflops"])),
+        ("composed_250_default", lambda: bench_composed_250(repeats=reps, device=device, kind=DEFAULT_KIND,
+                                                            peak_gflops=out["peak"]["gflops"])),
         ("sampling", lambda: bench_sampling(n=50 if quick else 100, device=device, repeats=2 if quick else 3,
                                             experts=(1, 2) if quick else (1, 2, 3))),
         ("products", lambda: bench_products(n=4000 if quick else 20000, seeds=(0,) if quick else (0, 1),
@@ -137,7 +142,8 @@ def summary_rows(r: dict) -> list[tuple[str, str, str, str]]:
     mmd_s = r["mmd"]["mmd_fk_median_s"]
     rows.append(("MMD-FK 1000 x 1000", f"{mmd_s:.2f} s", "< 2 s", ok(mmd_s < 2)))
     tr = r["training_cpu"]
-    rows.append(("training, cpu preset", f"{tr['samples_per_s']:.0f} samples/s, {tr['train_gflops']:.1f} GFLOP/s "
+    rows.append((f"training, cpu preset ({tr.get('rows', 64)} rows)",
+                 f"{tr['samples_per_s']:.0f} samples/s, {tr['train_gflops']:.1f} GFLOP/s "
                  f"= {100 * tr['fraction_of_peak']:.0f}% of peak", ">= 45% of peak",
                  ok(tr["fraction_of_peak"] >= TRAIN_PEAK_TARGET)))
     rows.append(("training, cpu preset, full run (projected)", f"{tr['projected_train_s']:.0f} s", "<= 300 s",
@@ -147,15 +153,9 @@ def summary_rows(r: dict) -> list[tuple[str, str, str, str]]:
         ratio = ec[f"N{k}_models_ratio"]
         rows.append((f"composed eval cost, N={k}", f"{ratio:.2f} x N x single", f"<= {EVAL_RATIO_TARGET}",
                      ok(ratio <= EVAL_RATIO_TARGET)))
-    c250 = r["composed_250"]
-    c = c250["median_s"]
-    floor = f" (fp32 FLOP floor at the peak: {c250['fp32_flop_floor_s']:.1f} s)" if "fp32_flop_floor_s" in c250 else ""
-    rows.append(("250 composed trajectories, 2 policies, ddpm-100, fp32", f"{c:.1f} s{floor}", "< 8 s",
-                 ok(c < COMPOSED_250_TARGET_S)))
-    if "bf16_median_s" in c250:
-        b = c250["bf16_median_s"]
-        rows.append(("250 composed trajectories, 2 policies, ddpm-100, bf16 networks", f"{b:.1f} s", "< 8 s",
-                     ok(b < COMPOSED_250_TARGET_S)))
+    for key in ("composed_250", "composed_250_default"):
+        if key in r:
+            rows += _composed_rows(r[key], ok)
     tps = r["sampling"]["trajectories_per_s"]
     for key, v in tps.items():
         rows.append((f"sampling {key}", f"{v:.1f} traj/s", "–", "–"))
@@ -167,6 +167,19 @@ def summary_rows(r: dict) -> list[tuple[str, str, str, str]]:
     if rep and rep.get("total_s"):
         rows.append((f"reproduce --preset {rep['preset']}", f"{rep['total_s'] / 60:.1f} min", "< 20 min (quick)",
                      ok(rep["total_s"] < REPRODUCE_TARGET_S) if rep["preset"] == "quick" else "–"))
+    return rows
+
+
+def _composed_rows(c250: dict, ok) -> list[tuple]:
+    """Summary rows of one :func:`bench_composed_250` result (fp32, and bf16 when measured)."""
+    rep = f"{c250.get('representation', 'delta_q')}, {c250.get('rows', 64)} rows"
+    floor = f" (fp32 FLOP floor at the peak: {c250['fp32_flop_floor_s']:.1f} s)" if "fp32_flop_floor_s" in c250 else ""
+    rows = [(f"250 composed trajectories, 2 policies ({rep}), ddpm-100, fp32", f"{c250['median_s']:.1f} s{floor}",
+             "< 8 s", ok(c250["median_s"] < COMPOSED_250_TARGET_S))]
+    if "bf16_median_s" in c250:
+        b = c250["bf16_median_s"]
+        rows.append((f"250 composed trajectories, 2 policies ({rep}), ddpm-100, bf16 networks", f"{b:.1f} s", "< 8 s",
+                     ok(b < COMPOSED_250_TARGET_S)))
     return rows
 
 

@@ -1,7 +1,8 @@
 """Benchmarks of sampling and composition: trajectories/s, per-evaluation cost of a composition, step overhead.
 
 Policies are DiT1D models of a preset with seeded random weights (the speed of a network does
-not depend on what it learned), wrapped in :class:`~motioncomp.diffusion.policy.Policy`.
+not depend on what it learned), wrapped in :class:`~motioncomp.diffusion.policy.Policy`, in the
+representation new checkpoints get (``DEFAULT_KIND``) unless told otherwise.
 """
 
 from __future__ import annotations
@@ -12,23 +13,26 @@ from typing import Callable
 import torch
 
 from motioncomp.bench.common import interleaved_times, machine_info, median_time
+from motioncomp.diffusion.representation import DEFAULT_KIND
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.sampling.composition import Composition
 from motioncomp.sampling.samplers import sample
 
 
-def random_policies(k: int, preset: str = "cpu", horizon: int = 64, device: str = "cpu", seed: int = 0) -> list:
-    """``k`` policies of one architecture with different seeded random (non-zero) weights."""
+def random_policies(k: int, preset: str = "cpu", horizon: int = 64, device: str = "cpu", seed: int = 0,
+                    kind: str = "delta_q") -> list:
+    """``k`` policies of one architecture with different seeded random (non-zero) weights, for trajectories of
+    ``horizon`` steps in representation ``kind`` (as ``train --representation``; the network sees its rows)."""
     from motioncomp.diffusion.policy import Policy
     from motioncomp.diffusion.representation import Representation
     from motioncomp.model.dit import DiT1D
     from motioncomp.model.presets import get_model_preset
 
-    rep = Representation.for_robot()
+    rep = Representation.for_robot(kind=kind, horizon=horizon)
     out = []
     for i in range(k):
         gen = torch.Generator().manual_seed(seed + i)
-        model = DiT1D(get_model_preset(preset).model_config(horizon, rep.dof))
+        model = DiT1D(get_model_preset(preset).model_config(rep.rows(horizon), rep.dof))
         with torch.no_grad():
             for p in model.parameters():  # adaLN-Zero starts at exactly zero output; make every layer matter
                 p.add_(0.05 * torch.randn(p.shape, generator=gen))
@@ -42,15 +46,15 @@ def _timed(fn: Callable[[], object], repeats: int, warmup: Callable[[], object] 
 
 
 def bench_eval_cost(n: int = 100, preset: str = "cpu", horizon: int = 64, device: str = "cpu",
-                    repeats: int = 15) -> dict:
+                    repeats: int = 15, kind: str = DEFAULT_KIND) -> dict:
     """Cost of one composed ε-evaluation of N = 2, 3 experts as a ratio to N x one policy's ``eps``: ``models`` (the
     default: model calls with cached cond), ``vmap`` (stacked weights) and ``loop`` (each policy's ``eps``).
 
     The candidates are timed in turn within each repeat (interleaved), so drifting load on shared
     cores hits all of them alike; medians over the repeats.
     """
-    policies = random_policies(3, preset, horizon, device)
-    x = torch.randn(n, horizon, 7, device=device)
+    policies = random_policies(3, preset, horizon, device, kind=kind)
+    x = torch.randn(n, *policies[0].event_shape, device=device)
     t = torch.full((n,), 50, dtype=torch.long, device=device)
     obs = torch.zeros(n, 7, device=device)
     fns = {"single": lambda: policies[0].eps(x, t, obs)}
@@ -103,7 +107,7 @@ def bench_step_overhead(n: int = 100, horizon: int = 64, steps: int = 100, repea
 
 
 def bench_sampling(n: int = 100, preset: str = "cpu", horizon: int = 64, device: str = "cpu", repeats: int = 3,
-                   ula_repeats: int = 1, experts: tuple[int, ...] = (1, 2, 3)) -> dict:
+                   ula_repeats: int = 1, experts: tuple[int, ...] = (1, 2, 3), kind: str = DEFAULT_KIND) -> dict:
     """Trajectories/s for 1, 2, 3 composed policies with ddpm-100, ddim-10 and ula (defaults), the composed/single
     cost ratio per network evaluation, the sampler's step overhead, and a naive reference (one model call per expert
     per step through diffusers' DDPMScheduler.step) measured in the same run.
@@ -113,10 +117,12 @@ def bench_sampling(n: int = 100, preset: str = "cpu", horizon: int = 64, device:
     """
     from diffusers import DDPMScheduler
 
-    policies = random_policies(max(experts), preset, horizon, device)
+    policies = random_policies(max(experts), preset, horizon, device, kind=kind)
+    rows = policies[0].event_shape[0]
     q0 = torch.zeros(n, 7, device=device)
     runs = {"ddpm": ("ddpm", None, repeats), "ddim10": ("ddim", 10, repeats), "ula": ("ula", None, ula_repeats)}
-    result: dict = {"machine": machine_info(), "n": n, "preset": preset, "horizon": horizon, "device": str(device),
+    result: dict = {"machine": machine_info(), "n": n, "preset": preset, "horizon": horizon, "representation": kind,
+                    "rows": rows, "device": str(device),
                     "note": "2 shared CPU cores: timings are noisy", "trajectories_per_s": {}}
     for k in experts:
         comp = Composition(policies[:k], [1.0 / k] * k, "blend")
@@ -133,7 +139,7 @@ def bench_sampling(n: int = 100, preset: str = "cpu", horizon: int = 64, device:
 
     def naive(k: int):
         g = torch.Generator().manual_seed(0)
-        x = torch.randn(n, horizon, 7, generator=g).to(device)
+        x = torch.randn(n, rows, 7, generator=g).to(device)
         with torch.inference_mode():
             for ts in sched.timesteps:
                 tb = torch.full((n,), int(ts), dtype=torch.long, device=device)
@@ -143,6 +149,6 @@ def bench_sampling(n: int = 100, preset: str = "cpu", horizon: int = 64, device:
     for k in experts:
         if k > 1:
             result["trajectories_per_s"][f"naive_ddpm_N{k}"] = n / _timed(lambda k=k: naive(k), repeats)
-    result["eval_cost"] = bench_eval_cost(n, preset, horizon, device)
-    result["step_overhead"] = bench_step_overhead(n, horizon)
+    result["eval_cost"] = bench_eval_cost(n, preset, horizon, device, kind=kind)
+    result["step_overhead"] = bench_step_overhead(n, rows)
     return result

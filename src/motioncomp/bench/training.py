@@ -36,6 +36,7 @@ def bench_training(preset: str = "cpu", window: int = 20, repeats: int = 5, batc
     peak measured in the same run with the same threads, and the projected time of the preset's
     full training. On a shared machine the numbers depend on the load; ``load_avg`` records it.
     """
+    from motioncomp.diffusion.checkpoint import read_config
     from motioncomp.diffusion.train import TrainConfig, train_policy
     from motioncomp.model.dit import DiT1D
     from motioncomp.diffusion.train_presets import get_train_preset
@@ -53,6 +54,7 @@ def bench_training(preset: str = "cpu", window: int = 20, repeats: int = 5, batc
                                  val_every=10 * steps, save_every=10 * steps, warmup=steps)
             train_policy(Path(tmp) / "data", Path(tmp) / "run", config, progress=False)
             log = [json.loads(line) for line in (Path(tmp) / "run" / "log.jsonl").read_text().splitlines()]
+            rows = read_config(Path(tmp) / "run")["model"]["horizon"]  # what the network sees, not the trajectory's L
         peak = max(peak, matmul_peak_gflops()["gflops"])  # before and after: the load may change
         used_threads = torch.get_num_threads()
     finally:
@@ -61,14 +63,14 @@ def bench_training(preset: str = "cpu", window: int = 20, repeats: int = 5, batc
     windows = [b - a for a, b in zip(elapsed, elapsed[1:])]  # drops the first (warm-up) window
     B = batch_size or p.batch_size
     sec_per_step = statistics.median(windows) / window
-    flops = DiT1D(p.model.model_config(horizon, 7)).flops_per_sample()
+    flops = DiT1D(p.model.model_config(rows, 7)).flops_per_sample()
     samples_per_s = B / sec_per_step
     gflops = 3 * flops * samples_per_s / 1e9
     full = p.steps * sec_per_step
     return {
         "preset": preset, "batch_size": B, "threads": used_threads, "steps_per_s": 1 / sec_per_step,
         "samples_per_s": samples_per_s, "train_gflops": gflops, "matmul_peak_gflops": peak,
-        "fraction_of_peak": gflops / peak, "forward_mflops_per_sample": flops / 1e6,
+        "fraction_of_peak": gflops / peak, "forward_mflops_per_sample": flops / 1e6, "rows": rows,
         "preset_steps": p.steps, "projected_train_s": full, "within_5_min": full <= 300,
         "window_s": windows, "load_avg": os.getloadavg()[0],
     }
