@@ -102,7 +102,9 @@ def test_defaults_agree():
 
     net = DiT1D(DiTConfig(horizon=16, patch=8, hidden=32, depth=1, heads=2))
     assert EpsModel(net, Schedule()).parameterisation == TrainConfig().parameterisation == DEFAULT_PARAMETERISATION
-    assert TrainConfig().loss == DEFAULT_LOSS == "v"
+    assert DEFAULT_PARAMETERISATION == "x0" and TrainConfig().resolved().loss == "minsnr"
+    assert TrainConfig(parameterisation="v").resolved().loss == DEFAULT_LOSS == "v"  # as before x0 was the default
+    assert TrainConfig(loss="eps").resolved().loss == "eps"
     assert LEGACY_PARAMETERISATION == "direct"  # what a config.json without the field was trained with
 
 
@@ -210,6 +212,11 @@ def test_eps_model_parameterisations():
     # a net that predicts v exactly yields the exact ε, and x0 = α x_t - σ F
     torch.testing.assert_close(EpsModel(_Oracle(v), s, "v")(xt, t, None), eps, atol=1e-5, rtol=1e-5)
     torch.testing.assert_close(EpsModel(_Oracle(eps), s, "direct")(xt, t, None), eps)
+    # a net that predicts x0 exactly yields the exact ε, and the sampler's x0 estimate is F itself
+    x0_model = EpsModel(_Oracle(x0.double()), s, "x0").double()
+    eps_hat = x0_model(xt.double(), t, None)
+    torch.testing.assert_close(eps_hat, eps.double(), atol=1e-5, rtol=1e-5)
+    torch.testing.assert_close(s.eps_to_x0(xt.double(), eps_hat, t), x0.double(), atol=1e-5, rtol=1e-5)
     # a fresh DiT outputs 0, so the v-model's ε is σ_t x_t, whose x0 estimate is bounded at t = T-1
     fresh = EpsModel(DiT1D(CFG), s, "v")
     x, tt, c = _inputs()
@@ -217,8 +224,28 @@ def test_eps_model_parameterisations():
     tt = torch.full((5,), 99)
     x0_hat = s.eps_to_x0(x.double(), fresh(x, tt, c).double(), tt)
     assert x0_hat.abs().max() < 0.01
+    # so does the x0-model's (F = 0 is the x0 estimate): ε = x_t / σ_t, the exact ε of data at x0 = 0
+    sig = (1 - s.alphas_cumprod[tt]).sqrt().float()[:, None, None]
+    torch.testing.assert_close(EpsModel(DiT1D(CFG), s, "x0")(x, tt, c), x / sig)
     with pytest.raises(MotioncompError, match="parameterisation"):
-        EpsModel(DiT1D(CFG), s, "x0")
+        EpsModel(DiT1D(CFG), s, "x1")
+
+
+def test_min_snr_loss_is_the_x0_error_weighted_by_the_clipped_snr():
+    from motioncomp.diffusion.eps_model import EpsModel
+    from motioncomp.diffusion.losses import MIN_SNR_GAMMA, loss_weights, weighted_mse
+
+    s = Schedule()
+    g = torch.Generator().manual_seed(3)
+    x0, eps, f = (torch.randn(100, 16, 7, generator=g, dtype=torch.float64) for _ in range(3))
+    t = torch.arange(100)
+    xt = s.add_noise(x0, eps, t)
+    eps_hat = EpsModel(_Oracle(f), s, "x0").double()(xt, t, None)
+    snr = s.alphas_cumprod / (1 - s.alphas_cumprod)
+    per_step = (f - x0).square().mean(dim=(1, 2)) * snr.clamp(max=MIN_SNR_GAMMA)
+    w = loss_weights(s, "minsnr").double()
+    torch.testing.assert_close(weighted_mse(eps_hat, eps, w), per_step.mean(), rtol=1e-4, atol=0)
+    assert w[0] < w[-1] and torch.all(w <= 1 + 1e-6)  # in ε terms: 5 / SNR on the clean levels, 1 on the noisy
 
 
 def test_activation_is_configurable_and_legacy_configs_load_as_gelu_tanh():

@@ -22,7 +22,7 @@ def train(
     seed: int = 0,
     device: str = "auto",
     threads: Optional[int] = None,
-    parameterisation: Literal["v", "direct", "energy"] = "v",
+    parameterisation: Literal["x0", "v", "direct", "energy"] = "x0",
     representation: str = "bspline",
     resume: bool = False,
     progress: bool = True,
@@ -40,8 +40,9 @@ def train(
         seed: Seed of initialisation, batches and noise (0 to 2**32-1).
         device: auto (cuda, then mps, then cpu), cpu, cuda, cuda:1, mps.
         threads: CPU threads for torch (default: all cores; 1 is faster on a busy shared machine).
-        parameterisation: How the DiT's output becomes ε: v (default), direct, or energy (a scalar energy whose
-            gradient is the score; needed by the mala and hmc samplers; ~2x the training cost per step).
+        parameterisation: How the DiT's output becomes ε: x0 (default: it predicts the clean trajectory), v, direct,
+            or energy (a scalar energy whose gradient is the score; needed by the mala and hmc samplers; ~2x the
+            training cost per step).
         representation: What the policy denoises: bspline (default: 12 clamped cubic B-spline control points per
             joint, pinned at q0, so samples are smooth; bspline:K for K), or delta_q (every joint displacement,
             the representation of checkpoints made before bspline). Policies compose only within one.

@@ -1,22 +1,28 @@
-"""The ε-prediction network of a policy: a DiT-1D read out either directly or through a v-parameterisation.
+"""The ε-prediction network of a policy: a DiT-1D read out as an x0 estimate, a v, an ε or an energy.
 
 ``forward(x, t, cond)`` always returns ε, so samplers and compositions see a plain ε-model; the
-training loss is a weighted ε-MSE in both cases (:mod:`motioncomp.diffusion.losses`). What differs is what the DiT's output F means:
+training loss is a weighted ε-MSE in every case (:mod:`motioncomp.diffusion.losses`). What differs
+is what the DiT's output F means:
 
 - ``direct``: ε = F.
-- ``v`` (default): ε = σ_t x_t + α_t F, with α_t = sqrt(ᾱ_t), σ_t = sqrt(1 - ᾱ_t), so F predicts
+- ``v``: ε = σ_t x_t + α_t F, with α_t = sqrt(ᾱ_t), σ_t = sqrt(1 - ᾱ_t), so F predicts
   v = α_t ε - σ_t x0 (Salimans & Ho 2022) and the implied estimate is x0 = α_t x_t - σ_t F.
+- ``x0`` (default): ε = (x_t - α_t F) / σ_t, so F is the x0 estimate itself (as the Human Motion
+  Diffusion Model predicts the clean motion). Its outputs stay near the smooth trajectories it was
+  trained on even where the input is far from them, which is where a composition's state lies.
 - ``energy``: a scalar energy E(x, t) = ½‖x‖² + (α_t/σ_t)⟨x, F(x, t)⟩ whose gradient is minus the
   score (as in Du et al.'s R3), so ε = σ_t ∇_x E = σ_t x + α_t ∇_x⟨x, F⟩: the ``v`` readout with F
   replaced by ∇_x⟨x, F⟩ (a fresh DiT again gives ε = σ_t x). :meth:`EpsModel.energy` returns E,
   which the Metropolis-adjusted samplers (:mod:`motioncomp.sampling.metropolis`) need; ε costs a
   backward pass through the DiT (a double backward in training).
 
-The ``v`` default bounds the x0 estimate at high noise (-F, where a direct ε-model's estimate is
-its ε error times 1/sqrt(ᾱ_t), ~2000 at t = T-1); a fresh DiT outputs F = 0, i.e. ε = σ_t x_t, the
-exact ε of data concentrated at x0 = 0. It is trained with the matching loss
-(:func:`motioncomp.diffusion.losses.loss_weights`: ε-MSE / ᾱ_t = v-MSE). Measurements that chose
-it: docs/core-measurements.md.
+Both ``v`` and ``x0`` bound the x0 estimate at high noise (-F and F, where a direct ε-model's
+estimate is its ε error times 1/sqrt(ᾱ_t), ~2000 at t = T-1); for both a fresh DiT (F = 0) gives
+the exact ε of data concentrated at x0 = 0. ``v`` is trained with ε-MSE / ᾱ_t (= v-MSE), ``x0``
+with min-SNR-5 weights (:func:`motioncomp.diffusion.losses.loss_weights`). In a ``v`` model's
+composition the experts hand back their off-data input as the x0 estimate at low noise, and the
+blend keeps that input's jitter: why ``x0`` became the default, BENCHMARKS.md ("x0-prediction");
+why ``v`` had replaced ``direct``: docs/core-measurements.md.
 """
 
 from __future__ import annotations
@@ -30,8 +36,8 @@ from motioncomp.diffusion.schedule import Schedule
 from motioncomp.errors import MotioncompError
 from motioncomp.model.dit import DiT1D
 
-PARAMETERISATIONS = ("v", "direct", "energy")
-DEFAULT_PARAMETERISATION = "v"  # what new runs train (TrainConfig) and EpsModel builds by default
+PARAMETERISATIONS = ("x0", "v", "direct", "energy")
+DEFAULT_PARAMETERISATION = "x0"  # what new runs train (TrainConfig) and EpsModel builds by default
 # What a config.json without a "parameterisation" field was trained with (runs from before the field existed).
 LEGACY_PARAMETERISATION = "direct"
 
@@ -74,4 +80,6 @@ class EpsModel(torch.nn.Module):
         f = self.net(x, t, cond)
         if self.parameterisation == "direct":
             return f
+        if self.parameterisation == "x0":
+            return (x - self.alpha[t][:, None, None] * f) / self.sigma[t][:, None, None]
         return self.sigma[t][:, None, None] * x + self.alpha[t][:, None, None] * f

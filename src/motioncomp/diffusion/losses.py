@@ -7,20 +7,31 @@ import torch
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.errors import MotioncompError
 
-LOSSES = ("v", "eps")
-DEFAULT_LOSS = "v"
+LOSSES = ("v", "eps", "minsnr")
+DEFAULT_LOSS = "v"  # of runs that recorded no loss, and of every parameterisation but x0
+MIN_SNR_GAMMA = 5.0
+
+
+def default_loss(parameterisation: str) -> str:
+    """The loss new runs of ``parameterisation`` train with: ``minsnr`` for ``x0``, else ``v``."""
+    return "minsnr" if parameterisation == "x0" else DEFAULT_LOSS
 
 
 def loss_weights(schedule: Schedule, loss: str) -> torch.Tensor:
-    """Per-step weights of the ε-MSE: 1 (``eps``) or 1/ᾱ_t (``v``).
+    """Per-step weights of the ε-MSE: 1 (``eps``), 1/ᾱ_t (``v``) or min(SNR_t, 5) / SNR_t (``minsnr``).
 
     With the ``v`` parameterisation, ||ε_θ - ε||² / ᾱ_t = ||F - v||²: every noise level counts
     alike in v-space, where plain ε-MSE down-weights the noisy levels by ᾱ_t (why that matters:
-    docs/core-measurements.md). Only meaningful with ``parameterisation="v"``.
+    docs/core-measurements.md). ``minsnr`` (Hang et al. 2023) is the x0-MSE weighted by
+    min(SNR_t, 5), SNR_t = ᾱ_t / (1 - ᾱ_t): the ε error of an x0 estimate is its x0 error times
+    sqrt(SNR_t), so the noisiest levels count by their SNR and the clean ones no more than 5x.
     """
     if loss not in LOSSES:
         raise MotioncompError(f"unknown loss '{loss}' (valid: {', '.join(LOSSES)})")
     ab = schedule.alphas_cumprod
+    if loss == "minsnr":
+        snr = ab / (1 - ab)
+        return (snr.clamp(max=MIN_SNR_GAMMA) / snr).float()
     return (1.0 / ab if loss == "v" else torch.ones_like(ab)).float()
 
 

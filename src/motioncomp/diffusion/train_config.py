@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 from motioncomp.data.split import DEFAULT_SPLIT_SEED, DEFAULT_VAL_FRACTION
 from motioncomp.diffusion.eps_model import DEFAULT_PARAMETERISATION
-from motioncomp.diffusion.losses import DEFAULT_LOSS
+from motioncomp.diffusion.losses import default_loss
 from motioncomp.diffusion.representation import DEFAULT_CLIP, DEFAULT_KIND, DEFAULT_SCALE
 from motioncomp.diffusion.schedule import ScheduleConfig
 from motioncomp.diffusion.train_presets import get_train_preset
@@ -39,7 +39,7 @@ class TrainConfig:
     val_every: int = 250
     save_every: int = 500
     parameterisation: str = DEFAULT_PARAMETERISATION  # how the DiT's output becomes ε (diffusion.eps_model)
-    loss: str = DEFAULT_LOSS  # "eps": plain ε-MSE; "v": ε-MSE / ᾱ_t (= v-MSE); see diffusion.losses
+    loss: str | None = None  # None: the parameterisation's (minsnr for x0, v else); see diffusion.losses
     scale: float = DEFAULT_SCALE
     clip_range: float = DEFAULT_CLIP
     representation: str = DEFAULT_KIND  # delta_q, bspline or bspline:K; see motioncomp.diffusion.representation
@@ -50,7 +50,8 @@ class TrainConfig:
         p = get_train_preset(self.preset)
         c = dataclasses.replace(self, steps=p.steps if self.steps is None else self.steps,
                                 batch_size=p.batch_size if self.batch_size is None else self.batch_size,
-                                lr=p.lr if self.lr is None else self.lr)
+                                lr=p.lr if self.lr is None else self.lr,
+                                loss=default_loss(self.parameterisation) if self.loss is None else self.loss)
         if c.threads is not None and c.threads <= 0:
             raise MotioncompError(f"threads must be > 0, got {c.threads}")
         for name in ("steps", "batch_size", "log_every", "val_every", "save_every"):

@@ -77,7 +77,7 @@ PRESETS: dict[str, ReproducePreset] = {
 }
 
 
-# Samplers that need energy-parameterised policies; the study trains v-parameterised ones.
+# Samplers that need energy-parameterised policies; the study trains x0-parameterised ones.
 ENERGY_ONLY = ("mala", "hmc")
 
 
@@ -93,7 +93,7 @@ def parse_samplers(text: str) -> tuple[str, ...]:
             raise MotioncompError(f"unknown sampler '{n}' for --samplers (valid: {', '.join(SAMPLERS)})")
         if n in ENERGY_ONLY:
             raise MotioncompError(f"--samplers {n} needs energy-parameterised policies; the study trains "
-                                  f"v-parameterised ones (use ddpm, ddim, ula, uhmc or smc)")
+                                  f"x0-parameterised ones (use ddpm, ddim, ula, uhmc or smc)")
     return names
 
 
