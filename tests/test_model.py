@@ -102,7 +102,7 @@ def test_defaults_agree():
 
     net = DiT1D(DiTConfig(horizon=16, patch=8, hidden=32, depth=1, heads=2))
     assert EpsModel(net, Schedule()).parameterisation == TrainConfig().parameterisation == DEFAULT_PARAMETERISATION
-    assert DEFAULT_PARAMETERISATION == "x0" and TrainConfig().resolved().loss == "minsnr"
+    assert DEFAULT_PARAMETERISATION == "x0" and TrainConfig().resolved().loss == "vclip"
     assert TrainConfig(parameterisation="v").resolved().loss == DEFAULT_LOSS == "v"  # as before x0 was the default
     assert TrainConfig(loss="eps").resolved().loss == "eps"
     assert LEGACY_PARAMETERISATION == "direct"  # what a config.json without the field was trained with
@@ -231,7 +231,8 @@ def test_eps_model_parameterisations():
         EpsModel(DiT1D(CFG), s, "x1")
 
 
-def test_min_snr_loss_is_the_x0_error_weighted_by_the_clipped_snr():
+@pytest.mark.parametrize("loss", ["minsnr", "vclip"])
+def test_clipped_losses_are_the_x0_error_weighted_by_a_clipped_snr(loss):
     from motioncomp.diffusion.eps_model import EpsModel
     from motioncomp.diffusion.losses import MIN_SNR_GAMMA, loss_weights, weighted_mse
 
@@ -242,10 +243,14 @@ def test_min_snr_loss_is_the_x0_error_weighted_by_the_clipped_snr():
     xt = s.add_noise(x0, eps, t)
     eps_hat = EpsModel(_Oracle(f), s, "x0").double()(xt, t, None)
     snr = s.alphas_cumprod / (1 - s.alphas_cumprod)
-    per_step = (f - x0).square().mean(dim=(1, 2)) * snr.clamp(max=MIN_SNR_GAMMA)
-    w = loss_weights(s, "minsnr").double()
+    x0_weight = (snr if loss == "minsnr" else 1 + snr).clamp(max=MIN_SNR_GAMMA)  # vclip: the v-MSE's 1 + SNR, clipped
+    per_step = (f - x0).square().mean(dim=(1, 2)) * x0_weight
+    w = loss_weights(s, loss).double()
     torch.testing.assert_close(weighted_mse(eps_hat, eps, w), per_step.mean(), rtol=1e-4, atol=0)
-    assert w[0] < w[-1] and torch.all(w <= 1 + 1e-6)  # in ε terms: 5 / SNR on the clean levels, 1 on the noisy
+    assert w[0] < w[-1]  # in ε terms the clean levels count 5 / SNR
+    # the noisiest level: minsnr weighs its x0 error by its SNR (~0), vclip by 1, as the v-MSE does
+    assert float(x0_weight[-1]) == pytest.approx(float(snr[-1] if loss == "minsnr" else 1 + snr[-1]))
+    assert float((loss_weights(s, "v").double() * snr)[-1]) == pytest.approx(float(1 + snr[-1]), rel=1e-5)
 
 
 def test_activation_is_configurable_and_legacy_configs_load_as_gelu_tanh():

@@ -19,8 +19,8 @@ is what the DiT's output F means:
 Both ``v`` and ``x0`` bound the x0 estimate at high noise (-F and F, where a direct ε-model's
 estimate is its ε error times 1/sqrt(ᾱ_t), ~2000 at t = T-1); for both a fresh DiT (F = 0) gives
 the exact ε of data concentrated at x0 = 0. ``v`` is trained with ε-MSE / ᾱ_t (= v-MSE), ``x0``
-with min-SNR-5 weights (:func:`motioncomp.diffusion.losses.loss_weights`). In a ``v`` model's
-composition the experts hand back their off-data input as the x0 estimate at low noise, and the
+with the v-MSE's weights clipped at 5 (``vclip``; :func:`motioncomp.diffusion.losses.loss_weights`).
+In a ``v`` model's composition the experts hand back their off-data input as the x0 estimate at low noise, and the
 blend keeps that input's jitter: why ``x0`` became the default, BENCHMARKS.md ("x0-prediction");
 why ``v`` had replaced ``direct``: docs/core-measurements.md.
 """

@@ -7,31 +7,35 @@ import torch
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.errors import MotioncompError
 
-LOSSES = ("v", "eps", "minsnr")
+LOSSES = ("v", "eps", "minsnr", "vclip")
 DEFAULT_LOSS = "v"  # of runs that recorded no loss, and of every parameterisation but x0
-MIN_SNR_GAMMA = 5.0
+MIN_SNR_GAMMA = 5.0  # the clip of both minsnr and vclip
 
 
 def default_loss(parameterisation: str) -> str:
-    """The loss new runs of ``parameterisation`` train with: ``minsnr`` for ``x0``, else ``v``."""
-    return "minsnr" if parameterisation == "x0" else DEFAULT_LOSS
+    """The loss new runs of ``parameterisation`` train with: ``vclip`` for ``x0``, else ``v``."""
+    return "vclip" if parameterisation == "x0" else DEFAULT_LOSS
 
 
 def loss_weights(schedule: Schedule, loss: str) -> torch.Tensor:
-    """Per-step weights of the ε-MSE: 1 (``eps``), 1/ᾱ_t (``v``) or min(SNR_t, 5) / SNR_t (``minsnr``).
+    """Per-step weights of the ε-MSE: 1 (``eps``), 1/ᾱ_t (``v``), min(SNR_t, 5) / SNR_t (``minsnr``) or
+    min(1 + SNR_t, 5) / SNR_t (``vclip``).
 
     With the ``v`` parameterisation, ||ε_θ - ε||² / ᾱ_t = ||F - v||²: every noise level counts
     alike in v-space, where plain ε-MSE down-weights the noisy levels by ᾱ_t (why that matters:
     docs/core-measurements.md). ``minsnr`` (Hang et al. 2023) is the x0-MSE weighted by
     min(SNR_t, 5), SNR_t = ᾱ_t / (1 - ᾱ_t): the ε error of an x0 estimate is its x0 error times
     sqrt(SNR_t), so the noisiest levels count by their SNR and the clean ones no more than 5x.
+    ``vclip`` is the v-MSE's weighting of the x0 error, 1 + SNR_t, clipped at 5: the noisiest levels,
+    where a mixture's mode is chosen, keep the weight 1 that ``minsnr`` takes from them.
     """
     if loss not in LOSSES:
         raise MotioncompError(f"unknown loss '{loss}' (valid: {', '.join(LOSSES)})")
     ab = schedule.alphas_cumprod
-    if loss == "minsnr":
-        snr = ab / (1 - ab)
-        return (snr.clamp(max=MIN_SNR_GAMMA) / snr).float()
+    snr = ab / (1 - ab)
+    if loss in ("minsnr", "vclip"):
+        x0_weight = (snr if loss == "minsnr" else 1 + snr).clamp(max=MIN_SNR_GAMMA)
+        return (x0_weight / snr).float()
     return (1.0 / ab if loss == "v" else torch.ones_like(ab)).float()
 
 

@@ -3,8 +3,9 @@
 One step: draw a batch of training trajectories, a step t ~ U{0..T-1} and noise ε, form
 x_t = sqrt(ᾱ_t) x0 + sqrt(1 - ᾱ_t) ε and regress the network's ε (read out of an x0 estimate by default,
 :mod:`motioncomp.diffusion.eps_model`) with the weighted ε-MSE of :mod:`motioncomp.diffusion.losses`
-(min-SNR-5 weights for x0 models, v-MSE for v models). AdamW with warm-up then cosine decay (:func:`lr_at`), gradient clipping and an
-EMA of the weights (the EMA is what gets saved for sampling). All randomness comes from one
+(the v-MSE's weights clipped at 5 for x0 models, v-MSE for v models). AdamW with warm-up then cosine
+decay (:func:`lr_at`), gradient clipping and an EMA of the weights (the EMA is what gets saved for
+sampling). All randomness comes from one
 ``torch.Generator`` per process, saved with the training state, so ``--resume`` reproduces the
 uninterrupted run step for step (same device and thread count). SIGTERM and Ctrl-C are held until
 the current step ends; the run is then saved at that step before the interrupt goes on.

@@ -39,7 +39,7 @@ class TrainConfig:
     val_every: int = 250
     save_every: int = 500
     parameterisation: str = DEFAULT_PARAMETERISATION  # how the DiT's output becomes ε (diffusion.eps_model)
-    loss: str | None = None  # None: the parameterisation's (minsnr for x0, v else); see diffusion.losses
+    loss: str | None = None  # None: the parameterisation's (vclip for x0, v else); see diffusion.losses
     scale: float = DEFAULT_SCALE
     clip_range: float = DEFAULT_CLIP
     representation: str = DEFAULT_KIND  # delta_q, bspline or bspline:K; see motioncomp.diffusion.representation
