@@ -153,3 +153,11 @@ def test_training_records_the_representation_and_sampling_decodes_full_trajector
         assert policy.event_shape == (rows, 7) and policy.signature["horizon"] == 16
         ts = sample_policy(policy, q[:3, 0], steps=None, seed=0)
         assert ts.q.shape == (3, 17, 7) and np.array_equal(ts.q[:, 0], q[:3, 0])
+
+
+@pytest.mark.parametrize("spec", ["delta_q", "bspline:12", "bspline:16", "sine:8"])
+def test_kind_spec_inverts_parse_kind(spec):
+    from motioncomp.diffusion.representation import kind_spec
+
+    assert kind_spec(*parse_kind(spec)) == spec
+    assert parse_kind(kind_spec("bspline", DEFAULT_COEFFS)) == parse_kind("bspline")

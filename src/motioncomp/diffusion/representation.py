@@ -64,6 +64,11 @@ def parse_kind(spec: str) -> tuple[str, int]:
         raise MotioncompError(f"representation '{spec}': the number of coefficients must be an integer") from None
 
 
+def kind_spec(kind: str, coeffs: int) -> str:
+    """The ``--representation`` value of (kind, coeffs): the inverse of :func:`parse_kind`."""
+    return f"{kind}:{coeffs}" if coeffs else kind
+
+
 def _like(a, x):
     """numpy array ``a`` as a tensor like ``x`` (dtype, device), or as float64 numpy when x is not a tensor."""
     if isinstance(x, torch.Tensor):

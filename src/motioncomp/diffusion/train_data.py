@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from motioncomp.diffusion.representation import kind_spec
 from motioncomp.diffusion.train_config import RESUMABLE, TrainConfig
 from motioncomp.errors import MotioncompError
 from motioncomp.io import TrajectorySet, atomic_write_text
@@ -40,15 +41,10 @@ def dataset_info(ts: TrajectorySet, path: Path, c: TrainConfig, n_train: int, n_
 LEGACY_TRAIN = {"representation": "delta_q"}
 
 
-def _spec(rep: dict) -> str | None:
-    """The ``--representation`` value of a stored representation: ``kind``, or ``kind:coeffs`` for a basis."""
-    kind, coeffs = rep.get("kind"), rep.get("coeffs")
-    return f"{kind}:{coeffs}" if coeffs else kind
-
-
 def check_resume(stored: dict, run_config: dict, run_dir: Path) -> None:
     """One-line error unless the stored run's config matches ``run_config`` (up to :data:`RESUMABLE` settings)."""
-    old, new = (_spec(c.get("representation", {})) for c in (stored, run_config))
+    reps = [c.get("representation", {}) for c in (stored, run_config)]
+    old, new = (kind_spec(r.get("kind"), r.get("coeffs")) for r in reps)
     if old != new:
         raise MotioncompError(f"cannot resume {run_dir}: it uses the '{old}' representation, this run '{new}' "
                               f"(pass --representation {old})")
