@@ -115,3 +115,34 @@ def test_summary_ratios_endpoint_and_json():
     assert "jerk ratio" in text and "off-axis median 10.00" in text
     alone = smoothness_summary(reference, max_duration_paths=0)
     assert alone["reference"] is None and alone["jerk_ratio"] is None and alone["samples"]["duration_median"] is None
+
+
+def test_summary_takes_precomputed_durations():
+    a = np.random.default_rng(1).uniform(-0.2, 0.2, (5, 7))
+    ref_q, fast_q = polynomial_paths(a, states=17), polynomial_paths(0.5 * a, states=17)
+    reference, samples = TrajectorySet(q=ref_q), TrajectorySet(q=fast_q)
+    timed = smoothness_summary(samples, reference, max_duration_paths=4)
+    known = (time_optimal_durations(fast_q), time_optimal_durations(ref_q))
+    given = smoothness_summary(samples, reference, max_duration_paths=4, durations=known)
+    assert given == timed and given["samples"]["duration_paths"] == 4  # known durations are cut to the first 4
+    scaled = smoothness_summary(samples, reference, max_duration_paths=None, durations=(known[0], 2 * known[1]))
+    assert scaled["duration_ratio"] == pytest.approx(np.median(known[0]) / (2 * np.median(known[1])))
+    assert scaled["reference"]["duration_paths"] == 5
+
+
+def test_study_durations_time_every_path_once():
+    from motioncomp.study import smoothness
+
+    a = np.random.default_rng(2).uniform(-0.2, 0.2, (6, 7))
+    q = polynomial_paths(a, states=17)
+    first = smoothness.set_durations(TrajectorySet(q=q), None)
+    np.testing.assert_allclose(first, time_optimal_durations(q))
+    assert smoothness.set_durations(TrajectorySet(q=q.copy()), None) is first  # same content: not timed again
+    assert len(smoothness.set_durations(TrajectorySet(q=q), 2)) == 2
+    other = smoothness.set_durations(TrajectorySet(q=polynomial_paths(0.5 * a, states=17)), None)
+    assert np.all(other < first)  # half the motion takes less time: a different set is timed anew
+    sets = {"s": TrajectorySet(q=polynomial_paths(0.5 * a, states=17)), "g": TrajectorySet(q=q)}
+    row = smoothness.smoothness_rows(sets, {"s": ["g"]}, None)["s"]
+    assert row["reference"] == "g"
+    assert row["duration_ratio"] == pytest.approx(np.median(other) / np.median(first))
+    assert smoothness.note({"duration_paths": None}).endswith("all trajectories of each.")

@@ -8,9 +8,9 @@ Ratios are samples over reference:
 
 * ``jerk_ratio``: ratio of the set MEANS of per-trajectory jerk. A few chattering samples are
   exactly what a sampler must not produce, and a mean counts them where a median hides them.
-* ``duration_ratio``: ratio of the MEDIANS of the time-optimal durations. Durations come from a
-  small subset (``max_duration_paths``, default 20), where one stuck path would dominate a mean;
-  the median is the typical time a user waits for one motion.
+* ``duration_ratio``: ratio of the MEDIANS of the time-optimal durations (the first
+  ``max_duration_paths`` paths of each set, default 20; all when None). One stuck path would
+  dominate a mean; the median is the typical time a user waits for one motion.
 """
 
 from __future__ import annotations
@@ -42,12 +42,15 @@ def _ratio(a: float | None, b: float | None) -> float | None:
     return None if a is None or b is None or b <= 0 else a / b
 
 
-def _durations(q: np.ndarray, limits: JointLimits, max_paths: int | None) -> dict:
+def _durations(q: np.ndarray, limits: JointLimits, max_paths: int | None, known: np.ndarray | None) -> dict:
     if max_paths is not None and max_paths < 0:
         raise MotioncompError(f"the number of paths to time must be >= 0, got {max_paths}")
     if max_paths == 0:
         return dict(duration_median=None, duration_mean=None, duration_paths=0, duration_failed=0)
-    d = time_optimal_durations(q, limits, max_paths)
+    if known is None:
+        d = time_optimal_durations(q, limits, max_paths)
+    else:
+        d = np.asarray(known, dtype=np.float64)[:max_paths]
     ok = d[np.isfinite(d)]
     return dict(duration_median=_num(np.median(ok)) if ok.size else None,
                 duration_mean=_num(ok.mean()) if ok.size else None,
@@ -69,7 +72,7 @@ def _endpoint(ts: TrajectorySet, spec: str | None) -> dict | None:
 
 
 def set_summary(ts: TrajectorySet, limits: JointLimits | None = None, max_duration_paths: int | None = 20,
-                spec: str | None = None) -> dict:
+                spec: str | None = None, durations: np.ndarray | None = None) -> dict:
     """Smoothness, duration, joint-limit and (for a reach ``spec``) end-point statistics of one set.
 
     Keys: ``n``, ``dt`` (from meta, None if absent), ``jerk_mean``, ``jerk_median``,
@@ -77,7 +80,8 @@ def set_summary(ts: TrajectorySet, limits: JointLimits | None = None, max_durati
     ``duration_median``, ``duration_mean``, ``duration_paths`` (how many were timed: the first
     ``max_duration_paths``, all when None, none when 0), ``duration_failed`` (paths toppra could
     not time), ``limits`` (:func:`joint_limit_violations`) and ``endpoint`` (None, or
-    ``{spec, off_axis_median, off_axis_p95, off_axis_max, along_median}``).
+    ``{spec, off_axis_median, off_axis_p95, off_axis_max, along_median}``). ``durations``, when
+    given, are the paths' durations already computed (NaN where toppra failed), in place of the solves.
     """
     limits = fr3_limits() if limits is None else limits
     q = joint_paths(ts.q, dof=limits.dof, min_states=4)
@@ -87,7 +91,7 @@ def set_summary(ts: TrajectorySet, limits: JointLimits | None = None, max_durati
         n=int(len(q)), dt=None if dt is None else float(dt),
         jerk_mean=float(jerk.mean()), jerk_median=float(np.median(jerk)),
         peak_jerk_median=float(np.median(peak)), peak_jerk_max=float(peak.max()),
-        **_durations(q, limits, max_duration_paths),
+        **_durations(q, limits, max_duration_paths, durations),
         limits=joint_limit_violations(q, limits),
         endpoint=_endpoint(ts, spec),
     )
@@ -95,18 +99,20 @@ def set_summary(ts: TrajectorySet, limits: JointLimits | None = None, max_durati
 
 def smoothness_summary(samples: TrajectorySet, reference: TrajectorySet | None = None, *,
                        max_duration_paths: int | None = 20, limits: JointLimits | None = None,
-                       spec: str | None = None) -> dict:
+                       spec: str | None = None,
+                       durations: tuple[np.ndarray | None, np.ndarray | None] = (None, None)) -> dict:
     """Summaries of ``samples`` and ``reference`` (see :func:`set_summary`) and the ratios samples / reference.
 
     Returns ``dict(jerk_unit, samples, reference, jerk_ratio, duration_ratio, ratios)``;
     ``reference`` and the ratios are None without a reference set (or when the reference's value
     is 0 or missing). The end-point spec of each set is ``spec`` when given, else the set's own
-    ``meta["spec"]``, else the other set's. Deterministic: no randomness is involved.
+    ``meta["spec"]``, else the other set's. ``durations``: each set's precomputed durations, or None
+    to time it here. Deterministic: no randomness is involved.
     """
     specs = [s.meta.get("spec") if s is not None else None for s in (samples, reference)]
     own = [spec or specs[0] or specs[1], spec or specs[1] or specs[0]]
-    a = set_summary(samples, limits, max_duration_paths, own[0])
-    b = None if reference is None else set_summary(reference, limits, max_duration_paths, own[1])
+    a = set_summary(samples, limits, max_duration_paths, own[0], durations[0])
+    b = None if reference is None else set_summary(reference, limits, max_duration_paths, own[1], durations[1])
     return dict(
         jerk_unit=JERK_UNIT, samples=a, reference=b,
         jerk_ratio=None if b is None else _ratio(a["jerk_mean"], b["jerk_mean"]),

@@ -10,7 +10,8 @@ this order on the loaded trajectory sets:
 
 A module that also offers ``pairs(config)`` (sample set -> candidate ground truths) gets the
 jerk and duration ratios of those sets in ``numbers["smoothness"]`` before ``claims`` and
-``report`` run (:mod:`motioncomp.study.smoothness`; ``config["exec_paths"]`` paths are timed).
+``report`` run (:mod:`motioncomp.study.smoothness`; ``config["duration_paths"]`` paths are timed,
+all when None).
 
 The entry is the report's input (see :mod:`motioncomp.study.report`).
 """
@@ -43,7 +44,7 @@ def evaluate(ctx: StageContext, module: ModuleType, config: dict, sets: dict[str
     files = [ctx.summary(v)["file"] for v in videos]
     numbers = module.measure(ctx, loaded, config)
     if hasattr(module, "pairs"):
-        numbers["smoothness"] = smoothness_rows(loaded, module.pairs(config), config["exec_paths"])
+        numbers["smoothness"] = smoothness_rows(loaded, module.pairs(config), config["duration_paths"])
     entry = {
         **module.report(numbers, config),
         "figures": [ctx.rel(Path(p)) for p in module.figures(ctx, loaded, numbers, config)],

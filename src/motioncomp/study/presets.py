@@ -51,7 +51,8 @@ class ReproducePreset:
     video_stride: int = 2  # render every k-th state
     videos_per_experiment: int | None = None  # None: one video per composed policy
     figure_paths: int = 40  # paths drawn per panel
-    exec_paths: int = 20  # trajectories per set timed (toppra) and run in physics for the smoothness columns
+    exec_paths: int = 20  # trajectories per set run in physics (executability)
+    duration_paths: int | None = None  # trajectories per set timed (toppra) for the duration ratios; None: all
     gen_workers: int = 1  # processes for demonstration generation (output does not depend on it)
     seed: int = 0
 
@@ -64,7 +65,7 @@ PRESETS: dict[str, ReproducePreset] = {
     "smoke": ReproducePreset(
         "smoke", n_demos=16, model_preset="tiny", train_steps=30, n_eval=8, batch_size=16, sampling_steps=20,
         ula={"mcmc_steps": 2}, toy_n=100, n_boot=50, video_samples=1, video_size=(64, 48), video_stride=32,
-        videos_per_experiment=1, figure_paths=8, exec_paths=4,
+        videos_per_experiment=1, figure_paths=8, exec_paths=4, duration_paths=4,
     ),
     "quick": ReproducePreset(
         "quick", n_demos=250, model_preset="cpu", train_steps=QUICK_TRAINING, n_eval=100, sampling_steps=50,

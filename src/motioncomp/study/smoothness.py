@@ -5,24 +5,47 @@ gets, in its numbers, a ``smoothness`` entry per sample set (see
 :func:`motioncomp.study.evaluate.evaluate`): :func:`~motioncomp.metrics.smoothness_summary` of
 the samples against their reference, where the reference is the candidate nearest the samples by
 MMD-FK (for blends that may land in either of two modes). Tables read it with :func:`ratio_cells`.
+
+Durations are timed on the first ``duration_paths`` trajectories of each set (all when None) and
+remembered by the set's content for the rest of the process: a ground truth serves several sample
+sets, and the executability experiment measures the same sets as the experiments' own tables.
 """
 
 from __future__ import annotations
 
+import hashlib
+from collections import OrderedDict
 from typing import Sequence
+
+import numpy as np
 
 from motioncomp.io import TrajectorySet
 from motioncomp.metrics import DEFAULT_GAMMA, mmd_fk, smoothness_summary
+from motioncomp.metrics.smoothness import time_optimal_durations
 
 COLUMNS = ["jerk ratio", "duration ratio"]
 NOTE = ("Jerk ratio: mean |Δ³q| of the samples over the ground truth's at the same initial states; duration ratio: "
         "median time-optimal duration under the FR3's velocity and acceleration limits (toppra) over the ground "
-        "truth's, first {paths} trajectories of each.")
+        "truth's, {paths} of each.")
+_MEMO: OrderedDict[tuple, np.ndarray] = OrderedDict()
+_MEMO_SIZE = 256  # sets; a few hundred floats each
 
 
 def note(config: dict) -> str:
     """The table note explaining the ratio columns."""
-    return NOTE.format(paths=config["exec_paths"])
+    paths = config.get("duration_paths")
+    return NOTE.format(paths="all trajectories" if paths is None else f"the first {paths} trajectories")
+
+
+def set_durations(ts: TrajectorySet, paths: int | None) -> np.ndarray:
+    """Time-optimal durations of the first ``paths`` trajectories of ``ts`` (all when None), memoised by content."""
+    q = np.ascontiguousarray(ts.q[:paths], dtype=np.float64)
+    key = (hashlib.sha1(q.tobytes()).hexdigest(), q.shape)
+    if key not in _MEMO:
+        _MEMO[key] = time_optimal_durations(q)
+        while len(_MEMO) > _MEMO_SIZE:
+            _MEMO.popitem(last=False)
+    return _MEMO[key]
 
 
 def nearest(samples: TrajectorySet, candidates: dict[str, TrajectorySet], gamma: float = DEFAULT_GAMMA) -> str:
@@ -42,14 +65,18 @@ def compact(summary: dict) -> dict:
             "endpoint": s["endpoint"]}
 
 
-def smoothness_rows(sets: dict[str, TrajectorySet], pairs: dict[str, Sequence[str]], paths: int) -> dict[str, dict]:
+def smoothness_rows(sets: dict[str, TrajectorySet], pairs: dict[str, Sequence[str]],
+                    paths: int | None) -> dict[str, dict]:
     """For each sample set in ``pairs``: its reference (nearest candidate) and :func:`compact` numbers,
-    durations timed on the first ``paths`` trajectories of both sets. Samples are judged by the reference's
-    spec, so those compared with a pure reach get its end-point error (off-axis displacement)."""
+    durations timed on the first ``paths`` trajectories of both sets (all when None). Samples are judged
+    by the reference's spec, so those compared with a pure reach get its end-point error (off-axis
+    displacement)."""
     out = {}
     for name, refs in pairs.items():
         ref = nearest(sets[name], {r: sets[r] for r in refs})
-        summary = smoothness_summary(sets[name], sets[ref], max_duration_paths=paths, spec=sets[ref].meta.get("spec"))
+        durations = (set_durations(sets[name], paths), set_durations(sets[ref], paths))
+        summary = smoothness_summary(sets[name], sets[ref], max_duration_paths=paths,
+                                     spec=sets[ref].meta.get("spec"), durations=durations)
         out[name] = {"reference": ref, **compact(summary)}
     return out
 

@@ -3,10 +3,10 @@
 For every sampled set of Tables I and II and Figs. 4 and 5 (each policy, composition and the
 interpolate-config baseline), against the ground truth drawn at the same initial states (for a
 blend, the nearer of its candidate ground truths by MMD-FK): the jerk ratio and time-optimal
-duration ratio (:mod:`motioncomp.study.smoothness`), trajectories outside the joint limits, and
-the first ``exec_paths`` trajectories run in MuJoCo physics (:mod:`motioncomp.execution`):
-fraction executable, median max tracking error, fraction that saturated a torque limit. One
-physics video per experiment. The claims are the targets for smooth motions: jerk ratio <= 2
+duration ratio (:mod:`motioncomp.study.smoothness`; ``duration_paths`` trajectories timed, all when
+None), trajectories outside the joint limits, and the first ``exec_paths`` trajectories run in MuJoCo
+physics (:mod:`motioncomp.execution`): fraction executable, median max tracking error, fraction that
+saturated a torque limit. One physics video per experiment. The claims are the targets for smooth motions: jerk ratio <= 2
 and duration ratio <= 1.25 for every single policy and every composition.
 """
 
@@ -19,7 +19,7 @@ from motioncomp.study.claims import claim
 from motioncomp.study.experiments import modes, table1, table2
 from motioncomp.study.figures import ratio_bars
 from motioncomp.study.plan import Evaluation, Study
-from motioncomp.study.smoothness import smoothness_rows
+from motioncomp.study.smoothness import note as ratio_note, smoothness_rows
 
 NAME = "executability"
 TITLE = "Executability: smoothness, time-optimal duration and physics execution of every sampled set"
@@ -56,7 +56,8 @@ def plan(study: Study) -> Evaluation:
             if kind(name) == "composition" and len(composed) < len(study.preset.samplers):
                 composed.append(name)
         videos.append(study.physics_video(exp, {n: ev.sets[n] for n in composed}))
-    cfg = {"rows": rows, "exec_paths": study.preset.exec_paths, "targets": [JERK_TARGET, DURATION_TARGET],
+    cfg = {"rows": rows, "exec_paths": study.preset.exec_paths, "duration_paths": study.preset.duration_paths,
+           "targets": [JERK_TARGET, DURATION_TARGET],
            "endpoint_targets_m": list(ENDPOINT_TARGETS_M)}
     return Evaluation(cfg, sets, videos[: study.preset.videos_per_experiment or len(videos)])
 
@@ -72,7 +73,8 @@ def measure(ctx: StageContext, sets: dict, config: dict) -> dict:
     """Per row: the reference picked, smoothness against it, and the physics execution summary."""
     paths = config["exec_paths"]
     labels = [f"{row['experiment']}: {row['set']}" for row in config["rows"]]
-    smooth = smoothness_rows(sets, {lab: row["refs"] for lab, row in zip(labels, config["rows"])}, paths)
+    smooth = smoothness_rows(sets, {lab: row["refs"] for lab, row in zip(labels, config["rows"])},
+                             config["duration_paths"])
     out = []
     for lab, row in zip(labels, config["rows"]):
         sm = smooth[lab]
@@ -140,9 +142,9 @@ def report(numbers: dict, config: dict) -> dict:
         "title": TITLE,
         "text": (f"Every sampled set of the study against the ground truth drawn at its initial states. Targets for "
                  f"motions a robot can run: jerk ratio <= {config['targets'][0]:g}, duration ratio <= "
-                 f"{config['targets'][1]:g}. The first {config['exec_paths']} trajectories of each set are "
-                 "time-parameterised at the FR3's limits and run in MuJoCo at 1 kHz under joint impedance with "
-                 "inverse-dynamics feedforward; executable = no collision, joint-limit, torque or jerk violation "
+                 f"{config['targets'][1]:g}. {ratio_note(config)} The first {config['exec_paths']} trajectories "
+                 "of each set are time-parameterised at the FR3's limits and run in MuJoCo at 1 kHz under joint "
+                 "impedance with inverse-dynamics feedforward; executable = no collision, joint-limit, torque or jerk violation "
                  "and tracking error < 5 mm; a path whose time-optimal timing takes over "
                  f"{MAX_DURATION_S:g} s is counted as not executable without simulation. Off-axis end: for sets "
                  "judged against a pure reach, the distance of the final end-effector displacement from the reach "

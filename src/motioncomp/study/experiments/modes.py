@@ -73,7 +73,7 @@ def plan(study: Study, name: str) -> Evaluation:
     videos = study.videos(name, wanted)
     cfg = {"experiment": name, "gamma": DEFAULT_GAMMA, "n_boot": p.n_boot, "seed": study.seed("mmd", name), "weights": list(w),
            "samplers": list(p.samplers), "figure_paths": p.figure_paths, "thresholds": [ISOLATED, NOT_ISOLATED],
-           "exec_paths": p.exec_paths}
+           "duration_paths": p.duration_paths}
     return Evaluation(cfg, keys, videos)
 
 

@@ -45,7 +45,7 @@ def plan(study: Study) -> Evaluation:
     videos = study.videos(NAME, {f"AB {mode}": {s: keys[f"{mode} {s}"] for s in samplers} for mode, _ in MODES})
     p = study.preset
     cfg = {"gamma": DEFAULT_GAMMA, "n_boot": p.n_boot, "seed": study.seed("mmd", NAME), "paper": PAPER,
-           "samplers": list(samplers), "figure_paths": p.figure_paths, "exec_paths": p.exec_paths}
+           "samplers": list(samplers), "figure_paths": p.figure_paths, "duration_paths": p.duration_paths}
     return Evaluation(cfg, keys, videos)
 
 

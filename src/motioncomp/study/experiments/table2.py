@@ -59,7 +59,7 @@ def plan(study: Study) -> Evaluation:
     videos = study.videos(NAME, {f"blend w={w:g}": {s: keys[f"{s} {w:g}"] for s in p.samplers} for w in blends})
     cfg = {"gamma": DEFAULT_GAMMA, "n_boot": p.n_boot, "seed": study.seed("mmd", NAME), "paper": PAPER,
            "paper_baseline": PAPER_BASELINE, "weights": weights, "samplers": list(p.samplers),
-           "figure_paths": p.figure_paths, "exec_paths": p.exec_paths}
+           "figure_paths": p.figure_paths, "duration_paths": p.duration_paths}
     return Evaluation(cfg, keys, videos)
 
 
