@@ -316,3 +316,14 @@ def test_samplers_option_adds_only_the_new_samplers_stages(smoke, tmp_path):
     assert not any(k.endswith("/ddpm") for k in ran if k.startswith("samples/")), ran
     rows = json.loads((out / "results.json").read_text())["experiments"]["table1"]["tables"][0]["rows"]
     assert [(r[0], r[1]) for r in rows] == [(m, s) for m in ("product", "blend") for s in ("ddpm", "smc")]
+
+
+def test_load_set_reads_a_run_root_given_as_path_or_str(smoke):
+    from motioncomp.io import load_trajectories
+    from motioncomp.study.layout import load_set
+
+    key = "gt/reach+x/draw0"
+    want = load_trajectories(smoke["out"] / key / "set.npz").q
+    for root in (smoke["out"], str(smoke["out"])):  # a Path's own .root is "/", not the run
+        got = load_set(root, key).q
+        assert got.shape == want.shape == (8, *want.shape[1:]) and np.array_equal(got, want)

@@ -66,7 +66,8 @@ def result_key(exp: str) -> str:
 
 def load_set(ctx_or_root, key: str) -> TrajectorySet:
     """The trajectory set written by stage ``key`` (its ``set.npz``) under a stage context's root or a root path."""
-    root = getattr(ctx_or_root, "root", ctx_or_root)
+    # a Path has a .root too (its anchor, "/"), so only a non-path argument is read as a context
+    root = ctx_or_root if isinstance(ctx_or_root, (str, Path)) else ctx_or_root.root
     return load_trajectories(Path(root) / key / SET_FILE)
 
 
