@@ -6,8 +6,8 @@ blend, the nearer of its candidate ground truths by MMD-FK): the jerk ratio and 
 duration ratio (:mod:`motioncomp.study.smoothness`; ``duration_paths`` trajectories timed, all when
 None), trajectories outside the joint limits, and the first ``exec_paths`` trajectories run in MuJoCo
 physics (:mod:`motioncomp.execution`): fraction executable, median max tracking error, fraction that
-saturated a torque limit. One physics video per experiment. The claims are the targets for smooth motions: jerk ratio <= 2
-and duration ratio <= 1.25 for every single policy and every composition.
+saturated a torque limit. One physics video per experiment. The claims are the targets for smooth
+motions: jerk ratio <= 2 and duration ratio <= 1.25 for every single policy and every composition.
 """
 
 from __future__ import annotations
@@ -144,8 +144,8 @@ def report(numbers: dict, config: dict) -> dict:
                  f"motions a robot can run: jerk ratio <= {config['targets'][0]:g}, duration ratio <= "
                  f"{config['targets'][1]:g}. {ratio_note(config)} The first {config['exec_paths']} trajectories "
                  "of each set are time-parameterised at the FR3's limits and run in MuJoCo at 1 kHz under joint "
-                 "impedance with inverse-dynamics feedforward; executable = no collision, joint-limit, torque or jerk violation "
-                 "and tracking error < 5 mm; a path whose time-optimal timing takes over "
+                 "impedance with inverse-dynamics feedforward; executable = no collision, joint-limit, torque or "
+                 "jerk violation and tracking error < 5 mm; a path whose time-optimal timing takes over "
                  f"{MAX_DURATION_S:g} s is counted as not executable without simulation. Off-axis end: for sets "
                  "judged against a pure reach, the distance of the final end-effector displacement from the reach "
                  "axis (median / 95th percentile over the set)."),
