@@ -263,3 +263,29 @@ def test_samplers_keep_samples_inside_the_denoisers_bounds(sampler, options):
     assert (x_free[:, 0] > 1.0).float().mean() > 0.9  # unbounded, the samples sit near 5, far outside the box
     assert x_box[:, 0].min() >= -1.0 and x_box[:, 0].max() <= 1.0
     assert x_box[:, 1].min() >= -2.0 and x_box[:, 1].max() <= 0.5
+
+
+def test_x0_at_the_policys_joint_bounds_decodes_strictly_inside_the_limits():
+    """float32 bounds from float32 q0, decoded in float64 from float64 q0: rounding alone would cross a limit."""
+    from motioncomp.diffusion.policy import Policy
+    from motioncomp.diffusion.representation import Representation
+    from motioncomp.metrics import joint_limit_violations
+    from motioncomp.model.dit import DiT1D, DiTConfig
+    from motioncomp.robot.fr3 import joint_limits
+    from motioncomp.sampling.rollout import to_trajectory_set
+
+    rep = Representation.for_robot(kind="bspline", horizon=64)
+    policy = Policy(DiT1D(DiTConfig(horizon=rep.coeffs, dof=7, patch=4, hidden=32, depth=1, heads=2)), Schedule(),
+                    rep, {"robot": "fr3"})
+    lower, upper = joint_limits()
+    rng = np.random.default_rng(0)
+    q0 = lower + (upper - lower) * rng.uniform(0.02, 0.98, (256, 7))
+    q0[:64] = np.where(rng.random((64, 7)) < 0.5, lower + 1e-9, upper - 1e-9)  # starts at a limit
+    obs = torch.as_tensor(q0, dtype=torch.float32)
+
+    def worst(bounds) -> float:
+        q = np.concatenate([to_trajectory_set(b.expand(256, rep.coeffs, 7).clone(), q0, rep, {}).q for b in bounds])
+        return joint_limit_violations(q)["worst_rad"]
+
+    assert worst(policy.x0_bounds(obs)) == 0.0  # every state of every path pressed against a bound stays inside
+    assert worst(rep.bounds(obs, lower, upper)) > 0.0  # the unshrunk box in float32 does not (what the margin fixes)

@@ -15,6 +15,10 @@ from motioncomp.diffusion.representation import Representation
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.errors import MotioncompError
 
+# The sampler clamps float32 x0 estimates to bounds computed from float32 q0, and the trajectory is decoded in
+# float64 from the float64 q0: rounding (~1e-7 rad) could put a state just past a limit, so the box shrinks by this.
+BOX_MARGIN = 1e-5  # rad
+
 
 class Policy:
     """ε(x, t | q0) of one trained checkpoint.
@@ -43,12 +47,13 @@ class Policy:
         }
 
     def x0_bounds(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """The FR3's joint box in model units for initial states ``obs`` (B, dof): each bound (B, 1, dof)."""
+        """The FR3's joint box, shrunk by ``BOX_MARGIN``, in model units for initial states ``obs`` (B, dof):
+        each bound (B, 1, dof). x0 inside them decodes to states strictly inside the joint limits."""
         from motioncomp.robot.fr3 import joint_limits
 
         lower, upper = joint_limits()
         obs = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
-        return self.representation.bounds(obs, lower, upper)
+        return self.representation.bounds(obs, lower + BOX_MARGIN, upper - BOX_MARGIN)
 
     def cond(self, obs: torch.Tensor) -> torch.Tensor:
         """The model's conditioning for raw q0: (q0 - q_home) / obs_scale, (B, dof) float32 on the policy's device."""
