@@ -21,7 +21,7 @@ import torch
 from motioncomp.bench.common import interleaved_times, machine_info, matmul_peak_gflops
 from motioncomp.bench.markdown import prepend_section, render_rows
 from motioncomp.bench.quality import StudyRun
-from motioncomp.diffusion.representation import DEFAULT_KIND
+from motioncomp.diffusion.representation import DEFAULT_KIND, KIND
 from motioncomp.io import atomic_write_json
 
 COMPOSED_250_TARGET_S = 8.0
@@ -31,7 +31,7 @@ REPRODUCE_TARGET_S = 20 * 60
 
 
 def bench_composed_250(n: int = 250, preset: str = "cpu", repeats: int = 3, device: str = "cpu",
-                       peak_gflops: float | None = None, kind: str = "delta_q") -> dict:
+                       peak_gflops: float | None = None, kind: str = KIND) -> dict:
     """Seconds for ``n`` composed trajectories of 2 policies with ddpm-100 (target: 250 in < 8 s), with the
     networks in fp32 and in bf16 (autocast), timed alternately; plus the fp32 FLOP floor at ``peak_gflops``.
     ``kind``: the policies' representation (delta_q, 64 rows, is what the target was set on)."""
@@ -172,7 +172,7 @@ def summary_rows(r: dict) -> list[tuple[str, str, str, str]]:
 
 def _composed_rows(c250: dict, ok) -> list[tuple]:
     """Summary rows of one :func:`bench_composed_250` result (fp32, and bf16 when measured)."""
-    rep = f"{c250.get('representation', 'delta_q')}, {c250.get('rows', 64)} rows"
+    rep = f"{c250.get('representation', KIND)}, {c250.get('rows', 64)} rows"
     floor = f" (fp32 FLOP floor at the peak: {c250['fp32_flop_floor_s']:.1f} s)" if "fp32_flop_floor_s" in c250 else ""
     rows = [(f"250 composed trajectories, 2 policies ({rep}), ddpm-100, fp32", f"{c250['median_s']:.1f} s{floor}",
              "< 8 s", ok(c250["median_s"] < COMPOSED_250_TARGET_S))]

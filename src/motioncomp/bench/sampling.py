@@ -13,14 +13,14 @@ from typing import Callable
 import torch
 
 from motioncomp.bench.common import interleaved_times, machine_info, median_time
-from motioncomp.diffusion.representation import DEFAULT_KIND
+from motioncomp.diffusion.representation import DEFAULT_KIND, KIND
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.sampling.composition import Composition
 from motioncomp.sampling.samplers import sample
 
 
 def random_policies(k: int, preset: str = "cpu", horizon: int = 64, device: str = "cpu", seed: int = 0,
-                    kind: str = "delta_q") -> list:
+                    kind: str = KIND) -> list:
     """``k`` policies of one architecture with different seeded random (non-zero) weights, for trajectories of
     ``horizon`` steps in representation ``kind`` (as ``train --representation``; the network sees its rows)."""
     from motioncomp.diffusion.policy import Policy
