@@ -106,6 +106,17 @@ def test_defaults_agree():
     assert TrainConfig(parameterisation="v").resolved().loss == DEFAULT_LOSS == "v"  # as before x0 was the default
     assert TrainConfig(loss="eps").resolved().loss == "eps"
     assert LEGACY_PARAMETERISATION == "direct"  # what a config.json without the field was trained with
+    import inspect
+    import typing
+
+    from motioncomp.cli.policy import train
+    from motioncomp.diffusion.eps_model import PARAMETERISATIONS
+    from motioncomp.diffusion.representation import DEFAULT_KIND
+
+    # the CLI spells its defaults out (it imports no torch before checking arguments); they must be the library's
+    cli = inspect.signature(train).parameters
+    assert cli["parameterisation"].default == DEFAULT_PARAMETERISATION and cli["representation"].default == DEFAULT_KIND
+    assert set(typing.get_args(typing.get_type_hints(train)["parameterisation"])) == set(PARAMETERISATIONS)
 
 
 def test_representation_round_trip_and_fixed_normalisation():
