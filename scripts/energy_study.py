@@ -58,11 +58,11 @@ def _score(name: str, sets: dict, table, ts, ref: str) -> dict:
 
 def evaluate(run: Path, out: Path) -> None:
     from motioncomp.diffusion.checkpoint import load_policy
-    from motioncomp.io import load_trajectories
     from motioncomp.metrics.table import MMDTable
     from motioncomp.sampling.composition import Composition
     from motioncomp.sampling.rollout import to_trajectory_set
     from motioncomp.study.layout import RunLayout
+    from motioncomp.trajectories import load_trajectories
 
     layout = RunLayout(run)
     q0 = np.load(layout.initial_states())

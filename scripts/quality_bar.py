@@ -23,11 +23,11 @@ import numpy as np
 from motioncomp.data.generate import generate_demonstrations
 from motioncomp.diffusion.checkpoint import load_policy, read_config
 from motioncomp.diffusion.train import TrainConfig, train_policy
-from motioncomp.io import TrajectorySet, load_trajectories, save_trajectories
 from motioncomp.metrics.mmd import mmd_fk
 from motioncomp.robot.fr3 import joint_limits
 from motioncomp.sampling.obs import held_out
 from motioncomp.sampling.rollout import sample_policy
+from motioncomp.trajectories import TrajectorySet, load_trajectories, save_trajectories
 
 SPECS = ("reach+x", "circle-yz", "reach+x|reach+y")
 

@@ -28,7 +28,7 @@ N_TIMED = 20
 
 def make_data(out: Path) -> None:
     from motioncomp.data.generate import generate_demonstrations
-    from motioncomp.io import load_trajectories, save_trajectories
+    from motioncomp.trajectories import load_trajectories, save_trajectories
 
     for name, n, seed in (("train", 250, 0), ("gt", 100, 1)):
         ts = generate_demonstrations("reach+x", n, seed=seed, progress=False)
@@ -101,8 +101,8 @@ def measures(ts, gt) -> dict:
 
 def evaluate(out: Path, kind: str) -> None:
     from motioncomp.diffusion.checkpoint import load_policy
-    from motioncomp.io import load_trajectories
     from motioncomp.sampling.rollout import sample_policy
+    from motioncomp.trajectories import load_trajectories
 
     gt = load_trajectories(out / "gt")
     if kind == "gt2":

@@ -21,10 +21,10 @@ def _edit_config(src: Path, dst: Path, edit) -> Path:
 
 
 def _good(root: Path) -> dict[str, Path]:
+    from motioncomp.commands.workflows import sample_to_file
     from motioncomp.data.generate import generate_demonstrations
     from motioncomp.diffusion.train import TrainConfig, train_policy
-    from motioncomp.io import save_trajectories
-    from motioncomp.workflows import sample_to_file
+    from motioncomp.trajectories import save_trajectories
 
     f = {"data": root / "data", "run": root / "run", "traj": root / "traj.npz"}
     ts = generate_demonstrations("reach+x", 6, seed=0, horizon=HORIZON, dt=0.1, progress=False)
@@ -36,7 +36,7 @@ def _good(root: Path) -> dict[str, Path]:
 
 def _bad_sets(root: Path, good: Path) -> dict[str, Path]:
     """Trajectory sets that every command must reject on load."""
-    from motioncomp.io import load_trajectories
+    from motioncomp.trajectories import load_trajectories
 
     ts = load_trajectories(good)
     f: dict[str, Path] = {}
@@ -116,7 +116,7 @@ def build(root: Path) -> dict[str, Path]:
     """Every fixture under ``root``, by name."""
     f = _good(root)
     f |= _bad_sets(root, f["data"])
-    from motioncomp.io import load_trajectories
+    from motioncomp.trajectories import load_trajectories
 
     f |= _arrays(root, load_trajectories(f["data"]).q0)
     f |= _runs(root, f["run"])

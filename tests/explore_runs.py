@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from motioncomp.diffusion.train import TrainConfig, train_policy
-from motioncomp.io import TrajectorySet, save_trajectories
 from motioncomp.robot.fr3 import home_qpos
+from motioncomp.trajectories import TrajectorySet, save_trajectories
 
 HORIZON = 16
 

@@ -16,7 +16,6 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-
 from bad_input_cases import CASES
 from bad_input_fixtures import build, snapshot
 
@@ -82,8 +81,8 @@ def test_bad_input(results, case):
 
 def test_sets_outside_the_joint_limits_are_counted_and_warned_about(fixtures):
     """Analysis commands accept them with a warning; written sets record the count (training refuses: a case above)."""
-    from motioncomp.io import TrajectorySet, load_trajectories
-    from motioncomp.workflows import record_limits
+    from motioncomp.commands.workflows import record_limits
+    from motioncomp.trajectories import TrajectorySet, load_trajectories
 
     root, f = fixtures
     env = {**os.environ, "OMP_NUM_THREADS": "1"}

@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 import torch
-
 from cli_helpers import run_cli
+
 from motioncomp.diffusion.train import TrainConfig, train_policy
-from motioncomp.io import TrajectorySet, load_trajectories, save_trajectories
 from motioncomp.robot.fr3 import home_qpos
+from motioncomp.trajectories import TrajectorySet, load_trajectories, save_trajectories
 
 
 def _dataset(path, horizon, seed):

@@ -8,11 +8,11 @@ from motioncomp.bench.sampling import random_policies
 from motioncomp.diffusion.policy import Policy
 from motioncomp.diffusion.representation import Representation
 from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
-from motioncomp.errors import MotioncompError
-from motioncomp.toy.analytic import GaussianMixtureDenoiser as G
-from motioncomp.toy.analytic import gaussian_product
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.composition import Composition, normalise_weights
 from motioncomp.sampling.samplers import sample
+from motioncomp.toy.analytic import GaussianMixtureDenoiser as G
+from motioncomp.toy.analytic import gaussian_product
 
 A, B, C = G.gaussian([5, 5], 1.0), G.gaussian([-5, -5], 1.0), G.gaussian([0, 3], [0.5, 2.0])
 

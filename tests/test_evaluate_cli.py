@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from motioncomp.cli.main import main
-from motioncomp.io import TrajectorySet, save_trajectories
 from motioncomp.metrics import mmd_config, mmd_ee, mmd_fk, trajectory_jerk
 from motioncomp.metrics.evaluate import evaluate_sets
 from motioncomp.robot.fr3 import home_qpos
+from motioncomp.trajectories import TrajectorySet, save_trajectories
 
 
 def paths(seed, n, states=9):

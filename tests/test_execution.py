@@ -5,22 +5,13 @@ import json
 import numpy as np
 import pytest
 
-from motioncomp.errors import MotioncompError
-from motioncomp.execution import (
-    ImpedanceController,
-    configuration_contacts,
-    execute_file,
-    execute_trajectories,
-    jerk_limited,
-    load_result,
-    physics_model,
-    simulate,
-    stream_jerk,
-)
-from motioncomp.io import TrajectorySet, save_trajectories
+from motioncomp.execution import (ImpedanceController, configuration_contacts, execute_file, execute_trajectories,
+                                  jerk_limited, load_result, physics_model, simulate, stream_jerk)
 from motioncomp.robot.fr3 import home_qpos
 from motioncomp.robot.limits import fr3_limits
 from motioncomp.robot.timing import TimedTrajectory, time_optimal
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import TrajectorySet, save_trajectories
 
 STEP = np.array([0.3, 0.2, 0.0, 0.2, 0.0, 0.2, 0.3])
 FLOOR_Q = home_qpos() + np.array([0, 1.5, 0, 0.37, 0, 0, 0])  # leaning forward, elbow open: hand in the floor

@@ -7,16 +7,16 @@ import threading
 import mujoco
 import numpy as np
 import pytest
-
 from explore_runs import tiny_runs  # noqa: F401 (fixture)
+
 from motioncomp.cli.main import main
-from motioncomp.errors import MotioncompError
+from motioncomp.commands.workflows import compose_policies
 from motioncomp.explore.engine import Engine, Request, Start
 from motioncomp.explore.scene import CELL, _geom_color, body_meshes, cluster_vertices, path_segments
 from motioncomp.explore.worker import LatestWorker
-from motioncomp.io import load_trajectories
 from motioncomp.robot.fr3 import home_qpos, load_fr3
-from motioncomp.workflows import compose_policies
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import load_trajectories
 
 
 def free_port() -> int:

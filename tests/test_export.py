@@ -10,13 +10,13 @@ import pytest
 
 from motioncomp.cli.main import main
 from motioncomp.data.generate import generate_demonstrations
-from motioncomp.errors import MotioncompError
 from motioncomp.export.atomic_dir import write_dir_atomically
 from motioncomp.export.lerobot_read import read_lerobot
 from motioncomp.export.stats import QUANTILES
-from motioncomp.io import TrajectorySet, load_trajectories, save_trajectories
 from motioncomp.robot.fr3 import joint_limits, load_fr3
 from motioncomp.robot.kinematics import default_fk
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import TrajectorySet, load_trajectories, save_trajectories
 
 N, L = 4, 10
 DATA = "data/chunk-000/file-000.parquet"

@@ -1,4 +1,4 @@
-"""Fault injection: kills and signals at named points (``MOTIONCOMP_FAULT``, see motioncomp.faults), never timing.
+"""Fault injection: kills and signals at named points (``MOTIONCOMP_FAULT``, see motioncomp.runtime.faults), never timing.
 
 - ``generate --workers 2`` killed with SIGKILL leaves no worker behind; Ctrl-C stops it at once;
 - a kill between a dataset's two files leaves a set that loads whole or is rejected, never a mix;
@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet, load_trajectories, save_trajectories
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import TrajectorySet, load_trajectories, save_trajectories
 
 _SCRIPT = Path(sys.executable).with_name("motioncomp")
 EXE = [str(_SCRIPT)] if _SCRIPT.is_file() else [sys.executable, "-m", "motioncomp.cli.main"]
@@ -112,7 +112,7 @@ def _small_set(spec: str, seed: int) -> TrajectorySet:
 def _write_in_child(path: Path, spec: str, seed: int, fault: str) -> int:
     """Save a small set at ``path`` in a child process that dies at ``fault``; its exit code."""
     code = ("import sys; sys.path.insert(0, sys.argv[1]); from test_faults import _small_set; "
-            "from motioncomp.io import save_trajectories; from pathlib import Path; "
+            "from motioncomp.trajectories import save_trajectories; from pathlib import Path; "
             "save_trajectories(Path(sys.argv[2]), _small_set(sys.argv[3], int(sys.argv[4])))")
     env = {**ENV, "MOTIONCOMP_FAULT": fault}
     return subprocess.run([sys.executable, "-c", code, str(Path(__file__).parent), str(path), spec, str(seed)],

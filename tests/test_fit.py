@@ -5,15 +5,15 @@ import json
 
 import numpy as np
 import pytest
-
 from cli_helpers import run_cli
+
 from motioncomp.diffusion.train import TrainConfig, train_policy
-from motioncomp.errors import MotioncompError
 from motioncomp.fit.objective import CRNObjective
 from motioncomp.fit.optimise import fit_weights
-from motioncomp.io import TrajectorySet, load_trajectories, save_trajectories
 from motioncomp.robot.fr3 import home_qpos
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.toy.analytic import GaussianMixtureDenoiser
+from motioncomp.trajectories import TrajectorySet, load_trajectories, save_trajectories
 
 
 def _points(x):

@@ -8,11 +8,11 @@ import pytest
 from motioncomp.cli.main import main
 from motioncomp.data.generate import generate_demonstrations
 from motioncomp.data.spec import parse_spec
-from motioncomp.errors import MotioncompError
-from motioncomp.io import load_trajectories
 from motioncomp.robot.fr3 import joint_limits
 from motioncomp.robot.ik import DiffIK
 from motioncomp.robot.workspace import home_rotation, random_initial_states
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import load_trajectories
 
 AX = {"x": 0, "y": 1, "z": 2}
 L = 64

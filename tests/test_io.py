@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet, load_trajectories, save_trajectories
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import TrajectorySet, load_trajectories, save_trajectories
 
 
 def _set(n=4, T=5):

@@ -4,9 +4,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from motioncomp.errors import MotioncompError
 from motioncomp.robot.fr3 import EE_SITE, joint_limits, load_fr3
 from motioncomp.robot.kinematics import ForwardKinematics, default_fk
+from motioncomp.runtime.errors import MotioncompError
 
 
 def _mujoco_reference(model, q):

@@ -3,20 +3,12 @@
 import numpy as np
 import pytest
 
-from motioncomp.errors import MotioncompError
-from motioncomp.metrics import (
-    bootstrap_from_grams,
-    fk_points,
-    mmd_bootstrap,
-    mmd_config,
-    mmd_ee,
-    mmd_fk,
-    mmd_fk_points,
-    shares_initial_states,
-)
+from motioncomp.metrics import (bootstrap_from_grams, fk_points, mmd_bootstrap, mmd_config, mmd_ee, mmd_fk,
+                                mmd_fk_points, shares_initial_states)
 from motioncomp.metrics.mmd import grams, points_to_features
 from motioncomp.robot.fr3 import home_qpos, joint_limits
 from motioncomp.robot.kinematics import default_fk
+from motioncomp.runtime.errors import MotioncompError
 
 STATES = 17  # short trajectories keep the tests fast
 

@@ -7,9 +7,9 @@ from torch.utils.flop_counter import FlopCounterMode
 
 from motioncomp.diffusion.representation import DEFAULT_CLIP, DEFAULT_SCALE, Representation
 from motioncomp.diffusion.schedule import Schedule
-from motioncomp.errors import MotioncompError
 from motioncomp.model.dit import DiT1D, DiTConfig, sincos_1d
 from motioncomp.model.presets import MODEL_PRESETS, get_model_preset
+from motioncomp.runtime.errors import MotioncompError
 
 CFG = DiTConfig(horizon=16, dof=7, cond_dim=7, patch=4, hidden=32, depth=2, heads=2)
 

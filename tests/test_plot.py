@@ -9,8 +9,8 @@ from matplotlib.image import imread
 
 from motioncomp.cli.main import main
 from motioncomp.data.spec import parse_spec
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet, save_trajectories
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import TrajectorySet, save_trajectories
 from motioncomp.viz.paths import draw_paths, path_limits, plot_paths
 
 

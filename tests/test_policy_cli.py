@@ -8,10 +8,10 @@ import pytest
 
 from motioncomp.cli.main import main
 from motioncomp.data.split import split_indices
-from motioncomp.errors import MotioncompError
-from motioncomp.io import load_trajectories
 from motioncomp.robot.fr3 import home_qpos, joint_limits
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.obs import resolve_obs
+from motioncomp.trajectories import load_trajectories
 
 
 def cli(*args: str) -> None:

@@ -5,7 +5,7 @@ import pytest
 
 from motioncomp.data.primitives import get_primitive, min_jerk, primitive_names
 from motioncomp.data.spec import parse_spec
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 S = np.linspace(0.0, 1.0, 2001)
 AX = {"x": 0, "y": 1, "z": 2}

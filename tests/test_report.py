@@ -6,11 +6,12 @@ import re
 import numpy as np
 import pytest
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.study.claims import claim, fraction_interval
 from motioncomp.study.formatting import ours_cell
-from motioncomp.study.report import paper_beside, render_markdown, render_report, scoreboard, verdict_counts
+from motioncomp.study.report import render_markdown, render_report
 from motioncomp.study.report_html import render_html
+from motioncomp.study.scoreboard import paper_beside, scoreboard, verdict_counts
 
 
 def make_results() -> dict:

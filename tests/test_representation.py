@@ -6,8 +6,8 @@ import torch
 
 from motioncomp.diffusion.bases import bspline_basis, clamped_knots, sine_basis
 from motioncomp.diffusion.representation import DEFAULT_COEFFS, Representation, parse_kind
-from motioncomp.errors import MotioncompError
 from motioncomp.robot.fr3 import home_qpos, joint_limits
+from motioncomp.runtime.errors import MotioncompError
 
 L = 64
 
@@ -136,8 +136,8 @@ def test_bad_kinds_are_one_line_errors(bad, match):
 def test_training_records_the_representation_and_sampling_decodes_full_trajectories(tmp_path):
     from motioncomp.diffusion.checkpoint import load_policy, read_config
     from motioncomp.diffusion.train import TrainConfig, train_policy
-    from motioncomp.io import TrajectorySet, save_trajectories
     from motioncomp.sampling.rollout import sample_policy
+    from motioncomp.trajectories import TrajectorySet, save_trajectories
 
     q = smooth_moves(n=12, horizon=16)
     ts = TrajectorySet(q=q, ee=np.zeros(q.shape[:2] + (3,)), meta={"robot": "franka_fr3"})

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.study.cache import LOG_FILE, STAGE_FILE, Pipeline, Stage
 from motioncomp.study.reproduce import EXPERIMENTS, select_experiments
 
@@ -103,7 +103,7 @@ def test_report_files_exist(smoke):
 
 
 def test_ground_truths_share_the_samples_initial_states(smoke):
-    from motioncomp.io import load_trajectories
+    from motioncomp.trajectories import load_trajectories
 
     out = smoke["out"]
     q0 = np.load(out / "eval" / "q0" / "q0.npy")
@@ -189,7 +189,7 @@ def test_cli_rejects_unknown_experiment(tmp_path, capsys):
 
 
 def _ee_set(displacements: np.ndarray, states: int = 5):
-    from motioncomp.io import TrajectorySet
+    from motioncomp.trajectories import TrajectorySet
 
     s = np.linspace(0, 1, states)[None, :, None]
     ee = 0.5 + s * np.asarray(displacements, dtype=np.float64)[:, None, :]
@@ -213,7 +213,7 @@ def test_directions_lengths_and_nearest_mode():
 
 def test_mode_overlap_gaps_nearest_mode_and_agreement():
     from motioncomp.study.measures import agreement, gaps, mode_overlap
-    from motioncomp.io import TrajectorySet
+    from motioncomp.trajectories import TrajectorySet
 
     rng = np.random.default_rng(0)
     q0 = rng.normal(size=(4, 7))
@@ -319,8 +319,8 @@ def test_samplers_option_adds_only_the_new_samplers_stages(smoke, tmp_path):
 
 
 def test_load_set_reads_a_run_root_given_as_path_or_str(smoke):
-    from motioncomp.io import load_trajectories
     from motioncomp.study.layout import load_set
+    from motioncomp.trajectories import load_trajectories
 
     key = "gt/reach+x/draw0"
     want = load_trajectories(smoke["out"] / key / "set.npz").q

@@ -8,13 +8,13 @@ import torch
 from diffusers import DDIMScheduler, DDPMScheduler
 
 from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
-from motioncomp.errors import MotioncompError
-from motioncomp.toy.analytic import GaussianMixtureDenoiser
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.ddim import ddim
 from motioncomp.sampling.ddpm import ddpm
 from motioncomp.sampling.samplers import sample
-from motioncomp.sampling.ula import curvature_bound, default_levels, step_size, ula_settings
 from motioncomp.sampling.steps import trailing_timesteps
+from motioncomp.sampling.ula import curvature_bound, default_levels, step_size, ula_settings
+from motioncomp.toy.analytic import GaussianMixtureDenoiser
 
 SCHED = Schedule()
 

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from motioncomp.bench.products import PRODUCTS, product_errors, product_target
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.composition import Composition
 from motioncomp.sampling.particles import ess_fraction, particle_groups, systematic_resample
 from motioncomp.sampling.registry import SAMPLERS

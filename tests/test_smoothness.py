@@ -5,20 +5,13 @@ import json
 import numpy as np
 import pytest
 
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet
-from motioncomp.metrics import (
-    joint_limit_violations,
-    reach_axis,
-    reach_endpoint_error,
-    smoothness_summary,
-    time_optimal_durations,
-    trajectory_jerk,
-    trajectory_peak_jerk,
-)
+from motioncomp.metrics import (joint_limit_violations, reach_axis, reach_endpoint_error, smoothness_summary,
+                                time_optimal_durations, trajectory_jerk, trajectory_peak_jerk)
 from motioncomp.metrics.summary import format_smoothness
 from motioncomp.robot.limits import fr3_limits
 from motioncomp.robot.timing import bang_bang_time
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import TrajectorySet
 
 H = 0.05  # step
 

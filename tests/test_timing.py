@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from motioncomp.errors import MotioncompError
 from motioncomp.robot.limits import FR3_VELOCITY, JointLimits, fr3_limits
 from motioncomp.robot.timing import bang_bang_time, time_optimal, time_optimal_duration
+from motioncomp.runtime.errors import MotioncompError
 
 
 def one_joint(v: float, a: float) -> JointLimits:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.toy.analytic import gaussian_product
 from motioncomp.toy.toy2d import check_against_exact, relative_errors, toy2d, weight_key
 

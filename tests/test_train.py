@@ -13,8 +13,8 @@ from motioncomp.diffusion import train as train_mod
 from motioncomp.diffusion.checkpoint import load_policy, load_train_state, read_config
 from motioncomp.diffusion.representation import DEFAULT_COEFFS
 from motioncomp.diffusion.train import TrainConfig, train_policy
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet, save_trajectories
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import TrajectorySet, save_trajectories
 
 
 def synthetic(n=24, L=16, seed=0, amplitude=0.3) -> TrajectorySet:
@@ -139,7 +139,7 @@ def test_resume_after_a_kill_continues_the_same_curve(data_dir, run_dir, tmp_pat
 def _fresh_val_loss(run: Path, data: Path) -> float:
     from motioncomp.data.split import split_indices
     from motioncomp.diffusion.checkpoint import build_model
-    from motioncomp.io import load_trajectories
+    from motioncomp.trajectories import load_trajectories
 
     policy = load_policy(run)
     ts = load_trajectories(data)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from motioncomp.errors import MotioncompError
 from motioncomp.robot.fr3 import home_qpos
+from motioncomp.runtime.errors import MotioncompError
 
 
 def _two_tiles(T: int = 6) -> np.ndarray:

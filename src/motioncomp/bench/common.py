@@ -1,4 +1,4 @@
-"""Shared benchmark machinery: medians of repeated timings and the matmul peak (machine facts: ``motioncomp.device``)."""
+"""Shared benchmark machinery: medians of repeated timings and the matmul peak (machine facts: runtime.device)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from typing import Callable
 
 import torch
 
-from motioncomp.device import machine_info  # noqa: F401  (bench modules read it from here)
+from motioncomp.runtime.device import machine_info  # noqa: F401  (bench modules read it from here)
 
 
 def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int | Callable[[], object] = 1) -> dict:

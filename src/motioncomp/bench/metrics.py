@@ -103,8 +103,8 @@ def bench_gamma(a, b, c=None, gammas: tuple[float, ...] = (0.1, 0.3, 1.0, 3.0, 1
     """
     from pathlib import Path
 
-    from motioncomp.io import TrajectorySet, load_trajectories
     from motioncomp.metrics.mmd import fk_points, mmd_fk_points, points_to_features, sq_distances
+    from motioncomp.trajectories import TrajectorySet, load_trajectories
 
     load = lambda s: s.q if isinstance(s, TrajectorySet) else load_trajectories(Path(s)).q  # noqa: E731
     P = {k: fk_points(load(s)) for k, s in (("a", a), ("b", b), ("c", c)) if s is not None}

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from motioncomp.io import atomic_write_bytes, atomic_write_json
+from motioncomp.runtime.files import atomic_write_bytes, atomic_write_json
 
 S1_3D = ((1.0, 0.6, 0.0), (0.6, 2.0, 0.3), (0.0, 0.3, 0.5))
 S2_3D = ((3.0, -1.0, 0.5), (-1.0, 1.5, 0.0), (0.5, 0.0, 2.0))

@@ -24,7 +24,7 @@ from typing import Protocol
 import numpy as np
 import torch
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 SPIRAL = "reach+x&circle-yz"
 SCALED = "reach+x*0.5&circle-yz*0.5"
@@ -87,11 +87,11 @@ def bench_sampler_quality(run: StudyRun, configs: dict | None = None, seed: int 
                           log=print) -> dict:
     """Rows per sampler configuration (see the module docstring) for the finished study run ``run``."""
     from motioncomp.diffusion.checkpoint import load_policy
-    from motioncomp.io import load_trajectories
     from motioncomp.metrics.table import MMDTable
     from motioncomp.sampling.composition import Composition
     from motioncomp.sampling.rollout import to_trajectory_set
     from motioncomp.sampling.samplers import sample
+    from motioncomp.trajectories import load_trajectories
 
     policy_dirs, q0_file, truths = _inputs(run)
     policies = [load_policy(d, "cpu") for d in policy_dirs]

@@ -22,7 +22,7 @@ from motioncomp.bench.common import interleaved_times, machine_info, matmul_peak
 from motioncomp.bench.markdown import prepend_section, render_rows
 from motioncomp.bench.quality import StudyRun
 from motioncomp.diffusion.representation import DEFAULT_KIND, KIND
-from motioncomp.io import atomic_write_json
+from motioncomp.runtime.files import atomic_write_json
 
 COMPOSED_250_TARGET_S = 8.0
 EVAL_RATIO_TARGET = 1.15
@@ -116,7 +116,7 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun
 
 def _from_run(what: str, fn, reproduce: StudyRun | None, log) -> dict:
     """``fn(reproduce, log=log)`` (a measurement on the last reproduce run's policies), or why it was skipped."""
-    from motioncomp.errors import MotioncompError
+    from motioncomp.runtime.errors import MotioncompError
 
     if reproduce is None:
         return {"skipped": "no reproduce run given"}

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from motioncomp.bench.quality import CountingDenoiser, StudyRun
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 A, B, TARGET = "reach+x|reach+y", "reach+x|reach-y", "reach+x"
 # name -> (sampler, levels of the grid (None: all T), options)
@@ -36,7 +36,7 @@ CONFIGS: dict[str, tuple[str, int | None, dict]] = {
 
 
 def _inputs(run: StudyRun) -> tuple[list, np.ndarray, dict]:
-    from motioncomp.io import load_trajectories
+    from motioncomp.trajectories import load_trajectories
 
     paths = [run.policy(A), run.policy(B), run.initial_states(), run.ground_truth(TARGET, 0),
              run.ground_truth(TARGET, 1)]

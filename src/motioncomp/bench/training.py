@@ -12,7 +12,7 @@ import numpy as np
 import torch
 
 from motioncomp.bench.common import matmul_peak_gflops
-from motioncomp.io import TrajectorySet, save_trajectories
+from motioncomp.trajectories import TrajectorySet, save_trajectories
 
 
 def _synthetic(n: int = 250, horizon: int = 64, seed: int = 0) -> TrajectorySet:
@@ -38,8 +38,8 @@ def bench_training(preset: str = "cpu", window: int = 20, repeats: int = 5, batc
     """
     from motioncomp.diffusion.checkpoint import read_config
     from motioncomp.diffusion.train import TrainConfig, train_policy
-    from motioncomp.model.dit import DiT1D
     from motioncomp.diffusion.train_presets import get_train_preset
+    from motioncomp.model.dit import DiT1D
 
     p = get_train_preset(preset)
     steps = window * (repeats + 1)

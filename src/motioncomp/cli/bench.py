@@ -29,11 +29,11 @@ def bench(
         reproduce_dir: Output folder of the last `motioncomp reproduce` run.
         overwrite: Replace an existing file at --json (OUT is always added to, never replaced).
     """
-    from motioncomp.checks import check_bench
+    from motioncomp.commands.checks import check_bench
 
     check_bench(out, json, overwrite)
     from motioncomp.bench.run import run_benchmarks, write_benchmarks
-    from motioncomp.device import resolve_device
+    from motioncomp.runtime.device import resolve_device
     from motioncomp.study.layout import RunLayout
 
     run = RunLayout(reproduce_dir)  # the study knows its folders; bench gets plain paths through it

@@ -58,10 +58,10 @@ def compose(
         progress: Show a progress bar.
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
     """
-    from motioncomp.checks import check_sampling
+    from motioncomp.commands.checks import check_sampling
 
     check_sampling(out, n, seed, steps, overwrite, runs, device, obs)
-    from motioncomp.workflows import compose_to_file, parse_levels, parse_numbers
+    from motioncomp.commands.workflows import compose_to_file, parse_levels, parse_numbers
 
     ula = {}
     if ula_steps is not None:

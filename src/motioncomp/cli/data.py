@@ -39,11 +39,11 @@ def generate(
         progress: Show a progress bar.
         overwrite: Replace an existing dataset (or trajectory file) at OUT.
     """
-    from motioncomp.checks import check_generate
+    from motioncomp.commands.checks import check_generate
 
     check_generate(out, n, seed, dt, horizon, workers, overwrite)
     from motioncomp.data.generate import generate_demonstrations, load_initial_states
-    from motioncomp.io import save_trajectories
+    from motioncomp.trajectories import save_trajectories
 
     init = None if q0 is None else load_initial_states(q0)
     if n is None and init is None:
@@ -74,11 +74,11 @@ def plot(
         max_paths: Draw at most this many paths (>= 1).
         overwrite: Replace an existing PNG at OUT.
     """
-    from motioncomp.checks import check_plot
+    from motioncomp.commands.checks import check_plot
 
     check_plot(out, max_paths, overwrite)
-    from motioncomp.io import load_trajectories
-    from motioncomp.workflows import warn_limits
+    from motioncomp.commands.workflows import warn_limits
+    from motioncomp.trajectories import load_trajectories
 
     ts = load_trajectories(path)  # before matplotlib loads: a bad set fails fast
     warn_limits(ts, path)

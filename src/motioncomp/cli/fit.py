@@ -40,16 +40,10 @@ def fit(
         device: auto, cpu, cuda, mps.
         overwrite: Replace an existing FIT.json at OUT (and the few-shot run directory).
     """
-    from motioncomp.errors import MotioncompError
-    from motioncomp.validate import RUN, check_out, check_seed
+    from motioncomp.commands.checks import check_fit
 
-    check_seed(seed)
-    if out.suffix != ".json":
-        raise MotioncompError(f"--out must be a .json file, got {out}")
-    check_out(out, "JSON file", overwrite)
     target = fewshot_out or out.with_name(out.stem + "_fewshot")
-    if include_fewshot:
-        check_out(target, RUN, overwrite, flag="--fewshot-out")
+    check_fit(out, seed, overwrite, target if include_fewshot else None)
     from motioncomp.fit.fewshot import FinetuneConfig
     from motioncomp.fit.policies import ObjectiveSettings, fit_to_file
 

@@ -14,7 +14,7 @@ import sys
 import threading
 from typing import Callable, Sequence
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 # Pipeline order, which is also the order of `motioncomp --help`.
 CLI_MODULES = ("data", "metrics", "policy", "compose", "fit", "execution", "study", "export", "explore", "bench")
@@ -40,7 +40,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Run the CLI; exits 2 with ``motioncomp: error: ...`` on bad input, 130 on Ctrl-C, 143 on SIGTERM."""
     import tyro
 
-    from motioncomp.interrupts import Terminated, raise_terminated
+    from motioncomp.runtime.interrupts import Terminated, raise_terminated
 
     os.environ.setdefault("MUJOCO_GL", "egl")
     in_main = threading.current_thread() is threading.main_thread()

@@ -47,11 +47,11 @@ def evaluate(
         json: Also write the result to this JSON file.
         overwrite: Replace an existing JSON file at --json.
     """
-    from motioncomp.checks import check_evaluate
+    from motioncomp.commands.checks import check_evaluate
 
     check_evaluate(json, bootstrap, seed, level, gamma, overwrite)
+    from motioncomp.commands.workflows import evaluate_files
     from motioncomp.metrics.evaluate import format_evaluation
-    from motioncomp.workflows import evaluate_files
 
     result = evaluate_files(a, b, json=json, gamma=gamma, bootstrap=bootstrap, seed=seed, level=level,
                             sharp_gamma=sharp_gamma, duration_paths=duration_paths)

@@ -50,7 +50,7 @@ def train(
         progress: Show a progress bar.
         overwrite: Start OUT again if it already holds a run (its checkpoint and log are deleted).
     """
-    from motioncomp.checks import check_train
+    from motioncomp.commands.checks import check_train
 
     check_train(data_dir, out, seed, steps, resume, overwrite, batch_size=batch_size, threads=threads, lr=lr,
                 device=device)
@@ -96,10 +96,10 @@ def sample(
         progress: Show a progress bar.
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
     """
-    from motioncomp.checks import check_sampling
+    from motioncomp.commands.checks import check_sampling
 
     check_sampling(out, n, seed, steps, overwrite, [run_dir], device, obs)
-    from motioncomp.workflows import sample_to_file
+    from motioncomp.commands.workflows import sample_to_file
 
     path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, eta=eta, seed=seed,
                       device=device, progress=progress, precision=precision)

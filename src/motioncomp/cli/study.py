@@ -35,11 +35,11 @@ def toy2d(
         progress: Show progress bars.
         overwrite: Replace an earlier toy2d output in OUT.
     """
-    from motioncomp.checks import check_toy2d
-    from motioncomp.errors import MotioncompError
+    from motioncomp.commands.checks import check_toy2d
+    from motioncomp.runtime.errors import MotioncompError
 
     check_toy2d(out, n, seed, overwrite)
-    from motioncomp.workflows import parse_numbers
+    from motioncomp.commands.workflows import parse_numbers
 
     pairs = [parse_numbers(w, ":", "--weights") for w in weights.split(",")]
     if any(len(p) != 2 for p in pairs):
@@ -86,14 +86,14 @@ def reproduce(
             ula, uhmc, smc; each with its defaults (docs/samplers.md). Stages already run are reused.
         report_only: Only re-render report.md and report.html from OUT/results.json; runs no stage.
     """
-    from motioncomp.checks import check_reproduce
-
     if report_only:  # re-renders the report of an existing OUT; writes nothing else
         from motioncomp.study.report import render_report
 
         md, page = render_report(out)
         print(f"report: {md} and {page}")
         return
+    from motioncomp.study.presets import check_reproduce
+
     check_reproduce(out, threads, device, samplers)
     from motioncomp.study.reproduce import reproduce as run
 

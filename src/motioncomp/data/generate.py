@@ -14,11 +14,11 @@ With given initial states (``q0``) only the primitive parameters are redrawn.
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, replace
 import multiprocessing
 import os
 import sys
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -26,18 +26,18 @@ from tqdm.auto import tqdm
 
 import motioncomp
 from motioncomp.data.defaults import DEFAULT_DT, DEFAULT_HORIZON
-from motioncomp.errors import MotioncompError
-from motioncomp.faults import fault_point
-from motioncomp.io import TrajectorySet, load_q0_array, load_trajectories
 from motioncomp.data.quality import REASONS, rejection_reason
 from motioncomp.data.spec import Spec, parse_spec
 from motioncomp.robot import workspace
 from motioncomp.robot.fr3 import DOF, EE_SITE, MODEL_ENTRY, ROBOT_NAME
 from motioncomp.robot.ik import DiffIK, IKConfig
 from motioncomp.robot.jacobian import SiteJacobian
-from motioncomp.resources import check_memory, demonstrations_bytes
-from motioncomp.validate import check_finite, check_seed
-from motioncomp.workers import guard_worker, stop_pool
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.faults import fault_point
+from motioncomp.runtime.resources import check_memory, demonstrations_bytes
+from motioncomp.runtime.values import check_finite, check_seed
+from motioncomp.runtime.workers import guard_worker, stop_pool
+from motioncomp.trajectories import TrajectorySet, load_q0_array, load_trajectories
 
 MAX_ERROR = 5e-3  # m
 MAX_ATTEMPTS = 50  # per demonstration

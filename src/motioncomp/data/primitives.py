@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 AXES = "xyz"
 PLANES = ("yz", "xz", "xy")

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from motioncomp.data.primitives import Primitive, get_primitive, valid_names_message
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 
 def _fmt(x: float) -> str:

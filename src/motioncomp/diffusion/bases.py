@@ -20,7 +20,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 DEGREE = 3
 

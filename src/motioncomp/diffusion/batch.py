@@ -21,7 +21,7 @@ from typing import Sequence
 import torch
 from torch.func import functional_call, stack_module_state, vmap
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 POLICY_BATCHINGS = ("auto", "vmap", "models")
 

@@ -29,9 +29,9 @@ from motioncomp.diffusion.policy import Policy
 from motioncomp.diffusion.representation import Representation
 from motioncomp.diffusion.run_config import CONFIG_FILE, FORMAT, check_config, read_config  # noqa: F401 (re-exported)
 from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
-from motioncomp.errors import MotioncompError
-from motioncomp.io import atomic_write_bytes, atomic_write_json
 from motioncomp.model.dit import DiT1D, DiTConfig
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import atomic_write_bytes, atomic_write_json
 
 WEIGHTS_FILE = "model.safetensors"
 STATE_FILE = "train_state.pt"

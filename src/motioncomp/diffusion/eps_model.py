@@ -33,8 +33,8 @@ import torch
 from torch.nn.attention import SDPBackend, sdpa_kernel
 
 from motioncomp.diffusion.schedule import Schedule
-from motioncomp.errors import MotioncompError
 from motioncomp.model.dit import DiT1D
+from motioncomp.runtime.errors import MotioncompError
 
 PARAMETERISATIONS = ("x0", "v", "direct", "energy")
 DEFAULT_PARAMETERISATION = "x0"  # what new runs train (TrainConfig) and EpsModel builds by default

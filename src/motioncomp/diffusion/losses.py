@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 
 from motioncomp.diffusion.schedule import Schedule
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 LOSSES = ("v", "eps", "minsnr", "vclip")
 DEFAULT_LOSS = "v"  # of runs that recorded no loss, and of every parameterisation but x0

@@ -13,7 +13,7 @@ import torch
 from motioncomp.diffusion.batch import PolicyGroup, architecture_key
 from motioncomp.diffusion.representation import Representation
 from motioncomp.diffusion.schedule import Schedule
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 # The sampler clamps float32 x0 estimates to bounds computed from float32 q0, and the trajectory is decoded in
 # float64 from the float64 q0: rounding (~1e-7 rad) could put a state just past a limit, so the box shrinks by this.

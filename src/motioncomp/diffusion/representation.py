@@ -38,7 +38,7 @@ import numpy as np
 import torch
 
 from motioncomp.diffusion import bases
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 KIND = "delta_q"  # the kind of checkpoints written before the others existed
 BASIS_KINDS = tuple(bases.BASES)

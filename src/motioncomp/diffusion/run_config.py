@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from motioncomp.errors import MotioncompError
-from motioncomp.io import read_json
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import read_json
 
 CONFIG_FILE = "config.json"
 FORMAT = "motioncomp-policy/1"

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass
 import torch
 from diffusers import DDPMScheduler
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 BETA_SCHEDULES = ("squaredcos_cap_v2", "linear", "scaled_linear")
 

@@ -25,7 +25,6 @@ from tqdm.auto import tqdm
 
 from motioncomp import __version__
 from motioncomp.data.split import split_indices
-from motioncomp.device import resolve_device
 from motioncomp.diffusion import checkpoint as ckpt
 from motioncomp.diffusion.eps_model import EpsModel
 from motioncomp.diffusion.losses import loss_weights, validation_loss, weighted_mse
@@ -34,12 +33,14 @@ from motioncomp.diffusion.schedule import Schedule
 from motioncomp.diffusion.train_config import TrainConfig, lr_at
 from motioncomp.diffusion.train_data import check_dataset, check_resume, dataset_info, truncate_log
 from motioncomp.diffusion.train_presets import get_train_preset
-from motioncomp.errors import MotioncompError
-from motioncomp.faults import fault_point
-from motioncomp.interrupts import deferred
-from motioncomp.io import atomic_write_text, load_trajectories, remove_stale_temporaries
 from motioncomp.model.dit import DiT1D
 from motioncomp.robot.fr3 import DOF, ROBOT_NAME
+from motioncomp.runtime.device import resolve_device
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.faults import fault_point
+from motioncomp.runtime.files import atomic_write_text, remove_stale_temporaries
+from motioncomp.runtime.interrupts import deferred
+from motioncomp.trajectories import load_trajectories
 
 
 def _build(model_config, schedule: Schedule, parameterisation: str, seed: int) -> EpsModel:

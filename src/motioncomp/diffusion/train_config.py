@@ -12,7 +12,7 @@ from motioncomp.diffusion.losses import default_loss
 from motioncomp.diffusion.representation import DEFAULT_CLIP, DEFAULT_KIND, DEFAULT_SCALE
 from motioncomp.diffusion.schedule import ScheduleConfig
 from motioncomp.diffusion.train_presets import get_train_preset
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 # Settings that may change on --resume; every other one must match the run being resumed.
 RESUMABLE = ("steps", "device", "threads", "log_every", "val_every", "save_every")

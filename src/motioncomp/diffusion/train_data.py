@@ -10,9 +10,10 @@ import numpy as np
 
 from motioncomp.diffusion.representation import kind_spec
 from motioncomp.diffusion.train_config import RESUMABLE, TrainConfig
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet, atomic_write_text
 from motioncomp.robot.fr3 import DOF
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import atomic_write_text
+from motioncomp.trajectories import TrajectorySet
 
 
 def check_dataset(ts: TrajectorySet, patch: int, where: str) -> None:

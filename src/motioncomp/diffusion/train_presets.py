@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from motioncomp.errors import MotioncompError
 from motioncomp.model.presets import MODEL_PRESETS, ModelPreset
+from motioncomp.runtime.errors import MotioncompError
 
 
 @dataclass(frozen=True)

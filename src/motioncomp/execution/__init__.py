@@ -6,17 +6,13 @@ torque saturation, jerk and end-effector tracking error.
 """
 
 from motioncomp.execution.checks import TRACKING_TOLERANCE_M, check_rollout, configuration_contacts, contact_kinds
-from motioncomp.execution.controller import (
-    CONTROL_DT,
-    FRANKA_DAMPING,
-    FRANKA_STIFFNESS,
-    ImpedanceController,
-    physics_model,
-)
+from motioncomp.execution.controller import (CONTROL_DT, FRANKA_DAMPING, FRANKA_STIFFNESS, ImpedanceController,
+                                             physics_model)
 from motioncomp.execution.execute import ExecutionResult, execute_trajectories, format_summary, summarize
 from motioncomp.execution.reference import jerk_limited, jerk_window, reference, stream_jerk
 from motioncomp.execution.results import execute_file, load_result, save_result
-from motioncomp.execution.simulate import SETTLE_S, Rollout, simulate
+from motioncomp.execution.rollout import Rollout
+from motioncomp.execution.simulate import SETTLE_S, simulate
 
 __all__ = [
     "CONTROL_DT", "FRANKA_DAMPING", "FRANKA_STIFFNESS", "SETTLE_S", "TRACKING_TOLERANCE_M",

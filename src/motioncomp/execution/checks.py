@@ -2,17 +2,13 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import mujoco
 import numpy as np
 
 from motioncomp.execution.reference import stream_jerk
+from motioncomp.execution.rollout import Rollout
 from motioncomp.robot.kinematics import default_fk
 from motioncomp.robot.limits import JointLimits
-
-if TYPE_CHECKING:
-    from motioncomp.execution.simulate import Rollout
 
 TRACKING_TOLERANCE_M = 5e-3  # largest end-effector tracking error of an executable motion
 WORLD_BODY = 0  # the floor (and anything else fixed in the scene) belongs to the world body
@@ -42,7 +38,7 @@ def configuration_contacts(model: mujoco.MjModel, q: np.ndarray) -> tuple[bool, 
     return contact_kinds(model, data)
 
 
-def check_rollout(rollout: "Rollout", limits: JointLimits, path_margin: float) -> dict:
+def check_rollout(rollout: Rollout, limits: JointLimits, path_margin: float) -> dict:
     """Per-trajectory record of a rollout against the hardware ``limits`` (unscaled), with its failures.
 
     ``path_margin`` is the smallest joint-limit margin of the commanded path itself. The record holds

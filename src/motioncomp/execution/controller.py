@@ -17,9 +17,9 @@ import copy
 import mujoco
 import numpy as np
 
-from motioncomp.errors import MotioncompError
 from motioncomp.robot.fr3 import DOF, SCENE_ENTRY, load_fr3
 from motioncomp.robot.limits import JointLimits
+from motioncomp.runtime.errors import MotioncompError
 
 CONTROL_DT = 1e-3  # s; the FR3's 1 kHz control rate
 FRANKA_STIFFNESS = (600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0)  # Nm/rad

@@ -7,13 +7,13 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm.auto import tqdm
 
-from motioncomp.errors import MotioncompError
 from motioncomp.execution.checks import check_rollout
 from motioncomp.execution.controller import CONTROL_DT, ImpedanceController, physics_model
 from motioncomp.execution.reference import reference
 from motioncomp.execution.simulate import SETTLE_S, simulate
 from motioncomp.robot.fr3 import DOF
 from motioncomp.robot.limits import JointLimits, fr3_limits
+from motioncomp.runtime.errors import MotioncompError
 
 SCALARS = ("duration", "track_max", "track_mean", "self_collision", "floor_collision", "limit_margin",
            "path_margin", "torque_ratio", "saturation", "peak_jerk", "raw_peak_jerk", "executable")

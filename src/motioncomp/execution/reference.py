@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
 from motioncomp.robot.limits import JointLimits
 from motioncomp.robot.timing import TimedTrajectory, time_optimal
+from motioncomp.runtime.errors import MotioncompError
 
 
 def jerk_window(qdd: np.ndarray, jerk: np.ndarray, dt: float) -> int:

@@ -8,10 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
 from motioncomp.execution.execute import SCALARS, ExecutionResult, execute_trajectories, summarize
 from motioncomp.execution.simulate import SETTLE_S
-from motioncomp.io import atomic_save_npz, atomic_write_json, load_trajectories
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import atomic_save_npz, atomic_write_json
+from motioncomp.trajectories import load_trajectories
 
 
 def save_result(path: Path, result: ExecutionResult, meta: dict | None = None) -> None:

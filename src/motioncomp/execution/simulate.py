@@ -3,46 +3,18 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from motioncomp.errors import MotioncompError
 from motioncomp.execution.checks import contact_kinds
 from motioncomp.execution.controller import ImpedanceController
+from motioncomp.execution.rollout import Rollout
 from motioncomp.robot.fr3 import DOF
 from motioncomp.robot.timing import TimedTrajectory
+from motioncomp.runtime.errors import MotioncompError
 
 SETTLE_S = 0.2  # hold at the last reference state after the motion, part of the tracking record
-
-
-@dataclass(frozen=True)
-class Rollout:
-    """One simulated execution, T control steps of ``dt``: the reference and the state at each step's start.
-
-    ``q_ref``, ``qd_ref``, ``qdd_ref``, ``q``, ``qd``, ``tau`` (the demanded, unclipped torque) are
-    (T, 7); ``saturated``, ``self_contact``, ``floor_contact`` are (T,) booleans; ``motion_steps``
-    counts the steps before the settle hold; ``wall_s`` is the wall-clock time of the physics loop.
-    """
-
-    dt: float
-    q_ref: np.ndarray
-    qd_ref: np.ndarray
-    qdd_ref: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    tau: np.ndarray
-    saturated: np.ndarray
-    self_contact: np.ndarray
-    floor_contact: np.ndarray
-    motion_steps: int
-    wall_s: float
-
-    @property
-    def steps(self) -> int:
-        """Number of control steps T, settle hold included."""
-        return len(self.q)
 
 
 def with_settle(ref: TimedTrajectory, settle_s: float, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

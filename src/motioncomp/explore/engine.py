@@ -2,7 +2,7 @@
 
 This is the one module of ``motioncomp.explore`` that calls into the rest of the library (policy
 loading, composition, sampling, initial states, FR3 model, saving), so that it needs no GUI and
-can be tested on its own. Sampling is :func:`motioncomp.workflows.sample_composition`, the same
+can be tested on its own. Sampling is :func:`motioncomp.commands.workflows.sample_composition`, the same
 call ``motioncomp compose`` makes, with the policies kept loaded, so the command that
 :meth:`Engine.command` prints reproduces the samples on screen exactly.
 """
@@ -19,14 +19,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from motioncomp.commands.workflows import sample_composition
 from motioncomp.diffusion.checkpoint import load_policy
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet, atomic_write_bytes
 from motioncomp.robot.fr3 import DOF, home_qpos, joint_limits, load_fr3  # noqa: F401 (re-exported for scene/app)
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import atomic_write_bytes
 from motioncomp.sampling.composition import MODES, Composition
 from motioncomp.sampling.obs import resolve_obs
 from motioncomp.sampling.registry import SAMPLERS
-from motioncomp.workflows import sample_composition
+from motioncomp.trajectories import TrajectorySet
 
 START_KINDS = ("home", "random", "dataset", "joints")
 
@@ -186,7 +187,7 @@ class Engine:
         For random or joint-by-joint starts the q0 file the command reads is written first (and
         removed again if composing fails), so nothing partial is left behind.
         """
-        from motioncomp.workflows import compose_to_file
+        from motioncomp.commands.workflows import compose_to_file
 
         out = Path(out)
         obs = self.obs_argument(req, out)

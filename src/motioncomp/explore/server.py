@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 DEFAULT_HOST = "127.0.0.1"  # local only unless asked otherwise
 DEFAULT_PORT = 8080

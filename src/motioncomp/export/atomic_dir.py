@@ -8,7 +8,7 @@ import uuid
 from pathlib import Path
 from typing import Callable
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 
 def _check_target(out: Path, overwrite: bool, replaceable: Callable[[Path], bool], what: str) -> None:

@@ -16,12 +16,13 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from motioncomp.errors import MotioncompError
 from motioncomp.export import layout
 from motioncomp.export.atomic_dir import write_dir_atomically
 from motioncomp.export.stats import columns_stats, flat_episode_stats
-from motioncomp.io import TrajectorySet, atomic_write_json
 from motioncomp.robot.fr3 import DOF, ROBOT_NAME, load_fr3
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import atomic_write_json
+from motioncomp.trajectories import TrajectorySet
 
 
 def resolve_fps(meta: dict, fps: float | None) -> int | float:

@@ -13,10 +13,11 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from motioncomp.errors import MotioncompError
 from motioncomp.export import layout
-from motioncomp.io import TrajectorySet, read_json
 from motioncomp.robot.fr3 import DOF
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import read_json
+from motioncomp.trajectories import TrajectorySet
 
 
 def _read_tables(root: Path, folder: str, columns: list[str] | None = None) -> pa.Table:

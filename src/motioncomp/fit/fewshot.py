@@ -27,8 +27,8 @@ import torch
 
 from motioncomp.diffusion import checkpoint as ckpt
 from motioncomp.diffusion.losses import DEFAULT_LOSS, loss_weights, weighted_mse
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import TrajectorySet
 
 
 @dataclass(frozen=True)

@@ -16,8 +16,8 @@ from typing import Callable, Sequence
 import numpy as np
 import torch
 
-from motioncomp.errors import MotioncompError
 from motioncomp.metrics.mmd import DEFAULT_GAMMA, kernel_gram, mmd_from_grams
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.composition import Composition
 from motioncomp.sampling.samplers import sample
 

@@ -19,7 +19,7 @@ from typing import Callable, Sequence
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.composition import MODES
 
 Z = 6.0  # logit bound: softmax weights down to about e^-6 of the largest

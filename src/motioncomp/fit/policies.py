@@ -16,13 +16,14 @@ from typing import Sequence
 import numpy as np
 import torch
 
-from motioncomp.errors import MotioncompError
 from motioncomp.fit.fewshot import FinetuneConfig, finetune_policy
 from motioncomp.fit.objective import CRNObjective
 from motioncomp.fit.optimise import DEFAULT_BUDGET, FitResult, check_budget, fit_weights
-from motioncomp.io import TrajectorySet, atomic_write_json, load_trajectories, read_json
 from motioncomp.metrics.mmd import DEFAULT_GAMMA, fk_points, points_to_features
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import atomic_write_json, read_json
 from motioncomp.sampling.composition import MODES
+from motioncomp.trajectories import TrajectorySet, load_trajectories
 
 FIT_FORMAT = "motioncomp-fit/1"
 
@@ -105,8 +106,8 @@ def fit_runs(runs: Sequence[Path], demos: TrajectorySet | Path, mode: str = "ble
     fine-tuned on the demos into ``fewshot_out`` (:func:`motioncomp.fit.fewshot.finetune_policy`)
     and the fit covers the base policies plus that few-shot policy (listed last).
     """
-    from motioncomp.device import resolve_device
     from motioncomp.diffusion.checkpoint import load_policy
+    from motioncomp.runtime.device import resolve_device
 
     runs = [Path(r) for r in runs]
     _check_request(runs, mode, budget)

@@ -22,16 +22,9 @@ from typing import Sequence
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
-from motioncomp.metrics.mmd import (
-    DEFAULT_GAMMA,
-    check_joint_pair,
-    check_trajectory_pair,
-    fk_points,
-    grams,
-    mmd_from_grams,
-    points_to_features,
-)
+from motioncomp.metrics.mmd import (DEFAULT_GAMMA, check_joint_pair, check_trajectory_pair, fk_points, grams,
+                                    mmd_from_grams, points_to_features)
+from motioncomp.runtime.errors import MotioncompError
 
 
 def _counts(rng: np.random.Generator, n_boot: int, size: int) -> np.ndarray:

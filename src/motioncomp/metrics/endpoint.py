@@ -12,7 +12,7 @@ import numpy as np
 
 from motioncomp.data.primitives import AXES, Reach
 from motioncomp.data.spec import parse_spec
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 
 def reach_axis(spec: str | None) -> np.ndarray | None:

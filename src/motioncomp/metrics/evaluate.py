@@ -6,23 +6,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-from motioncomp.io import TrajectorySet, atomic_write_json, load_trajectories
 from motioncomp.metrics.bootstrap import bootstrap_from_grams
-from motioncomp.metrics.mmd import (
-    DEFAULT_GAMMA,
-    SHARP_GAMMA,
-    check_joint_pair,
-    comparison_protocol,
-    grams,
-    mmd_config,
-    mmd_from_grams,
-    mmd_fk_points,
-    points_to_features,
-    select_control_points,
-    shared_initial_fraction,
-)
+from motioncomp.metrics.mmd import (DEFAULT_GAMMA, SHARP_GAMMA, check_joint_pair, comparison_protocol, grams,
+                                    mmd_config, mmd_fk_points, mmd_from_grams, points_to_features,
+                                    select_control_points, shared_initial_fraction)
 from motioncomp.metrics.summary import format_smoothness, smoothness_summary
 from motioncomp.robot.kinematics import default_fk
+from motioncomp.runtime.files import atomic_write_json
+from motioncomp.trajectories import TrajectorySet, load_trajectories
 
 
 def _ci(K: tuple, bootstrap: int, seed: int, level: float) -> dict | None:

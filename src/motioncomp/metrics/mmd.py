@@ -23,7 +23,7 @@ from typing import Sequence
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 DEFAULT_GAMMA = 1.0
 SHARP_GAMMA = 100.0

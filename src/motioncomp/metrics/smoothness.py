@@ -18,9 +18,9 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
 from motioncomp.robot.limits import JointLimits, fr3_limits
 from motioncomp.robot.timing import GRID_POINTS, time_optimal_duration
+from motioncomp.runtime.errors import MotioncompError
 
 # toppra's reachability step occasionally fails on a fine grid where a path comes to rest; a
 # coarser grid then succeeds (about 1% longer at 200 points than at 1000 on reach demonstrations)

@@ -17,17 +17,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet
 from motioncomp.metrics.endpoint import reach_endpoint_error
-from motioncomp.metrics.smoothness import (
-    joint_limit_violations,
-    joint_paths,
-    time_optimal_durations,
-    trajectory_jerk,
-    trajectory_peak_jerk,
-)
+from motioncomp.metrics.smoothness import (joint_limit_violations, joint_paths, time_optimal_durations, trajectory_jerk,
+                                           trajectory_peak_jerk)
 from motioncomp.robot.limits import JointLimits, fr3_limits
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import TrajectorySet
 
 JERK_UNIT = "rad/step^3"
 

@@ -12,9 +12,9 @@ import zlib
 
 import numpy as np
 
-from motioncomp.io import TrajectorySet
 from motioncomp.metrics.bootstrap import bootstrap_from_grams
 from motioncomp.metrics.mmd import DEFAULT_GAMMA, comparison_protocol, fk_points, grams, points_to_features
+from motioncomp.trajectories import TrajectorySet
 
 
 class MMDTable:

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from motioncomp.errors import MotioncompError
 from motioncomp.model.dit import DiTConfig
+from motioncomp.runtime.errors import MotioncompError
 
 
 @dataclass(frozen=True)

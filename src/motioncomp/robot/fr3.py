@@ -12,7 +12,7 @@ import os
 import mujoco
 import numpy as np
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 ROBOT_NAME = "franka_fr3"
 MODEL_ENTRY = "fr3"  # the bare arm, for kinematics and IK

@@ -24,8 +24,8 @@ import functools
 import mujoco
 import numpy as np
 
-from motioncomp.errors import MotioncompError
 from motioncomp.robot.fr3 import EE_SITE, load_fr3
+from motioncomp.runtime.errors import MotioncompError
 
 _CHUNK = 4096  # configurations per pass; keeps the per-body working set in cache
 _COINCIDE_TOL = 1e-9  # metres

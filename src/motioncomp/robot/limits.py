@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 SOURCE = "Franka FR3 datasheet / libfranka robot limits (velocity, acceleration, jerk, torque); menagerie MJCF (position)"
 

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
 from motioncomp.robot.limits import JointLimits
+from motioncomp.runtime.errors import MotioncompError
 
 GRID_POINTS = 1000  # toppra's grid on s; limits hold only at grid points, so a coarse grid overshoots between them
 

@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
 from motioncomp.robot.fr3 import home_qpos
 from motioncomp.robot.ik import DiffIK
+from motioncomp.runtime.errors import MotioncompError
 
 START_BOX = ((0.40, 0.50), (-0.20, 0.20), (0.45, 0.55))  # (x, y, z) ranges in metres
 ORIENTATION_NOISE = np.deg2rad(3.0)  # rad, per rotation-vector component

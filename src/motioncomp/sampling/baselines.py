@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.composition import Composition
 from motioncomp.sampling.denoiser import denoiser_info
 from motioncomp.sampling.samplers import sample

@@ -23,7 +23,7 @@ from typing import Literal, Sequence
 
 import torch
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.compatibility import check_compatible
 from motioncomp.sampling.denoiser import ExpertGroup, denoiser_info
 from motioncomp.sampling.groups import Batching, group_experts

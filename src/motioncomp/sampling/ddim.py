@@ -13,7 +13,7 @@ import math
 import torch
 from tqdm.auto import tqdm
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.steps import NoiseSource, StepContext, alpha_bar, grid
 
 DEFAULT_STEPS = 10

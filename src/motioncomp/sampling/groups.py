@@ -13,7 +13,7 @@ from typing import Literal, Sequence
 
 import torch
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.denoiser import ExpertGroup, GroupFactory, batch_support
 
 BATCHINGS = ("auto", "vmap", "models", "loop")

@@ -27,9 +27,9 @@ import math
 import torch
 from tqdm.auto import tqdm
 
-from motioncomp.errors import MotioncompError
-from motioncomp.sampling.steps import (NoiseSource, StepContext, check_levels, check_positive, ddpm_step_from_eps,
-                                       grid, inv_sigma)
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.sampling.steps import (NoiseSource, StepContext, check_levels, check_positive, ddpm_step_from_eps, grid,
+                                       inv_sigma)
 from motioncomp.sampling.uhmc import check_hmc_options
 from motioncomp.sampling.ula import curvature_bound
 

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 
 from motioncomp.data.split import DEFAULT_SPLIT_SEED, DEFAULT_VAL_FRACTION, split_indices
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet, load_q0_array, load_trajectories
 from motioncomp.robot.fr3 import DOF, home_qpos, joint_limits
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import TrajectorySet, load_q0_array, load_trajectories
 
 OBS_FORMS = "'home', 'data:DIR' (held-out demonstrations of a dataset) or 'FILE.npy' (q0 of shape (m, 7) or (7,))"
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.samplers import sample
+from motioncomp.trajectories import TrajectorySet
 
 
 def to_trajectory_set(x: torch.Tensor, q0: np.ndarray, representation, meta: dict) -> TrajectorySet:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import torch
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.denoiser import denoiser_info
 from motioncomp.sampling.registry import check_options
 from motioncomp.sampling.steps import NoiseSource, check_generator_and_n, check_precision, clamp_to

@@ -29,13 +29,13 @@ import math
 import torch
 from tqdm.auto import tqdm
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.denoiser import denoiser_info
 from motioncomp.sampling.particles import ParticleWeights, particle_groups
 from motioncomp.sampling.steps import (NoiseSource, StepContext, alpha_bar, check_levels, check_positive,
                                        ddpm_step_from_eps, grid)
-from motioncomp.sampling.ula import langevin_steps, step_size
 from motioncomp.sampling.uhmc import check_hmc_options, leapfrog_size, underdamped_moves
+from motioncomp.sampling.ula import langevin_steps, step_size
 
 MOVES = ("ula", "uhmc", "none")
 MOVE_EVERY = ("resample", "level")

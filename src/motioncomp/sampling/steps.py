@@ -15,7 +15,7 @@ import numpy as np
 import torch
 
 from motioncomp.diffusion.schedule import Schedule
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.denoiser import denoiser_info
 
 

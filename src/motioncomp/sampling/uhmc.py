@@ -24,9 +24,9 @@ import math
 import torch
 from tqdm.auto import tqdm
 
-from motioncomp.errors import MotioncompError
-from motioncomp.sampling.steps import (NoiseSource, StepContext, check_levels, check_positive, ddpm_step_from_eps,
-                                       grid, inv_sigma)
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.sampling.steps import (NoiseSource, StepContext, check_levels, check_positive, ddpm_step_from_eps, grid,
+                                       inv_sigma)
 from motioncomp.sampling.ula import step_size
 
 DEFAULT_MCMC_STEPS = 2

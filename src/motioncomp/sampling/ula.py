@@ -28,7 +28,7 @@ import math
 import torch
 from tqdm.auto import tqdm
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.denoiser import denoiser_info
 from motioncomp.sampling.steps import NoiseSource, StepContext, alpha_bar, ddpm_step, grid
 

@@ -31,8 +31,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
-from motioncomp.errors import MotioncompError
-from motioncomp.io import _json_default, atomic_write_json
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import atomic_write_json
+from motioncomp.runtime.files import json_default as _json_default
 
 STAGE_FILE = "stage.json"
 PENDING_FILE = ".pending.json"

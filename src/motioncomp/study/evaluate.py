@@ -22,7 +22,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Sequence
 
-from motioncomp.io import atomic_write_json
+from motioncomp.runtime.files import atomic_write_json
 from motioncomp.study.cache import StageContext, source_hash
 from motioncomp.study.layout import RESULT_FILE, load_set
 from motioncomp.study.smoothness import smoothness_rows

@@ -11,7 +11,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from motioncomp.io import TrajectorySet, atomic_write_bytes
+from motioncomp.runtime.files import atomic_write_bytes
+from motioncomp.trajectories import TrajectorySet
 
 
 def path_panels(out_png: Path, sets: Sequence[tuple[str, TrajectorySet]], title: str, max_paths: int,

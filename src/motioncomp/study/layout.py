@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from motioncomp.io import TrajectorySet, load_trajectories
+from motioncomp.trajectories import TrajectorySet, load_trajectories
 
 Q0_KEY = "eval/q0"
 SET_FILE = "set.npz"

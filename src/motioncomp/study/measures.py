@@ -23,9 +23,9 @@ import re
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet
 from motioncomp.metrics.endpoint import final_displacement
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import TrajectorySet
 
 AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
 _UNIT = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}

@@ -22,7 +22,6 @@ from typing import Sequence
 
 import numpy as np
 
-from motioncomp.io import save_trajectories
 from motioncomp.study import layout
 from motioncomp.study.cache import Pipeline, Stage, StageContext
 from motioncomp.study.evaluate import evaluate, evaluation_code
@@ -30,6 +29,7 @@ from motioncomp.study.layout import Q0_FILE, Q0_KEY, SET_FILE, load_set
 from motioncomp.study.presets import ReproducePreset
 from motioncomp.study.stagecode import CODE, stage_code  # noqa: F401 (CODE: re-exported)
 from motioncomp.study.videos import VideoStages
+from motioncomp.trajectories import save_trajectories
 
 
 @dataclass(frozen=True)
@@ -66,8 +66,8 @@ class Study(VideoStages):
         def run(ctx: StageContext) -> dict:
             import io
 
-            from motioncomp.io import atomic_write_bytes
             from motioncomp.robot.workspace import random_initial_states
+            from motioncomp.runtime.files import atomic_write_bytes
 
             buf = io.BytesIO()
             np.save(buf, random_initial_states(n, np.random.default_rng(seed)))
@@ -153,7 +153,7 @@ class Study(VideoStages):
                "code": stage_code("sample")}
 
         def run(ctx: StageContext) -> dict:
-            from motioncomp.workflows import compose_policies
+            from motioncomp.commands.workflows import compose_policies
 
             ts = compose_policies([ctx.path(r) for r in runs], cfg["weights"], mode=mode, sampler=sampler,
                                   n=cfg["n"], obs=str(ctx.path(q0) / Q0_FILE), seed=cfg["seed"], steps=cfg["steps"],

@@ -19,8 +19,9 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from pathlib import Path
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 # Training steps per policy in the quick preset (docs/presets.md).
 QUICK_TRAINING = 2000
@@ -106,3 +107,16 @@ def get_preset(name: str, samplers: str | None = None) -> ReproducePreset:
     except KeyError:
         raise MotioncompError(f"unknown reproduce preset '{name}' (valid: {', '.join(PRESETS)})") from None
     return preset if samplers is None else dataclasses.replace(preset, samplers=parse_samplers(samplers))
+
+
+def check_reproduce(out: Path, threads: int | None, device: str = "auto", samplers: str | None = None) -> None:
+    """``motioncomp reproduce``: OUT is new, empty or an earlier reproduce output (which it updates); --samplers known."""
+    from motioncomp.commands.checks import check_device_name
+    from motioncomp.commands.outputs import STUDY, check_out
+    from motioncomp.runtime.values import check_positive
+
+    if samplers is not None:
+        parse_samplers(samplers)
+    check_out(out, STUDY, reuse=True)
+    check_positive(threads, "--threads", allow_none=True)
+    check_device_name(device)

@@ -12,8 +12,8 @@ import html
 from pathlib import Path
 
 from motioncomp.study.formatting import format_cell
-from motioncomp.study.report import (SCOREBOARD_COLUMNS, SCOREBOARD_HEADING, TITLE, VERDICTS, paper_beside,
-                                     scoreboard, verdict_counts)
+from motioncomp.study.scoreboard import (SCOREBOARD_COLUMNS, SCOREBOARD_HEADING, TITLE, VERDICTS, paper_beside,
+                                         scoreboard, verdict_counts)
 
 MAX_EMBEDDED_VIDEO_BYTES = 4 * 2**20  # per video; larger ones are linked, not embedded
 SCOREBOARD_ID = "scoreboard"

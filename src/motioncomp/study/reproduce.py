@@ -19,9 +19,9 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from motioncomp.errors import MotioncompError
-from motioncomp.io import atomic_write_json, read_json
 from motioncomp.metrics import DEFAULT_GAMMA
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import atomic_write_json, read_json
 from motioncomp.study import formatting, report, report_html
 from motioncomp.study.cache import STAGE_FILE, Pipeline, Stage, StageContext, source_hash
 from motioncomp.study.experiments import executability, fewshot, modes, table1, table2, toy2d
@@ -148,7 +148,7 @@ def reproduce(preset: str = "quick", out: str | Path = "runs/paper", only: str |
 
 def _reproduce(preset: str, out: Path, chosen: list[str], device: str, progress: bool, log,
                samplers: str | None) -> dict:
-    from motioncomp.device import machine_info, resolve_device
+    from motioncomp.runtime.device import machine_info, resolve_device
 
     t0 = time.perf_counter()
     dev = str(resolve_device(device))

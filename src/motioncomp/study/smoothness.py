@@ -19,9 +19,9 @@ from typing import Sequence
 
 import numpy as np
 
-from motioncomp.io import TrajectorySet
 from motioncomp.metrics import DEFAULT_GAMMA, mmd_fk, smoothness_summary
 from motioncomp.metrics.smoothness import time_optimal_durations
+from motioncomp.trajectories import TrajectorySet
 
 COLUMNS = ["jerk ratio", "duration ratio"]
 NOTE = ("Jerk ratio: mean |Δ³q| of the samples over the ground truth's at the same initial states; duration ratio: "

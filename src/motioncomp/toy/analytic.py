@@ -13,7 +13,7 @@ import numpy as np
 import torch
 
 from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 
 def _cov(c, d: int) -> np.ndarray:

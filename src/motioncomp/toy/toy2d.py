@@ -20,11 +20,11 @@ from typing import Literal, Sequence
 import numpy as np
 import torch
 
-from motioncomp.errors import MotioncompError
-from motioncomp.toy.analytic import GaussianMixtureDenoiser, gaussian_product
-from motioncomp.io import atomic_save_npz, atomic_write_bytes, atomic_write_json
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import atomic_save_npz, atomic_write_bytes, atomic_write_json
 from motioncomp.sampling.composition import Composition
 from motioncomp.sampling.samplers import sample
+from motioncomp.toy.analytic import GaussianMixtureDenoiser, gaussian_product
 from motioncomp.toy.figure import render_figure, weight_key
 
 MEANS = ((5.0, 5.0), (-5.0, -5.0))

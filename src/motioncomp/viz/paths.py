@@ -16,8 +16,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet, atomic_write_bytes
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import atomic_write_bytes
+from motioncomp.trajectories import TrajectorySet
 
 PROJECTIONS = (("x", "y"), ("x", "z"), ("y", "z"))
 _AXIS = {"x": 0, "y": 1, "z": 2}

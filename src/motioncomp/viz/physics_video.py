@@ -7,7 +7,7 @@ from typing import Sequence
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.viz.video import write_video
 
 

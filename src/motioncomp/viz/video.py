@@ -16,8 +16,8 @@ from typing import Sequence
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
 from motioncomp.robot.fr3 import DOF, SCENE_ENTRY, load_fr3
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.viz.framing import fit_camera, make_camera, view_angles
 
 TRACE_RGBA = np.array([1.0, 0.4, 0.0, 1.0], dtype=np.float32)  # path traced so far

@@ -14,13 +14,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from motioncomp.io import read_json
 from motioncomp.metrics import DEFAULT_GAMMA
 from motioncomp.metrics.table import MMDTable
+from motioncomp.runtime.files import read_json
 from motioncomp.study.cache import StageContext
 from motioncomp.study.claims import claim
-from motioncomp.study.formatting import show
 from motioncomp.study.experiments import fewshot_stages as fs
+from motioncomp.study.formatting import show
 from motioncomp.study.plan import Evaluation, Study
 
 NAME = "fewshot"
@@ -186,7 +186,7 @@ def _sweep_plot(out_png: Path, ks: list[int], series: dict[str, list[dict]], flo
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from motioncomp.io import atomic_write_bytes
+    from motioncomp.runtime.files import atomic_write_bytes
 
     fig = Figure(figsize=(5.5, 4.0), layout="constrained")
     FigureCanvasAgg(fig)

@@ -15,13 +15,14 @@ from typing import Sequence
 
 import numpy as np
 
-from motioncomp.io import read_json, save_trajectories
+from motioncomp.runtime.files import read_json
 from motioncomp.study import layout
 from motioncomp.study.cache import Stage, StageContext
 from motioncomp.study.layout import Q0_FILE, SET_FILE, load_set
 from motioncomp.study.plan import Study, stage_code
+from motioncomp.trajectories import save_trajectories
 
-CODE = ("motioncomp.fit", "motioncomp.sampling", "motioncomp.diffusion", "motioncomp.metrics", "motioncomp.workflows",
+CODE = ("motioncomp.fit", "motioncomp.sampling", "motioncomp.diffusion", "motioncomp.metrics", "motioncomp.commands.workflows",
         "motioncomp.study.experiments.fewshot_stages")
 FIT_FILES = {"c": "fit_base.json", "d": "fit_dse.json"}
 FEWSHOT_DIR = "fewshot"
@@ -60,7 +61,7 @@ def fit(study: Study, target: str, bases: Sequence[str], k: int, sizes: dict, ch
     def run(ctx: StageContext) -> dict:
         from motioncomp.fit.fewshot import FinetuneConfig
         from motioncomp.fit.policies import ObjectiveSettings, fit_runs
-        from motioncomp.io import atomic_write_json
+        from motioncomp.runtime.files import atomic_write_json
 
         ts = load_set(ctx, demo_key).subset(np.arange(k))
         paths = [ctx.path(r) for r in runs]
@@ -106,9 +107,9 @@ def oracle(study: Study, target: str, bases: Sequence[str], sizes: dict) -> str:
            "seed": study.seed("fewshot-oracle", target), "n": study.preset.n_eval, "code": _code()}
 
     def run(ctx: StageContext) -> dict:
-        from motioncomp.io import atomic_write_json
+        from motioncomp.commands.workflows import compose_policies
         from motioncomp.metrics import mmd_fk
-        from motioncomp.workflows import compose_policies
+        from motioncomp.runtime.files import atomic_write_json
 
         truth = load_set(ctx, gt).q
         scores = [mmd_fk(compose_policies([ctx.path(r) for r in runs], [w, 1.0 - w], n=cfg["n"],
@@ -130,7 +131,7 @@ def method_samples(study: Study, name: str, source: str, method: str, bases: Seq
            "code": stage_code("sample")}
 
     def run(ctx: StageContext) -> dict:
-        from motioncomp.workflows import compose_policies
+        from motioncomp.commands.workflows import compose_policies
 
         base, src = [ctx.path(r) for r in runs], ctx.path(source)
         common = dict(n=cfg["n"], obs=str(ctx.path(q0) / Q0_FILE), seed=cfg["seed"], steps=cfg["steps"],

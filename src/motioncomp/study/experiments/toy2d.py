@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from motioncomp.io import read_json
+from motioncomp.runtime.files import read_json
 from motioncomp.study.cache import Stage, StageContext
 from motioncomp.study.claims import claim
 from motioncomp.study.layout import toy_key

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 LIMIT_TOLERANCE = 1e-6  # rad
 

@@ -1,8 +1,8 @@
 """Argument checks of each command, run before any heavy import: bad input fails in a fraction of a second.
 
-Each ``check_<command>`` raises a one-line :class:`~motioncomp.errors.MotioncompError` naming the
-offending flag; the rules themselves (seeds, counts, output paths, memory) are in
-:mod:`motioncomp.validate` and :mod:`motioncomp.resources`.
+Each ``check_<command>`` raises a one-line :class:`~motioncomp.runtime.errors.MotioncompError` naming the
+offending flag; the rules themselves (seeds and counts, output paths, memory) are in
+:mod:`motioncomp.runtime.values`, :mod:`motioncomp.commands.outputs` and :mod:`motioncomp.runtime.resources`.
 """
 
 from __future__ import annotations
@@ -10,11 +10,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from motioncomp.errors import MotioncompError
-from motioncomp.resources import bootstrap_bytes, check_memory, demonstrations_bytes, sampling_bytes
-from motioncomp.validate import (
-    RUN, STUDY, TOY2D, check_finite, check_out, check_positive, check_seed, output_kind, trajectory_kind,
-)
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.resources import bootstrap_bytes, check_memory, demonstrations_bytes, sampling_bytes
+from motioncomp.commands.outputs import RUN, TOY2D, check_out, output_kind, trajectory_kind
+from motioncomp.runtime.values import check_finite, check_positive, check_seed
 
 
 def check_generate(out: Path, n: int | None, seed: int, dt: float, horizon: int, workers: int,
@@ -78,7 +77,7 @@ def check_train(data: Path, out: Path, seed: int, steps: int | None, resume: boo
         check_positive(value, flag, allow_none=True)
     if lr is not None:
         check_finite(lr, "--lr", positive=True)
-    from motioncomp.io import load_trajectories  # numpy only: a bad dataset fails before torch loads
+    from motioncomp.trajectories import load_trajectories  # numpy only: a bad dataset fails before torch loads
 
     load_trajectories(data)
 
@@ -117,15 +116,14 @@ def check_toy2d(out: Path, n: int, seed: int, overwrite: bool) -> None:
     check_seed(seed)
 
 
-def check_reproduce(out: Path, threads: int | None, device: str = "auto", samplers: str | None = None) -> None:
-    """``motioncomp reproduce``: OUT is new, empty or an earlier reproduce output (which it updates); --samplers known."""
-    if samplers is not None:
-        from motioncomp.study.presets import parse_samplers
-
-        parse_samplers(samplers)
-    check_out(out, STUDY, reuse=True)
-    check_positive(threads, "--threads", allow_none=True)
-    check_device_name(device)
+def check_fit(out: Path, seed: int, overwrite: bool, fewshot_out: Path | None) -> None:
+    """``motioncomp fit``: OUT is a .json file it may write, the seed valid, the few-shot run (when asked for) new."""
+    check_seed(seed)
+    if Path(out).suffix != ".json":
+        raise MotioncompError(f"--out must be a .json file, got {out}")
+    check_out(out, "JSON file", overwrite)
+    if fewshot_out is not None:
+        check_out(fewshot_out, RUN, overwrite, flag="--fewshot-out")
 
 
 def check_bench(out: Path, json: Path | None, overwrite: bool) -> None:

@@ -9,7 +9,7 @@ import random
 import numpy as np
 import torch
 
-from motioncomp.errors import MotioncompError
+from motioncomp.runtime.errors import MotioncompError
 
 
 def resolve_device(name: str = "auto") -> torch.device:
@@ -42,7 +42,7 @@ def resolve_device(name: str = "auto") -> torch.device:
 def seed_everything(seed: int) -> None:
     """Seed Python, NumPy and torch global RNGs."""
     random.seed(seed)
-    np.random.seed(seed % (2**32))  # seeds are already in [0, 2**32 - 1] (motioncomp.validate.check_seed)
+    np.random.seed(seed % (2**32))  # seeds are already in [0, 2**32 - 1] (motioncomp.runtime.values.check_seed)
     torch.manual_seed(seed)
 
 

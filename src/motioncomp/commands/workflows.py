@@ -18,11 +18,11 @@ from typing import TYPE_CHECKING, Literal, Sequence
 
 import numpy as np
 
-from motioncomp.errors import MotioncompError
-from motioncomp.io import TrajectorySet, load_trajectories, save_trajectories
-from motioncomp.resources import check_memory, sampling_bytes
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import TrajectorySet, load_trajectories, save_trajectories
+from motioncomp.runtime.resources import check_memory, sampling_bytes
 from motioncomp.sampling.registry import COMPOSE_CHOICES, check_options
-from motioncomp.validate import warn
+from motioncomp.runtime.values import warn
 
 if TYPE_CHECKING:
     import torch
@@ -66,7 +66,7 @@ def warn_limits(ts: TrajectorySet, path: Path) -> None:
 def evaluate_files(a: Path, b: Path, *, json: Path | None = None, bootstrap: int = 0, **kwargs) -> dict:
     """``motioncomp evaluate``: load both sets (warning about joint limits), check the bootstrap fits in
     memory, evaluate (:func:`motioncomp.metrics.evaluate.evaluate_sets`) and write ``json`` if given."""
-    from motioncomp.checks import check_bootstrap_memory
+    from motioncomp.commands.checks import check_bootstrap_memory
     from motioncomp.metrics.evaluate import evaluate_sets, write_evaluation
 
     sets = [load_trajectories(p) for p in (a, b)]
@@ -90,7 +90,7 @@ def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100,
                    steps: int | None = None, eta: float = 0.0, seed: int = 0, device: str = "auto",
                    progress: bool = True, precision: str = "fp32") -> Path:
     """``motioncomp sample``: load a run, resolve ``obs``, sample and save a trajectory set at ``out``."""
-    from motioncomp.device import resolve_device
+    from motioncomp.runtime.device import resolve_device
     from motioncomp.diffusion.checkpoint import load_policy
     from motioncomp.sampling.obs import resolve_obs
     from motioncomp.sampling.rollout import sample_policy
@@ -150,7 +150,7 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
     """
     import torch
 
-    from motioncomp.device import resolve_device
+    from motioncomp.runtime.device import resolve_device
     from motioncomp.diffusion.checkpoint import load_policy
     from motioncomp.sampling.composition import Composition
     from motioncomp.sampling.obs import resolve_obs

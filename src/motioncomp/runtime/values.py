@@ -1,0 +1,42 @@
+"""Checks of single argument values that every layer runs before doing work: seeds, counts, finite numbers.
+
+Seeds are integers in [0, 2**32 - 1] everywhere (what ``numpy.random.SeedSequence`` and
+``torch.Generator`` both take without remapping). This module imports nothing heavy, so bad
+arguments fail before torch loads.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from motioncomp.runtime.errors import MotioncompError
+
+SEED_MAX = 2**32 - 1
+
+
+def check_seed(seed: int, flag: str = "--seed") -> int:
+    """``seed`` if it is an integer in [0, 2**32 - 1], else a one-line error naming ``flag``."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= SEED_MAX:
+        raise MotioncompError(f"{flag} must be an integer from 0 to {SEED_MAX}, got {seed}")
+    return seed
+
+
+def check_positive(value, flag: str, allow_none: bool = False, minimum: float = 1) -> None:
+    """One-line error unless ``value`` >= ``minimum`` (and finite); ``None`` passes when ``allow_none``."""
+    if value is None and allow_none:
+        return
+    if value is None or not (isinstance(value, (int, float)) and math.isfinite(value) and value >= minimum):
+        bound = "> 0" if minimum == 1 else f">= {minimum:g}"
+        raise MotioncompError(f"{flag} must be {bound}, got {value}")
+
+
+def check_finite(value: float, flag: str, positive: bool = False) -> None:
+    """One-line error unless ``value`` is a finite number (and > 0 when ``positive``)."""
+    if not math.isfinite(value) or (positive and not value > 0):
+        raise MotioncompError(f"{flag} must be a finite{' positive' if positive else ''} number, got {value}")
+
+
+def warn(message: str) -> None:
+    """Print ``motioncomp: warning: message`` on stderr."""
+    print(f"motioncomp: warning: {message}", file=sys.stderr)
