@@ -1,20 +1,81 @@
-"""The benchmark plumbing: BENCHMARKS.md keeps earlier runs, timings are medians, the matmul peak is sane."""
+"""The benchmark plumbing: bench rewrites only its marked block of BENCHMARKS.md, timings are medians, the matmul
+peak is sane."""
 
 import itertools
 
+import pytest
+
 from motioncomp.bench.common import matmul_peak_gflops, median_time
-from motioncomp.bench.markdown import HEADER, prepend_section, render_rows
+from motioncomp.bench.markdown import BEGIN, END, HEADER, check_block, render_rows, replace_block
+from motioncomp.runtime.errors import MotioncompError
+
+HAND_TOP = "# Benchmarks\n\nHand-maintained tables.\n\n| area | value |\n|---|---|\n| fit | 14.8 s  |\n\n"
+HAND_BOTTOM = "\n## Notes\n\nwritten by hand, trailing spaces kept:   \n"
 
 
-def test_prepend_keeps_earlier_sections_newest_first(tmp_path):
+def test_replace_block_rewrites_only_the_block_and_keeps_the_hand_text_byte_for_byte(tmp_path):
     path = tmp_path / "BENCHMARKS.md"
-    prepend_section(path, "## run one\n\nfirst")
-    prepend_section(path, "## run two\n\n" + render_rows([("fk", "900k/s", ">= 200k/s", "yes")]))
+    path.write_bytes((HAND_TOP + BEGIN + "\n## old run\n\nold numbers\n" + END + HAND_BOTTOM).encode())
+    table = render_rows([("fk", "900k/s", ">= 200k/s", "yes")])
+    replace_block(path, "## new run\n\n" + table)
+    text = path.read_bytes().decode()
+    assert text == HAND_TOP + BEGIN + "\n## new run\n\n" + table + "\n" + END + HAND_BOTTOM
+    replace_block(path, "## newer run\n\nx\n")  # a second run replaces the first, nothing accumulates
+    assert path.read_text() == HAND_TOP + BEGIN + "\n## newer run\n\nx\n" + END + HAND_BOTTOM
+
+
+def test_replace_block_appends_a_missing_block_and_creates_a_missing_file(tmp_path):
+    path = tmp_path / "BENCHMARKS.md"
+    path.write_text(HAND_TOP.rstrip("\n"))  # no trailing newline: the hand text still stays a prefix
+    replace_block(path, "## run\n\nfirst")
+    assert path.read_text() == HAND_TOP.rstrip("\n") + "\n\n" + BEGIN + "\n## run\n\nfirst\n" + END + "\n"
+    fresh = tmp_path / "new.md"
+    replace_block(fresh, "## run\n\nfirst")
+    assert fresh.read_text() == HEADER + "\n" + BEGIN + "\n## run\n\nfirst\n" + END + "\n"
+
+
+@pytest.mark.parametrize("markers", [BEGIN, END, END + "\n" + BEGIN, BEGIN + BEGIN + END])
+def test_damaged_markers_are_a_one_line_error_and_the_file_is_left_alone(tmp_path, markers):
+    path = tmp_path / "BENCHMARKS.md"
+    path.write_text(HAND_TOP + markers + HAND_BOTTOM)
+    before = path.read_bytes()
+    with pytest.raises(MotioncompError, match="fix the markers by hand"):
+        check_block(path)
+    with pytest.raises(MotioncompError, match="fix the markers by hand"):
+        replace_block(path, "## run")
+    assert path.read_bytes() == before
+
+
+def test_write_benchmarks_puts_the_run_in_the_block_and_the_raw_numbers_in_json(tmp_path):
+    import json
+
+    from motioncomp.bench.run import write_benchmarks
+
+    result = {"date": "2026-01-02T03:04:05", "quick": True, "device": "cpu",
+              "machine": {"processor": "CPU", "cores": 2, "torch": "2.x", "python": "3.11"},
+              "peak": {"gflops": 100.0, "threads": 2}, "fk": {"points_configs_per_s": 3e5},
+              "generate": {"median_s": 2.0}, "mmd": {"mmd_fk_median_s": 0.3},
+              "training_cpu": {"rows": 12, "samples_per_s": 4000.0, "train_gflops": 50.0, "fraction_of_peak": 0.5,
+                               "projected_train_s": 40.0},
+              "eval_cost": {"N2_models_ratio": 0.97, "N3_models_ratio": 0.98},
+              "sampling": {"trajectories_per_s": {"ddpm_N1": 146.0}}, "reproduce": None}
+    path = tmp_path / "BENCHMARKS.md"
+    path.write_text(HAND_TOP + BEGIN + "\nstale\n" + END + HAND_BOTTOM)
+    write_benchmarks(result, path, tmp_path / "bench.json")
     text = path.read_text()
-    assert text.startswith(HEADER)
-    assert text.count(HEADER) == 1
-    assert text.index("## run two") < text.index("## run one")
-    assert "| fk | 900k/s | >= 200k/s | yes |" in text and "first" in text
+    assert text.startswith(HAND_TOP + BEGIN + "\n## Latest `motioncomp bench`: 2026-01-02T03:04:05 — CPU, 2 cores")
+    assert text.endswith(END + HAND_BOTTOM) and "stale" not in text
+    assert "| FK control points | 300k configs/s | >= 200k/s on one core | yes |" in text
+    assert json.loads((tmp_path / "bench.json").read_text())["fk"] == {"points_configs_per_s": 3e5}
+
+
+def test_the_repository_benchmarks_file_has_one_bench_block():
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "BENCHMARKS.md"
+    text = path.read_text()
+    check_block(path)
+    assert text.count(BEGIN) == 1 and text.index(BEGIN) < text.index(END)
 
 
 def test_median_time_is_the_median_of_the_timed_calls():

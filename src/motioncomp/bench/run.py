@@ -1,4 +1,4 @@
-"""``motioncomp bench``: every speed measurement of the project in one run, written to BENCHMARKS.md.
+"""``motioncomp bench``: every speed measurement of the project in one run, written to its block of BENCHMARKS.md.
 
 Sections: the fp32 matmul peak (the ceiling for the training ratio), FK and IK, training,
 sampling and composition, MMD-FK, the samplers' errors on analytic products
@@ -19,7 +19,7 @@ from pathlib import Path
 import torch
 
 from motioncomp.bench.common import interleaved_times, machine_info, matmul_peak_gflops
-from motioncomp.bench.markdown import prepend_section, render_rows
+from motioncomp.bench.markdown import render_rows, replace_block
 from motioncomp.bench.quality import StudyRun
 from motioncomp.diffusion.representation import DEFAULT_KIND, KIND
 from motioncomp.runtime.files import atomic_write_json
@@ -184,9 +184,11 @@ def _composed_rows(c250: dict, ok) -> list[tuple]:
 
 
 def write_benchmarks(result: dict, out: Path = Path("BENCHMARKS.md"), json_path: Path | None = None) -> None:
-    """Prepend a dated section with the summary table to ``out``; optionally dump the raw dict as JSON."""
+    """Replace bench's marked block in ``out`` by this run's dated section (the rest of ``out`` is kept as it is;
+    see :func:`~motioncomp.bench.markdown.replace_block`); optionally dump the raw dict as JSON."""
     mi = result["machine"]
-    title = f"## {result['date']} — {mi['processor']}, {mi['cores']} cores, torch {mi['torch']}"
+    title = (f"## Latest `motioncomp bench`: {result['date']} — {mi['processor']}, {mi['cores']} cores, "
+             f"torch {mi['torch']}")
     if "gpu" in mi:
         title += f", {mi['gpu']}"
     lines = [title, "", f"Device: {result['device']}; quick: {result['quick']}; python {mi['python']}.", "",
@@ -207,6 +209,6 @@ def write_benchmarks(result: dict, out: Path = Path("BENCHMARKS.md"), json_path:
         from motioncomp.bench.table1_samplers import table1_section
 
         lines += ["", table1_section(result["table1_samplers"])]
-    prepend_section(out, "\n".join(lines))
+    replace_block(out, "\n".join(lines))
     if json_path is not None:
         atomic_write_json(json_path, result)

@@ -1,4 +1,4 @@
-"""``motioncomp bench``: the speed benchmarks, written to BENCHMARKS.md."""
+"""``motioncomp bench``: the speed benchmarks, written to their block of BENCHMARKS.md."""
 
 from __future__ import annotations
 
@@ -17,25 +17,28 @@ def bench(
     """Measure FK, IK, MMD-FK, training and (composed) sampling speed against the project's targets.
 
     Every figure is a median of several runs after warm-up, and every ratio is measured in the
-    same run (the matmul peak, the single-policy cost). A new dated section is added to the top
-    of OUT; earlier sections are kept. The end-to-end `reproduce` stage times are read from
-    REPRODUCE_DIR/results.json, not rerun.
+    same run (the matmul peak, the single-policy cost). This run's dated section replaces the
+    block between `<!-- bench:begin -->` and `<!-- bench:end -->` in OUT; the rest of OUT is kept
+    as it is (a file without the block gets it appended). The end-to-end `reproduce` stage times
+    are read from REPRODUCE_DIR/results.json, not rerun.
 
     Args:
         quick: Fewer repeats and smaller sizes (a few minutes instead of ~15).
-        out: Markdown file to add the results to.
+        out: Markdown file whose bench block gets the results (created if missing).
         json: Also write every raw number to this JSON file.
         device: Where to run the network benchmarks (auto: cuda if available).
         reproduce_dir: Output folder of the last `motioncomp reproduce` run.
-        overwrite: Replace an existing file at --json (OUT is always added to, never replaced).
+        overwrite: Replace an existing file at --json (in OUT only the bench block is ever replaced).
     """
     from motioncomp.commands.checks import check_bench
 
     check_bench(out, json, overwrite)
+    from motioncomp.bench.markdown import check_block
     from motioncomp.bench.run import run_benchmarks, write_benchmarks
     from motioncomp.runtime.device import resolve_device
     from motioncomp.study.layout import RunLayout
 
+    check_block(out)  # damaged markers fail now, not after the measurements
     run = RunLayout(reproduce_dir)  # the study knows its folders; bench gets plain paths through it
     result = run_benchmarks(quick=quick, device=str(resolve_device(device)), reproduce=run,
                             results_file=run.results())
