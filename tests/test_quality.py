@@ -27,7 +27,7 @@ def test_chatter_flags_alternating_steps_and_passes_smooth_oscillation():
     s = np.linspace(0, 1, 65)
     smooth = np.outer(0.05 * np.sin(2 * np.pi * 6 * s), np.ones(7))  # 6 cycles, steps up to 0.03 rad: smooth
     bad = smooth.copy()
-    bad[-7:, 3] += 0.05 * (-1.0) ** np.arange(7)  # the pattern: joint 4 flips on every step
+    bad[-7:, 3] += 0.05 * (-1.0) ** np.arange(7)  # the chatter pattern: joint 4 flips on every step
     assert not chatter(smooth) and chatter(bad)
     assert chatter(np.stack([smooth, bad])).tolist() == [False, True]
     tiny = smooth.copy()

@@ -9,7 +9,7 @@ name, shape, dtype and device: :func:`architecture_key`) form one :class:`Policy
 - ``vmap``: the parameters are stacked once (``torch.func.stack_module_state``) and all policies
   run in one ``torch.func.vmap(functional_call)``; a group of one falls back to ``models``.
 
-Why ``auto`` is ``models``: docs/core-measurements.md.
+Why ``auto`` is ``models``: docs/measurements.md.
 """
 
 from __future__ import annotations

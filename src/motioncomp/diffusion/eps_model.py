@@ -21,8 +21,8 @@ estimate is its ε error times 1/sqrt(ᾱ_t), ~2000 at t = T-1); for both a fres
 the exact ε of data concentrated at x0 = 0. ``v`` is trained with ε-MSE / ᾱ_t (= v-MSE), ``x0``
 with the v-MSE's weights clipped at 5 (``vclip``; :func:`motioncomp.diffusion.losses.loss_weights`).
 In a ``v`` model's composition the experts hand back their off-data input as the x0 estimate at low noise, and the
-blend keeps that input's jitter: why ``x0`` became the default, BENCHMARKS.md ("x0-prediction");
-why ``v`` had replaced ``direct``: docs/core-measurements.md.
+blend keeps that input's jitter: why ``x0`` became the default, docs/history/benchmarks-log.md ("x0-prediction");
+why ``v`` had replaced ``direct``: docs/measurements.md.
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ def loss_weights(schedule: Schedule, loss: str) -> torch.Tensor:
 
     With the ``v`` parameterisation, ||ε_θ - ε||² / ᾱ_t = ||F - v||²: every noise level counts
     alike in v-space, where plain ε-MSE down-weights the noisy levels by ᾱ_t (why that matters:
-    docs/core-measurements.md). ``minsnr`` (Hang et al. 2023) is the x0-MSE weighted by
+    docs/measurements.md). ``minsnr`` (Hang et al. 2023) is the x0-MSE weighted by
     min(SNR_t, 5), SNR_t = ᾱ_t / (1 - ᾱ_t): the ε error of an x0 estimate is its x0 error times
     sqrt(SNR_t), so the noisiest levels count by their SNR and the clean ones no more than 5x.
     ``vclip`` is the v-MSE's weighting of the x0 error, 1 + SNR_t, clipped at 5: the noisiest levels,

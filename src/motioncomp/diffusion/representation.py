@@ -9,7 +9,7 @@ Trajectories are modelled relative to the initial state, in units of ONE fixed c
   array, decoded by the fixed basis of ``motioncomp.diffusion.bases``. The first state is q0
   exactly, the decoded trajectory is smooth by construction (so is every composition, which sums
   scores in x), and the map x -> q is linear. Demonstrations are encoded by a least-squares fit.
-  The default of new checkpoints; BENCHMARKS.md compares the two.
+  The default of new checkpoints; docs/history/benchmarks-log.md ("trajectory representations") compares the two.
 
 Displacements rather than absolute angles, because the motions are defined relative to the start,
 so the model learns the primitive and not the start distribution; one constant rather than
@@ -19,7 +19,7 @@ only means something when their x coordinates coincide.
 ``DEFAULT_SCALE`` = 0.25 rad gives x unit RMS on the largest generated motions. The sampler
 clips its x0 estimate to ±``clip_range`` (units of x); ``DEFAULT_CLIP`` = 8 (±2 rad about q0)
 holds the largest displacement in the data with a margin and bounds a runaway sample. How both
-were chosen: docs/core-measurements.md.
+were chosen: docs/measurements.md.
 B-spline control points of the same demonstrations stay within ±6.2. :meth:`Representation.bounds`
 gives the joint box in the same units, for a sampler that keeps its x0 estimates inside the
 joint limits.

@@ -2,7 +2,7 @@
 
 ``TrainConfig.preset`` names one of these; ``None`` fields of a ``TrainConfig`` take the preset's
 steps, batch size and learning rate. The ``cpu`` preset's 1500 steps at batch 128 train in about
-5 minutes on the 2-core CPU (docs/core-measurements.md).
+5 minutes on the 2-core CPU (docs/measurements.md).
 """
 
 from __future__ import annotations

@@ -81,7 +81,7 @@ def time_optimal_durations(q, limits: JointLimits | None = None, max_paths: int 
 
     Limits default to the FR3's (:func:`motioncomp.robot.limits.fr3_limits`). A path toppra cannot
     time on any of ``FALLBACK_GRIDS`` gives NaN. Cost: one toppra solve per path, about 40 ms of
-    CPU for 65 states on the default grid (BENCHMARKS.md), plus toppra's import (under a second)
+    CPU for 65 states on the default grid (docs/history/benchmarks-log.md), plus toppra's import (under a second)
     once; hence the subsets of 20 paths in :func:`motioncomp.metrics.summary.smoothness_summary`.
     """
     limits = fr3_limits() if limits is None else limits

@@ -5,7 +5,7 @@ batch size, learning rate) live in :mod:`motioncomp.diffusion.train_presets`.
 
 - ``paper``: DiT-S/2 (depth 12, hidden 384, 6 heads, patch 2), for a GPU.
 - ``cpu``: the default, 1.29 M parameters (hidden 128, depth 4, 4 heads, patch 4), sized for the
-  2-core CPU (how it was chosen: docs/core-measurements.md).
+  2-core CPU (how it was chosen: docs/measurements.md).
 - ``tiny``: for tests only (seconds to train, meaningless samples).
 """
 

@@ -18,7 +18,7 @@ c·Σw > 2 at t = 0 (β_0 = 1 - ᾱ_0), in any direction where the data have (ne
 which trajectory data have plenty of.
 
 Defaults: K = 10, c = 4, levels = the less noisy half (t < T/2), cap on; how they were chosen:
-docs/core-measurements.md.
+docs/measurements.md.
 """
 
 from __future__ import annotations

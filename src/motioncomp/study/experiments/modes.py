@@ -11,7 +11,7 @@ For each variant and method (each sampler, and ``interpolate-config``): the frac
 nearer to each mode's ground-truth superposition (1-nearest neighbour on start-relative
 end-effector paths, :func:`~motioncomp.study.measures.nearest_reference`), and MMD-FK to
 each. Ground truths are the superpositions scaled by the blend weights (mode*w & circle*(1-w),
-where Table II finds blends land) and the full superpositions (mode & circle) the issue names.
+where Table II finds blends land) and the full superpositions (mode & circle).
 
 A second hypothesis is tested beside it (:func:`~motioncomp.study.measures.mode_overlap`): the blend keeps the
 mode that overlaps the circle most in joint space, where the scores are added, measured by the

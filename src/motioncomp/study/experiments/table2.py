@@ -173,7 +173,7 @@ def report(numbers: dict, config: dict) -> dict:
                  f"{config['gamma']:g} /m^2; absolute values depend on gamma, L and the control points. The scaled "
                  "superposition and full-spiral ground truths are our addition; the paper had none. A blend is a "
                  "product of densities, not a superposition of motions: where one policy is sharper at a given "
-                 "initial state, the product follows it (scripts/blend_anatomy.py measures this per state: at "
+                 "initial state, the product follows it (docs/measurements.md has it per state: at "
                  "w = 0.5 the reach policy is about three times wider than the circle policy, and the blend's "
                  "mean lies twice as near the precision-weighted mean as the plain average), so blends can sit "
                  "nearer the circle than the scaled superposition does."),
