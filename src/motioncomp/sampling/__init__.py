@@ -1,7 +1,10 @@
 """Sampling from denoisers and their compositions.
 
 ``denoiser`` (the protocol and its defaults), ``registry`` + ``samplers`` (the sampler registry and
-``sample``), one module per sampler (``ddpm``, ``ddim``, ``ula``) on the shared ``steps``,
-``composition`` + ``groups`` + ``compatibility`` (weighted sums of denoisers), ``baselines``
-(interpolate-config), ``rollout`` (samples to trajectory sets) and ``obs`` (initial states).
+``sample``), one module per sampler on the shared ``steps``: ``ddpm``, ``ddim``, ``ula`` (annealed
+Langevin), ``uhmc`` (annealed underdamped HMC), ``smc`` (Feynman-Kac corrected SMC, on the weighted
+particles of ``particles``) and ``metropolis`` (``mala`` and ``hmc``, for energy-parameterised
+denoisers); ``composition`` + ``groups`` + ``compatibility`` (weighted sums of denoisers),
+``baselines`` (interpolate-config), ``rollout`` (samples to trajectory sets) and ``obs`` (initial
+states).
 """

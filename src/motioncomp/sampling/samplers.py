@@ -1,8 +1,9 @@
 """Draw samples from any :class:`~motioncomp.sampling.denoiser.Denoiser` with a registered sampler.
 
 :func:`sample` draws x_T ~ N(0, I) from the generator and runs the sampler that
-:data:`~motioncomp.sampling.registry.SAMPLERS` names (``ddpm``, ``ddim``, ``ula``, each in its own
-module). Noise order: x_T first, then the sampler's own draws in step order, all from one CPU
+:data:`~motioncomp.sampling.registry.SAMPLERS` names: ``ddpm``, ``ddim``, ``ula``, ``uhmc`` and ``smc``
+(each in the module of its name), ``mala`` and ``hmc`` (both in ``metropolis``, for energy-parameterised
+denoisers). Noise order: x_T first, then the sampler's own draws in step order, all from one CPU
 generator, so a seed fixes the result on any device.
 """
 
@@ -39,9 +40,10 @@ def sample(denoiser, n: int, *, obs: torch.Tensor | None, sampler: str = "ddpm",
     """Draw ``n`` x0 samples (n, *event_shape) from ``denoiser`` with the registered ``sampler``.
 
     ``obs`` is the (n, obs_dim) conditioning (or ``None``); it is moved to the device. ``steps``
-    defaults to T for ddpm/ula and 10 for ddim. ``eta`` (DDIM's noise scale) and the extra options
-    go to the sampler, which must accept them (ula: ``mcmc_steps``, ``step_scale``, ``levels``,
-    ``max_step``, ``stable``; see :mod:`motioncomp.sampling.ula`). x_T and every later noise draw
+    defaults to 10 for ddim and to T for every other sampler. ``eta`` (DDIM's noise scale) and the
+    extra options go to the sampler, which must accept them (each sampler's ``options`` in
+    :data:`~motioncomp.sampling.registry.SAMPLERS`, e.g. ula's ``mcmc_steps``, ``step_scale``,
+    ``levels``, ``max_step``, ``stable``; see the sampler's module). x_T and every later noise draw
     come from ``generator`` (CPU). ``precision`` is the network's: ``fp32`` (default) or ``bf16``
     (autocast; see ``StepContext``). ``stats``, when given, is filled by samplers that record statistics
     (``Sampler.records_stats``: ε-evaluations per sample, acceptance rates, ESS traces) and left alone by the others.

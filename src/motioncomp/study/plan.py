@@ -140,8 +140,9 @@ class Study(VideoStages):
     def samples(self, name: str, specs: Sequence[str], weights: Sequence[float], mode: str, sampler: str) -> str:
         """Samples at the held-out initial states from the composition of the policies of ``specs``.
 
-        ``sampler`` is ddpm, ddim, ula or ``interpolate-config`` (the joint-space baseline, which
-        averages independent ddpm samples and needs ``mode="blend"``). One policy with weight 1 is
+        ``sampler`` is a registered sampler (:data:`~motioncomp.sampling.registry.SAMPLERS`; ula takes the
+        preset's options) or ``interpolate-config`` (the joint-space baseline, which averages independent
+        ddpm samples and needs ``mode="blend"``). One policy with weight 1 is
         that policy's own samples. ``name`` names the output directory.
         """
         p = self.preset
