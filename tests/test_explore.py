@@ -13,16 +13,11 @@ from motioncomp.cli.main import main
 from motioncomp.commands.workflows import compose_policies
 from motioncomp.explore.engine import Engine, Request, Start
 from motioncomp.explore.scene import CELL, _geom_color, body_meshes, cluster_vertices, path_segments
+from motioncomp.explore.screenshot import free_port
 from motioncomp.explore.worker import LatestWorker
 from motioncomp.robot.fr3 import home_qpos, load_fr3
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.trajectories import load_trajectories
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def test_worker_computes_only_the_latest_of_requests_that_arrive_while_busy():
@@ -130,6 +125,36 @@ def test_cli_port_in_use_and_bad_policy_are_one_line_errors(tiny_runs, tmp_path,
     (tmp_path / "bad" / "config.json").write_text("{not json")
     code, err = _cli(["explore", str(tmp_path / "bad"), "--port", str(free_port())], capsys)
     assert code == 2 and err.startswith("motioncomp: error:") and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--weights", "0.5"], "1 values for 2 runs"),
+    (["--weights", "0.5,3"], "[-1, 2]"),
+    (["--weights", "a,b"], "--weights must be numbers"),
+    (["--screenshot", "{tmp}/shot.jpg"], "name the file *.png"),
+    (["--screenshot", "{tmp}/old.png"], "--overwrite"),
+    (["--screenshot", "{tmp}/notes.txt/shot.png"], "is a file"),
+])
+def test_cli_weights_and_screenshot_bad_input_are_one_line_errors(tiny_runs, tmp_path, capsys, args, needle):  # noqa: F811
+    (tmp_path / "old.png").write_bytes(b"an earlier screenshot")
+    (tmp_path / "notes.txt").write_text("a file")
+    argv = ["explore", *map(str, tiny_runs), "--port", str(free_port()), *(a.format(tmp=tmp_path) for a in args)]
+    code, err = _cli(argv, capsys)
+    assert code == 2 and needle in err and err.count("\n") == 1, err
+    assert (tmp_path / "old.png").read_bytes() == b"an earlier screenshot"
+
+
+def test_weights_given_at_start_set_the_sliders_and_the_first_composition(tiny_runs):  # noqa: F811
+    from motioncomp.explore.server import start_explorer
+
+    server, app = start_explorer(tiny_runs, port=free_port(), weights=(0.25, 1.5))
+    try:
+        assert [s.value for s in app.weights] == [0.25, 1.5]
+        assert app.result.request.weights == (0.25, 1.5)
+        assert app.result.digest == app.engine.compose(app.request()).digest
+    finally:
+        app.close()
+        server.stop()
 
 
 def test_app_redraws_on_a_weight_change_saves_and_plays(tiny_runs, tmp_path):  # noqa: F811

@@ -2,14 +2,12 @@
 
 Skipped when Chromium or Playwright's Python package is missing (``.ci/run`` installs both).
 Playwright drives the system Chromium through ``executable_path``; no browser is downloaded.
-The README's ``docs/explore.png`` comes from ``scripts/explore_screenshot.py``.
+The README's ``docs/explore.png`` comes from ``motioncomp explore RUN... --screenshot docs/explore.png``
+(:func:`motioncomp.explore.screenshot.explore_screenshot`), tested here too.
 """
 
 import os
 import queue
-import re
-import shutil
-import socket
 import subprocess
 import sys
 import threading
@@ -20,19 +18,12 @@ import numpy as np
 import pytest
 
 from explore_runs import tiny_runs  # noqa: F401 (fixture)
+from motioncomp.explore.screenshot import CHROMIUM_ARGS, find_chromium, free_port, paths_digest
 
-CHROMIUM = os.environ.get("MOTIONCOMP_CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader"]
-DIGEST = re.compile(r"paths digest: ([0-9a-f]{12})")
+CHROMIUM = find_chromium()
 
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no Chromium installed (Debian: apt-get install chromium)")
 sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright's Python package is not installed")
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +31,7 @@ def explorer(tiny_runs):  # noqa: F811
     """``motioncomp explore`` on the two tiny runs in a subprocess; yields its URL once it serves."""
     import motioncomp
 
-    port = _free_port()
+    port = free_port()
     env = dict(os.environ, PYTHONPATH=str(Path(motioncomp.__file__).resolve().parents[1]))
     proc = subprocess.Popen([sys.executable, "-m", "motioncomp.cli.main", "explore", *map(str, tiny_runs),
                              "--port", str(port)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
@@ -60,10 +51,6 @@ def explorer(tiny_runs):  # noqa: F811
     yield f"http://127.0.0.1:{port}"
     proc.terminate()
     proc.wait(timeout=10)
-
-
-def _digest(page) -> str:
-    return DIGEST.search(page.get_by_text("paths digest:").inner_text()).group(1)
 
 
 def _drag_first_weight(page, fraction: float) -> None:
@@ -91,7 +78,7 @@ def _non_white(png: bytes) -> float:
 def test_dragging_a_weight_slider_redraws_the_paths_without_console_errors(explorer, tmp_path):
     errors: list[str] = []
     with sync_api.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=list(CHROMIUM_ARGS))
         try:
             page = browser.new_page(viewport={"width": 1280, "height": 800})
             page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
@@ -99,14 +86,14 @@ def test_dragging_a_weight_slider_redraws_the_paths_without_console_errors(explo
             page.goto(explorer)
             page.get_by_text("paths digest:").wait_for(timeout=30_000)
             page.locator("canvas").first.wait_for(timeout=30_000)
-            before = _digest(page)
+            before = paths_digest(page)
             value = page.get_by_role("slider").first.get_attribute("aria-valuenow")
             _drag_first_weight(page, 0.3)
             t0 = time.perf_counter()
             sync_api.expect(page.get_by_text("paths digest:")).not_to_contain_text(before, timeout=30_000)
             seconds = time.perf_counter() - t0
             assert page.get_by_role("slider").first.get_attribute("aria-valuenow") != value
-            after = _digest(page)
+            after = paths_digest(page)
             assert after != before
             close = page.locator(".mantine-Notification-closeButton")  # viser's "software WebGL" notice
             if close.count():
@@ -118,3 +105,13 @@ def test_dragging_a_weight_slider_redraws_the_paths_without_console_errors(explo
             browser.close()
     assert not errors, errors
     print(f"browser: new paths on screen {seconds:.2f} s after the drag ended; screenshot {tmp_path / 'explore.png'}")
+
+
+def test_explore_screenshot_writes_the_page_with_the_weights_given_and_times_slider_moves(tiny_runs, tmp_path):  # noqa: F811
+    from motioncomp.explore.screenshot import explore_screenshot
+
+    out = tmp_path / "explore.png"
+    r = explore_screenshot(tiny_runs, out, weights=(0.5, 0.5), settle_s=2.0, latency_moves=2)
+    png = out.read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and _non_white(png) > 0.01, "the 3-D view looks empty"
+    assert r["out"] == str(out) and len(r["latency_s"]) == 2 and all(t > 0 for t in r["latency_s"])

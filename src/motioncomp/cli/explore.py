@@ -15,6 +15,9 @@ def explore(
     device: str = "cpu",
     out: Path = Path("composed.npz"),
     threads: Optional[int] = 1,
+    weights: Optional[str] = None,
+    screenshot: Optional[Path] = None,
+    overwrite: bool = False,
 ) -> None:
     """Compose policies by hand in a local web app: weight sliders, sampler, start states, the FR3 in 3-D.
 
@@ -28,10 +31,22 @@ def explore(
         device: Torch device for sampling (cpu, cuda, mps).
         out: Default file name in the Save box.
         threads: Torch CPU threads for sampling (one request is small; more threads only help on an idle many-core machine).
+        weights: The weight sliders' start, comma-separated, one per run (default: 1 each), e.g. 0.5,0.5.
+        screenshot: Instead of serving, write a PNG of the page in headless Chromium (Playwright) and exit (the README's docs/explore.png).
+        overwrite: Replace an existing --screenshot PNG.
     """
+    from motioncomp.commands.workflows import parse_numbers
+
+    w = None if weights is None else parse_numbers(weights, ",", "--weights")
+    if screenshot is not None:
+        from motioncomp.explore.screenshot import explore_screenshot
+
+        explore_screenshot(runs, screenshot, weights=w, device=device, threads=threads, overwrite=overwrite)
+        print(f"wrote {screenshot}")
+        return
     from motioncomp.explore.server import serve
 
-    serve(runs, host=host, port=port, device=device, out=out, threads=threads)
+    serve(runs, host=host, port=port, device=device, out=out, threads=threads, weights=w)
 
 
 COMMANDS = {"explore": explore}

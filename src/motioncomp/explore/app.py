@@ -20,6 +20,7 @@ from motioncomp.explore.worker import LatestWorker
 
 DEFAULT_STEPS = 10  # respaced ddpm levels: a fraction of T, fast enough for a live slider
 DEFAULT_N = 16
+WEIGHT_RANGE = (-1.0, 2.0)  # the weight sliders' range
 FPS = 30.0
 END_PAUSE_S = 0.7  # the arm rests at the end of a sample before replaying it
 
@@ -56,7 +57,8 @@ class ExplorerApp:
     def _build_controls(self, out: Path) -> None:
         gui, e = self.server.gui, self.engine
         with gui.add_folder("Composition"):
-            self.weights = [gui.add_slider(f"w {name}"[:28], min=-1.0, max=2.0, step=0.05, initial_value=1.0)
+            self.weights = [gui.add_slider(f"w {name}"[:28], min=WEIGHT_RANGE[0], max=WEIGHT_RANGE[1], step=0.05,
+                                           initial_value=1.0)
                             for name in e.names]
             self.mode = gui.add_dropdown("mode", ("blend", "product"), initial_value="blend")
         with gui.add_folder("Sampler"):

@@ -8,6 +8,7 @@ import socket
 import sys
 import time
 from pathlib import Path
+from typing import Sequence
 
 from motioncomp.runtime.errors import MotioncompError
 
@@ -32,9 +33,24 @@ def check_port(host: str, port: int) -> None:
             raise MotioncompError(f"cannot serve on {host}:{port}: {e.strerror or e} (is the port in use?)") from None
 
 
+def check_weights(runs: Sequence[Path], weights: Sequence[float] | None) -> None:
+    """One-line errors unless ``weights`` (when given) has one value per run inside the sliders' range."""
+    if weights is None:
+        return
+    from motioncomp.explore.app import WEIGHT_RANGE
+
+    if len(weights) != len(runs):
+        raise MotioncompError(f"--weights has {len(weights)} values for {len(runs)} runs; give one per run")
+    lo, hi = WEIGHT_RANGE
+    bad = [w for w in weights if not lo <= w <= hi]
+    if bad:
+        raise MotioncompError(f"--weights must lie in [{lo:g}, {hi:g}] (the sliders' range), got {bad[0]:g}")
+
+
 def start_explorer(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
-                   out: Path = Path("composed.npz")):
-    """Load the policies, start the viser server and the app, and wait for the first samples; returns (server, app)."""
+                   out: Path = Path("composed.npz"), weights: Sequence[float] | None = None):
+    """Load the policies, start the viser server and the app (its weight sliders at ``weights``, default 1 each),
+    and wait for the first samples; returns (server, app)."""
     import viser
 
     from motioncomp.explore.app import ExplorerApp
@@ -48,21 +64,30 @@ def start_explorer(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAU
         server.stop()
         raise MotioncompError(f"cannot serve on {host}:{port}: the port was taken while starting")
     app = ExplorerApp(server, engine, out)
+    for slider, w in zip(app.weights, weights or ()):
+        slider.value = float(w)
     app.submit()
     app.worker.wait_idle()
     return server, app
 
 
-def serve(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
-          out: Path = Path("composed.npz"), threads: int | None = 1) -> None:
-    """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C (``threads``: torch CPU threads, None: torch's)."""
+def set_threads(threads: int | None) -> None:
+    """Torch's CPU threads for sampling (None leaves torch's default); one-line error unless > 0."""
     if threads is not None:
         import torch
 
         if threads <= 0:
             raise MotioncompError(f"--threads must be > 0, got {threads}")
         torch.set_num_threads(threads)
-    server, app = start_explorer(runs, host, port, device, out)
+
+
+def serve(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
+          out: Path = Path("composed.npz"), threads: int | None = 1, weights: Sequence[float] | None = None) -> None:
+    """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C (``threads``: torch CPU threads, None: torch's;
+    ``weights``: the sliders' start, checked by :func:`check_weights`)."""
+    check_weights(runs, weights)
+    set_threads(threads)
+    server, app = start_explorer(runs, host, port, device, out, weights)
     if app.error:
         print(f"motioncomp explore: warning: the first composition failed: {app.error}", file=sys.stderr)
     print(f"motioncomp explore: serving http://{host}:{port} ({', '.join(app.engine.names)}); Ctrl-C stops",
