@@ -33,6 +33,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("sampling",),
     ("toy",),
     ("metrics", "execution", "export"),
+    ("deploy",),  # ONNX export of a run and the ONNX Runtime policy (above export: its atomic directories)
     ("viz",),
     ("fit",),
     ("commands",),

@@ -32,6 +32,7 @@ def compose(
     precision: Literal["fp32", "bf16"] = "fp32",
     progress: bool = True,
     overwrite: bool = False,
+    backend: Literal["torch", "onnxruntime"] = "torch",
 ) -> None:
     """Sample N trajectories from a weighted composition of the policies in RUN_DIR... and save them.
 
@@ -57,6 +58,7 @@ def compose(
         precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
         progress: Show a progress bar.
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
+        backend: torch, or onnxruntime (CPU, fp32): then each RUN_DIR is an ONNX export (`export RUN --format onnx`).
     """
     from motioncomp.commands.checks import check_sampling
 
@@ -74,7 +76,7 @@ def compose(
         ula["particles"] = particles
     ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
                          weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed, steps=steps, eta=eta, ula=ula,
-                         device=device, progress=progress, precision=precision)
+                         device=device, progress=progress, precision=precision, backend=backend)
     print(f"wrote {len(ts)} composed trajectories ({ts.meta['spec']}, {sampler}) to {out}")
 
 

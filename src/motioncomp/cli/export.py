@@ -29,11 +29,13 @@ def export(
     rest to rest, with a header naming units and limits. ros2: the same streams as
     trajectory_msgs/msg/JointTrajectory messages (joints fr3_joint1..7), one per trajectory, in an
     MCAP bag (`ros2 bag play OUT`). A trajectory that cannot be timed within the limits is an
-    error unless --skip-infeasible, which leaves it out and says which and why.
+    error unless --skip-infeasible, which leaves it out and says which and why. onnx: INPUT is a
+    run directory; its denoising network (inputs x, t, q0) with config.json and normalisation.json,
+    for `sample`/`compose --backend onnxruntime`.
 
     Args:
-        input: A dataset dir or trajectory .npz file.
-        out: Output directory (lerobot) or file (.csv, .npz, .mcap), written atomically.
+        input: A dataset dir or trajectory .npz file (onnx: a run directory).
+        out: Output directory (lerobot, onnx) or file (.csv, .npz, .mcap), written atomically.
         format: Output format.
         fps: Frames per second of a LeRobot export (default: 1/dt of the trajectory set).
         speed: Time the streams at this multiple of the limits (velocity x speed, acceleration x speed^2).
@@ -41,16 +43,10 @@ def export(
         skip_infeasible: Leave out trajectories that cannot be timed within the FR3's limits.
         overwrite: Replace an existing export at OUT (never anything else).
     """
-    from motioncomp.commands.exports import TIMED_SUFFIX, export_timed
+    from motioncomp.commands.exports import export_any
 
-    if format in TIMED_SUFFIX:
-        print(export_timed(input, out, format, speed=speed, topic=topic, skip_infeasible=skip_infeasible,
-                           overwrite=overwrite))
-        return
-    from motioncomp.export import export_trajectories
-
-    path = export_trajectories(input, out, format, fps=fps, overwrite=overwrite)
-    print(f"wrote LeRobot dataset {path}")
+    print(export_any(input, out, format, fps=fps, speed=speed, topic=topic, skip_infeasible=skip_infeasible,
+                     overwrite=overwrite))
 
 
 COMMANDS: dict = {"export": export}

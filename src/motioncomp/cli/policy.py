@@ -79,6 +79,7 @@ def sample(
     precision: Literal["fp32", "bf16"] = "fp32",
     progress: bool = True,
     overwrite: bool = False,
+    backend: Literal["torch", "onnxruntime"] = "torch",
 ) -> None:
     """Sample N trajectories from the policy in RUN_DIR and save them as a trajectory-set .npz.
 
@@ -95,6 +96,7 @@ def sample(
         precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
         progress: Show a progress bar.
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
+        backend: torch, or onnxruntime (CPU, fp32): then each RUN_DIR is an ONNX export (`export RUN --format onnx`).
     """
     from motioncomp.commands.checks import check_sampling
 
@@ -102,7 +104,7 @@ def sample(
     from motioncomp.commands.workflows import sample_to_file
 
     path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, eta=eta, seed=seed,
-                      device=device, progress=progress, precision=precision)
+                      device=device, progress=progress, precision=precision, backend=backend)
     print(f"wrote {n} samples to {path}")
 
 

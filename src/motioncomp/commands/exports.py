@@ -129,3 +129,18 @@ def export_timed(source: Path, out: Path, fmt: str, *, speed: float = 1.0, topic
         (streams.write_stream_csv if fmt == "csv" else streams.write_stream_npz)(out, timed, header)
     note = f"; not written: {skipped_line(skipped, len(ts))}" if skipped else ""
     return f"wrote {len(timed)} timed trajectories to {out} ({fmt}, speed {speed:g}){note}"
+
+
+def export_any(source: Path, out: Path, fmt: str, *, fps: float | None = None, speed: float = 1.0,
+               topic: str | None = None, skip_infeasible: bool = False, overwrite: bool = False) -> str:
+    """``motioncomp export``: write ``source`` (a trajectory set, or a run for ``onnx``) as ``fmt``; a summary line."""
+    if fmt in TIMED_SUFFIX:
+        return export_timed(source, out, fmt, speed=speed, topic=topic, skip_infeasible=skip_infeasible,
+                            overwrite=overwrite)
+    if fmt == "onnx":
+        from motioncomp.deploy import export_onnx
+
+        return f"wrote ONNX policy {export_onnx(source, out, overwrite=overwrite)}"
+    from motioncomp.export import export_trajectories
+
+    return f"wrote LeRobot dataset {export_trajectories(source, out, fmt, fps=fps, overwrite=overwrite)}"

@@ -88,19 +88,20 @@ def _check_steps(n: int, steps: int | None) -> None:
 
 def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100, sampler: str = "ddpm",
                    steps: int | None = None, eta: float = 0.0, seed: int = 0, device: str = "auto",
-                   progress: bool = True, precision: str = "fp32") -> Path:
-    """``motioncomp sample``: load a run, resolve ``obs``, sample and save a trajectory set at ``out``."""
-    from motioncomp.runtime.device import resolve_device
-    from motioncomp.diffusion.checkpoint import load_policy
+                   progress: bool = True, precision: str = "fp32", backend: str = "torch") -> Path:
+    """``motioncomp sample``: load a run (``backend``: see :mod:`motioncomp.commands.backends`), resolve ``obs``,
+    sample and save a trajectory set at ``out``."""
+    from motioncomp.commands.backends import backend_device, load_expert
     from motioncomp.sampling.obs import resolve_obs
     from motioncomp.sampling.rollout import sample_policy
 
     _check_steps(n, steps)
-    policy = load_policy(run_dir, resolve_device(device))
+    policy = load_expert(run_dir, backend_device(device, backend, precision), backend)
     check_memory(sampling_bytes(n, policy.config["model"]), f"sampling --n {n}", "sample in smaller batches")
     q0 = resolve_obs(obs, n, seed, dof=policy.representation.dof)
     ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, eta=eta, progress=progress,
-                       precision=precision, meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs})
+                       precision=precision, meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs}
+                       | ({"backend": backend} if backend != "torch" else {}))
     record_limits(ts, "samples")
     save_trajectories(Path(out), ts)
     return Path(out)
@@ -138,20 +139,21 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
                      sampler: Literal["ddpm", "ddim", "ula", "interpolate-config"] = "ddpm", n: int = 100,
                      obs: str = "home", seed: int = 0, steps: int | None = None, eta: float = 0.0,
                      ula: dict | None = None, device: str = "auto", progress: bool = False,
-                     precision: str = "fp32", weights_from: Path | None = None) -> TrajectorySet:
+                     precision: str = "fp32", weights_from: Path | None = None,
+                     backend: str = "torch") -> TrajectorySet:
     """Sample ``n`` trajectories from the composition of the policies in ``runs`` (weights default to equal).
 
     ``weights_from`` names a FIT.json (``motioncomp fit``) whose weights to use; it must match ``runs``.
 
     ``precision`` is the networks' (``fp32`` or ``bf16``, see ``motioncomp.sampling.steps``).
     ``ula`` holds ULA options (``mcmc_steps``, ``step_scale``, ``levels``, ``max_step``, ``stable``).
+    ``backend`` ``onnxruntime`` loads ONNX export directories instead of runs (:mod:`motioncomp.commands.backends`).
     The returned set's ``meta`` records the composition (:func:`composition_meta`), the precision
     and the sampler's settings with defaults filled in (ULA).
     """
     import torch
 
-    from motioncomp.runtime.device import resolve_device
-    from motioncomp.diffusion.checkpoint import load_policy
+    from motioncomp.commands.backends import backend_device, load_expert
     from motioncomp.sampling.composition import Composition
     from motioncomp.sampling.obs import resolve_obs
 
@@ -162,14 +164,16 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
 
         weights, mode = weights_from_fit(weights_from, runs, weights, mode)
     weights = [1.0] * len(runs) if weights is None else list(weights)
-    dev = resolve_device(device)
-    comp = Composition([load_policy(r, dev) for r in runs], weights, mode, names=[str(r) for r in runs])
+    dev = backend_device(device, backend, precision)
+    comp = Composition([load_expert(r, dev, backend) for r in runs], weights, mode, names=[str(r) for r in runs])
     check_memory(sampling_bytes(n, comp.denoisers[0].config["model"], len(runs)), f"composing --n {n}",
                  "sample in smaller batches")
     q0 = resolve_obs(obs, n, seed, dof=comp.denoisers[0].representation.dof)
     generator = torch.Generator().manual_seed(seed)
     meta = composition_meta(comp, runs, weights, sampler=sampler, steps=steps, eta=eta, seed=seed, obs=obs, n=n)
     meta["precision"] = precision
+    if backend != "torch":
+        meta["backend"] = backend
     if weights_from is not None:
         meta["weights_from"] = str(Path(weights_from).resolve())
     if sampler == "interpolate-config":
