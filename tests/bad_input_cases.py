@@ -174,7 +174,22 @@ CASES = [
     ("exec-missing", "execute {out}/none --out {out}/e.npz", "no trajectory set"),
     # export
     ("export-over-dataset", "export {data} --format lerobot --out {data}", "--overwrite"),
-    ("export-format", "export {data} --format csv --out {out}/l", "--format", "usage"),
+    ("export-format", "export {data} --format parquet --out {out}/l", "--format", "usage"),
+    ("export-ros2-inside-dataset", "export {data} --format ros2 --out {data}/b.mcap", "inside an existing dataset"),
+    ("export-ros2-suffix", "export {data} --format ros2 --out {out}/b.bag", ".mcap file"),
+    ("export-csv-over-png", "export {data} --format csv --out {png}", ".csv file"),
+    ("export-ros2-speed-zero", "export {data} --format ros2 --speed 0 --out {out}/b.mcap", "speed"),
+    ("export-onnx-model-h32", "export {run_model_h32} --format onnx --out {out}/o", "horizon"),
+    ("export-onnx-broken-weights", "export {run_broken_weights} --format onnx --out {out}/o", "corrupt weights"),
+    ("export-onnx-over-run", "export {run} --format onnx --out {run} --overwrite", "not replacing it"),
+    ("sample-onnx-not-export", "sample {run} --backend onnxruntime --n 2 --out {out}/x.npz", "not an ONNX export"),
+    # import
+    ("import-missing", "import {out}/none.csv --out {out}/d", "not found"),
+    ("import-not-lerobot", "import {data} --out {out}/d", "not a LeRobot dataset"),
+    ("import-csv-no-header", "import {afile} --format csv --out {out}/d", "header row"),
+    ("import-npz-key", "import {traj} --state-key joints --out {out}/d", "no state key 'joints'"),
+    ("import-out-run", "import {traj} --out {run}", "run directory"),
+    ("import-horizon-zero", "import {traj} --horizon 0 --out {out}/d", "--horizon"),
     ("export-missing", "export {out}/none --format lerobot --out {out}/l", "no trajectory set"),
     ("export-fps-zero", "export {data} --format lerobot --out {out}/l --fps 0", "--fps"),
     # explore

@@ -17,7 +17,7 @@ from typing import Callable, Sequence
 from motioncomp.runtime.errors import MotioncompError
 
 # Pipeline order, which is also the order of `motioncomp --help`.
-CLI_MODULES = ("data", "metrics", "policy", "compose", "fit", "execution", "study", "export", "explore", "bench")
+CLI_MODULES = ("data", "imports", "metrics", "policy", "compose", "fit", "execution", "study", "export", "explore", "bench")
 
 
 def collect_commands() -> dict[str, Callable]:

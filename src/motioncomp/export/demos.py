@@ -1,0 +1,121 @@
+"""Import demonstrations recorded elsewhere as a motioncomp dataset that train, plot, evaluate and fit take.
+
+Episodes (:mod:`motioncomp.export.demo_readers`) are checked (FR3 dof, finite values, finite and
+strictly increasing times, at least two frames: one-line errors naming the episode), resampled to
+L+1 states (:func:`resample`) and checked against the FR3's joint limits; an episode that leaves
+them is rejected and counted (``meta["import"]``), the rest are written, atomically, with
+``motioncomp.trajectories.save_trajectories``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal, Sequence
+
+import numpy as np
+
+from motioncomp.export.demo_readers import Episode, detect_format, read_episodes
+from motioncomp.robot.fr3 import DOF, ROBOT_NAME
+from motioncomp.robot.limits import fr3_limits
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.trajectories import TrajectorySet, save_trajectories
+
+Resample = Literal["time", "arc"]
+UNIFORM_TOLERANCE = 1e-6  # relative to the duration: float32 timestamps of evenly timed frames
+
+
+def check_episode(index: int, t: np.ndarray, q: np.ndarray) -> None:
+    """One-line errors for an episode that is not FR3 joint positions at finite, strictly increasing times."""
+    if q.ndim != 2 or q.shape[1] != DOF:
+        raise MotioncompError(f"episode {index}: the state has {q.shape[-1] if q.ndim else 0} values per frame; "
+                              f"the FR3 has {DOF} joints")
+    if len(t) != len(q) or len(q) < 2:
+        raise MotioncompError(f"episode {index}: needs at least 2 frames with one time each, got {len(q)}")
+    if not np.isfinite(t).all():
+        raise MotioncompError(f"episode {index}: timestamp {int(np.flatnonzero(~np.isfinite(t))[0])} is NaN or infinite")
+    if np.any(np.diff(t) <= 0):
+        k = int(np.flatnonzero(np.diff(t) <= 0)[0])
+        raise MotioncompError(f"episode {index}: times are not strictly increasing ({t[k]:g} s then {t[k + 1]:g} s "
+                              f"at frames {k} and {k + 1})")
+    if not np.isfinite(q).all():
+        raise MotioncompError(f"episode {index}: joint positions contain NaN or infinite values")
+
+
+def resample(t: np.ndarray, q: np.ndarray, horizon: int, how: Resample = "time") -> np.ndarray:
+    """``q`` (K, dof) at L+1 = ``horizon`` + 1 points, by linear interpolation between frames.
+
+    ``time``: points equally spaced in time from the first to the last frame. ``arc``: equally
+    spaced in joint-space arc length (Σ ‖Δq‖), so the states are evenly spread along the path
+    whatever its timing; an episode that does not move gives its first state L+1 times. By time,
+    an episode of exactly L+1 frames evenly timed (to :data:`UNIFORM_TOLERANCE`) is kept as it is.
+    """
+    if how == "time":
+        s, grid = t, np.linspace(t[0], t[-1], horizon + 1)
+        if len(t) == horizon + 1 and np.abs(t - grid).max() <= UNIFORM_TOLERANCE * (t[-1] - t[0]):
+            return q.copy()  # already L+1 evenly timed frames (float32 timestamps are only near the grid)
+    elif how == "arc":
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))])
+        if s[-1] == 0:
+            return np.repeat(q[:1], horizon + 1, axis=0)
+        keep = np.concatenate([[True], np.diff(s) > 0])  # frames at rest add no arc length
+        s, q = s[keep], q[keep]
+        grid = np.linspace(0.0, s[-1], horizon + 1)
+    else:
+        raise MotioncompError(f"unknown --resample '{how}' (choose time or arc)")
+    out = np.stack([np.interp(grid, s, q[:, j]) for j in range(q.shape[1])], axis=1)
+    out[0], out[-1] = q[0], q[-1]  # the ends exactly
+    return out
+
+
+def _horizon(episodes: Sequence[Episode], horizon: int | None) -> int:
+    if horizon is not None:
+        if horizon < 1:
+            raise MotioncompError(f"--horizon must be >= 1, got {horizon}")
+        return horizon
+    frames = {len(q) for _, q in episodes}
+    if len(frames) != 1:
+        raise MotioncompError(f"episodes have {min(frames)} to {max(frames)} frames; pass --horizon L to resample them")
+    return frames.pop() - 1
+
+
+def demonstrations(source: Path, fmt: str | None = None, state_key: str | None = None, horizon: int | None = None,
+                   how: Resample = "time") -> TrajectorySet:
+    """The episodes of ``source`` as a trajectory set of L+1 states each (``horizon`` L: default, the episodes' own).
+
+    ``meta`` records the source, dt (the median episode duration / L), and under ``import`` the
+    format, resampling and the episodes rejected for leaving the joint limits.
+    """
+    fmt = fmt or detect_format(source)
+    episodes, described = read_episodes(Path(source), fmt, state_key)
+    if not episodes:
+        raise MotioncompError(f"{source} holds no episodes")
+    for i, (t, q) in enumerate(episodes):
+        check_episode(i, t, q)
+    L = _horizon(episodes, horizon)
+    limits = fr3_limits()
+    kept, rejected = [], []
+    for i, (t, q) in enumerate(episodes):
+        path = resample(t, q, L, how)
+        (kept if limits.margin(path).min() >= 0 else rejected).append((i, path, t[-1] - t[0]))
+    if not kept:
+        raise MotioncompError(f"all {len(episodes)} episodes leave the FR3's joint limits; nothing written")
+    meta = {"robot": {"name": ROBOT_NAME, "dof": DOF}, "dt": float(np.median([d for *_, d in kept])) / L,
+            "L": L, "n": len(kept), "spec": f"import({Path(source).name})", "source": str(Path(source).resolve()),
+            "import": {**described, "resample": how, "episodes": len(episodes), "kept_episodes": [i for i, *_ in kept],
+                       "rejected_outside_joint_limits": len(rejected), "rejected_episodes": [i for i, *_ in rejected]}}
+    return TrajectorySet.from_joints(np.stack([p for _, p, _ in kept]), meta=meta)
+
+
+def import_demonstrations(source: Path, out: Path, *, fmt: str | None = None, state_key: str | None = None,
+                          horizon: int | None = None, how: Resample = "time", overwrite: bool = False) -> TrajectorySet:
+    """:func:`demonstrations`, written at ``out`` (a dataset dir, or a .npz) atomically; the set is returned."""
+    from motioncomp.export.atomic_dir import write_dir_atomically
+
+    ts = demonstrations(source, fmt, state_key, horizon, how)
+    out = Path(out)
+    if out.suffix == ".npz":
+        save_trajectories(out, ts)  # an atomic file write
+    else:
+        write_dir_atomically(out, lambda tmp: save_trajectories(tmp, ts), overwrite=overwrite,
+                             replaceable=lambda p: (p / "episodes.npz").is_file(), what="a dataset directory")
+    return ts
