@@ -114,7 +114,7 @@ def test_infeasible_trajectory_is_an_error_unless_skipped(with_infeasible, tmp_p
     assert "1 of 3 trajectories cannot be timed" in cap.err and "1 (leaves the joint limits by 0.1" in cap.err
     code, cap = run_cli(["export", str(with_infeasible), "--out", str(out), "--format", "ros2",
                          "--skip-infeasible"], capsys)
-    assert code == 0 and "skipped" in cap.out
+    assert code == 0 and "not written: 1 of 3 trajectories cannot be timed" in cap.out and "1 (leaves" in cap.out
     messages, meta = read_ros2_bag(out)
     assert len(messages) == 2 and meta["written"] == [0, 2] and "joint limits" in meta["skipped"]["1"]
 
@@ -139,3 +139,12 @@ def test_bad_outputs_are_refused_and_nothing_is_written(demos, tmp_path, capsys)
     code, cap = run_cli(["export", str(src), "--out", str(tmp_path / "s.csv"), "--format", "csv", "--topic", "/x"],
                         capsys)
     assert code == 2 and "--topic applies to --format ros2 only" in cap.err
+
+
+def test_flags_of_other_formats_are_refused(demos, tmp_path, capsys):
+    src, _ = demos
+    code, cap = run_cli(["export", str(src), "--out", str(tmp_path / "s.csv"), "--format", "csv", "--fps", "10"], capsys)
+    assert code == 2 and "--fps applies to --format lerobot only" in cap.err
+    code, cap = run_cli(["export", str(src), "--out", str(tmp_path / "lr"), "--speed", "0.5"], capsys)
+    assert code == 2 and "--speed, --topic and --skip-infeasible apply to" in cap.err
+    assert not list(tmp_path.iterdir())

@@ -134,6 +134,10 @@ def export_timed(source: Path, out: Path, fmt: str, *, speed: float = 1.0, topic
 def export_any(source: Path, out: Path, fmt: str, *, fps: float | None = None, speed: float = 1.0,
                topic: str | None = None, skip_infeasible: bool = False, overwrite: bool = False) -> str:
     """``motioncomp export``: write ``source`` (a trajectory set, or a run for ``onnx``) as ``fmt``; a summary line."""
+    if fps is not None and fmt != "lerobot":
+        raise MotioncompError("--fps applies to --format lerobot only")
+    if fmt not in TIMED_SUFFIX and (speed != 1.0 or topic is not None or skip_infeasible):
+        raise MotioncompError("--speed, --topic and --skip-infeasible apply to --format csv, npz and ros2 only")
     if fmt in TIMED_SUFFIX:
         return export_timed(source, out, fmt, speed=speed, topic=topic, skip_infeasible=skip_infeasible,
                             overwrite=overwrite)

@@ -3,6 +3,9 @@
 Formats: ``lerobot`` (a LeRobot dataset, codebase v3.0). Importing this package is cheap (no
 pyarrow): its reader, :data:`LEROBOT_READER`, is registered with the trajectory-set readers through
 the ``motioncomp.trajectory_readers`` entry point, so ``load_trajectories`` reads LeRobot exports.
+Also here: writers of already-timed trajectories (``ros2``: MCAP bags; ``streams``: 1 kHz CSV/.npz),
+which ``motioncomp.commands.exports`` feeds with ``execute``'s timing, and the import of outside
+demonstrations (``demo_readers``, ``demos``).
 """
 
 from __future__ import annotations
