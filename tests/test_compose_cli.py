@@ -67,7 +67,7 @@ def test_one_policy_weight_one_equals_motioncomp_sample(runs, capsys, tmp_path):
 def test_ula_and_interpolate_config(runs, capsys, tmp_path):
     out = tmp_path / "ula.npz"
     code, cap = _run(["compose", str(runs["a"]), str(runs["b"]), "--mode", "product", "--sampler", "ula",
-                      "--ula-steps", "1", "--ula-levels", "0:4", "--steps", "10", "--n", "3", "--out", str(out),
+                      "--ula.mcmc-steps", "1", "--ula.levels", "0", "4", "--steps", "10", "--n", "3", "--out", str(out),
                       "--no-progress", "--device", "cpu"], capsys)
     assert code == 0, cap.err
     meta = load_trajectories(out).meta
@@ -97,7 +97,7 @@ def test_ula_and_interpolate_config(runs, capsys, tmp_path):
 def test_smc_particles_from_the_cli(runs, capsys, tmp_path):
     out = tmp_path / "smc.npz"
     code, cap = _run(["compose", str(runs["a"]), str(runs["b"]), "--mode", "product", "--sampler", "smc",
-                      "--particles", "3", "--steps", "10", "--n", "2", "--out", str(out), "--no-progress",
+                      "--smc.particles", "3", "--steps", "10", "--n", "2", "--out", str(out), "--no-progress",
                       "--device", "cpu"], capsys)
     assert code == 0, cap.err
     ts = load_trajectories(out)
@@ -106,12 +106,36 @@ def test_smc_particles_from_the_cli(runs, capsys, tmp_path):
     assert stats["groups"] == 1  # both rows start at home: one group of 2 x 3 particles
     assert ts.meta["smc"]["particles"] == 3 and np.allclose(ts.q[:, 0], home_qpos()[None])
 
+def test_uhmc_options_from_compose_and_sample_reach_the_sampler(runs, capsys, tmp_path):
+    # on the 10-level grid (t = 99, 89, ..., 9) levels 0-40 hold 4 MCMC levels: 10 + 4 K L evaluations per sample
+    grid = ["--steps", "10", "--n", "3", "--seed", "5", "--no-progress", "--device", "cpu", "--sampler", "uhmc",
+            "--uhmc.levels", "0", "40"]
+    paths = {k: tmp_path / f"{k}.npz" for k in ("compose", "sample", "default_damping")}
+    opts = ["--uhmc.leapfrog", "3", "--uhmc.damping", "0.3"]
+    assert _run(["compose", str(runs["a"]), "--weights", "1", "--out", str(paths["compose"]), *grid, *opts],
+                capsys)[0] == 0
+    assert _run(["sample", str(runs["a"]), "--out", str(paths["sample"]), *grid, *opts], capsys)[0] == 0
+    assert _run(["sample", str(runs["a"]), "--out", str(paths["default_damping"]), *grid, "--uhmc.leapfrog", "3"],
+                capsys)[0] == 0
+    sets = {k: load_trajectories(p) for k, p in paths.items()}
+    for k in ("compose", "sample"):
+        assert sets[k].meta["uhmc"] == {"mcmc_steps": 2, "leapfrog": 3, "step_scale": 4.0, "damping": 0.3,
+                                        "levels": [0, 40]}
+        assert sets[k].meta["sampler_stats"]["evals_per_sample"] == 10 + 4 * 2 * 3  # leapfrog 3 (default 4: 42)
+    assert sets["default_damping"].meta["uhmc"]["damping"] == 0.9
+    assert np.array_equal(sets["compose"].q, sets["sample"].q)  # one policy with weight 1 is the policy
+    assert not np.allclose(sets["sample"].q, sets["default_damping"].q)  # the damping reached the moves
+
+
 @pytest.mark.parametrize("extra,match", [
     (["h24"], "horizon differs (16 vs 24)"),
     (["b", "--weights", "1,-1"], "positive sum"),
     (["b", "--weights", "1,x"], "--weights must be numbers"),
     (["b", "--weights", "1,1,1"], "got 3 weights for 2"),
-    (["b", "--ula-steps", "2"], "mcmc_steps applies to the ula, uhmc, smc, mala, hmc samplers, not 'ddpm'"),
+    (["b", "--ula.mcmc-steps", "2"], "--ula.mcmc-steps applies to --sampler ula only, not 'ddpm'"),
+    (["b", "--sampler", "uhmc", "--smc.particles", "2", "--smc.moves", "ula"],
+     "--smc.particles, --smc.moves apply to --sampler smc only, not 'uhmc'"),
+    (["b", "--sampler", "uhmc", "--uhmc.levels", "0", "200"], "uhmc levels must satisfy 0 <= lo <= hi <= 99"),
     (["b", "--sampler", "interpolate-config", "--mode", "product"], "needs --mode blend"),
 ])
 def test_compose_errors_are_one_line(runs, capsys, tmp_path, extra, match):

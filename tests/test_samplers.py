@@ -13,7 +13,8 @@ from motioncomp.sampling.ddim import ddim
 from motioncomp.sampling.ddpm import ddpm
 from motioncomp.sampling.samplers import sample
 from motioncomp.sampling.steps import trailing_timesteps
-from motioncomp.sampling.ula import curvature_bound, default_levels, step_size, ula_settings
+from motioncomp.sampling.options import UlaOptions
+from motioncomp.sampling.ula import curvature_bound, step_size
 from motioncomp.toy.analytic import GaussianMixtureDenoiser
 
 SCHED = Schedule()
@@ -113,7 +114,7 @@ def test_single_gaussian_closed_form(sampler, kw):
 def test_ula_step_size_cap_and_defaults():
     d = GaussianMixtureDenoiser.gaussian([0.0], [1.0])
     T = SCHED.T
-    assert default_levels(T) == (0, T // 2 - 1)
+    assert UlaOptions().resolve(T).levels == (0, T // 2 - 1)
     for t in (0, 1, 4, 5, 50, T - 1):
         eta = step_size(d, t, 4.0, None, True)
         kappa = 0.25 if t < 5 else 1.0  # a quarter of the cap on the last 5% of the levels
@@ -121,8 +122,8 @@ def test_ula_step_size_cap_and_defaults():
         assert eta == pytest.approx(min(4.0 * float(SCHED.betas[t]), kappa * (1 - float(SCHED.alphas_cumprod[t]))))
     assert step_size(d, T - 1, 4.0, None, False) == pytest.approx(4 * 0.999)
     assert step_size(d, 50, 4.0, 1e-3, False) == 1e-3
-    s = ula_settings(T)
-    assert s["levels"] == [0, 49] and s["mcmc_steps"] == 10 and s["step_scale"] == 4.0 and s["stable"]
+    s = UlaOptions().resolve(T)
+    assert s.levels == (0, 49) and s.mcmc_steps == 10 and s.step_scale == 4.0 and s.stable and s.max_step is None
 
 
 

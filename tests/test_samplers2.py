@@ -12,8 +12,8 @@ from motioncomp.sampling.composition import Composition
 from motioncomp.sampling.particles import ess_fraction, particle_groups, systematic_resample
 from motioncomp.sampling.registry import SAMPLERS
 from motioncomp.sampling.samplers import sample
-from motioncomp.sampling.smc import ExpertContext, _increment, settings
-from motioncomp.sampling.uhmc import uhmc_settings
+from motioncomp.sampling.options import SmcOptions, UhmcOptions
+from motioncomp.sampling.smc import ExpertContext, _increment
 from motioncomp.toy.analytic import GaussianMixtureDenoiser
 
 
@@ -113,9 +113,10 @@ def test_determinism_registry_and_settings():
         a, b = _run(comp, 50, sampler, seed=3)[0], _run(comp, 50, sampler, seed=3)[0]
         assert torch.equal(a, b) and not torch.equal(a, _run(comp, 50, sampler, seed=4)[0])
         assert SAMPLERS[sampler].records_stats
-    assert uhmc_settings(100) == {"mcmc_steps": 2, "leapfrog": 4, "step_scale": 4.0, "damping": 0.9,
-                                  "levels": [0, 24]}
-    assert settings(100)["levels"] == [0, 24] and SAMPLERS["smc"].settings_of(100, particles=2)["particles"] == 2
+    assert UhmcOptions().resolve(100) == UhmcOptions(mcmc_steps=2, leapfrog=4, step_scale=4.0, damping=0.9,
+                                                     levels=(0, 24))
+    assert SmcOptions().resolve(100).levels == (0, 24)
+    assert SAMPLERS["smc"].resolve(100, {"particles": 2}) == SmcOptions(particles=2, levels=(0, 24))
 
 
 class NaNAt:

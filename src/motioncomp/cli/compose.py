@@ -7,7 +7,7 @@ from typing import Annotated, Literal, Optional
 
 import tyro
 
-from motioncomp.sampling.registry import COMPOSE_CHOICES
+from motioncomp.sampling.registry import COMPOSE_CHOICES, SamplerOptionSet
 
 ComposeSampler = Literal[COMPOSE_CHOICES]  # the registered samplers plus interpolate-config
 
@@ -23,11 +23,7 @@ def compose(
     obs: str = "home",
     seed: int = 0,
     steps: Optional[int] = None,
-    eta: float = 0.0,
-    ula_steps: Optional[int] = None,
-    ula_step_scale: Optional[float] = None,
-    ula_levels: Optional[str] = None,
-    particles: Optional[int] = None,
+    options: Annotated[SamplerOptionSet, tyro.conf.arg(name="")] = SamplerOptionSet(),
     device: str = "auto",
     precision: Literal["fp32", "bf16"] = "fp32",
     progress: bool = True,
@@ -49,11 +45,8 @@ def compose(
         obs: Initial states: home, data:DIR (DIR's held-out demonstrations), or FILE.npy.
         seed: Seed of the noise (and of the q0 subset for data:/FILE obs), as in `motioncomp sample`.
         steps: Reverse steps (default: all T for ddpm/ula/interpolate-config, 10 for ddim).
-        eta: DDIM noise (0 = deterministic).
-        ula_steps: MCMC steps K per level of ula, uhmc, smc, mala, hmc (ula default 10; the others' in docs/samplers.md).
-        ula_step_scale: MCMC step size c in eta_t = c * beta_t (default 4).
-        ula_levels: MCMC levels LO:HI (ula default: the less noisy half, 0:T/2-1; uhmc/smc: the lowest quarter).
-        particles: smc only: particles per initial state (default 1; each output trajectory is drawn from its own q0's).
+        options: The chosen sampler's options, --SAMPLER.OPTION (e.g. --ula.mcmc-steps 4, --smc.particles 8,
+            --ddim.eta 0.5); setting another sampler's is an error.
         device: auto, cpu, cuda, mps.
         precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
         progress: Show a progress bar.
@@ -63,20 +56,12 @@ def compose(
     from motioncomp.commands.checks import check_sampling
 
     check_sampling(out, n, seed, steps, overwrite, runs, device, obs)
-    from motioncomp.commands.workflows import compose_to_file, parse_levels, parse_numbers
+    chosen = options.chosen(sampler)
+    from motioncomp.commands.workflows import compose_to_file, parse_numbers
 
-    ula = {}
-    if ula_steps is not None:
-        ula["mcmc_steps"] = ula_steps
-    if ula_step_scale is not None:
-        ula["step_scale"] = ula_step_scale
-    if ula_levels is not None:
-        ula["levels"] = parse_levels(ula_levels)
-    if particles is not None:
-        ula["particles"] = particles
     ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
-                         weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed, steps=steps, eta=eta, ula=ula,
-                         device=device, progress=progress, precision=precision, backend=backend)
+                         weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed, steps=steps,
+                         options=chosen, device=device, progress=progress, precision=precision, backend=backend)
     print(f"wrote {len(ts)} composed trajectories ({ts.meta['spec']}, {sampler}) to {out}")
 
 

@@ -7,7 +7,7 @@ from typing import Annotated, Literal, Optional
 
 import tyro
 
-from motioncomp.sampling.registry import SAMPLERS
+from motioncomp.sampling.registry import SAMPLERS, SamplerOptionSet
 
 SampleSampler = Literal[tuple(SAMPLERS)]  # every registered sampler (sampling/registry.py)
 
@@ -73,7 +73,7 @@ def sample(
     n: int = 100,
     sampler: SampleSampler = "ddpm",
     steps: Optional[int] = None,
-    eta: float = 0.0,
+    options: Annotated[SamplerOptionSet, tyro.conf.arg(name="")] = SamplerOptionSet(),
     seed: int = 0,
     device: str = "auto",
     precision: Literal["fp32", "bf16"] = "fp32",
@@ -90,7 +90,8 @@ def sample(
         n: Number of trajectories.
         sampler: A registered sampler: ddpm (ancestral, all T steps by default), ddim (trailing spacing), ula, uhmc, ...
         steps: Number of reverse steps (default: all T for ddpm, 10 for ddim).
-        eta: DDIM noise (0 = deterministic).
+        options: The chosen sampler's options, --SAMPLER.OPTION (e.g. --ddim.eta 0.5, --ula.mcmc-steps 4,
+            --uhmc.leapfrog 2); setting another sampler's is an error.
         seed: Seed of the sampler's noise (and of the q0 subset for data:/FILE obs).
         device: auto, cpu, cuda, mps.
         precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
@@ -101,10 +102,11 @@ def sample(
     from motioncomp.commands.checks import check_sampling
 
     check_sampling(out, n, seed, steps, overwrite, [run_dir], device, obs)
+    chosen = options.chosen(sampler)
     from motioncomp.commands.workflows import sample_to_file
 
-    path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, eta=eta, seed=seed,
-                      device=device, progress=progress, precision=precision, backend=backend)
+    path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, options=chosen, seed=seed,
+                          device=device, progress=progress, precision=precision, backend=backend)
     print(f"wrote {n} samples to {path}")
 
 

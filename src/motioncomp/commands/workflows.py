@@ -13,6 +13,7 @@ warn about inputs that leave them. torch is imported inside the functions that n
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal, Sequence
 
@@ -21,7 +22,7 @@ import numpy as np
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.trajectories import TrajectorySet, load_trajectories, save_trajectories
 from motioncomp.runtime.resources import check_memory, sampling_bytes
-from motioncomp.sampling.registry import COMPOSE_CHOICES, check_options
+from motioncomp.sampling.registry import COMPOSE_CHOICES, check_options, get_sampler
 from motioncomp.runtime.values import warn
 
 if TYPE_CHECKING:
@@ -36,14 +37,6 @@ def parse_numbers(text: str, sep: str, what: str) -> list[float]:
         return [float(v) for v in text.split(sep)]
     except ValueError:
         raise MotioncompError(f"{what} must be numbers separated by '{sep}', got '{text}'") from None
-
-
-def parse_levels(text: str) -> tuple[int, int]:
-    """``"0:49"`` -> (0, 49): the ULA level range."""
-    parts = text.split(":")
-    if len(parts) != 2 or not all(p.strip().lstrip("-").isdigit() for p in parts):
-        raise MotioncompError(f"ULA levels must look like LO:HI (e.g. 0:49), got '{text}'")
-    return int(parts[0]), int(parts[1])
 
 
 def record_limits(ts: TrajectorySet, what: str) -> int:
@@ -87,19 +80,21 @@ def _check_steps(n: int, steps: int | None) -> None:
 
 
 def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100, sampler: str = "ddpm",
-                   steps: int | None = None, eta: float = 0.0, seed: int = 0, device: str = "auto",
+                   steps: int | None = None, options: dict | None = None, seed: int = 0, device: str = "auto",
                    progress: bool = True, precision: str = "fp32", backend: str = "torch") -> Path:
     """``motioncomp sample``: load a run (``backend``: see :mod:`motioncomp.commands.backends`), resolve ``obs``,
-    sample and save a trajectory set at ``out``."""
+    sample with ``sampler`` and its ``options`` (the fields of its options dataclass) and save a trajectory set
+    at ``out``."""
     from motioncomp.commands.backends import backend_device, load_expert
     from motioncomp.sampling.obs import resolve_obs
     from motioncomp.sampling.rollout import sample_policy
 
     _check_steps(n, steps)
+    check_options(sampler, options or {})
     policy = load_expert(run_dir, backend_device(device, backend, precision), backend)
     check_memory(sampling_bytes(n, policy.config["model"]), f"sampling --n {n}", "sample in smaller batches")
     q0 = resolve_obs(obs, n, seed, dof=policy.representation.dof)
-    ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, eta=eta, progress=progress,
+    ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, options=options, progress=progress,
                        precision=precision, meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs}
                        | ({"backend": backend} if backend != "torch" else {}))
     record_limits(ts, "samples")
@@ -107,7 +102,7 @@ def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100,
     return Path(out)
 
 
-def _check_compose(runs: Sequence[Path], sampler: str, n: int, steps: int | None, eta: float, ula: dict) -> None:
+def _check_compose(runs: Sequence[Path], sampler: str, n: int, steps: int | None, options: dict) -> None:
     """One-line errors for a compose request, before any checkpoint is loaded."""
     if not runs:
         raise MotioncompError("compose needs at least one run directory")
@@ -115,19 +110,18 @@ def _check_compose(runs: Sequence[Path], sampler: str, n: int, steps: int | None
         raise MotioncompError(f"unknown sampler '{sampler}' (valid: {', '.join(COMPOSE_CHOICES)})")
     _check_steps(n, steps)
     # interpolate-config samples each policy with ddpm
-    check_options("ddpm" if sampler == "interpolate-config" else sampler, ({"eta": eta} if eta else {}) | ula)
+    check_options("ddpm" if sampler == "interpolate-config" else sampler, options)
 
 
 def composition_meta(comp: Composition, runs: Sequence[Path], weights: Sequence[float], *, sampler: str,
-                     steps: int | None, eta: float, seed: int, obs: str, n: int) -> dict:
+                     steps: int | None, seed: int, obs: str, n: int) -> dict:
     """What a composed trajectory set records: runs, weights (given and normalised), mode, sampler, seed, ...."""
     policies = comp.denoisers
     data_meta = [p.config.get("dataset", {}).get("meta", {}) for p in policies]
     label = ", ".join(f"{w:g}*{m.get('spec') or r.name}" for w, m, r in zip(comp.weights, data_meta, runs))
     return {
         "kind": "composition", "runs": [str(r.resolve()) for r in runs], "weights": [float(w) for w in weights],
-        "normalised_weights": comp.weights, "mode": comp.mode, "sampler": sampler, "steps": steps, "eta": eta,
-        "seed": seed, "obs": obs, "n": int(n), "robot": policies[0].config.get("robot"),
+        "normalised_weights": comp.weights, "mode": comp.mode, "sampler": sampler, "steps": steps, "seed": seed, "obs": obs, "n": int(n), "robot": policies[0].config.get("robot"),
         "L": policies[0].signature["horizon"], "dt": data_meta[0].get("dt"), "specs": [m.get("spec") for m in data_meta],
         "spec": f"{comp.mode}({label})" if sampler != "interpolate-config" else f"interpolate-config({label})",
         "batching": [g.kind for g in comp.groups],
@@ -136,9 +130,8 @@ def composition_meta(comp: Composition, runs: Sequence[Path], weights: Sequence[
 
 def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = None, *,
                      mode: Literal["blend", "product"] = "blend",
-                     sampler: Literal["ddpm", "ddim", "ula", "interpolate-config"] = "ddpm", n: int = 100,
-                     obs: str = "home", seed: int = 0, steps: int | None = None, eta: float = 0.0,
-                     ula: dict | None = None, device: str = "auto", progress: bool = False,
+                     sampler: str = "ddpm", n: int = 100, obs: str = "home", seed: int = 0,
+                     steps: int | None = None, options: dict | None = None, device: str = "auto", progress: bool = False,
                      precision: str = "fp32", weights_from: Path | None = None,
                      backend: str = "torch") -> TrajectorySet:
     """Sample ``n`` trajectories from the composition of the policies in ``runs`` (weights default to equal).
@@ -146,10 +139,11 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
     ``weights_from`` names a FIT.json (``motioncomp fit``) whose weights to use; it must match ``runs``.
 
     ``precision`` is the networks' (``fp32`` or ``bf16``, see ``motioncomp.sampling.steps``).
-    ``ula`` holds ULA options (``mcmc_steps``, ``step_scale``, ``levels``, ``max_step``, ``stable``).
+    ``sampler`` is a registered sampler or ``interpolate-config``; ``options`` are the sampler's (the fields of its
+    options dataclass, e.g. ``{"mcmc_steps": 4}`` for ula).
     ``backend`` ``onnxruntime`` loads ONNX export directories instead of runs (:mod:`motioncomp.commands.backends`).
-    The returned set's ``meta`` records the composition (:func:`composition_meta`), the precision
-    and the sampler's settings with defaults filled in (ULA).
+    The returned set's ``meta`` records the composition (:func:`composition_meta`), the precision and, under the
+    sampler's name, its options with defaults filled in.
     """
     import torch
 
@@ -157,8 +151,8 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
     from motioncomp.sampling.composition import Composition
     from motioncomp.sampling.obs import resolve_obs
 
-    runs, ula = [Path(r) for r in runs], dict(ula or {})
-    _check_compose(runs, sampler, n, steps, eta, ula)
+    runs, options = [Path(r) for r in runs], dict(options or {})
+    _check_compose(runs, sampler, n, steps, options)
     if weights_from is not None:
         from motioncomp.fit.policies import weights_from_fit
 
@@ -170,7 +164,7 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
                  "sample in smaller batches")
     q0 = resolve_obs(obs, n, seed, dof=comp.denoisers[0].representation.dof)
     generator = torch.Generator().manual_seed(seed)
-    meta = composition_meta(comp, runs, weights, sampler=sampler, steps=steps, eta=eta, seed=seed, obs=obs, n=n)
+    meta = composition_meta(comp, runs, weights, sampler=sampler, steps=steps, seed=seed, obs=obs, n=n)
     meta["precision"] = precision
     if backend != "torch":
         meta["backend"] = backend
@@ -181,31 +175,29 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
 
         q = interpolate_config(comp, q0, generator=generator, steps=steps, progress=progress, precision=precision)
         return TrajectorySet.from_joints(q, meta=meta | {"baseline_sampler": "ddpm"})
-    return sample_composition(comp, q0, generator, meta, sampler=sampler, steps=steps, eta=eta, ula=ula,
+    return sample_composition(comp, q0, generator, meta, sampler=sampler, steps=steps, options=options,
                               device=dev, progress=progress, precision=precision)
 
 
 def sample_composition(comp: Composition, q0: np.ndarray, generator: torch.Generator, meta: dict, *,
-                       sampler: str, steps: int | None, eta: float = 0.0, ula: dict | None = None,
+                       sampler: str, steps: int | None, options: dict | None = None,
                        device: torch.device | str = "cpu", progress: bool = False,
                        precision: str = "fp32") -> TrajectorySet:
     """Sample ``comp`` at the initial states ``q0`` (float32 obs, noise from ``generator``) into a trajectory set
-    whose ``meta`` is ``meta`` plus the sampler's settings; what :func:`compose_policies` does once loaded."""
+    whose ``meta`` is ``meta`` plus the sampler's resolved options under its name; what :func:`compose_policies`
+    does once loaded."""
     import torch
 
-    from motioncomp.sampling.registry import get_sampler
     from motioncomp.sampling.rollout import to_trajectory_set
     from motioncomp.sampling.samplers import sample
 
-    ula = dict(ula or {})
-    settings = get_sampler(sampler).settings_of(comp.schedule.T, **ula)
-    if settings is not None:
-        meta[sampler] = settings
+    options = dict(options or {})
+    meta[sampler] = asdict(get_sampler(sampler).resolve(comp.schedule.T, options))
     obs_t = torch.as_tensor(q0, dtype=torch.float32, device=device)
     stats: dict = {}
-    x = sample(comp, len(q0), obs=obs_t, sampler=sampler, steps=steps, eta=eta, generator=generator,
+    x = sample(comp, len(q0), obs=obs_t, sampler=sampler, steps=steps, generator=generator,
                event_shape=comp.event_shape, device=device, progress=progress, precision=precision, stats=stats,
-               **ula)
+               **options)
     if stats:
         meta["sampler_stats"] = stats
     return to_trajectory_set(x, q0, comp.denoisers[0].representation, meta)

@@ -19,9 +19,10 @@ from motioncomp.sampling.samplers import sample
 
 
 def interpolate_config(comp: Composition, q0: np.ndarray, *, generator: torch.Generator, sampler: str = "ddpm",
-                       steps: int | None = None, eta: float = 0.0, progress: bool = False,
+                       steps: int | None = None, options: dict | None = None, progress: bool = False,
                        precision: str = "fp32") -> np.ndarray:
-    """q (n, L+1, dof) = Σ_i w_i q_i, q_i sampled from the i-th policy of the blend ``comp`` at q0 (n, dof)."""
+    """q (n, L+1, dof) = Σ_i w_i q_i, q_i sampled from the i-th policy of the blend ``comp`` at q0 (n, dof) with
+    ``sampler`` and its ``options``."""
     if comp.mode != "blend":
         raise MotioncompError("interpolate-config averages trajectories: it needs --mode blend")
     policies = comp.denoisers
@@ -30,8 +31,8 @@ def interpolate_config(comp: Composition, q0: np.ndarray, *, generator: torch.Ge
     obs = torch.as_tensor(q0, dtype=torch.float32, device="cpu" if device is None else device)
     q = None
     for p, wi in zip(policies, comp.weights):
-        x = sample(p, q0.shape[0], obs=obs, sampler=sampler, steps=steps, eta=eta, generator=generator,
-                   event_shape=p.event_shape, progress=progress, precision=precision)
+        x = sample(p, q0.shape[0], obs=obs, sampler=sampler, steps=steps, generator=generator,
+                   event_shape=p.event_shape, progress=progress, precision=precision, **(options or {}))
         qi = p.representation.decode(x.detach().to("cpu", torch.float64).numpy(), q0)
         q = wi * qi if q is None else q + wi * qi
     return q

@@ -11,32 +11,27 @@ from __future__ import annotations
 import math
 
 import torch
-from tqdm.auto import tqdm
 
-from motioncomp.runtime.errors import MotioncompError
-from motioncomp.sampling.steps import NoiseSource, StepContext, alpha_bar, grid
+from motioncomp.sampling.levels import Level, run_levels, start
+from motioncomp.sampling.options import DdimOptions
+from motioncomp.sampling.steps import alpha_bar
 
 DEFAULT_STEPS = 10
 
 
 def ddim(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, steps: int | None = None,
-         eta: float = 0.0, progress: bool = False, precision: str = "fp32") -> torch.Tensor:
-    """DDIM sampling on the trailing grid of ``steps`` levels (default 10); ``eta`` in [0, 1] adds DDPM-like noise."""
-    if not (math.isfinite(eta) and 0.0 <= eta <= 1.0):
-        raise MotioncompError(f"ddim eta must be in [0, 1], got {eta}")
-    ctx = StepContext(denoiser, obs, x_T.shape[0], x_T.device, "ddim", precision)
-    noise = NoiseSource(generator, x_T.device, x_T.dtype)
-    x = x_T
-    with torch.inference_mode():
-        levels = grid(ctx, DEFAULT_STEPS if steps is None else steps)
-        for i, (t, prev) in enumerate(tqdm(levels, desc="ddim", disable=not progress, leave=False)):
-            eps = ctx.eps(x, t)
-            x0 = ctx.x0(x, eps, t, final=prev < 0)
-            a_t, a_p = alpha_bar(ctx.schedule, t), alpha_bar(ctx.schedule, prev)
-            std = eta * math.sqrt((1.0 - a_p) / (1.0 - a_t) * (1.0 - a_t / a_p))
-            x = math.sqrt(a_p) * x0 + math.sqrt(max(1.0 - a_p - std**2, 0.0)) * eps
-            if std > 0:
-                x = x + std * noise(x.shape)
-            ctx.record(f"step {i + 1} (t={t})", x)
-    ctx.check()
-    return x
+         progress: bool = False, precision: str = "fp32", **options) -> torch.Tensor:
+    """DDIM sampling on the trailing grid of ``steps`` levels (default 10); ``options``: ``eta`` in [0, 1], which
+    adds DDPM-like noise (:class:`~motioncomp.sampling.options.DdimOptions`)."""
+    eta = DdimOptions.of(options).eta
+    ctx, noise = start(denoiser, x_T, obs, generator, "ddim", precision)
+
+    def step(x: torch.Tensor, level: Level) -> torch.Tensor:
+        eps = ctx.eps(x, level.t)
+        x0 = ctx.x0(x, eps, level.t, final=level.final)
+        a_t, a_p = alpha_bar(ctx.schedule, level.t), alpha_bar(ctx.schedule, level.prev)
+        std = eta * math.sqrt((1.0 - a_p) / (1.0 - a_t) * (1.0 - a_t / a_p))
+        x = math.sqrt(a_p) * x0 + math.sqrt(max(1.0 - a_p - std**2, 0.0)) * eps
+        return x + std * noise(x.shape) if std > 0 else x
+
+    return run_levels(ctx, x_T, DEFAULT_STEPS if steps is None else steps, step, progress=progress)

@@ -25,16 +25,13 @@ from __future__ import annotations
 import math
 
 import torch
-from tqdm.auto import tqdm
 
 from motioncomp.runtime.errors import MotioncompError
-from motioncomp.sampling.steps import (NoiseSource, StepContext, check_levels, check_positive, ddpm_step_from_eps, grid,
-                                       inv_sigma)
-from motioncomp.sampling.uhmc import check_hmc_options
+from motioncomp.sampling.levels import Level, annealed, start
+from motioncomp.sampling.options import HmcOptions, MalaOptions
+from motioncomp.sampling.steps import StepContext, inv_sigma
 from motioncomp.sampling.ula import curvature_bound
 
-DEFAULTS = {"mcmc_steps": 4, "leapfrog": 2, "step_scale": 16.0, "damping": 0.9, "levels": None, "cap_scale": 2.0}
-DEFAULT_LEVEL_FRACTION = 0.25
 # The step shrinks after a level whose acceptance fell below this (never grows past the capped step).
 TARGET_ACCEPTANCE = 0.6
 
@@ -58,10 +55,10 @@ def energy_and_eps(ctx: StepContext, x: torch.Tensor, t: int) -> tuple[torch.Ten
     return e.detach().double(), g.detach() / inv_sigma(ctx.schedule, t)
 
 
-def _eta(denoiser, t: int, o: dict) -> float:
-    """η_t = step_scale·β_t, capped at cap_scale / curvature bound, times the adapted ``step_factor`` (<= 1)."""
-    eta = min(o["step_scale"] * float(denoiser.schedule.betas[t]), o["cap_scale"] / curvature_bound(denoiser, t))
-    return eta * o.get("step_factor", 1.0)
+def _eta(denoiser, t: int, o: MalaOptions | HmcOptions, factor: float) -> float:
+    """η_t = step_scale·β_t, capped at cap_scale / curvature bound, times the adapted step ``factor`` (<= 1)."""
+    eta = min(o.step_scale * float(denoiser.schedule.betas[t]), o.cap_scale / curvature_bound(denoiser, t))
+    return eta * factor
 
 
 def adapt_step(factor: float, acceptance: float) -> float:
@@ -82,30 +79,31 @@ def _accept(log_ratio: torch.Tensor, generator: torch.Generator) -> torch.Tensor
     return torch.log(u).to(log_ratio.device) < log_ratio
 
 
-def mala_level(ctx, x, t, o, noise, generator) -> tuple[torch.Tensor, torch.Tensor, float]:
-    """``mcmc_steps`` MALA steps at level t; returns (x, ε at x, acceptance rate)."""
-    eta, s = _eta(ctx.denoiser, t, o), inv_sigma(ctx.schedule, t)
+def mala_level(ctx, x, t, o: MalaOptions, factor, noise, generator) -> tuple[torch.Tensor, torch.Tensor, float]:
+    """``mcmc_steps`` MALA steps at level t with the step times ``factor``; returns (x, ε at x, acceptance rate)."""
+    eta, s = _eta(ctx.denoiser, t, o, factor), inv_sigma(ctx.schedule, t)
     e, eps = energy_and_eps(ctx, x, t)
     accepted = 0.0
-    for _ in range(o["mcmc_steps"]):
+    for _ in range(o.mcmc_steps):
         xp = x - (eta * s) * eps + math.sqrt(2 * eta) * noise(x.shape)
         ep, epsp = energy_and_eps(ctx, xp, t)
         fwd, bwd = _sq(xp - x + (eta * s) * eps), _sq(x - xp + (eta * s) * epsp)
         ok = _accept(e - ep + (fwd - bwd) / (4 * eta), generator)
         x, eps, e = _where(ok, xp, x), _where(ok, epsp, eps), torch.where(ok, ep, e)
         accepted += float(ok.double().mean())
-    return x, eps, accepted / max(o["mcmc_steps"], 1)
+    return x, eps, accepted / max(o.mcmc_steps, 1)
 
 
-def hmc_level(ctx, x, t, o, noise, generator) -> tuple[torch.Tensor, torch.Tensor, float]:
-    """``mcmc_steps`` Metropolis-adjusted, partially refreshed leapfrog runs at level t; (x, ε at x, acceptance)."""
-    h, s, g = math.sqrt(2 * _eta(ctx.denoiser, t, o)), inv_sigma(ctx.schedule, t), o["damping"]
+def hmc_level(ctx, x, t, o: HmcOptions, factor, noise, generator) -> tuple[torch.Tensor, torch.Tensor, float]:
+    """``mcmc_steps`` Metropolis-adjusted, partially refreshed leapfrog runs at level t, the step times ``factor``;
+    returns (x, ε at x, acceptance)."""
+    h, s, g = math.sqrt(2 * _eta(ctx.denoiser, t, o, factor)), inv_sigma(ctx.schedule, t), o.damping
     e, eps = energy_and_eps(ctx, x, t)
     v, accepted = noise(x.shape), 0.0
-    for _ in range(o["mcmc_steps"]):
+    for _ in range(o.mcmc_steps):
         v = g * v + math.sqrt(1 - g * g) * noise(x.shape)
         xp, vp, epsp = x, v, eps
-        for _ in range(o["leapfrog"]):
+        for _ in range(o.leapfrog):
             vp = vp - (0.5 * h * s) * epsp
             xp = xp + h * vp
             ep, epsp = energy_and_eps(ctx, xp, t)
@@ -113,41 +111,24 @@ def hmc_level(ctx, x, t, o, noise, generator) -> tuple[torch.Tensor, torch.Tenso
         ok = _accept(e + 0.5 * _sq(v) - ep - 0.5 * _sq(vp), generator)
         x, eps, e, v = _where(ok, xp, x), _where(ok, epsp, eps), torch.where(ok, ep, e), _where(ok, vp, -v)
         accepted += float(ok.double().mean())
-    return x, eps, accepted / max(o["mcmc_steps"], 1)
+    return x, eps, accepted / max(o.mcmc_steps, 1)
 
 
-def metropolis_settings(T: int, sampler: str = "mala", **options) -> dict:
-    """The options of ``mala`` / ``hmc`` with defaults filled in and checked (one-line errors)."""
-    bad = [k for k in options if k not in DEFAULTS]
-    if bad:
-        raise MotioncompError(f"{sampler} takes no option {', '.join(bad)} (valid: {', '.join(DEFAULTS)})")
-    o = DEFAULTS | options
-    check_hmc_options(sampler, o["mcmc_steps"], o["leapfrog"], o["step_scale"], o["damping"])
-    o["levels"] = list(check_levels(sampler, o["levels"], T, DEFAULT_LEVEL_FRACTION))
-    check_positive(sampler, "cap_scale", o["cap_scale"])
-    if sampler == "mala":
-        o.pop("leapfrog"), o.pop("damping")
-    return o
-
-
-def _run(name, level_fn, denoiser, x_T, obs, generator, steps, stats, progress, precision, options) -> torch.Tensor:
+def _run(name, level_fn, options_cls, denoiser, x_T, obs, generator, steps, stats, progress, precision,
+         options) -> torch.Tensor:
     require_energy(denoiser, name)
-    o = DEFAULTS | metropolis_settings(denoiser.schedule.T, name, **options)
-    lo, hi = o["levels"]
-    ctx = StepContext(denoiser, obs, x_T.shape[0], x_T.device, name, precision)
-    noise, x, by_level, factors = NoiseSource(generator, x_T.device, x_T.dtype), x_T, {}, {}
-    factor = 1.0
-    with torch.inference_mode():
-        for i, (t, prev) in enumerate(tqdm(grid(ctx, steps), desc=name, disable=not progress, leave=False)):
-            eps = None
-            if o["mcmc_steps"] and lo <= t <= hi:
-                factors[t] = factor
-                x, eps, by_level[t] = level_fn(ctx, x, t, o | {"step_factor": factor}, noise, generator)
-                factor = adapt_step(factor, by_level[t])
-                ctx.record(f"step {i + 1} (t={t}, {name})", x)
-            x = ddpm_step_from_eps(ctx, x, ctx.eps(x, t) if eps is None else eps, t, prev, noise)
-            ctx.record(f"step {i + 1} (t={t})", x)
-    ctx.check()
+    o = options_cls.of(options).resolve(denoiser.schedule.T)
+    ctx, noise = start(denoiser, x_T, obs, generator, name, precision)
+    by_level, factors, factor = {}, {}, 1.0
+
+    def move(x: torch.Tensor, level: Level) -> tuple[torch.Tensor, torch.Tensor]:
+        nonlocal factor
+        factors[level.t] = factor
+        x, eps, by_level[level.t] = level_fn(ctx, x, level.t, o, factor, noise, generator)
+        factor = adapt_step(factor, by_level[level.t])
+        return x, eps
+
+    x = annealed(ctx, x_T, steps, noise, move, o.mcmc_levels(), name, progress)
     if stats is not None:
         rates = list(by_level.values())
         stats.update(evals_per_sample=ctx.evals, acceptance=sum(rates) / len(rates) if rates else None,
@@ -158,22 +139,14 @@ def _run(name, level_fn, denoiser, x_T, obs, generator, steps, stats, progress, 
 
 def mala(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, steps: int | None = None,
          stats: dict | None = None, progress: bool = False, precision: str = "fp32", **options) -> torch.Tensor:
-    """Annealed MALA (see the module docstring); ``options``: ``mcmc_steps``, ``step_scale``, ``levels``."""
-    return _run("mala", mala_level, denoiser, x_T, obs, generator, steps, stats, progress, precision, options)
+    """Annealed MALA (see the module docstring); ``options``: :class:`~motioncomp.sampling.options.MalaOptions`."""
+    return _run("mala", mala_level, MalaOptions, denoiser, x_T, obs, generator, steps, stats, progress, precision,
+                options)
 
 
 def hmc(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, steps: int | None = None,
         stats: dict | None = None, progress: bool = False, precision: str = "fp32", **options) -> torch.Tensor:
-    """Annealed Metropolis-adjusted HMC (see the module docstring); ``options``: :data:`DEFAULTS`."""
-    return _run("hmc", hmc_level, denoiser, x_T, obs, generator, steps, stats, progress, precision, options)
-
-
-
-def mala_settings(T: int, **options) -> dict:
-    """:func:`metropolis_settings` for ``mala``."""
-    return metropolis_settings(T, "mala", **options)
-
-
-def hmc_settings(T: int, **options) -> dict:
-    """:func:`metropolis_settings` for ``hmc``."""
-    return metropolis_settings(T, "hmc", **options)
+    """Annealed Metropolis-adjusted HMC (see the module docstring); ``options``:
+    :class:`~motioncomp.sampling.options.HmcOptions`."""
+    return _run("hmc", hmc_level, HmcOptions, denoiser, x_T, obs, generator, steps, stats, progress, precision,
+                options)

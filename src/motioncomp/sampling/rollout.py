@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict
+
 import numpy as np
 import torch
 
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.sampling.registry import get_sampler
 from motioncomp.sampling.samplers import sample
 from motioncomp.trajectories import TrajectorySet
 
@@ -22,27 +25,30 @@ def to_trajectory_set(x: torch.Tensor, q0: np.ndarray, representation, meta: dic
 
 
 def sample_policy(policy, q0: np.ndarray, *, sampler: str = "ddpm", steps: int | None = None, seed: int = 0,
-                  eta: float = 0.0, progress: bool = False, meta: dict | None = None,
+                  options: dict | None = None, progress: bool = False, meta: dict | None = None,
                   precision: str = "fp32") -> TrajectorySet:
     """Draw one trajectory per row of q0 (n, dof) from ``policy``; reproducible for a given seed.
 
     The noise comes from ``torch.Generator().manual_seed(seed)`` on the CPU and the policy sees
     ``obs = torch.as_tensor(q0, dtype=torch.float32)``: a one-policy composition that does the same
-    gives the same samples. Samplers that record statistics (ε-evaluations, ESS, acceptance) put them
+    gives the same samples. ``options`` are the sampler's (the fields of its options dataclass); the metadata
+    records them, resolved, under the sampler's name. Samplers that record statistics (ε-evaluations, ESS, acceptance) put them
     under ``sampler_stats`` in the metadata.
     """
     q0 = np.asarray(q0, dtype=np.float64)
     if q0.ndim != 2 or q0.shape[0] <= 0:
         raise MotioncompError(f"q0 must have shape (n > 0, dof), got {q0.shape}")
+    options = dict(options or {})
+    resolved = get_sampler(sampler).resolve(policy.schedule.T, options)
     generator = torch.Generator().manual_seed(seed)
     obs = torch.as_tensor(q0, dtype=torch.float32, device=policy.device)
     stats: dict = {}
-    x = sample(policy, q0.shape[0], obs=obs, sampler=sampler, steps=steps, eta=eta, generator=generator,
+    x = sample(policy, q0.shape[0], obs=obs, sampler=sampler, steps=steps, generator=generator,
                event_shape=policy.event_shape, device=policy.device, progress=progress, precision=precision,
-               stats=stats)
+               stats=stats, **options)
     data_meta = policy.config.get("dataset", {}).get("meta", {})
     info = {
-        "kind": "samples", "sampler": sampler, "steps": steps, "eta": eta, "seed": seed, "precision": precision,
+        "kind": "samples", "sampler": sampler, "steps": steps, sampler: asdict(resolved), "seed": seed, "precision": precision,
         "n": int(q0.shape[0]),
         "robot": policy.config.get("robot"), "L": policy.signature["horizon"],
         "dt": data_meta.get("dt"), "spec": data_meta.get("spec"), "policy_step": policy.config.get("step"),

@@ -34,23 +34,23 @@ def _device(denoiser, obs, device) -> torch.device:
 
 
 def sample(denoiser, n: int, *, obs: torch.Tensor | None, sampler: str = "ddpm", steps: int | None = None,
-           eta: float = 0.0, generator: torch.Generator, event_shape: tuple[int, ...] | None = None,
+           generator: torch.Generator, event_shape: tuple[int, ...] | None = None,
            device: str | torch.device | None = None, progress: bool = False, precision: str = "fp32",
            stats: dict | None = None, **sampler_options) -> torch.Tensor:
     """Draw ``n`` x0 samples (n, *event_shape) from ``denoiser`` with the registered ``sampler``.
 
     ``obs`` is the (n, obs_dim) conditioning (or ``None``); it is moved to the device. ``steps``
-    defaults to 10 for ddim and to T for every other sampler. ``eta`` (DDIM's noise scale) and the
-    extra options go to the sampler, which must accept them (each sampler's ``options`` in
-    :data:`~motioncomp.sampling.registry.SAMPLERS`, e.g. ula's ``mcmc_steps``, ``step_scale``,
-    ``levels``, ``max_step``, ``stable``; see the sampler's module). x_T and every later noise draw
+    defaults to 10 for ddim and to T for every other sampler. ``sampler_options`` go to the sampler,
+    which must accept them: the fields of its options dataclass (``Sampler.options``,
+    :mod:`motioncomp.sampling.options`; ddim: ``eta``; ula: ``mcmc_steps``, ``step_scale``, ``levels``,
+    ``max_step``, ``stable``; ...). x_T and every later noise draw
     come from ``generator`` (CPU). ``precision`` is the network's: ``fp32`` (default) or ``bf16``
     (autocast; see ``StepContext``). ``stats``, when given, is filled by samplers that record statistics
     (``Sampler.records_stats``: ε-evaluations per sample, acceptance rates, ESS traces) and left alone by the others.
     """
     check_generator_and_n(n)
     check_precision(precision)
-    options = ({"eta": eta} if eta != 0.0 else {}) | sampler_options
+    options = dict(sampler_options)
     entry = check_options(sampler, options)
     run = entry.function()
     if stats is not None and entry.records_stats:

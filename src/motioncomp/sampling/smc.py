@@ -27,21 +27,15 @@ from __future__ import annotations
 import math
 
 import torch
-from tqdm.auto import tqdm
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.denoiser import denoiser_info
+from motioncomp.sampling.levels import Level, run_levels
+from motioncomp.sampling.options import SmcOptions
 from motioncomp.sampling.particles import ParticleWeights, particle_groups
-from motioncomp.sampling.steps import (NoiseSource, StepContext, alpha_bar, check_levels, check_positive,
-                                       ddpm_step_from_eps, grid)
-from motioncomp.sampling.uhmc import check_hmc_options, leapfrog_size, underdamped_moves
+from motioncomp.sampling.steps import NoiseSource, StepContext, alpha_bar, ddpm_step_from_eps
+from motioncomp.sampling.uhmc import leapfrog_size, underdamped_moves
 from motioncomp.sampling.ula import langevin_steps, step_size
-
-MOVES = ("ula", "uhmc", "none")
-MOVE_EVERY = ("resample", "level")
-DEFAULTS = {"particles": 1, "ess_threshold": 0.5, "moves": "uhmc", "move_every": "level", "mcmc_steps": 2,
-            "leapfrog": 2, "step_scale": 4.0, "damping": 0.5, "levels": None}
-DEFAULT_LEVEL_FRACTION = 0.25
 
 
 class ExpertContext(StepContext):
@@ -68,24 +62,6 @@ class ExpertContext(StepContext):
         return self.last[2]
 
 
-def settings(T: int, **options) -> dict:
-    """The SMC options with defaults filled in and checked (one-line errors), as recorded in metadata."""
-    bad = [k for k in options if k not in DEFAULTS]
-    if bad:
-        raise MotioncompError(f"smc takes no option {', '.join(bad)} (valid: {', '.join(DEFAULTS)})")
-    o = DEFAULTS | options
-    check_positive("smc", "particles", o["particles"], integer=True)
-    if not (isinstance(o["ess_threshold"], (int, float)) and 0.0 <= o["ess_threshold"] <= 1.0):
-        raise MotioncompError(f"smc ess_threshold must be in [0, 1], got {o['ess_threshold']!r}")
-    if o["moves"] not in MOVES:
-        raise MotioncompError(f"unknown smc moves '{o['moves']}' (valid: {', '.join(MOVES)})")
-    if o["move_every"] not in MOVE_EVERY:
-        raise MotioncompError(f"unknown smc move_every '{o['move_every']}' (valid: {', '.join(MOVE_EVERY)})")
-    check_hmc_options("smc", o["mcmc_steps"], o["leapfrog"], o["step_scale"], o["damping"])
-    o["levels"] = list(check_levels("smc", o["levels"], T, DEFAULT_LEVEL_FRACTION))
-    return o
-
-
 def _increment(ctx: ExpertContext, x: torch.Tensor, t: int, prev: int) -> tuple[torch.Tensor, torch.Tensor]:
     """(composed ε at x_t, the FK log-weight increment of the step t -> prev) per particle."""
     terms = ctx.terms_at(x, t)
@@ -96,11 +72,11 @@ def _increment(ctx: ExpertContext, x: torch.Tensor, t: int, prev: int) -> tuple[
     return eps_c, (0.5 * beta / (1.0 - alpha_bar(ctx.schedule, t))) * gap
 
 
-def _move(ctx: StepContext, x: torch.Tensor, t: int, o: dict, noise: NoiseSource) -> torch.Tensor:
-    if o["moves"] == "ula":
-        return langevin_steps(ctx, x, t, o["mcmc_steps"], step_size(ctx.denoiser, t, o["step_scale"], None, True), noise)
-    h = leapfrog_size(ctx.denoiser, t, o["step_scale"])
-    return underdamped_moves(ctx, x, None, t, o["mcmc_steps"], o["leapfrog"], h, o["damping"], noise)[0]
+def _move(ctx: StepContext, x: torch.Tensor, t: int, o: SmcOptions, noise: NoiseSource) -> torch.Tensor:
+    if o.moves == "ula":
+        return langevin_steps(ctx, x, t, o.mcmc_steps, step_size(ctx.denoiser, t, o.step_scale, None, True), noise)
+    h = leapfrog_size(ctx.denoiser, t, o.step_scale)
+    return underdamped_moves(ctx, x, None, t, o.mcmc_steps, o.leapfrog, h, o.damping, noise)[0]
 
 
 def _expand(x_T: torch.Tensor, obs, p: int, noise: NoiseSource, mass: float):
@@ -113,39 +89,36 @@ def _expand(x_T: torch.Tensor, obs, p: int, noise: NoiseSource, mass: float):
 
 def smc(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, steps: int | None = None,
         stats: dict | None = None, progress: bool = False, precision: str = "fp32", **options) -> torch.Tensor:
-    """FK-corrected SMC from x_T (see the module docstring); ``options``: :data:`DEFAULTS`.
+    """FK-corrected SMC from x_T (see the module docstring); ``options``: :class:`~motioncomp.sampling.options.SmcOptions`.
 
     Returns one sample per row of x_T, each drawn from the particles of its own obs group. ``stats``,
     when given, receives ``ess`` (the smallest group ESS fraction at every level, before resampling),
     ``resamplings`` (group resamplings), ``resampled_levels``, ``particles``, ``groups`` and
     ``evals_per_sample`` (ε-evaluations of the composition per output, all particles counted).
     """
-    o = settings(denoiser.schedule.T, **options)
-    n, p = x_T.shape[0], o["particles"]
+    o = SmcOptions.of(options).resolve(denoiser.schedule.T)
+    n, p = x_T.shape[0], o.particles
     noise = NoiseSource(generator, x_T.device, x_T.dtype)
-    mass = denoiser_info(denoiser).weight_sum
-    x, obs_p = _expand(x_T, obs, p, noise, mass)
+    x, obs_p = _expand(x_T, obs, p, noise, denoiser_info(denoiser).weight_sum)
     ctx = ExpertContext(denoiser, obs_p, x.shape[0], x.device, "smc", precision)
     groups = particle_groups(obs_p, x.shape[0])
-    pw = ParticleWeights(groups, x.shape[0], o["ess_threshold"])
-    lo, hi = o["levels"]
-    with torch.inference_mode():
-        for i, (t, prev) in enumerate(tqdm(grid(ctx, steps), desc="smc", disable=not progress, leave=False)):
-            ancestors = pw.maybe_resample(generator)
-            if ancestors is not None:
-                x = x[ancestors.to(x.device)]
-            if o["mcmc_steps"] and o["moves"] != "none" and lo <= t <= hi and (
-                    ancestors is not None or o["move_every"] == "level"):
-                x = _move(ctx, x, t, o, noise)
-                ctx.record(f"step {i + 1} (t={t}, {o['moves']} moves)", x)
-            eps_c, inc = _increment(ctx, x, t, prev)
-            pw.add(inc)
-            if not pw.finite():
-                raise MotioncompError(f"smc particle weights became NaN/inf at step {i + 1} (t={t}, ESS before it "
-                                      f"{pw.ess_trace[-1]:.3g}; check the composition's weights and the denoisers)")
-            x = ddpm_step_from_eps(ctx, x, eps_c, t, prev, noise)
-            ctx.record(f"step {i + 1} (t={t})", x)
-    ctx.check()
+    pw = ParticleWeights(groups, x.shape[0], o.ess_threshold)
+
+    def step(x: torch.Tensor, level: Level) -> torch.Tensor:
+        ancestors = pw.maybe_resample(generator)
+        if ancestors is not None:
+            x = x[ancestors.to(x.device)]
+        if level.mcmc and (ancestors is not None or o.move_every == "level"):
+            x = _move(ctx, x, level.t, o, noise)
+            ctx.record(level.label(f"{o.moves} moves"), x)
+        eps_c, inc = _increment(ctx, x, level.t, level.prev)
+        pw.add(inc)
+        if not pw.finite():
+            raise MotioncompError(f"smc particle weights became NaN/inf at step {level.i + 1} (t={level.t}, ESS before it "
+                                  f"{pw.ess_trace[-1]:.3g}; check the composition's weights and the denoisers)")
+        return ddpm_step_from_eps(ctx, x, eps_c, level.t, level.prev, noise)
+
+    x = run_levels(ctx, x, steps, step, o.mcmc_levels(), progress)
     rows = [g[g < n] for g in groups]  # the output rows of each group (its copies of the original obs rows)
     picked = pw.final_draw(rows, generator)
     out = torch.empty_like(x_T)

@@ -164,11 +164,6 @@ def ddpm_coefficients(schedule: Schedule, t: int, prev: int) -> tuple[float, flo
     return c_x0, c_xt, (math.sqrt(var) if prev >= 0 else 0.0)
 
 
-def ddpm_step(ctx: StepContext, x: torch.Tensor, t: int, prev: int, noise: NoiseSource) -> torch.Tensor:
-    """One ancestral step t -> prev with the denoiser's ε (x0 estimate clipped)."""
-    return ddpm_step_from_eps(ctx, x, ctx.eps(x, t), t, prev, noise)
-
-
 def ddpm_step_from_eps(ctx: StepContext, x: torch.Tensor, eps: torch.Tensor, t: int, prev: int,
                        noise: NoiseSource) -> torch.Tensor:
     """The ancestral step t -> prev given ``eps``, the denoiser's ε at (x, t) already evaluated."""
@@ -182,26 +177,6 @@ def ddpm_step_from_eps(ctx: StepContext, x: torch.Tensor, eps: torch.Tensor, t: 
 def inv_sigma(schedule: Schedule, t: int) -> float:
     """1 / sqrt(1 - ᾱ_t): the factor that turns -ε into the score at level ``t``."""
     return 1.0 / math.sqrt(1.0 - alpha_bar(schedule, t))
-
-
-def check_positive(sampler: str, name: str, value, integer: bool = False, allow_zero: bool = False) -> None:
-    """One-line error unless ``value`` is a finite number > 0 (>= 0 with ``allow_zero``; an int with ``integer``)."""
-    ok_type = isinstance(value, (int, np.integer)) and not isinstance(value, bool) if integer else \
-        isinstance(value, (int, float, np.number)) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok_type or not (value >= 0 if allow_zero else value > 0):
-        kind = "integer" if integer else "number"
-        raise MotioncompError(f"{sampler} {name} must be a {'non-negative' if allow_zero else 'positive'} "
-                              f"{kind}, got {value!r}")
-
-
-def check_levels(sampler: str, levels, T: int, default_fraction: float) -> tuple[int, int]:
-    """The MCMC levels (lo, hi) with 0 <= lo <= hi <= T-1; default (0, ceil(default_fraction·T) - 1)."""
-    if levels is None:
-        return 0, max(math.ceil(default_fraction * T) - 1, 0)
-    lo, hi = int(levels[0]), int(levels[1])
-    if not 0 <= lo <= hi <= T - 1:
-        raise MotioncompError(f"{sampler} levels must satisfy 0 <= lo <= hi <= {T - 1}, got {levels}")
-    return lo, hi
 
 
 def check_generator_and_n(n: int) -> None:

@@ -26,17 +26,12 @@ from __future__ import annotations
 import math
 
 import torch
-from tqdm.auto import tqdm
 
-from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.denoiser import denoiser_info
-from motioncomp.sampling.steps import NoiseSource, StepContext, alpha_bar, ddpm_step, grid
+from motioncomp.sampling.levels import Level, annealed, start
+from motioncomp.sampling.options import UlaOptions
+from motioncomp.sampling.steps import NoiseSource, StepContext, alpha_bar
 
-DEFAULT_MCMC_STEPS = 10
-DEFAULT_STEP_SCALE = 4.0
-DEFAULT_LEVEL_FRACTION = 0.5  # default levels: 0 <= t < 0.5 T
-DEFAULT_MAX_STEP = None
-DEFAULT_STABLE = True
 # On the last levels (t < FINAL_LEVEL_FRACTION·T) the step takes at most STIFF_FRACTION of 1 / curvature
 # bound, elsewhere all of it (docs/samplers.md, "the step cap in stiff directions").
 STIFF_FRACTION = 0.25
@@ -71,24 +66,6 @@ def step_size(denoiser, t: int, step_scale: float, max_step: float | None, stabl
     return eta
 
 
-def default_levels(T: int) -> tuple[int, int]:
-    """The default MCMC levels (0, ceil(DEFAULT_LEVEL_FRACTION·T) - 1): the less noisy levels."""
-    return 0, max(math.ceil(DEFAULT_LEVEL_FRACTION * T) - 1, 0)
-
-
-def _check_options(mcmc_steps: int, step_scale: float, levels, T: int, max_step) -> tuple[int, int]:
-    if not isinstance(mcmc_steps, int) or mcmc_steps < 0:
-        raise MotioncompError(f"ula mcmc_steps must be a non-negative integer, got {mcmc_steps!r}")
-    if not (math.isfinite(step_scale) and step_scale > 0):
-        raise MotioncompError(f"ula step_scale must be a positive number, got {step_scale}")
-    if max_step is not None and not (math.isfinite(max_step) and max_step > 0):
-        raise MotioncompError(f"ula max_step must be a positive number, got {max_step}")
-    lo, hi = default_levels(T) if levels is None else (int(levels[0]), int(levels[1]))
-    if not 0 <= lo <= hi <= T - 1:
-        raise MotioncompError(f"ula levels must satisfy 0 <= lo <= hi <= {T - 1}, got {levels}")
-    return lo, hi
-
-
 def langevin_steps(ctx: StepContext, x: torch.Tensor, t: int, k: int, eta: float, noise: NoiseSource) -> torch.Tensor:
     """``k`` ULA steps at level ``t`` with step size ``eta`` on the denoiser's score."""
     inv_sigma = 1.0 / math.sqrt(1.0 - alpha_bar(ctx.schedule, t))
@@ -99,36 +76,19 @@ def langevin_steps(ctx: StepContext, x: torch.Tensor, t: int, k: int, eta: float
 
 
 def ula(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, steps: int | None = None,
-        mcmc_steps: int = DEFAULT_MCMC_STEPS, step_scale: float = DEFAULT_STEP_SCALE,
-        levels: tuple[int, int] | None = None, max_step: float | None = DEFAULT_MAX_STEP,
-        stable: bool = DEFAULT_STABLE, progress: bool = False, precision: str = "fp32") -> torch.Tensor:
-    """Annealed ULA from x_T over a grid of ``steps`` levels (default all T).
+        progress: bool = False, precision: str = "fp32", **options) -> torch.Tensor:
+    """Annealed ULA from x_T over a grid of ``steps`` levels (default all T); ``options``:
+    :class:`~motioncomp.sampling.options.UlaOptions`.
 
-    At each grid level t with lo <= t <= hi (``levels``; default :func:`default_levels`), run
+    At each grid level t with lo <= t <= hi (``levels``; default the less noisy half), run
     ``mcmc_steps`` Langevin steps of size :func:`step_size` (``step_scale``·β_t, capped by
     ``max_step`` and, if ``stable``, by the curvature bound), then the ancestral step to the next level.
     """
-    sched = denoiser.schedule
-    lo, hi = _check_options(mcmc_steps, step_scale, levels, sched.T, max_step)
-    ctx = StepContext(denoiser, obs, x_T.shape[0], x_T.device, "ula", precision)
-    noise = NoiseSource(generator, x_T.device, x_T.dtype)
-    x = x_T
-    with torch.inference_mode():
-        for i, (t, prev) in enumerate(tqdm(grid(ctx, steps), desc="ula", disable=not progress, leave=False)):
-            if mcmc_steps and lo <= t <= hi:
-                eta = step_size(denoiser, t, step_scale, max_step, stable)
-                x = langevin_steps(ctx, x, t, mcmc_steps, eta, noise)
-                ctx.record(f"step {i + 1} (t={t}, Langevin)", x)
-            x = ddpm_step(ctx, x, t, prev, noise)
-            ctx.record(f"step {i + 1} (t={t})", x)
-    ctx.check()
-    return x
+    o = UlaOptions.of(options).resolve(denoiser.schedule.T)
+    ctx, noise = start(denoiser, x_T, obs, generator, "ula", precision)
 
+    def move(x: torch.Tensor, level: Level) -> tuple[torch.Tensor, None]:
+        eta = step_size(denoiser, level.t, o.step_scale, o.max_step, o.stable)
+        return langevin_steps(ctx, x, level.t, o.mcmc_steps, eta, noise), None
 
-def ula_settings(T: int, mcmc_steps: int = DEFAULT_MCMC_STEPS, step_scale: float = DEFAULT_STEP_SCALE,
-                 levels: tuple[int, int] | None = None, max_step: float | None = DEFAULT_MAX_STEP,
-                 stable: bool = DEFAULT_STABLE) -> dict:
-    """The ULA options with defaults filled in and checked, as recorded in a composition's metadata."""
-    lo, hi = _check_options(mcmc_steps, step_scale, levels, T, max_step)
-    return {"mcmc_steps": mcmc_steps, "step_scale": step_scale, "levels": [lo, hi], "max_step": max_step,
-            "stable": stable}
+    return annealed(ctx, x_T, steps, noise, move, o.mcmc_levels(), "Langevin", progress)

@@ -158,7 +158,7 @@ class Study(VideoStages):
 
             ts = compose_policies([ctx.path(r) for r in runs], cfg["weights"], mode=mode, sampler=sampler,
                                   n=cfg["n"], obs=str(ctx.path(q0) / Q0_FILE), seed=cfg["seed"], steps=cfg["steps"],
-                                  ula=options or None, device=self.device, progress=ctx.progress)
+                                  options=options, device=self.device, progress=ctx.progress)
             ts.meta["specs"] = list(specs)
             save_trajectories(ctx.dir / SET_FILE, ts)
             return {"n": len(ts), "seed": cfg["seed"]}
