@@ -125,6 +125,8 @@ CASES = [
     ("sample-missing-run", "sample {out}/none --n 2 --out {out}/x.npz", "no run directory"),
     ("sample-data-as-run", "sample {data} --n 2 --out {out}/x.npz", "config.json"),
     ("sample-sampler-bogus", "sample {run} --sampler bogus --out {out}/x.npz", "--sampler", "usage"),
+    ("sample-eta", "sample {run} --n 2 --sampler ddim --ddim.eta 2 --out {out}/x.npz", "eta must be in [0, 1]"),
+    ("sample-other-options", "sample {run} --n 2 --uhmc.leapfrog 2 --out {out}/x.npz", "--sampler uhmc only"),
     # compose
     ("compose-obs-strings", "compose {run} {run} --n 2 --obs {q0_strings} --out {out}/x.npz", "strings"),
     ("compose-out-under-file", "compose {run} {run} --n 2 --out {afile}/x.npz", "is a file"),
@@ -135,10 +137,13 @@ CASES = [
     ("compose-n-huge", "compose {run} {run} --n 1000000000 --out {out}/x.npz --device cpu", "memory"),
     ("compose-patch0", "compose {run} {run_patch0} --n 2 --out {out}/x.npz --device cpu", "model.patch"),
     ("compose-device-mps", "compose {run} {run} --n 2 --out {out}/x.npz --device mps", "mps"),
-    ("compose-levels", "compose {run} {run} --n 2 --sampler ula --ula-levels 3 --out {out}/x.npz", "LO:HI"),
-    ("compose-particles-0", "compose {run} {run} --n 2 --sampler smc --particles 0 --out {out}/x.npz --device cpu",
+    ("compose-levels", "compose {run} {run} --n 2 --sampler ula --ula.levels 3 --out {out}/x.npz", "--ula.levels",
+     "usage"),
+    ("compose-levels-range", "compose {run} {run} --n 2 --sampler ula --ula.levels 5 200 --out {out}/x.npz "
+     "--device cpu", "ula levels must satisfy"),
+    ("compose-particles-0", "compose {run} {run} --n 2 --sampler smc --smc.particles 0 --out {out}/x.npz --device cpu",
      "particles"),
-    ("compose-particles-ddpm", "compose {run} {run} --n 2 --particles 4 --out {out}/x.npz", "smc"),
+    ("compose-particles-ddpm", "compose {run} {run} --n 2 --smc.particles 4 --out {out}/x.npz", "smc"),
     ("compose-out-suffix", "compose {run} {run} --n 2 --out {out}/out.txt", "suffix"),
     # toy2d
     ("toy-seed-negative", "toy2d --out {out}/t --analytic --seed -1", "--seed"),
