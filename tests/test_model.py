@@ -109,14 +109,19 @@ def test_defaults_agree():
     import inspect
     import typing
 
-    from motioncomp.cli.policy import train
+    from motioncomp.cli.policy import sample, train
     from motioncomp.diffusion.eps_model import PARAMETERISATIONS
     from motioncomp.diffusion.representation import DEFAULT_KIND
+    from motioncomp.diffusion.train_presets import TRAIN_PRESETS
 
-    # the CLI spells its defaults out (it imports no torch before checking arguments); they must be the library's
+    # the CLI reads its defaults from the torch-free diffusion.defaults, as the library does
     cli = inspect.signature(train).parameters
     assert cli["parameterisation"].default == DEFAULT_PARAMETERISATION and cli["representation"].default == DEFAULT_KIND
-    assert set(typing.get_args(typing.get_type_hints(train)["parameterisation"])) == set(PARAMETERISATIONS)
+    assert cli["preset"].default == TrainConfig().preset and TrainConfig().representation == DEFAULT_KIND
+    hints = typing.get_type_hints(train)
+    assert set(typing.get_args(hints["parameterisation"])) == set(PARAMETERISATIONS)
+    assert set(typing.get_args(hints["preset"])) == set(TRAIN_PRESETS)
+    assert typing.get_args(typing.get_type_hints(sample)["precision"]) == ("fp32", "bf16")
 
 
 def test_representation_round_trip_and_fixed_normalisation():

@@ -1,6 +1,8 @@
 """`motioncomp train` / `sample` end to end, initial states, sampling determinism and range, bad input."""
 
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -115,3 +117,19 @@ def test_cli_errors_are_one_line(trained, tmp_path, capsys):
     assert "already holds a run" in cli_error(capsys, "train", data, "--out", run, "--preset", "tiny")
     assert "no trajectory set" in cli_error(capsys, "train", tmp_path / "nodata", "--out", tmp_path / "r")
     assert "unknown --obs" in cli_error(capsys, "sample", run, "--obs", "bogus", "--out", out)
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["train", "{tmp}", "--out", "{tmp}/r", "--seed", "-1"], "--seed"),
+    (["train", "{tmp}", "--out", "{tmp}/r", "--preset", "huge"], "--preset"),
+    (["sample", "{tmp}", "--out", "x.npz", "--n", "0"], "--n"),
+    (["sample", "{tmp}", "--out", "x.npz", "--sampler", "ula", "--ula.step-scale", "-1"], "ula step_scale"),
+    (["compose", "{tmp}", "--out", "x.npz", "--sampler", "smc", "--smc.particles", "0"], "smc particles"),
+])
+def test_no_torch_before_the_argument_checks(tmp_path, argv, message):
+    """Defaults, choices and sampler options come from torch-free modules: a bad argument costs no torch import."""
+    code = (f"import sys\nfrom motioncomp.cli.main import main\ntry:\n    main({[a.format(tmp=tmp_path) for a in argv]!r})\n"
+            "except SystemExit as e:\n    assert e.code == 2, e.code\nassert 'torch' not in sys.modules, 'torch imported'\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert message in done.stderr

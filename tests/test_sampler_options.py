@@ -4,8 +4,6 @@ validate, every field is documented and settable from the CLI, and bad values ar
 import ast
 import inspect
 import json
-import subprocess
-import sys
 import textwrap
 from dataclasses import asdict, fields, is_dataclass
 
@@ -85,17 +83,3 @@ def test_a_bad_option_is_one_line_through_the_cli(command, name, capsys, tmp_pat
                          f"--{name}.{flag}", value], capsys)
     assert code == 2 and cap.err.strip() == f"motioncomp: error: {message}"
 
-
-def test_no_torch_before_the_option_checks(tmp_path):
-    code = textwrap.dedent(f"""
-        import sys
-        from motioncomp.cli.main import main
-        try:
-            main(["compose", {str(tmp_path)!r}, "--out", "x.npz", "--sampler", "smc", "--smc.particles", "0"])
-        except SystemExit as e:
-            assert e.code == 2
-        assert "torch" not in sys.modules, "torch imported"
-    """)
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
-    assert "smc particles must be a positive integer" in done.stderr

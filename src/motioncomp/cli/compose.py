@@ -7,6 +7,7 @@ from typing import Annotated, Literal, Optional
 
 import tyro
 
+from motioncomp.sampling.options import PRECISIONS
 from motioncomp.sampling.registry import COMPOSE_CHOICES, SamplerOptionSet
 
 ComposeSampler = Literal[COMPOSE_CHOICES]  # the registered samplers plus interpolate-config
@@ -25,7 +26,7 @@ def compose(
     steps: Optional[int] = None,
     options: Annotated[SamplerOptionSet, tyro.conf.arg(name="")] = SamplerOptionSet(),
     device: str = "auto",
-    precision: Literal["fp32", "bf16"] = "fp32",
+    precision: Literal[PRECISIONS] = PRECISIONS[0],
     progress: bool = True,
     overwrite: bool = False,
     backend: Literal["torch", "onnxruntime"] = "torch",

@@ -7,23 +7,29 @@ from typing import Annotated, Literal, Optional
 
 import tyro
 
+from motioncomp.diffusion.defaults import (DEFAULT_KIND, DEFAULT_PARAMETERISATION, DEFAULT_TRAIN_PRESET,
+                                           PARAMETERISATIONS, TRAIN_PRESET_DEFAULTS)
+from motioncomp.sampling.options import PRECISIONS
 from motioncomp.sampling.registry import SAMPLERS, SamplerOptionSet
 
 SampleSampler = Literal[tuple(SAMPLERS)]  # every registered sampler (sampling/registry.py)
+TrainPreset = Literal[tuple(TRAIN_PRESET_DEFAULTS)]
+Parameterisation = Literal[PARAMETERISATIONS]
+Precision = Literal[PRECISIONS]
 
 
 def train(
     data_dir: Annotated[Path, tyro.conf.arg(metavar="DATA_DIR"), tyro.conf.Positional],
     out: Path,
-    preset: Literal["cpu", "paper", "tiny"] = "cpu",
+    preset: TrainPreset = DEFAULT_TRAIN_PRESET,
     steps: Optional[int] = None,
     batch_size: Optional[int] = None,
     lr: Optional[float] = None,
     seed: int = 0,
     device: str = "auto",
     threads: Optional[int] = None,
-    parameterisation: Literal["x0", "v", "direct", "energy"] = "x0",
-    representation: str = "bspline",
+    parameterisation: Parameterisation = DEFAULT_PARAMETERISATION,
+    representation: str = DEFAULT_KIND,
     resume: bool = False,
     progress: bool = True,
     overwrite: bool = False,
@@ -76,7 +82,7 @@ def sample(
     options: Annotated[SamplerOptionSet, tyro.conf.arg(name="")] = SamplerOptionSet(),
     seed: int = 0,
     device: str = "auto",
-    precision: Literal["fp32", "bf16"] = "fp32",
+    precision: Precision = PRECISIONS[0],
     progress: bool = True,
     overwrite: bool = False,
     backend: Literal["torch", "onnxruntime"] = "torch",

@@ -32,14 +32,12 @@ import contextlib
 import torch
 from torch.nn.attention import SDPBackend, sdpa_kernel
 
+from motioncomp.diffusion.defaults import (DEFAULT_PARAMETERISATION, LEGACY_PARAMETERISATION,  # noqa: F401
+                                           PARAMETERISATIONS)
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.model.dit import DiT1D
 from motioncomp.runtime.errors import MotioncompError
 
-PARAMETERISATIONS = ("x0", "v", "direct", "energy")
-DEFAULT_PARAMETERISATION = "x0"  # what new runs train (TrainConfig) and EpsModel builds by default
-# What a config.json without a "parameterisation" field was trained with (runs from before the field existed).
-LEGACY_PARAMETERISATION = "direct"
 
 
 class EpsModel(torch.nn.Module):

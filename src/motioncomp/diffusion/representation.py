@@ -38,12 +38,11 @@ import numpy as np
 import torch
 
 from motioncomp.diffusion import bases
+from motioncomp.diffusion.defaults import DEFAULT_KIND, KIND
 from motioncomp.runtime.errors import MotioncompError
 
-KIND = "delta_q"  # the kind of checkpoints written before the others existed
 BASIS_KINDS = tuple(bases.BASES)
 KINDS = (KIND,) + BASIS_KINDS
-DEFAULT_KIND = "bspline"  # what new checkpoints use
 DEFAULT_COEFFS = 12  # free control points per joint (13 with the pinned q0)
 DEFAULT_SCALE = 0.25  # rad per unit of x
 DEFAULT_CLIP = 8.0  # units of x

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass, field
 
 from motioncomp.data.split import DEFAULT_SPLIT_SEED, DEFAULT_VAL_FRACTION
-from motioncomp.diffusion.eps_model import DEFAULT_PARAMETERISATION
+from motioncomp.diffusion.defaults import DEFAULT_PARAMETERISATION, DEFAULT_TRAIN_PRESET
 from motioncomp.diffusion.losses import default_loss
 from motioncomp.diffusion.representation import DEFAULT_CLIP, DEFAULT_KIND, DEFAULT_SCALE
 from motioncomp.diffusion.schedule import ScheduleConfig
@@ -22,7 +22,7 @@ RESUMABLE = ("steps", "device", "threads", "log_every", "val_every", "save_every
 class TrainConfig:
     """Training settings; ``None`` means the preset's default (:mod:`motioncomp.diffusion.train_presets`)."""
 
-    preset: str = "cpu"
+    preset: str = DEFAULT_TRAIN_PRESET
     steps: int | None = None
     batch_size: int | None = None
     lr: float | None = None

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from motioncomp.diffusion.defaults import TRAIN_PRESET_DEFAULTS
 from motioncomp.model.presets import MODEL_PRESETS, ModelPreset
 from motioncomp.runtime.errors import MotioncompError
 
@@ -24,10 +25,10 @@ class TrainPreset:
     lr: float
 
 
+# The values live in the torch-free motioncomp.diffusion.defaults, which the CLI reads.
 TRAIN_PRESETS: dict[str, TrainPreset] = {
-    "paper": TrainPreset("paper", MODEL_PRESETS["paper"], steps=100_000, batch_size=256, lr=1e-4),
-    "cpu": TrainPreset("cpu", MODEL_PRESETS["cpu"], steps=1500, batch_size=128, lr=5e-4),
-    "tiny": TrainPreset("tiny", MODEL_PRESETS["tiny"], steps=20, batch_size=16, lr=1e-3),
+    name: TrainPreset(name, MODEL_PRESETS[name], steps=steps, batch_size=batch_size, lr=lr)
+    for name, (steps, batch_size, lr) in TRAIN_PRESET_DEFAULTS.items()
 }
 
 

@@ -18,6 +18,9 @@ import numpy as np
 
 from motioncomp.runtime.errors import MotioncompError
 
+# The network precisions every sampler takes (``precision=``; sampling.steps.StepContext); the first is the default.
+PRECISIONS = ("fp32", "bf16")
+
 
 def check_positive(sampler: str, name: str, value, integer: bool = False, allow_zero: bool = False) -> None:
     """One-line error unless ``value`` is a finite number > 0 (>= 0 with ``allow_zero``; an int with ``integer``)."""

@@ -17,6 +17,7 @@ import torch
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.denoiser import denoiser_info
+from motioncomp.sampling.options import PRECISIONS
 
 
 def trailing_timesteps(T: int, steps: int) -> list[int]:
@@ -47,7 +48,6 @@ class NoiseSource:
         return z if self.device.type == "cpu" else z.to(self.device, non_blocking=True)
 
 
-PRECISIONS = ("fp32", "bf16")
 
 
 def check_precision(precision: str) -> None:
