@@ -139,8 +139,8 @@ CASES = [
     ("compose-device-mps", "compose {run} {run} --n 2 --out {out}/x.npz --device mps", "mps"),
     ("compose-levels", "compose {run} {run} --n 2 --sampler ula --ula.levels 3 --out {out}/x.npz", "--ula.levels",
      "usage"),
-    ("compose-levels-range", "compose {run} {run} --n 2 --sampler ula --ula.levels 5 200 --out {out}/x.npz "
-     "--device cpu", "ula levels must satisfy"),
+    ("compose-levels-range", ("compose {run} {run} --n 2 --sampler ula --ula.levels 5 200 --device cpu "
+                              "--out {out}/x.npz"), "ula levels must satisfy"),
     ("compose-particles-0", "compose {run} {run} --n 2 --sampler smc --smc.particles 0 --out {out}/x.npz --device cpu",
      "particles"),
     ("compose-particles-ddpm", "compose {run} {run} --n 2 --smc.particles 4 --out {out}/x.npz", "smc"),

@@ -3,6 +3,7 @@ validate, every field is documented and settable from the CLI, and bad values ar
 
 import ast
 import inspect
+import itertools
 import json
 import textwrap
 from dataclasses import asdict, fields, is_dataclass
@@ -31,7 +32,7 @@ BAD = {
 def _field_docs(cls) -> dict[str, str]:
     """The docstring under each field of ``cls`` (what tyro shows as the flag's help)."""
     body = ast.parse(textwrap.dedent(inspect.getsource(cls))).body[0].body
-    return {a.target.id: b.value.value for a, b in zip(body, body[1:])
+    return {a.target.id: b.value.value for a, b in itertools.pairwise(body)
             if isinstance(a, ast.AnnAssign) and isinstance(b, ast.Expr) and isinstance(b.value, ast.Constant)}
 
 

@@ -38,7 +38,7 @@ import numpy as np
 import torch
 
 from motioncomp.diffusion import bases
-from motioncomp.diffusion.defaults import DEFAULT_KIND, KIND
+from motioncomp.diffusion.defaults import DEFAULT_KIND, KIND  # noqa: F401  (DEFAULT_KIND: importers read it here)
 from motioncomp.runtime.errors import MotioncompError
 
 BASIS_KINDS = tuple(bases.BASES)

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
-from typing import ClassVar, Literal, Mapping, Optional
+from collections.abc import Mapping
+from typing import ClassVar, Literal
 
 import numpy as np
 
@@ -111,9 +112,9 @@ class UlaOptions(SamplerOptions):
     """Langevin steps K per MCMC level (0: plain ddpm)."""
     step_scale: float = 4.0
     """Step size c in eta_t = c * beta_t."""
-    levels: Optional[tuple[int, int]] = None
+    levels: tuple[int, int] | None = None
     """MCMC levels LO HI, inclusive (default: the less noisy half, 0 to T/2-1)."""
-    max_step: Optional[float] = None
+    max_step: float | None = None
     """Upper bound on eta_t (None: no bound)."""
     stable: bool = True
     """Cap eta_t at the curvature bound, a quarter of it on the last levels (docs/samplers.md)."""
@@ -139,7 +140,7 @@ class UhmcOptions(SamplerOptions):
     """Step size c: leapfrog step sqrt(2 eta_t), eta_t = c * beta_t capped at the curvature bound."""
     damping: float = 0.9
     """Momentum kept at each refreshment, gamma in [0, 1)."""
-    levels: Optional[tuple[int, int]] = None
+    levels: tuple[int, int] | None = None
     """MCMC levels LO HI, inclusive (default: the less noisy quarter, 0 to T/4-1)."""
 
     def __post_init__(self):
@@ -168,7 +169,7 @@ class SmcOptions(SamplerOptions):
     """Step size c in eta_t = c * beta_t (capped at the curvature bound)."""
     damping: float = 0.5
     """U-HMC momentum kept at each refreshment, in [0, 1)."""
-    levels: Optional[tuple[int, int]] = None
+    levels: tuple[int, int] | None = None
     """MCMC levels LO HI, inclusive (default: the less noisy quarter, 0 to T/4-1)."""
 
     def __post_init__(self):
@@ -195,7 +196,7 @@ class MalaOptions(SamplerOptions):
     """Langevin proposals K per MCMC level."""
     step_scale: float = 16.0
     """Step size c in eta_t = c * beta_t (capped at cap_scale times the curvature bound)."""
-    levels: Optional[tuple[int, int]] = None
+    levels: tuple[int, int] | None = None
     """MCMC levels LO HI, inclusive (default: the less noisy quarter, 0 to T/4-1)."""
     cap_scale: float = 2.0
     """Step cap as a multiple of 1 / curvature bound (the acceptance test allows > 1)."""
@@ -220,7 +221,7 @@ class HmcOptions(SamplerOptions):
     """Step size c: leapfrog step sqrt(2 eta_t), eta_t = c * beta_t capped at cap_scale / curvature bound."""
     damping: float = 0.9
     """Momentum kept at each refreshment, gamma in [0, 1)."""
-    levels: Optional[tuple[int, int]] = None
+    levels: tuple[int, int] | None = None
     """MCMC levels LO HI, inclusive (default: the less noisy quarter, 0 to T/4-1)."""
     cap_scale: float = 2.0
     """Step cap as a multiple of 1 / curvature bound (the acceptance test allows > 1)."""

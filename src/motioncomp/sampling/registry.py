@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import asdict, dataclass, field, fields, make_dataclass
-from typing import Callable, Mapping
+from collections.abc import Callable, Mapping
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.options import (DdimOptions, DdpmOptions, HmcOptions, MalaOptions, SamplerOptions,
