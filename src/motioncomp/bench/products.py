@@ -20,6 +20,7 @@ import numpy as np
 import torch
 
 from motioncomp.runtime.files import atomic_write_bytes, atomic_write_json
+from motioncomp.sampling.registry import SAMPLERS
 
 S1_3D = ((1.0, 0.6, 0.0), (0.6, 2.0, 0.3), (0.0, 0.3, 0.5))
 S2_3D = ((3.0, -1.0, 0.5), (-1.0, 1.5, 0.0), (0.5, 0.0, 2.0))
@@ -80,8 +81,9 @@ def measure(product: str, sampler: str, n: int, seed: int, **options) -> dict:
                **options).numpy()
     evals = stats.pop("evals_per_sample", None)
     if evals is None:  # ddpm / ula record nothing: one evaluation per level plus K per MCMC level
-        lo, hi = options.get("levels", (0, comp.schedule.T // 2 - 1))
-        evals = comp.schedule.T + (options.get("mcmc_steps", 10) * (hi - lo + 1) if sampler == "ula" else 0)
+        o = SAMPLERS[sampler].resolve(comp.schedule.T, options)
+        lo, hi = o.mcmc_levels() or (0, -1)
+        evals = comp.schedule.T + getattr(o, "mcmc_steps", 0) * (hi - lo + 1)
     small = {k: v for k, v in stats.items() if k not in ("ess", "acceptance_by_level")}
     return {**product_errors(x, mean, cov), "evals": int(evals), **small}
 
