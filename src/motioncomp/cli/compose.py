@@ -33,6 +33,8 @@ def compose(
 ) -> None:
     """Sample N trajectories from a weighted composition of the policies in RUN_DIR... and save them.
 
+    Every sampler's options are flags --SAMPLER.OPTION (the groups below); only those of --sampler may be set.
+
     Args:
         runs: Two or more run directories written by `motioncomp train` (one also works).
         out: Output trajectory-set .npz; its meta records the composition.

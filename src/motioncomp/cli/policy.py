@@ -89,6 +89,8 @@ def sample(
 ) -> None:
     """Sample N trajectories from the policy in RUN_DIR and save them as a trajectory-set .npz.
 
+    Every sampler's options are flags --SAMPLER.OPTION (the groups below); only those of --sampler may be set.
+
     Args:
         run_dir: A run directory written by `motioncomp train`.
         out: Output .npz (q (N, L+1, 7) with q0 first, ee (N, L+1, 3), meta).
