@@ -48,8 +48,8 @@ def test_unreachable_target_never_leaves_joint_limits():
     ik = DiffIK(IKConfig(singular_threshold=0.0))  # undamped, so the stretch presses a joint limit
     q0 = home_qpos()
     p0, _ = ik.pose(q0)
-    # 1.5 m ahead and 1 m down: far outside the workspace, drives joints into their limits
-    far = p0 + np.linspace(0, 1, 60)[:, None] * np.array([1.5, 0.3, -1.0])
+    # 1.5 m straight down, far outside the workspace: the shoulder (joint 2) folds into its limit
+    far = p0 + np.linspace(0, 1, 60)[:, None] * np.array([0.0, 0.0, -1.5])
     res = ik.track(q0, far)
     lo, hi = joint_limits()
     margin = ik.config.limit_margin
@@ -108,3 +108,21 @@ def test_singularity_robust_damping_stops_the_chatter_into_a_singularity():
 def test_damping_leaves_paths_clear_of_singularities_unchanged(ik):
     plain = _reach(DiffIK(IKConfig(singular_threshold=0.0)), home_qpos(), -0.15)
     np.testing.assert_array_equal(_reach(ik, home_qpos(), -0.15).q, plain.q)
+
+
+# seed-77 reach+x demo 81's start (rounded): tracking its 23 cm reach with a solve count that
+# depended on the residual added a second solve at step 39 and kinked joint 3 (|Δ³q| 3.1 mrad)
+KINK_Q0 = np.array([-0.1266, -0.18, -0.1764, -2.0773, -0.0818, 1.9236, -1.0123])
+
+
+def test_tracking_adds_no_kink_to_the_primitive_path(ik):
+    from motioncomp.data.quality import STEP_RESIDUAL, reference_path
+    from motioncomp.robot.jacobian import SiteJacobian
+
+    res = _reach(ik, KINK_Q0, 0.2304)
+    s = np.arange(65) / 64
+    targets = res.ee[0] + np.outer(10 * s**3 - 15 * s**4 + 6 * s**5, [0.2304, 0.0, 0.0])
+    own = reference_path(KINK_Q0, targets, SiteJacobian(ik.model))  # the primitive's own joint path
+    peak, own_peak = (np.abs(np.diff(x, 3, axis=0)).max() for x in (res.q, own))
+    assert peak <= 1.1 * own_peak  # the kink made it 6.9x
+    assert res.max_error < STEP_RESIDUAL

@@ -78,7 +78,7 @@ def make_demo(
         targets = p0 + spec.displacement(s, label, params)
         res = ik.track(start, targets[1:])
         reason = ("tracking_error" if res.max_error > max_error else "joint_limits" if not res.within_limits
-                  else rejection_reason(res.q, targets, jac, ik.config))
+                  else rejection_reason(res.q, targets, jac))
         if reason is None:
             return Demo(res.q, res.ee, label, params, res.max_error, tuple(reasons))
         reasons.append(reason)

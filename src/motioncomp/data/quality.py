@@ -2,10 +2,11 @@
 
 A demonstration is the IK's answer to a task-space target path ``x*`` (the primitive's
 displacement from the start, orientation held). :func:`jerk_bound` bounds its per-step jerk
-``|Δ³q_k|`` by what that path implies in joint space plus what an IK that converges to within
-``ε`` per step may add, both mapped through the site Jacobian (derivation: docs/demo-quality.md):
+``|Δ³q_k|`` by what that path implies in joint space plus what an IK that leaves a position
+residual of at most ``ε`` per step may add, both mapped through the site Jacobian (derivation:
+docs/demo-quality.md):
 
-    B_k = (1 + H δ / σ) · max_{k-1..k+1} |Δ³q̂| + 8 ε / σ + 2 (ρ - ρ^S) ν
+    B_k = (1 + H δ / σ) · max_{k-1..k+1} |Δ³q̂| + 8 ε / σ
 
 * ``q̂``: the primitive's own joint path, the first-order (midpoint pseudo-inverse) IK of the
   target increments ``Δx*`` integrated from the demonstration's ``q0``; it does not look at the
@@ -13,13 +14,12 @@ displacement from the start, orientation held). :func:`jerk_bound` bounds its pe
 * ``σ``: the smallest singular value of the site Jacobian, ``H`` the geometric bound on its
   derivative (:mod:`motioncomp.robot.jacobian`), ``δ`` the distance |q - q̂|; all over the four
   states of step k. The factor (1 + Hδ/σ) is the relative change of the pseudo-inverse between q̂ and q.
-* ``ε``: the IK's convergence tolerance per step (``IKConfig.substep_tol``); a residual that
-  stays within ε changes its third difference by at most 8ε (and stands for the QP's tolerance).
-* ``ν``: the posture task's pull in the Jacobian's null space, |n · (q0 - q)| (largest over the
-  window). Each QP solve removes the fraction 1 - ρ of it, ρ = d / (c² + d) for posture cost c and
-  damping d; a step takes 1 to S solves (``IKConfig.substeps``), so the part removed per step
-  varies by up to ρ - ρ^S (at most 0.385 for S = 3), and a change of it between steps moves the second difference of the steps by
-  at most twice that times ν.
+* ``ε``: the IK's position residual per step (``STEP_RESIDUAL``); a residual that stays within ε
+  changes its third difference by at most 8ε (and stands for the QP's tolerance).
+
+The IK takes the same number of QP solves on every step (``IKConfig.substeps``), so the posture
+task's pull in the Jacobian's null space is reduced by the same fraction on every step and adds
+no jump of its own.
 
 Joint motion that the target path does not explain is IK error; near a singularity (small σ)
 the bound loosens, so demonstrations that come closer than ``SINGULAR_FLOOR`` are rejected. :func:`chatter` spots it directly (a joint's
@@ -30,12 +30,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from motioncomp.robot.ik import IKConfig
 from motioncomp.robot.jacobian import JacobianTerms, SiteJacobian
 
 CHATTER_AMPLITUDE = 2e-3  # rad per step; smooth motion cannot flip sign twice in a row at this size
 CHATTER_FLIPS = 2  # consecutive sign flips of one joint's step
 SINGULAR_FLOOR = 0.01  # smallest singular value of the site Jacobian a demonstration may reach
+STEP_RESIDUAL = 1e-4  # m: the IK's per-step position residual the jerk bound allows for (ε)
 REASONS = ("tracking_error", "joint_limits", "near_singular", "ik_chatter", "jerk_bound")
 
 
@@ -75,36 +75,22 @@ def _window(x: np.ndarray, size: int, fn) -> np.ndarray:
     return fn(np.lib.stride_tricks.sliding_window_view(x, size), axis=-1)
 
 
-def null_space_span(config: IKConfig) -> float:
-    """Largest ρ - ρ^S for ρ in [ρ0, 1), ρ0 from the base damping (the singularity damping only raises ρ):
-    how much the fraction of the posture pull removed per step can vary (module docstring)."""
-    n = config.substeps
-    if n < 2:
-        return 0.0
-    rho0 = config.damping / (config.posture_cost**2 + config.damping)
-    rho = max(rho0, n ** (-1.0 / (n - 1)))  # the maximiser of ρ - ρ^n
-    return rho - rho**n
-
-
-def jerk_bound(q: np.ndarray, targets: np.ndarray, jac: SiteJacobian, config: IKConfig = IKConfig(),
+def jerk_bound(q: np.ndarray, targets: np.ndarray, jac: SiteJacobian,
                terms: JacobianTerms | None = None) -> np.ndarray:
     """Per-step jerk bound B_k (L-2,) for a demonstration ``q`` (L+1, 7) of target path ``targets``
-    (L+1, 3) that holds the orientation at ``q[0]``, tracked by an IK with ``config`` (module docstring)."""
+    (L+1, 3) that holds the orientation at ``q[0]`` (module docstring)."""
     q = np.asarray(q, dtype=np.float64)
     t = jac.terms(q) if terms is None else terms
-    pull = _window(np.abs(np.einsum("ni,ni->n", t.null, q[0] - q)), 4, np.max)
     q_ref = reference_path(q[0], targets, jac)
     sigma = _window(t.sigma, 4, np.min)
     curv = _window(t.curvature, 4, np.max)
     delta = _window(np.linalg.norm(q - q_ref, axis=1), 4, np.max)
     ref = jerk_norms(q_ref)
     ref = np.maximum(ref, np.maximum(np.r_[0.0, ref[:-1]], np.r_[ref[1:], 0.0]))
-    null = 2.0 * null_space_span(config) * pull
-    return (1.0 + curv * delta / sigma) * ref + 8.0 * config.substep_tol / sigma + null
+    return (1.0 + curv * delta / sigma) * ref + 8.0 * STEP_RESIDUAL / sigma
 
 
-def rejection_reason(q: np.ndarray, targets: np.ndarray, jac: SiteJacobian, config: IKConfig = IKConfig(),
-                     singular_floor: float = SINGULAR_FLOOR) -> str | None:
+def rejection_reason(q: np.ndarray, targets: np.ndarray, jac: SiteJacobian, singular_floor: float = SINGULAR_FLOOR) -> str | None:
     """Why demonstration ``q`` (L+1, 7) of ``targets`` (L+1, 3) is not clean, or None when it is:
     ``near_singular`` (σ below ``singular_floor``), ``ik_chatter`` or ``jerk_bound``."""
     t = jac.terms(q)
@@ -112,6 +98,6 @@ def rejection_reason(q: np.ndarray, targets: np.ndarray, jac: SiteJacobian, conf
         return "near_singular"
     if chatter(q):
         return "ik_chatter"
-    if len(q) >= 4 and np.any(jerk_norms(q) > jerk_bound(q, targets, jac, config, t)):
+    if len(q) >= 4 and np.any(jerk_norms(q) > jerk_bound(q, targets, jac, t)):
         return "jerk_bound"
     return None

@@ -7,8 +7,11 @@ margin, and a per-step joint-velocity bound. mink's ``solve_ik`` costs ~0.1 ms p
 so no hand-written DLS is needed (250 demonstrations of 64 steps take well under the 10 s
 target; see ``motioncomp.bench.data``).
 
-A control step may take up to ``substeps`` QP solves (sub-iterations) towards the same target;
-the velocity bound applies to their sum, so the step still respects it.
+Every control step takes the same number, ``substeps``, of QP solves (sub-iterations) towards
+its target; the velocity bound applies to their sum, so the step still respects it. The count is
+fixed: had it depended on the residual (stop once within a tolerance), the first step that needs
+one more solve would remove the residual the fewer solves leave all at once, a single-step kink in
+the joints (docs/demo-quality.md).
 
 Near a singularity of the 6-D end-effector task, tracking adds singularity-robust damping
 (Nakamura and Hanafusa 1986; Chiaverini 1997): with sigma the smallest singular value of the
@@ -45,8 +48,7 @@ class IKConfig:
     damping: float = 1e-6  # global damping on the diagonal (the "DLS" part)
     limit_margin: float = 0.05  # rad kept clear of every joint limit
     velocity_fraction: float = 0.75  # of FR3_MAX_JOINT_VELOCITY per step (0.5 starved -x moves near the base)
-    substeps: int = 3  # max QP solves per control step
-    substep_tol: float = 1e-4  # stop sub-iterating once the position error is below this (m)
+    substeps: int = 2  # QP solves per control step, the same on every step
     solver: str = "daqp"
     singular_threshold: float = 0.03  # smallest singular value of the site Jacobian below which damping starts
     singular_damping: float = 9e-4  # damping at an exact singularity (threshold squared; tracking only)
@@ -129,9 +131,8 @@ class DiffIK:
         ratio = self.smallest_singular_value() / cfg.singular_threshold
         return cfg.damping + (cfg.singular_damping * (1.0 - ratio**2) if ratio < 1.0 else 0.0)
 
-    def _step(self, target: mink.SE3, pos: np.ndarray, max_solves: int, tol: float, bound: np.ndarray,
-              robust: bool = False) -> None:
-        """Up to ``max_solves`` QP solves towards ``target``; their summed joint motion stays within ``bound``.
+    def _step(self, target: mink.SE3, solves: int, bound: np.ndarray, robust: bool = False) -> None:
+        """``solves`` QP solves towards ``target``; their summed joint motion stays within ``bound``.
 
         ``robust`` adds the singularity-robust damping (tracking uses it; static ``solve`` does not).
         """
@@ -139,15 +140,13 @@ class DiffIK:
         self.step_limit.bound = bound
         self.step_limit.accumulated[:] = 0.0
         dt = self.config.dt  # only scales v = dq / dt; tasks and limits work on dq
-        for _ in range(max_solves):
+        for _ in range(solves):
             v = mink.solve_ik(
                 self.configuration, [self.frame_task, self.posture_task], dt,
                 solver=self.config.solver, damping=self._damping(robust), limits=self.limits,
             )
             self.step_limit.accumulated += v * dt
             self.configuration.integrate_inplace(v, dt)
-            if np.linalg.norm(self.configuration.data.site_xpos[self._site] - pos) < tol:
-                break
 
     def _within(self, q: np.ndarray) -> bool:
         return bool(np.all(q >= self.lower - 1e-9) and np.all(q <= self.upper + 1e-9))
@@ -175,7 +174,7 @@ class DiffIK:
         bound = self.v_max * cfg.dt
         for k in range(1, n):
             target = mink.SE3.from_rotation_and_translation(so3, targets[k])
-            self._step(target, targets[k], cfg.substeps, cfg.substep_tol, bound, robust=True)
+            self._step(target, cfg.substeps, bound, robust=True)
             q[k] = self.configuration.q[:DOF]
             ee[k], rots[k] = self._ee()
         perr = np.linalg.norm(ee - targets, axis=1)
@@ -199,7 +198,7 @@ class DiffIK:
         err = np.inf
         bound = np.full(DOF, max_step)
         for _ in range(iterations):
-            self._step(target, position, 1, 0.0, bound)
+            self._step(target, 1, bound)
             pos, rot = self._ee()
             err = float(np.linalg.norm(pos - position))
             if err < tol and _angle_between(rot, np.asarray(rotation)) < 10 * tol:

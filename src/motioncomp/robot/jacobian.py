@@ -24,7 +24,6 @@ class JacobianTerms:
 
     sigma: np.ndarray  # (n,) smallest singular value of the site Jacobian
     curvature: np.ndarray  # (n,) H: bound on the first derivative of the Jacobian
-    null: np.ndarray  # (n, 7) unit vector spanning the Jacobian's null space (sign arbitrary)
 
 
 class SiteJacobian:
@@ -65,6 +64,6 @@ class SiteJacobian:
         """The Jacobian terms at every configuration of a path ``q`` (n, 7)."""
         q = np.atleast_2d(np.asarray(q, dtype=np.float64))
         jac, r = (np.stack(a) for a in zip(*(self._kinematics(x) for x in q)))
-        _, s, vt = np.linalg.svd(jac, full_matrices=True)
+        s = np.linalg.svd(jac, compute_uv=False)
         c1 = np.sqrt(r[:, self._after2] ** 2 + self._before)
-        return JacobianTerms(s[:, -1], np.linalg.norm(c1, 2, axis=(1, 2)), vt[:, DOF - 1])
+        return JacobianTerms(s[:, -1], np.linalg.norm(c1, 2, axis=(1, 2)))
