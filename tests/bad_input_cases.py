@@ -170,7 +170,7 @@ CASES = [
     ("exec-nan", "execute {nan} --out {out}/e.npz", "NaN"),
     ("exec-six-joints", "execute {six_joints} --out {out}/e.npz", "shape"),
     ("exec-out-not-npz", "execute {traj} --out {out}/e.txt", ".npz"),
-    ("exec-out-existing", "execute {traj} --out {traj}", "--overwrite"),
+    ("exec-out-existing", "execute {traj} --out {traj}", "input"),
     ("exec-missing", "execute {out}/none --out {out}/e.npz", "no trajectory set"),
     # export
     ("export-over-dataset", "export {data} --format lerobot --out {data}", "--overwrite"),

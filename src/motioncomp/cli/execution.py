@@ -38,21 +38,26 @@ def execute(
         video_count: Number of rollouts side by side in the video.
         settle: Seconds of holding the last state after each motion, included in tracking.
         limit_jerk: Smooth toppra's timing to the FR3's jerk limit (off: command toppra's timing as is).
-        overwrite: Replace an existing --out (and --json).
+        overwrite: Replace an existing --out (and --json, --video).
         progress: Show a progress bar.
     """
-    from motioncomp.execution import execute_file, format_summary, load_result
+    from motioncomp.commands.checks import check_execute
+    from motioncomp.commands.outputs import claimed
 
-    summary = execute_file(input, out, speed=speed, json_path=json, settle_s=settle, limit_jerk=limit_jerk,
-                           overwrite=overwrite, progress=progress)
-    print(f"wrote {out}: {format_summary(summary)}")
-    if video is not None:
-        from motioncomp.viz.physics_video import stream_labels, write_physics_video
+    with claimed([("--out", out), ("--json", json), ("--video", video)],
+                 lambda: check_execute(input, out, json, video, overwrite)):
+        from motioncomp.execution import execute_file, format_summary, load_result
 
-        result = load_result(out)
-        write_physics_video(video, result.q_sim, result.length, result.dt, count=video_count,
-                            labels=stream_labels(result.length, result.dt))
-        print(f"wrote {video}")
+        summary = execute_file(input, out, speed=speed, json_path=json, settle_s=settle, limit_jerk=limit_jerk,
+                               overwrite=overwrite, progress=progress)
+        print(f"wrote {out}: {format_summary(summary)}")
+        if video is not None:
+            from motioncomp.viz.physics_video import stream_labels, write_physics_video
+
+            result = load_result(out)
+            write_physics_video(video, result.q_sim, result.length, result.dt, count=video_count,
+                                labels=stream_labels(result.length, result.dt))
+            print(f"wrote {video}")
 
 
 COMMANDS = {"execute": execute}

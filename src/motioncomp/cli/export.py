@@ -29,10 +29,14 @@ def export(
         fps: Frames per second (default: 1/dt of the trajectory set).
         overwrite: Replace an existing export at OUT (never anything else).
     """
-    from motioncomp.export import export_trajectories
+    from motioncomp.commands.checks import check_export
+    from motioncomp.commands.outputs import claimed
 
-    path = export_trajectories(input, out, format, fps=fps, overwrite=overwrite)
-    print(f"wrote LeRobot dataset {path}")
+    with claimed([("--out", out)], lambda: check_export(input, out)):
+        from motioncomp.export import export_trajectories
+
+        path = export_trajectories(input, out, format, fps=fps, overwrite=overwrite)
+        print(f"wrote LeRobot dataset {path}")
 
 
 COMMANDS: dict = {"export": export}

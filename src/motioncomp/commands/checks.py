@@ -12,13 +12,22 @@ from pathlib import Path
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.resources import bootstrap_bytes, check_memory, demonstrations_bytes, sampling_bytes
-from motioncomp.commands.outputs import RUN, TOY2D, check_out, output_kind, trajectory_kind
+from motioncomp.commands.outputs import EXECUTION, RUN, TOY2D, VIDEO, check_apart, check_out, output_kind, trajectory_kind
 from motioncomp.runtime.values import check_finite, check_positive, check_seed
 
 
+def obs_input(obs: str) -> Path | None:
+    """The file or directory an ``--obs`` spec reads (``data:DIR``, ``FILE.npy``); None for ``home``."""
+    if obs.startswith("data:"):
+        return Path(obs[len("data:"):])
+    return Path(obs) if obs.endswith(".npy") else None
+
+
 def check_generate(out: Path, n: int | None, seed: int, dt: float, horizon: int, workers: int,
-                   overwrite: bool) -> None:
-    """``motioncomp generate``: OUT, --n, --seed, --dt, --horizon, --workers and the memory it would take."""
+                   overwrite: bool, q0: Path | None = None) -> None:
+    """``motioncomp generate``: OUT (apart from --q0), --n, --seed, --dt, --horizon, --workers and the memory
+    it would take."""
+    check_apart([("--q0", q0)], [("--out", out)])
     check_out(out, trajectory_kind(out), overwrite)
     check_seed(seed)
     check_positive(n, "--n", allow_none=True)
@@ -29,20 +38,22 @@ def check_generate(out: Path, n: int | None, seed: int, dt: float, horizon: int,
         check_memory(demonstrations_bytes(n, horizon, workers), f"--n {n} --horizon {horizon}")
 
 
-def check_plot(out: Path, max_paths: int | None, overwrite: bool) -> None:
-    """``motioncomp plot``: OUT is a .png that may be written, --max-paths >= 1."""
+def check_plot(out: Path, max_paths: int | None, overwrite: bool, path: Path | None = None) -> None:
+    """``motioncomp plot``: OUT is a .png that may be written (apart from the input PATH), --max-paths >= 1."""
     if Path(out).suffix.lower() != ".png":
         raise MotioncompError(f"--out {out}: the figure is a PNG, name it *.png")
+    check_apart([("PATH", path)], [("--out", out)])
     check_out(out, "PNG figure", overwrite)
     check_positive(max_paths, "--max-paths", allow_none=True)
 
 
 def check_evaluate(json: Path | None, bootstrap: int, seed: int, level: float, gamma: float,
-                   overwrite: bool) -> None:
-    """``motioncomp evaluate``: --json, --bootstrap, --seed, --level, --gamma."""
+                   overwrite: bool, inputs: tuple[Path, ...] = ()) -> None:
+    """``motioncomp evaluate``: --json (apart from the inputs A and B), --bootstrap, --seed, --level, --gamma."""
     if json is not None:
         if Path(json).suffix.lower() != ".json":
             raise MotioncompError(f"--json {json}: name the result file *.json")
+        check_apart([(name, p) for name, p in zip("AB", inputs)], [("--json", json)])
         check_out(json, "JSON file", overwrite, flag="--json")
     check_positive(bootstrap, "--bootstrap", minimum=0)
     check_seed(seed)
@@ -65,11 +76,10 @@ def check_train(data: Path, out: Path, seed: int, steps: int | None, resume: boo
         raise MotioncompError("--resume and --overwrite exclude each other: continue the run, or start it again")
     if output_kind(out) == RUN and not (resume or overwrite):
         raise MotioncompError(f"{out} already holds a run: pass --resume to continue it, or --overwrite to start again")
+    check_apart([("DATA_DIR", data)], [("--out", out)])
     check_out(out, RUN, overwrite or resume)
     if resume and not (Path(out) / "train_state.pt").is_file():
         raise MotioncompError(f"nothing to resume: no train_state.pt in {out}")
-    if Path(data).resolve() == Path(out).resolve():
-        raise MotioncompError(f"--out {out} is the training data itself")
     check_seed(seed)
     check_positive(steps, "--steps", allow_none=True)
     check_device_name(device)
@@ -83,11 +93,13 @@ def check_train(data: Path, out: Path, seed: int, steps: int | None, resume: boo
 
 
 def check_sampling(out: Path, n: int, seed: int, steps: int | None, overwrite: bool, runs: list[Path],
-                   device: str, obs: str) -> None:
-    """``motioncomp sample`` and ``compose``: OUT, --n, --seed, --steps, --device, each run's config.json, the
-    memory it would take and --obs."""
+                   device: str, obs: str, weights_from: Path | None = None) -> None:
+    """``motioncomp sample`` and ``compose``: OUT (apart from every input), --n, --seed, --steps, --device, each
+    run's config.json, the memory it would take and --obs."""
     from motioncomp.diffusion.run_config import read_config  # json only: a bad run fails before torch loads
 
+    check_apart([*(("RUN_DIR", r) for r in runs), ("--obs", obs_input(obs)), ("--weights-from", weights_from)],
+                [("--out", out)])
     check_out(out, trajectory_kind(out), overwrite)
     check_positive(n, "--n")
     check_seed(seed)
@@ -110,28 +122,53 @@ def check_device_name(device: str) -> None:
 
 
 def check_toy2d(out: Path, n: int, seed: int, overwrite: bool) -> None:
-    """``motioncomp toy2d``: OUT (its own output dir), --n, --seed."""
+    """``motioncomp toy2d``: OUT (its own output dir; the toy reads no input), --n, --seed."""
     check_out(out, TOY2D, overwrite)
     check_positive(n, "--n", minimum=2)
     check_seed(seed)
 
 
-def check_fit(out: Path, seed: int, overwrite: bool, fewshot_out: Path | None) -> None:
-    """``motioncomp fit``: OUT is a .json file it may write, the seed valid, the few-shot run (when asked for) new."""
+def check_fit(out: Path, seed: int, overwrite: bool, fewshot_out: Path | None, runs: tuple[Path, ...] = (),
+              demos: Path | None = None) -> None:
+    """``motioncomp fit``: OUT is a .json file it may write, the seed valid, the few-shot run (when asked for) new,
+    both apart from the policies and the demonstrations and from each other."""
     check_seed(seed)
     if Path(out).suffix != ".json":
         raise MotioncompError(f"--out must be a .json file, got {out}")
+    check_apart([*(("POLICY", r) for r in runs), ("--demos", demos)], [("--out", out), ("--fewshot-out", fewshot_out)])
     check_out(out, "JSON file", overwrite)
     if fewshot_out is not None:
         check_out(fewshot_out, RUN, overwrite, flag="--fewshot-out")
 
 
-def check_bench(out: Path, json: Path | None, overwrite: bool) -> None:
-    """``motioncomp bench``: OUT is a Markdown file (new, or one it adds a section to), --json a .json file."""
+def check_bench(out: Path, json: Path | None, overwrite: bool, reproduce_dir: Path | None = None) -> None:
+    """``motioncomp bench``: OUT is a Markdown file (new, or one it adds a section to), --json a .json file,
+    neither of them in the --reproduce-dir it reads."""
     if Path(out).suffix.lower() != ".md":
         raise MotioncompError(f"--out {out}: the benchmarks are Markdown, name the file *.md")
+    check_apart([("--reproduce-dir", reproduce_dir)], [("--out", out), ("--json", json)])
     check_out(out, "Markdown file", reuse=True)
     if json is not None:
         if Path(json).suffix.lower() != ".json":
             raise MotioncompError(f"--json {json}: name the file *.json")
         check_out(json, "JSON file", overwrite, flag="--json")
+
+
+def check_execute(input: Path, out: Path, json: Path | None, video: Path | None, overwrite: bool) -> None:
+    """``motioncomp execute``: OUT a .npz, --json a .json, --video a .mp4, each new (or, with --overwrite, one of
+    its own kind), apart from INPUT and from each other; all before the first write."""
+    if Path(out).suffix != ".npz":
+        raise MotioncompError(f"--out must be a .npz file, got {out}")
+    for flag, path, suffix in (("--json", json, ".json"), ("--video", video, ".mp4")):
+        if path is not None and Path(path).suffix.lower() != suffix:
+            raise MotioncompError(f"{flag} {path}: name the file *{suffix}")
+    check_apart([("INPUT", input)], [("--out", out), ("--json", json), ("--video", video)])
+    check_out(out, EXECUTION, overwrite)
+    for flag, path, kind in (("--json", json, "JSON file"), ("--video", video, VIDEO)):
+        if path is not None:
+            check_out(path, kind, overwrite, flag=flag)
+
+
+def check_export(input: Path, out: Path) -> None:
+    """``motioncomp export``: OUT apart from INPUT (what may stand at OUT is the exporter's rule)."""
+    check_apart([("INPUT", input)], [("--out", out)])

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import os
 import shutil
-import uuid
 from pathlib import Path
 from typing import Callable
 
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.faults import fault_point
+from motioncomp.runtime.files import remove_stale_temporaries, temp_name
 
 
 def _check_target(out: Path, overwrite: bool, replaceable: Callable[[Path], bool], what: str) -> None:
@@ -28,17 +29,20 @@ def write_dir_atomically(out: Path, build: Callable[[Path], None], *, overwrite:
 
     An existing ``out`` is refused unless ``overwrite``, and even then only an empty directory or
     one for which ``replaceable(out)`` holds is replaced (``what`` names such a directory in the
-    error). On any failure the temporary directory is removed and ``out`` is left as it was.
+    error). On any failure the temporary directory is removed and ``out`` is left as it was; the
+    temporaries of a writer that was killed are removed the next time ``out`` is written.
     """
     out = Path(out)
     _check_target(out, overwrite, replaceable, what)
     out.parent.mkdir(parents=True, exist_ok=True)
-    token = uuid.uuid4().hex[:12]
-    tmp, old = out.parent / f".{out.name}.{token}.tmp", out.parent / f".{out.name}.{token}.old"
+    remove_stale_temporaries(out.parent, (out.name,))
+    tmp = temp_name(out)
+    old = tmp.with_suffix(".old")
     tmp.mkdir()  # unlike mkdtemp, mkdir gives the usual permissions
     moved = False
     try:
         build(tmp)
+        fault_point(f"atomic-dir:{out.name}")
         if out.exists():
             os.replace(out, old)
             moved = True

@@ -4,13 +4,15 @@ Set ``MOTIONCOMP_FAULT=<point>`` (several: comma-separated) and the process kill
 SIGKILL when it reaches :func:`fault_point` with that name, as a power cut or an OOM kill would,
 so no ``finally`` block or exit handler runs. ``<point>@<n>`` fires on the n-th time the point
 is reached (1-based), and ``<point>!TERM`` (or ``!INT``) sends that signal instead of SIGKILL, to
-test the handlers. Points in the code:
+test the handlers; ``!STOP`` pauses the process there (SIGSTOP) until it gets SIGCONT. Points in the code:
 
 - ``atomic:<file name>``: a temp file is written and synced, not yet renamed over ``<file name>``;
 - ``dataset:between-writes``: a dataset dir's ``episodes.npz`` is in place, ``meta.json`` not yet;
 - ``train:step``: a training step has finished (``train:step@7`` after step 7);
 - ``generate:demo``: the parent has received one demonstration;
-- ``stage:<key>``: a ``reproduce`` stage is about to run.
+- ``stage:<key>``: a ``reproduce`` stage is about to run;
+- ``claim:<name>``: the output ``<name>`` has just been claimed (:mod:`motioncomp.runtime.claims`);
+- ``atomic-dir:<name>``: a directory output is built beside ``<name>``, not yet renamed into place.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import os
 import signal
 
 ENV = "MOTIONCOMP_FAULT"
-_SIGNALS = {"KILL": signal.SIGKILL, "TERM": signal.SIGTERM, "INT": signal.SIGINT}
+_SIGNALS = {"KILL": signal.SIGKILL, "TERM": signal.SIGTERM, "INT": signal.SIGINT, "STOP": signal.SIGSTOP}
 _hits: dict[str, int] = {}
 
 

@@ -6,9 +6,13 @@ Every write goes to a temp file beside its target, is synced, then renamed over 
 
 from __future__ import annotations
 
+import glob
 import json
 import os
+import re
+import shutil
 import tempfile
+import uuid
 from pathlib import Path
 from typing import Any, Callable
 
@@ -18,11 +22,18 @@ from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.faults import fault_point
 
 
+def temp_name(path: Path, suffix: str = ".tmp") -> Path:
+    """A fresh temporary sibling of ``path``: ``.NAME.<pid>.<token><suffix>``; the pid tells a dead writer's apart."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:10]}{suffix}")
+
+
 def _atomic_write(path: Path, write: Callable[[Any], None], mode: str = "wb") -> None:
     """Write via ``write(fileobj)`` into a temp file beside ``path``, then rename over it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    remove_stale_temporaries(path.parent, (path.name,))
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp")
     try:
         with os.fdopen(fd, mode) as f:
             write(f)
@@ -37,14 +48,48 @@ def _atomic_write(path: Path, write: Callable[[Any], None], mode: str = "wb") ->
         raise
 
 
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def _stale(rest: str) -> bool:
+    """Whether the temp named ``.NAME.<rest>`` is one of ours (``<pid>.<token>.tmp``, ``.tmp.<ext>``, ``.old``,
+    or an older name without the pid) whose writer is dead."""
+    m = _TEMP.fullmatch(rest)
+    if m is None:
+        return False  # not one of ours (another output's temp, say)
+    return m[1] is None or not _alive(int(m[1]))  # a name without a pid predates them: its writer is gone
+
+
 def remove_stale_temporaries(directory: Path, names: tuple[str, ...]) -> list[Path]:
-    """Delete the temp files :func:`_atomic_write` leaves for ``names`` in ``directory`` when a process is killed."""
+    """Delete the temporaries that killed writers of ``names`` left in ``directory``; a live writer's are kept.
+
+    Ours are ``.NAME.<pid>.<token>.tmp`` files (:func:`_atomic_write`), the same names with ``.tmp.<ext>``
+    (videos) and ``.tmp``/``.old`` directories (whole-directory outputs), plus the older names without a pid.
+    """
     removed = []
     for name in names:
-        for tmp in Path(directory).glob(f".{name}.*.tmp"):
-            tmp.unlink(missing_ok=True)
+        prefix, (stem, ext) = f".{name}.", os.path.splitext(name)
+        stale = [p for p in Path(directory).glob(f"{glob.escape(prefix)}*") if _stale(p.name[len(prefix):])]
+        legacy_video = Path(directory) / f".{stem}.tmp{ext}"  # the fixed name videos were written through
+        if ext == ".mp4" and legacy_video.is_file():
+            stale.append(legacy_video)
+        for tmp in stale:
+            if tmp.is_dir() and not tmp.is_symlink():
+                shutil.rmtree(tmp, ignore_errors=True)
+            else:
+                tmp.unlink(missing_ok=True)
             removed.append(tmp)
     return removed
+
+
+_TEMP = re.compile(r"(?:(\d+)\.)?[A-Za-z0-9_]+\.(?:tmp(?:\.[A-Za-z0-9]+)?|old)")
 
 
 def _umask() -> int:

@@ -18,6 +18,8 @@ import numpy as np
 
 from motioncomp.robot.fr3 import DOF, SCENE_ENTRY, load_fr3
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.faults import fault_point
+from motioncomp.runtime.files import remove_stale_temporaries, temp_name
 from motioncomp.viz.framing import fit_camera, make_camera, view_angles
 
 TRACE_RGBA = np.array([1.0, 0.4, 0.0, 1.0], dtype=np.float32)  # path traced so far
@@ -168,9 +170,15 @@ def write_video(path: Path, q: np.ndarray, fps: float = 20.0, width: int = 320, 
     frames = render_frames(q, width=width, height=height, labels=labels)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    with iio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8) as writer:
-        for frame in frames:
-            writer.append_data(frame)
-    os.replace(tmp, path)
+    remove_stale_temporaries(path.parent, (path.name,))  # left by a killed writer of this video
+    tmp = temp_name(path, f".tmp{path.suffix}")  # the suffix tells imageio the container
+    try:
+        with iio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8) as writer:
+            for frame in frames:
+                writer.append_data(frame)
+        fault_point(f"atomic:{path.name}")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return path
