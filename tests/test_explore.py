@@ -3,6 +3,7 @@
 import shlex
 import socket
 import threading
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -135,7 +136,7 @@ def test_cli_port_in_use_and_bad_policy_are_one_line_errors(tiny_runs, tmp_path,
 def test_app_redraws_on_a_weight_change_saves_and_plays(tiny_runs, tmp_path):  # noqa: F811
     from motioncomp.explore.server import start_explorer
 
-    server, app = start_explorer(tiny_runs, port=free_port(), out=tmp_path / "c.npz")
+    server, app = start_explorer(tiny_runs, port=free_port(), out=Path("c.npz"), save_dir=tmp_path)
     try:
         first = app.result.digest
         assert first in app.status.content

@@ -15,23 +15,27 @@ def explore(
     device: str = "cpu",
     out: Path = Path("composed.npz"),
     threads: Optional[int] = 1,
+    save_dir: Path = Path("."),
 ) -> None:
     """Compose policies by hand in a local web app: weight sliders, sampler, start states, the FR3 in 3-D.
 
-    Open the printed address in a browser. Save writes the shown samples and prints the exact
+    Open the printed address in a browser. Save writes the shown samples as a .npz under --save-dir
+    (never outside it, an existing file only with "overwrite existing" ticked) and prints the exact
     `motioncomp compose` command that reproduces them.
 
     Args:
         runs: One or more run directories written by `motioncomp train`.
         port: Port to serve on (an error if it is in use).
-        host: Address to bind; the default serves this machine only.
+        host: Address to bind; the default serves this machine only (any other prints a warning: whoever reaches
+            it can compose and Save).
         device: Torch device for sampling (cpu, cuda, mps).
-        out: Default file name in the Save box.
+        out: Default file name in the Save box, relative to --save-dir.
         threads: Torch CPU threads for sampling (one request is small; more threads only help on an idle many-core machine).
+        save_dir: The only directory Save writes into (an existing one).
     """
     from motioncomp.explore.server import serve
 
-    serve(runs, host=host, port=port, device=device, out=out, threads=threads)
+    serve(runs, host=host, port=port, device=device, out=out, threads=threads, save_dir=save_dir)
 
 
 COMMANDS = {"explore": explore}

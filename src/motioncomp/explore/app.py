@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from motioncomp.explore.engine import START_KINDS, Engine, Request, Result, Start, home_qpos, joint_limits, load_fr3
+from motioncomp.explore.saving import save_request
 from motioncomp.explore.scene import PARENT_COLORS, RobotView, draw_paths, faded
 from motioncomp.explore.worker import LatestWorker
 
@@ -31,9 +32,10 @@ def _num(x: float | None) -> str:
 class ExplorerApp:
     """The GUI and scene of one explorer on ``server`` for ``engine``'s policies."""
 
-    def __init__(self, server, engine: Engine, out: Path = Path("composed.npz")):
+    def __init__(self, server, engine: Engine, out: Path = Path("composed.npz"), save_dir: Path = Path(".")):
         self.server = server
         self.engine = engine
+        self.save_dir = Path(save_dir)
         self.result: Result | None = None
         self.error: str | None = None
         self._build_scene()
@@ -75,6 +77,7 @@ class ExplorerApp:
             self.playing = gui.add_checkbox("play", initial_value=True)
         with gui.add_folder("Save"):
             self.out = gui.add_text("file", initial_value=str(out))
+            self.overwrite = gui.add_checkbox("overwrite existing", initial_value=False)
             self.save_button = gui.add_button("Save trajectories")
             self.command = gui.add_markdown("")
         legend = " · ".join(f"<span style='color:rgb{faded(PARENT_COLORS[i % len(PARENT_COLORS)], 0.2)}'>"
@@ -131,15 +134,17 @@ class ExplorerApp:
             draw_paths(self.server, r.composed.ee, [p.ee for p in r.parents], int(self.selected.value))
 
     def save(self) -> str | None:
-        """Save the shown composition's samples to the file named in the GUI; shows and returns the command."""
+        """Save the shown composition's samples to the file named in the GUI, under the save directory (an
+        existing file only with "overwrite existing" ticked, which then unticks); shows and returns the command."""
         if self.result is None:
             return None
-        out = Path(self.out.value.strip() or "composed.npz")
         try:
-            cmd = self.engine.save(self.result.request, out)
+            out, cmd = save_request(self.engine, self.result.request, self.save_dir,
+                                    self.out.value.strip() or "composed.npz", overwrite=bool(self.overwrite.value))
         except Exception as e:  # shown in the GUI, the server keeps running
             self.command.content = f"**save failed:** {str(e).splitlines()[0] if str(e) else type(e).__name__}"
             return None
+        self.overwrite.value = False  # each replacement is confirmed anew
         self.command.content = f"Saved {out}. Reproduce with:\n\n```\n{cmd}\n```"
         return cmd
 

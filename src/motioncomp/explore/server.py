@@ -32,37 +32,54 @@ def check_port(host: str, port: int) -> None:
             raise MotioncompError(f"cannot serve on {host}:{port}: {e.strerror or e} (is the port in use?)") from None
 
 
+def check_save_dir(save_dir: Path) -> Path:
+    """``--save-dir`` must be an existing directory (Save writes only under it)."""
+    if not Path(save_dir).is_dir():
+        raise MotioncompError(f"--save-dir {save_dir} is not an existing directory")
+    return Path(save_dir)
+
+
 def start_explorer(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
-                   out: Path = Path("composed.npz")):
-    """Load the policies, start the viser server and the app, and wait for the first samples; returns (server, app)."""
+                   out: Path = Path("composed.npz"), save_dir: Path = Path(".")):
+    """Load the policies, start the viser server (refusing cross-origin websockets) and the app, and wait for
+    the first samples; returns (server, app). Save writes only under ``save_dir``."""
     import viser
 
     from motioncomp.explore.app import ExplorerApp
     from motioncomp.explore.engine import Engine
+    from motioncomp.explore.origins import checking_origins, is_loopback
 
     check_port(host, port)
+    check_save_dir(save_dir)
     engine = Engine(runs, device)
-    with contextlib.redirect_stdout(io.StringIO()):  # viser prints its own address box; we print one line
+    # viser prints its own address box; we print one line
+    with contextlib.redirect_stdout(io.StringIO()), checking_origins(is_loopback(host)):
         server = viser.ViserServer(host=host, port=port, label="motioncomp explore", verbose=False)
     if server.get_port() != port:  # lost a race for the port: viser took another one
         server.stop()
         raise MotioncompError(f"cannot serve on {host}:{port}: the port was taken while starting")
-    app = ExplorerApp(server, engine, out)
+    app = ExplorerApp(server, engine, out, save_dir)
     app.submit()
     app.worker.wait_idle()
     return server, app
 
 
 def serve(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
-          out: Path = Path("composed.npz"), threads: int | None = 1) -> None:
-    """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C (``threads``: torch CPU threads, None: torch's)."""
+          out: Path = Path("composed.npz"), threads: int | None = 1, save_dir: Path = Path(".")) -> None:
+    """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C (``threads``: torch CPU threads,
+    None: torch's); warns when ``host`` is reachable from other machines."""
+    from motioncomp.explore.origins import warning_for_host
+
+    check_save_dir(save_dir)
+    if (warning := warning_for_host(host)) is not None:
+        print(f"motioncomp explore: warning: {warning}", file=sys.stderr)
     if threads is not None:
         import torch
 
         if threads <= 0:
             raise MotioncompError(f"--threads must be > 0, got {threads}")
         torch.set_num_threads(threads)
-    server, app = start_explorer(runs, host, port, device, out)
+    server, app = start_explorer(runs, host, port, device, out, save_dir)
     if app.error:
         print(f"motioncomp explore: warning: the first composition failed: {app.error}", file=sys.stderr)
     print(f"motioncomp explore: serving http://{host}:{port} ({', '.join(app.engine.names)}); Ctrl-C stops",
