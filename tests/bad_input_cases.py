@@ -1,5 +1,7 @@
 """The bad-input cases of tests/test_bad_input.py: one row per case, every subcommand."""
 
+from bad_input_outputs import OUTPUT_CASES
+
 # (id, arguments, needle[, "usage"])
 CASES = [
     # generate
@@ -190,3 +192,4 @@ CASES = [
     ("fit-seed-negative", "fit {run} {run} --demos {data} --seed -1 --out {out}/f.json", "--seed"),
     ("compose-weights-from-text", "compose {run} {run} --weights-from {afile} --out {out}/c.npz", "afile.txt"),
 ]
+CASES += OUTPUT_CASES  # outputs placed inside inputs, execute's outputs

@@ -112,6 +112,23 @@ def _runs(root: Path, run: Path) -> dict[str, Path]:
     return f
 
 
+def _output_fixtures(root: Path, f: dict[str, Path]) -> dict[str, Path]:
+    """Inputs that outputs must stay out of: a LeRobot export, symlinks to inputs, a dataset inside a folder, and
+    what an execute video must not replace (an MP4, a directory named like one)."""
+    from motioncomp.export import export_trajectories
+
+    g = {"lerobot": export_trajectories(f["data"], root / "lerobot"), "data_link": root / "data_link",
+         "run_link": root / "run_link", "nested": root / "nest", "mp4": root / "clip.mp4", "mp4dir": root / "dir.mp4"}
+    g["data_link"].symlink_to(f["data"])
+    g["run_link"].symlink_to(f["run"])
+    shutil.copytree(f["data"], g["nested"] / "data")
+    g["nested_data"] = g["nested"] / "data"
+    g["mp4"].write_bytes(b"\x00\x00\x00\x18ftypmp42")
+    g["mp4dir"].mkdir()
+    (g["mp4dir"] / "notes.txt").write_text("mine\n")
+    return g
+
+
 def build(root: Path) -> dict[str, Path]:
     """Every fixture under ``root``, by name."""
     f = _good(root)
@@ -131,13 +148,20 @@ def build(root: Path) -> dict[str, Path]:
     (f["otherdir"] / "notes.txt").write_text("mine\n")
     f["md"] = root / "notes.md"
     f["md"].write_text("# notes\n")
+    f |= _output_fixtures(root, f)
     return f
 
 
 def snapshot(root: Path) -> dict[str, str]:
-    """Relative path -> content hash (directories: 'dir') of everything under ``root``."""
+    """Relative path -> content hash (directories: 'dir') of everything under ``root``.
+
+    A ``.NAME.lock`` file is another case's claim on an output while it runs (cases run side by side), not
+    an output, and is left out.
+    """
     out = {}
     for p in sorted(root.rglob("*")):
+        if p.name.startswith(".") and p.name.endswith(".lock"):
+            continue
         rel = str(p.relative_to(root))
         out[rel] = "dir" if p.is_dir() else hashlib.sha256(p.read_bytes()).hexdigest()
     return out

@@ -82,7 +82,7 @@ def check_out(path: Path, kind: str, overwrite: bool = False, flag: str = "--out
         if overwrite or reuse:
             return path
         raise MotioncompError(f"{flag} {path} is an existing {kind}: pass --overwrite to replace it")
-    raise MotioncompError(f"{flag} {path} is an existing {existing}; a {kind} is never written over it, "
+    raise MotioncompError(f"{flag} {path} is an existing {existing}; the {kind} is never written over it, "
                           f"choose another {flag}")
 
 
