@@ -4,7 +4,9 @@
 - a kill between a dataset's two files leaves a set that loads whole or is rejected, never a mix;
 - SIGTERM or Ctrl-C during ``train`` saves the current step, and ``--resume`` is bitwise equal
   to an uninterrupted run (also after a kill mid-write left a temp file);
-- ``reproduce`` killed mid-pipeline and rerun gives the uninterrupted run's results.json.
+- ``reproduce`` killed mid-pipeline and rerun gives the uninterrupted run's results.json;
+- a second ``export``, ``compose`` or ``train`` writing the output a running one has claimed is refused, naming it;
+- the next write of an output removes the temporaries (and the claim) of a writer killed mid-write.
 """
 
 from __future__ import annotations
@@ -242,3 +244,92 @@ def test_interrupted_reproduce_then_rerun_gives_the_same_results(tmp_path):
     assert list(cut.rglob(".samples.npz.*.tmp")) and list(cut.rglob(".pending.json"))  # it stopped mid-stage
     assert _reproduce(cut) == 0
     assert _results(cut) == _results(whole)
+
+
+def _wait_stopped(p: subprocess.Popen, timeout: float = 180) -> None:
+    """Until ``p`` has paused itself at its fault point (SIGSTOP: state T)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert p.poll() is None, p.communicate()
+        state = Path(f"/proc/{p.pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        if state in ("T", "t"):
+            return
+        time.sleep(0.05)
+    raise AssertionError("the first process never reached its fault point")
+
+
+def _concurrent_args(command: str, train_data: Path, run_dir: Path, out: Path) -> list:
+    return {"export": ["export", train_data, "--out", out],
+            "compose": ["compose", run_dir, run_dir, "--n", "2", "--sampler", "ddim", "--steps", "2", "--device", "cpu",
+                        "--out", out, "--no-progress"],
+            "train": ["train", train_data, "--out", out, *TRAIN]}[command]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("command, name", [("export", "lerobot"), ("compose", "c.npz"), ("train", "run")])
+def test_a_second_writer_of_the_same_output_is_refused_naming_the_first(train_data, uninterrupted, tmp_path,
+                                                                        command, name):
+    """The first process pauses right after claiming its output; the second, same --out, fails at once, writing nothing."""
+    out = tmp_path / name
+    args = [str(a) for a in _concurrent_args(command, train_data, uninterrupted, out)]
+    first = subprocess.Popen([*EXE, *args], env={**ENV, "MOTIONCOMP_FAULT": f"claim:{name}!STOP"},
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_stopped(first)
+        second = run(*args)
+        lines = second.stderr.strip().splitlines()
+        assert second.returncode == 2 and len(lines) == 1, second.stderr
+        assert f"--out {out} is being written by process {first.pid} (started " in lines[0], lines[0]
+        assert not out.exists()  # the second wrote nothing; the first has not written yet
+    finally:
+        os.kill(first.pid, signal.SIGCONT)
+    _, err = first.communicate(timeout=600)
+    assert first.returncode == 0, err
+    assert not list(tmp_path.glob(".*.lock"))  # released
+    if command != "train":
+        assert len(load_trajectories(out)) == (2 if command == "compose" else len(load_trajectories(train_data)))
+    else:
+        assert json.loads((out / "config.json").read_text())["step"] == 12
+
+
+def _stale_args(kind: str, run_dir: Path, tmp_path: Path) -> tuple[list, str]:
+    """A command writing ``kind``'s output, and the fault point that kills it with its temporary in place."""
+    src = tmp_path / "src.npz"
+    save_trajectories(src, _small_set("reach+x", 0))
+    return {"npz": (["sample", run_dir, "--n", "2", "--sampler", "ddim", "--steps", "2", "--device", "cpu",
+                     "--out", tmp_path / "x.npz", "--no-progress"], "atomic:x.npz"),
+            "export": (["export", src, "--out", tmp_path / "lerobot", "--fps", "10"], "atomic-dir:lerobot"),
+            "video": (["execute", src, "--out", tmp_path / "e.npz", "--video", tmp_path / "v.mp4", "--video-count",
+                       "1", "--no-progress", "--overwrite"], "atomic:v.mp4")}[kind]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["npz", "export", "video"])
+def test_the_next_write_removes_a_killed_writers_temporaries(uninterrupted, tmp_path, kind):
+    args, fault = _stale_args(kind, uninterrupted, tmp_path)
+    p = run(*args, fault=fault)
+    assert p.returncode == -signal.SIGKILL, p.stderr
+    temps = [t for t in tmp_path.glob(".*") if not t.name.endswith(".lock")]
+    assert len(temps) == 1, temps  # the killed writer's temporary (a file, or an export's directory)
+    assert list(tmp_path.glob(".*.lock"))  # the dead process's claim, stale
+    p = run(*args)
+    assert p.returncode == 0, p.stderr  # the stale claim is taken over
+    assert not temps[0].exists() and not list(tmp_path.glob(".*"))
+
+
+def test_stale_temporaries_of_a_live_writer_are_kept(tmp_path):
+    from motioncomp.runtime.files import remove_stale_temporaries
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    mine = tmp_path / f".x.npz.{os.getpid()}.abc123.tmp"
+    gone = tmp_path / f".x.npz.{dead.pid}.abc123.tmp"
+    old = tmp_path / ".x.npz.k3j_9ab2.tmp"  # a name from before temps carried the pid
+    other = tmp_path / f".x.npz.y.npz.{dead.pid}.abc123.tmp"  # the temp of another output, x.npz.y.npz
+    folder = tmp_path / f".x.npz.{dead.pid}.abc123.old"
+    for path in (mine, gone, old, other):
+        path.write_text("t")
+    folder.mkdir()
+    assert sorted(remove_stale_temporaries(tmp_path, ("x.npz",))) == sorted([gone, old, folder])
+    assert mine.exists() and other.exists()
