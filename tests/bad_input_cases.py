@@ -120,7 +120,7 @@ CASES = [
     ("sample-out-dataset", "sample {run} --n 2 --out {data}", "--overwrite"),
     ("sample-out-suffix", "sample {run} --n 2 --out {out}/out.txt", "suffix"),
     ("sample-out-otherdir", "sample {run} --n 2 --out {otherdir}", "existing directory"),
-    ("sample-out-run", "sample {run} --n 2 --out {run}", "run directory"),
+    ("sample-out-run", "sample {run} --n 2 --out {run_T50}", "run directory"),
     ("sample-seed-negative", "sample {run} --n 2 --seed -1 --out {out}/x.npz", "--seed"),
     ("sample-n-zero", "sample {run} --n 0 --out {out}/x.npz", "--n"),
     ("sample-steps-zero", "sample {run} --n 2 --steps 0 --out {out}/x.npz", "--steps"),
@@ -175,7 +175,7 @@ CASES = [
     ("exec-out-existing", "execute {traj} --out {traj}", "input"),
     ("exec-missing", "execute {out}/none --out {out}/e.npz", "no trajectory set"),
     # export
-    ("export-over-dataset", "export {data} --format lerobot --out {data}", "--overwrite"),
+    ("export-over-dataset", "export {traj} --format lerobot --out {data}", "--overwrite"),
     ("export-format", "export {data} --format csv --out {out}/l", "--format", "usage"),
     ("export-missing", "export {out}/none --format lerobot --out {out}/l", "no trajectory set"),
     ("export-fps-zero", "export {data} --format lerobot --out {out}/l --fps 0", "--fps"),

@@ -20,6 +20,7 @@ OUTPUT_CASES = [
     ("train-out-contains-data", "train {nested_data} --out {nested} --overwrite --preset tiny", "contains the input"),
     ("train-out-is-data-symlink", "train {data_link} --out {data} --overwrite --preset tiny", "is the input DATA_DIR"),
     # sample
+    ("sample-out-is-run", "sample {run} --n 2 --out {run} --overwrite", "is the input RUN_DIR"),
     ("sample-out-in-run", "sample {run} --n 2 --out {run}/config.json --overwrite", "inside the input RUN_DIR"),
     ("sample-out-in-run-npz", "sample {run} --n 2 --out {run}/s.npz --overwrite", "inside the input RUN_DIR"),
     ("sample-out-is-obs", "sample {run} --n 2 --obs data:{data} --out {data} --overwrite", "is the input --obs"),

@@ -333,3 +333,19 @@ def test_stale_temporaries_of_a_live_writer_are_kept(tmp_path):
     folder.mkdir()
     assert sorted(remove_stale_temporaries(tmp_path, ("x.npz",))) == sorted([gone, old, folder])
     assert mine.exists() and other.exists()
+
+
+def test_a_claim_is_exclusive_under_any_spelling_and_released(tmp_path):
+    from motioncomp.runtime.claims import claim
+
+    out = tmp_path / "new" / "x.npz"
+    with claim(out):
+        assert json.loads((tmp_path / "new" / ".x.npz.lock").read_text())["pid"] == os.getpid()
+        with pytest.raises(MotioncompError, match=f"--out .* is being written by process {os.getpid()} "):
+            with claim(tmp_path / "new" / ".." / "new" / "x.npz"):
+                pass
+    assert not (tmp_path / "new").exists()  # made for the lock file, left empty: removed again
+    (tmp_path / ".y.npz.lock").write_text(json.dumps({"pid": 999999, "host": "h", "started": 0}))  # holder gone
+    with claim(tmp_path / "y.npz") as lock:
+        assert json.loads(lock.read_text())["pid"] == os.getpid()  # taken over
+    assert not list(tmp_path.iterdir())

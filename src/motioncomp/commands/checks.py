@@ -12,7 +12,8 @@ from pathlib import Path
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.resources import bootstrap_bytes, check_memory, demonstrations_bytes, sampling_bytes
-from motioncomp.commands.outputs import EXECUTION, RUN, TOY2D, VIDEO, check_apart, check_out, output_kind, trajectory_kind
+from motioncomp.commands.outputs import (EXECUTION, RUN, TOY2D, VIDEO, check_apart, check_out, output_kind,
+                                         trajectory_kind)
 from motioncomp.runtime.values import check_finite, check_positive, check_seed
 
 

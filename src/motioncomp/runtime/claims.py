@@ -102,7 +102,10 @@ def claim(path: Path, flag: str = "--out") -> Iterator[Path]:
     fd = None
     try:
         for _ in range(20):  # each retry follows a stale lock removed or a claim released meanwhile
-            fd = _publish(lock)
+            try:
+                fd = _publish(lock)
+            except PermissionError:
+                raise MotioncompError(f"{flag} {path}: cannot write in {lock.parent} (permission denied)") from None
             if fd is not None:
                 break
             if not _take_over_if_stale(lock):
