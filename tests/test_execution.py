@@ -122,7 +122,7 @@ def test_cli_execute_file_video_and_refusals(tmp_path, capsys):
     assert len(frames) == int((res.length.max() - 1) * res.dt * 30) + 1  # real time at 30 fps
     with pytest.raises(SystemExit) as e:
         main(["execute", str(src), "--out", str(out), "--no-progress"])
-    assert e.value.code == 2 and "exists" in capsys.readouterr().err
+    assert e.value.code == 2 and "existing execution record: pass --overwrite" in capsys.readouterr().err
 
 
 def test_failure_writes_nothing(tmp_path):

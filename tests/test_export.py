@@ -160,10 +160,13 @@ def test_refuses_existing_outputs_and_never_replaces_other_data(demos, samples, 
     export(samples[0], out, "--overwrite")  # an earlier export is replaced
     assert json.loads((out / "meta/info.json").read_text())["total_episodes"] == 3
     before = sorted(p.name for p in src.iterdir())
-    for target in (src, samples[0]):  # a motioncomp dataset dir, a file
+    for source, target in ((samples[0], src), (src, samples[0])):  # a motioncomp dataset dir, a file
         with pytest.raises(SystemExit):
-            export(src, target, "--overwrite")
+            export(source, target, "--overwrite")
         assert "not replacing it" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        export(src, src, "--overwrite")
+    assert "is the input INPUT" in capsys.readouterr().err
     assert sorted(p.name for p in src.iterdir()) == before and load_trajectories(src).q.shape == (N, L + 1, 7)
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
