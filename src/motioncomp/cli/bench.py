@@ -30,18 +30,18 @@ def bench(
         overwrite: Replace an existing file at --json (OUT is always added to, never replaced).
     """
     from motioncomp.commands.checks import check_bench
-    from motioncomp.commands.outputs import claimed
+    from motioncomp.commands.outputs import hold_outputs
 
-    with claimed([("--out", out), ("--json", json)], lambda: check_bench(out, json, overwrite, reproduce_dir)):
-        from motioncomp.bench.run import run_benchmarks, write_benchmarks
-        from motioncomp.runtime.device import resolve_device
-        from motioncomp.study.layout import RunLayout
+    hold_outputs([("--out", out), ("--json", json)], lambda: check_bench(out, json, overwrite, reproduce_dir))
+    from motioncomp.bench.run import run_benchmarks, write_benchmarks
+    from motioncomp.runtime.device import resolve_device
+    from motioncomp.study.layout import RunLayout
 
-        run = RunLayout(reproduce_dir)  # the study knows its folders; bench gets plain paths through it
-        result = run_benchmarks(quick=quick, device=str(resolve_device(device)), reproduce=run,
-                                results_file=run.results())
-        write_benchmarks(result, out, json)
-        print(f"wrote {out}")
+    run = RunLayout(reproduce_dir)  # the study knows its folders; bench gets plain paths through it
+    result = run_benchmarks(quick=quick, device=str(resolve_device(device)), reproduce=run,
+                            results_file=run.results())
+    write_benchmarks(result, out, json)
+    print(f"wrote {out}")
 
 
 COMMANDS = {"bench": bench}

@@ -59,25 +59,24 @@ def compose(
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
     """
     from motioncomp.commands.checks import check_sampling
-    from motioncomp.commands.outputs import claimed
+    from motioncomp.commands.outputs import hold_outputs
 
-    with claimed([("--out", out)],
-                 lambda: check_sampling(out, n, seed, steps, overwrite, runs, device, obs, weights_from)):
-        from motioncomp.commands.workflows import compose_to_file, parse_levels, parse_numbers
+    hold_outputs([("--out", out)], lambda: check_sampling(out, n, seed, steps, overwrite, runs, device, obs, weights_from))
+    from motioncomp.commands.workflows import compose_to_file, parse_levels, parse_numbers
 
-        ula = {}
-        if ula_steps is not None:
-            ula["mcmc_steps"] = ula_steps
-        if ula_step_scale is not None:
-            ula["step_scale"] = ula_step_scale
-        if ula_levels is not None:
-            ula["levels"] = parse_levels(ula_levels)
-        if particles is not None:
-            ula["particles"] = particles
-        ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
-                             weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed, steps=steps, eta=eta, ula=ula,
-                             device=device, progress=progress, precision=precision)
-        print(f"wrote {len(ts)} composed trajectories ({ts.meta['spec']}, {sampler}) to {out}")
+    ula = {}
+    if ula_steps is not None:
+        ula["mcmc_steps"] = ula_steps
+    if ula_step_scale is not None:
+        ula["step_scale"] = ula_step_scale
+    if ula_levels is not None:
+        ula["levels"] = parse_levels(ula_levels)
+    if particles is not None:
+        ula["particles"] = particles
+    ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
+                         weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed, steps=steps, eta=eta, ula=ula,
+                         device=device, progress=progress, precision=precision)
+    print(f"wrote {len(ts)} composed trajectories ({ts.meta['spec']}, {sampler}) to {out}")
 
 
 COMMANDS = {"compose": compose}

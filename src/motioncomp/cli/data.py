@@ -40,23 +40,23 @@ def generate(
         overwrite: Replace an existing dataset (or trajectory file) at OUT.
     """
     from motioncomp.commands.checks import check_generate
-    from motioncomp.commands.outputs import claimed
+    from motioncomp.commands.outputs import hold_outputs
 
-    with claimed([("--out", out)], lambda: check_generate(out, n, seed, dt, horizon, workers, overwrite, q0)):
-        from motioncomp.data.generate import generate_demonstrations, load_initial_states
-        from motioncomp.trajectories import save_trajectories
+    hold_outputs([("--out", out)], lambda: check_generate(out, n, seed, dt, horizon, workers, overwrite, q0))
+    from motioncomp.data.generate import generate_demonstrations, load_initial_states
+    from motioncomp.trajectories import save_trajectories
 
-        init = None if q0 is None else load_initial_states(q0)
-        if n is None and init is None:
-            n = 250
-        ts = generate_demonstrations(primitive, n, seed=seed, q0=init, dt=dt, horizon=horizon,
-                                     progress=progress, workers=workers)
-        save_trajectories(out, ts)
-        err, rej = ts.meta["tracking_error_m"], ts.meta["rejections"]
-        why = ", ".join(f"{k} {v}" for k, v in rej["per_reason"].items() if v)
-        print(f"wrote {len(ts)} demonstrations of {ts.meta['spec']} to {out} (tracking error max "
-              f"{err['max'] * 1e3:.2f} mm, p95 {err['p95'] * 1e3:.2f} mm; {rej['count']} rejected, {rej['rate']:.1%}"
-              f"{': ' + why if why else ''})")
+    init = None if q0 is None else load_initial_states(q0)
+    if n is None and init is None:
+        n = 250
+    ts = generate_demonstrations(primitive, n, seed=seed, q0=init, dt=dt, horizon=horizon,
+                                 progress=progress, workers=workers)
+    save_trajectories(out, ts)
+    err, rej = ts.meta["tracking_error_m"], ts.meta["rejections"]
+    why = ", ".join(f"{k} {v}" for k, v in rej["per_reason"].items() if v)
+    print(f"wrote {len(ts)} demonstrations of {ts.meta['spec']} to {out} (tracking error max "
+          f"{err['max'] * 1e3:.2f} mm, p95 {err['p95'] * 1e3:.2f} mm; {rej['count']} rejected, {rej['rate']:.1%}"
+          f"{': ' + why if why else ''})")
 
 
 def plot(
@@ -76,18 +76,18 @@ def plot(
         overwrite: Replace an existing PNG at OUT.
     """
     from motioncomp.commands.checks import check_plot
-    from motioncomp.commands.outputs import claimed
+    from motioncomp.commands.outputs import hold_outputs
 
-    with claimed([("--out", out)], lambda: check_plot(out, max_paths, overwrite, path)):
-        from motioncomp.commands.workflows import warn_limits
-        from motioncomp.trajectories import load_trajectories
+    hold_outputs([("--out", out)], lambda: check_plot(out, max_paths, overwrite, path))
+    from motioncomp.commands.workflows import warn_limits
+    from motioncomp.trajectories import load_trajectories
 
-        ts = load_trajectories(path)  # before matplotlib loads: a bad set fails fast
-        warn_limits(ts, path)
-        from motioncomp.viz.paths import plot_paths
+    ts = load_trajectories(path)  # before matplotlib loads: a bad set fails fast
+    warn_limits(ts, path)
+    from motioncomp.viz.paths import plot_paths
 
-        plot_paths(ts, out, title=title, max_paths=max_paths)
-        print(f"wrote {out}")
+    plot_paths(ts, out, title=title, max_paths=max_paths)
+    print(f"wrote {out}")
 
 
 COMMANDS: dict = {"generate": generate, "plot": plot}

@@ -42,22 +42,22 @@ def execute(
         progress: Show a progress bar.
     """
     from motioncomp.commands.checks import check_execute
-    from motioncomp.commands.outputs import claimed
+    from motioncomp.commands.outputs import hold_outputs
 
-    with claimed([("--out", out), ("--json", json), ("--video", video)],
-                 lambda: check_execute(input, out, json, video, overwrite)):
-        from motioncomp.execution import execute_file, format_summary, load_result
+    hold_outputs([("--out", out), ("--json", json), ("--video", video)],
+                 lambda: check_execute(input, out, json, video, overwrite))
+    from motioncomp.execution import execute_file, format_summary, load_result
 
-        summary = execute_file(input, out, speed=speed, json_path=json, settle_s=settle, limit_jerk=limit_jerk,
-                               overwrite=overwrite, progress=progress)
-        print(f"wrote {out}: {format_summary(summary)}")
-        if video is not None:
-            from motioncomp.viz.physics_video import stream_labels, write_physics_video
+    summary = execute_file(input, out, speed=speed, json_path=json, settle_s=settle, limit_jerk=limit_jerk,
+                           overwrite=overwrite, progress=progress)
+    print(f"wrote {out}: {format_summary(summary)}")
+    if video is not None:
+        from motioncomp.viz.physics_video import stream_labels, write_physics_video
 
-            result = load_result(out)
-            write_physics_video(video, result.q_sim, result.length, result.dt, count=video_count,
-                                labels=stream_labels(result.length, result.dt))
-            print(f"wrote {video}")
+        result = load_result(out)
+        write_physics_video(video, result.q_sim, result.length, result.dt, count=video_count,
+                            labels=stream_labels(result.length, result.dt))
+        print(f"wrote {video}")
 
 
 COMMANDS = {"execute": execute}

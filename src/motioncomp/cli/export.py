@@ -30,13 +30,13 @@ def export(
         overwrite: Replace an existing export at OUT (never anything else).
     """
     from motioncomp.commands.checks import check_export
-    from motioncomp.commands.outputs import claimed
+    from motioncomp.commands.outputs import hold_outputs
 
-    with claimed([("--out", out)], lambda: check_export(input, out)):
-        from motioncomp.export import export_trajectories
+    hold_outputs([("--out", out)], lambda: check_export(input, out))
+    from motioncomp.export import export_trajectories
 
-        path = export_trajectories(input, out, format, fps=fps, overwrite=overwrite)
-        print(f"wrote LeRobot dataset {path}")
+    path = export_trajectories(input, out, format, fps=fps, overwrite=overwrite)
+    print(f"wrote LeRobot dataset {path}")
 
 
 COMMANDS: dict = {"export": export}

@@ -41,21 +41,21 @@ def fit(
         overwrite: Replace an existing FIT.json at OUT (and the few-shot run directory).
     """
     from motioncomp.commands.checks import check_fit
-    from motioncomp.commands.outputs import claimed
+    from motioncomp.commands.outputs import hold_outputs
 
     target = fewshot_out or out.with_name(out.stem + "_fewshot")
-    with claimed([("--out", out), ("--fewshot-out", target if include_fewshot else None)],
-                 lambda: check_fit(out, seed, overwrite, target if include_fewshot else None, tuple(runs), demos)):
-        from motioncomp.fit.fewshot import FinetuneConfig
-        from motioncomp.fit.policies import ObjectiveSettings, fit_to_file
+    hold_outputs([("--out", out), ("--fewshot-out", target if include_fewshot else None)],
+                 lambda: check_fit(out, seed, overwrite, target if include_fewshot else None, tuple(runs), demos))
+    from motioncomp.fit.fewshot import FinetuneConfig
+    from motioncomp.fit.policies import ObjectiveSettings, fit_to_file
 
-        doc = fit_to_file(runs, demos, out, mode=mode, include_fewshot=include_fewshot, budget=budget,
-                          settings=ObjectiveSettings(samples_per_state=samples_per_state, steps=steps, seed=seed),
-                          fewshot_out=target if include_fewshot else None,
-                          finetune=FinetuneConfig(steps=fewshot_steps, seed=seed), device=device)
-        shown = ", ".join(f"{w:.3f}" for w in doc["weights"])
-        print(f"fitted {mode} weights [{shown}] (MMD-FK {doc['mmd_fk']:.4g}, {doc['optimiser']['evaluations']} "
-              f"evaluations, {doc['seconds']:.1f} s) to {out}")
+    doc = fit_to_file(runs, demos, out, mode=mode, include_fewshot=include_fewshot, budget=budget,
+                      settings=ObjectiveSettings(samples_per_state=samples_per_state, steps=steps, seed=seed),
+                      fewshot_out=target if include_fewshot else None,
+                      finetune=FinetuneConfig(steps=fewshot_steps, seed=seed), device=device)
+    shown = ", ".join(f"{w:.3f}" for w in doc["weights"])
+    print(f"fitted {mode} weights [{shown}] (MMD-FK {doc['mmd_fk']:.4g}, {doc['optimiser']['evaluations']} "
+          f"evaluations, {doc['seconds']:.1f} s) to {out}")
 
 
 COMMANDS = {"fit": fit}

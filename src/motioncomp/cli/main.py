@@ -14,6 +14,7 @@ import sys
 import threading
 from typing import Callable, Sequence
 
+from motioncomp.commands.outputs import release_outputs
 from motioncomp.runtime.errors import MotioncompError
 
 # Pipeline order, which is also the order of `motioncomp --help`.
@@ -63,6 +64,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     except Terminated as e:
         _exit(f"terminated{f' ({e})' if str(e) not in ('', 'terminated') else ''}", 143)
     finally:
+        release_outputs()  # the command's claims on its outputs (commands.outputs.hold_outputs)
         if in_main:
             signal.signal(signal.SIGTERM, previous)
 

@@ -48,15 +48,15 @@ def evaluate(
         overwrite: Replace an existing JSON file at --json.
     """
     from motioncomp.commands.checks import check_evaluate
-    from motioncomp.commands.outputs import claimed
+    from motioncomp.commands.outputs import hold_outputs
 
-    with claimed([("--json", json)], lambda: check_evaluate(json, bootstrap, seed, level, gamma, overwrite, (a, b))):
-        from motioncomp.commands.workflows import evaluate_files
-        from motioncomp.metrics.evaluate import format_evaluation
+    hold_outputs([("--json", json)], lambda: check_evaluate(json, bootstrap, seed, level, gamma, overwrite, (a, b)))
+    from motioncomp.commands.workflows import evaluate_files
+    from motioncomp.metrics.evaluate import format_evaluation
 
-        result = evaluate_files(a, b, json=json, gamma=gamma, bootstrap=bootstrap, seed=seed, level=level,
-                                sharp_gamma=sharp_gamma, duration_paths=duration_paths)
-        print(format_evaluation(result))
+    result = evaluate_files(a, b, json=json, gamma=gamma, bootstrap=bootstrap, seed=seed, level=level,
+                            sharp_gamma=sharp_gamma, duration_paths=duration_paths)
+    print(format_evaluation(result))
 
 
 COMMANDS = {"evaluate": evaluate}

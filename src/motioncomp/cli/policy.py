@@ -51,20 +51,20 @@ def train(
         overwrite: Start OUT again if it already holds a run (its checkpoint and log are deleted).
     """
     from motioncomp.commands.checks import check_train
-    from motioncomp.commands.outputs import claimed
+    from motioncomp.commands.outputs import hold_outputs
 
-    with claimed([("--out", out)], lambda: check_train(data_dir, out, seed, steps, resume, overwrite,
-                                                       batch_size=batch_size, threads=threads, lr=lr, device=device)):
-        from motioncomp.diffusion.train import TrainConfig, train_policy
+    hold_outputs([("--out", out)], lambda: check_train(data_dir, out, seed, steps, resume, overwrite,
+                                                       batch_size=batch_size, threads=threads, lr=lr, device=device))
+    from motioncomp.diffusion.train import TrainConfig, train_policy
 
-        config = TrainConfig(preset=preset, steps=steps, batch_size=batch_size, lr=lr, seed=seed, device=device,
-                             threads=threads, parameterisation=parameterisation, representation=representation)
-        summary = train_policy(data_dir, out, config, resume=resume, progress=progress, overwrite=overwrite)
-        if summary.get("already_done"):
-            print(f"{summary['run_dir']} is already at step {summary['step']}: nothing to train")
-            return
-        print(f"trained {summary['run_dir']}: step {summary['step']}, loss {summary['loss']:.4f}, "
-              f"val loss {summary['val_loss']:.4f}, {summary['samples_per_s']:.0f} samples/s")
+    config = TrainConfig(preset=preset, steps=steps, batch_size=batch_size, lr=lr, seed=seed, device=device,
+                         threads=threads, parameterisation=parameterisation, representation=representation)
+    summary = train_policy(data_dir, out, config, resume=resume, progress=progress, overwrite=overwrite)
+    if summary.get("already_done"):
+        print(f"{summary['run_dir']} is already at step {summary['step']}: nothing to train")
+        return
+    print(f"trained {summary['run_dir']}: step {summary['step']}, loss {summary['loss']:.4f}, "
+          f"val loss {summary['val_loss']:.4f}, {summary['samples_per_s']:.0f} samples/s")
 
 
 def sample(
@@ -98,14 +98,14 @@ def sample(
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
     """
     from motioncomp.commands.checks import check_sampling
-    from motioncomp.commands.outputs import claimed
+    from motioncomp.commands.outputs import hold_outputs
 
-    with claimed([("--out", out)], lambda: check_sampling(out, n, seed, steps, overwrite, [run_dir], device, obs)):
-        from motioncomp.commands.workflows import sample_to_file
+    hold_outputs([("--out", out)], lambda: check_sampling(out, n, seed, steps, overwrite, [run_dir], device, obs))
+    from motioncomp.commands.workflows import sample_to_file
 
-        path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, eta=eta, seed=seed,
-                          device=device, progress=progress, precision=precision)
-        print(f"wrote {n} samples to {path}")
+    path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, eta=eta, seed=seed,
+                      device=device, progress=progress, precision=precision)
+    print(f"wrote {n} samples to {path}")
 
 
 COMMANDS = {"train": train, "sample": sample}

@@ -36,26 +36,26 @@ def toy2d(
         overwrite: Replace an earlier toy2d output in OUT.
     """
     from motioncomp.commands.checks import check_toy2d
-    from motioncomp.commands.outputs import claimed
+    from motioncomp.commands.outputs import hold_outputs
     from motioncomp.runtime.errors import MotioncompError
 
-    with claimed([("--out", out)], lambda: check_toy2d(out, n, seed, overwrite)):
-        from motioncomp.commands.workflows import parse_numbers
+    hold_outputs([("--out", out)], lambda: check_toy2d(out, n, seed, overwrite))
+    from motioncomp.commands.workflows import parse_numbers
 
-        pairs = [parse_numbers(w, ":", "--weights") for w in weights.split(",")]
-        if any(len(p) != 2 for p in pairs):
-            raise MotioncompError(f"--weights must be pairs w1:w2 separated by commas, got '{weights}'")
-        std_values = parse_numbers(stds, ",", "--stds")
-        from motioncomp.toy.toy2d import toy2d as run_toy2d
+    pairs = [parse_numbers(w, ":", "--weights") for w in weights.split(",")]
+    if any(len(p) != 2 for p in pairs):
+        raise MotioncompError(f"--weights must be pairs w1:w2 separated by commas, got '{weights}'")
+    std_values = parse_numbers(stds, ",", "--stds")
+    from motioncomp.toy.toy2d import toy2d as run_toy2d
 
-        result = run_toy2d(pairs, sampler, analytic, n, out, seed, mode, std_values, progress)
-        for row in result["weightings"]:
-            mean = ", ".join(f"{v:.2f}" for v in row["mean"])
-            exact = ", ".join(f"{v:.2f}" for v in row["exact_mean"])
-            var = ", ".join(f"{row['cov'][i][i]:.2f}" for i in range(2))
-            evar = ", ".join(f"{row['exact_cov'][i][i]:.2f}" for i in range(2))
-            print(f"w={row['weights']}: mean ({mean}) exact ({exact}); var ({var}) exact ({evar})")
-        print(f"wrote {out}/toy2d.png, samples.npz, stats.json")
+    result = run_toy2d(pairs, sampler, analytic, n, out, seed, mode, std_values, progress)
+    for row in result["weightings"]:
+        mean = ", ".join(f"{v:.2f}" for v in row["mean"])
+        exact = ", ".join(f"{v:.2f}" for v in row["exact_mean"])
+        var = ", ".join(f"{row['cov'][i][i]:.2f}" for i in range(2))
+        evar = ", ".join(f"{row['exact_cov'][i][i]:.2f}" for i in range(2))
+        print(f"w={row['weights']}: mean ({mean}) exact ({exact}); var ({var}) exact ({evar})")
+    print(f"wrote {out}/toy2d.png, samples.npz, stats.json")
 
 
 def reproduce(
@@ -93,17 +93,17 @@ def reproduce(
         md, page = render_report(out)
         print(f"report: {md} and {page}")
         return
-    from motioncomp.commands.outputs import claimed
+    from motioncomp.commands.outputs import hold_outputs
     from motioncomp.study.presets import check_reproduce
 
-    with claimed([("--out", out)], lambda: check_reproduce(out, threads, device, samplers)):
-        from motioncomp.study.reproduce import reproduce as run
+    hold_outputs([("--out", out)], lambda: check_reproduce(out, threads, device, samplers))
+    from motioncomp.study.reproduce import reproduce as run
 
-        result = run(preset=preset, out=out, only=only, device=device, progress=progress,
-                     threads=threads, samplers=samplers)
-        ran = sum(s == "ran" for s in result["stages"].values())
-        print(f"report: {result['report_md']} and {result['report_html']} (results: {result['results']}); "
-              f"{ran} stages ran, {len(result['stages']) - ran} reused, {result['seconds']:.1f} s")
+    result = run(preset=preset, out=out, only=only, device=device, progress=progress,
+                 threads=threads, samplers=samplers)
+    ran = sum(s == "ran" for s in result["stages"].values())
+    print(f"report: {result['report_md']} and {result['report_html']} (results: {result['results']}); "
+          f"{ran} stages ran, {len(result['stages']) - ran} reused, {result['seconds']:.1f} s")
 
 
 COMMANDS = {"toy2d": toy2d, "reproduce": reproduce}

@@ -10,6 +10,7 @@ output is refused. This module imports nothing heavy, so bad arguments fail befo
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import zipfile
@@ -139,3 +140,19 @@ def claimed(outputs: Named, check: Callable[[], None] = lambda: None) -> Iterato
                 raise MotioncompError(f"{flag} {path} was written by another process while this one started; "
                                       "run the command again")
         yield
+
+
+_HELD = contextlib.ExitStack()  # the claims a CLI command holds until it returns
+
+
+def hold_outputs(outputs: Named, check: Callable[[], None] = lambda: None) -> None:
+    """:func:`claimed` for a CLI command: run ``check``, claim ``outputs``, and hold them until
+    :func:`release_outputs`, which the CLI's ``main`` calls when the command ends (or at exit)."""
+    atexit.register(release_outputs)  # for a command called without main; unregistered on release
+    _HELD.enter_context(claimed(outputs, check))
+
+
+def release_outputs() -> None:
+    """Release every claim :func:`hold_outputs` took."""
+    atexit.unregister(release_outputs)
+    _HELD.close()
