@@ -1,5 +1,7 @@
 """The bad-input cases of tests/test_bad_input.py: one row per case, every subcommand."""
 
+from bad_input_outputs import OUTPUT_CASES
+
 # (id, arguments, needle[, "usage"])
 CASES = [
     # generate
@@ -118,7 +120,7 @@ CASES = [
     ("sample-out-dataset", "sample {run} --n 2 --out {data}", "--overwrite"),
     ("sample-out-suffix", "sample {run} --n 2 --out {out}/out.txt", "suffix"),
     ("sample-out-otherdir", "sample {run} --n 2 --out {otherdir}", "existing directory"),
-    ("sample-out-run", "sample {run} --n 2 --out {run}", "run directory"),
+    ("sample-out-run", "sample {run} --n 2 --out {run_T50}", "run directory"),
     ("sample-seed-negative", "sample {run} --n 2 --seed -1 --out {out}/x.npz", "--seed"),
     ("sample-n-zero", "sample {run} --n 0 --out {out}/x.npz", "--n"),
     ("sample-steps-zero", "sample {run} --n 2 --steps 0 --out {out}/x.npz", "--steps"),
@@ -175,18 +177,18 @@ CASES = [
     ("exec-nan", "execute {nan} --out {out}/e.npz", "NaN"),
     ("exec-six-joints", "execute {six_joints} --out {out}/e.npz", "shape"),
     ("exec-out-not-npz", "execute {traj} --out {out}/e.txt", ".npz"),
-    ("exec-out-existing", "execute {traj} --out {traj}", "--overwrite"),
+    ("exec-out-existing", "execute {traj} --out {traj}", "input"),
     ("exec-missing", "execute {out}/none --out {out}/e.npz", "no trajectory set"),
     # export
-    ("export-over-dataset", "export {data} --format lerobot --out {data}", "--overwrite"),
+    ("export-over-dataset", "export {traj} --format lerobot --out {data}", "--overwrite"),
     ("export-format", "export {data} --format parquet --out {out}/l", "--format", "usage"),
-    ("export-ros2-inside-dataset", "export {data} --format ros2 --out {data}/b.mcap", "inside an existing dataset"),
+    ("export-ros2-inside-dataset", "export {traj} --format ros2 --out {data}/b.mcap", "inside an existing dataset"),
     ("export-ros2-suffix", "export {data} --format ros2 --out {out}/b.bag", ".mcap file"),
     ("export-csv-over-png", "export {data} --format csv --out {png}", ".csv file"),
     ("export-ros2-speed-zero", "export {data} --format ros2 --speed 0 --out {out}/b.mcap", "speed"),
     ("export-onnx-model-h32", "export {run_model_h32} --format onnx --out {out}/o", "horizon"),
     ("export-onnx-broken-weights", "export {run_broken_weights} --format onnx --out {out}/o", "corrupt weights"),
-    ("export-onnx-over-run", "export {run} --format onnx --out {run} --overwrite", "not replacing it"),
+    ("export-onnx-over-run", "export {run} --format onnx --out {run} --overwrite", "is the input"),
     ("sample-onnx-not-export", "sample {run} --backend onnxruntime --n 2 --out {out}/x.npz", "not an ONNX export"),
     # import
     ("import-missing", "import {out}/none.csv --out {out}/d", "not found"),
@@ -210,3 +212,4 @@ CASES = [
     ("fit-seed-negative", "fit {run} {run} --demos {data} --seed -1 --out {out}/f.json", "--seed"),
     ("compose-weights-from-text", "compose {run} {run} --weights-from {afile} --out {out}/c.npz", "afile.txt"),
 ]
+CASES += OUTPUT_CASES  # outputs placed inside inputs, execute's outputs

@@ -48,12 +48,16 @@ def _run_case(root: Path, f: dict, case: tuple) -> tuple:
 
 
 @pytest.fixture(scope="module")
-def results(fixtures):
+def results(fixtures, request):
+    """The selected cases' outcomes (all of them, or only those ``-k`` keeps), run side by side."""
     root, f = fixtures
+    selected = {item.callspec.id for item in request.session.items
+                if getattr(item, "originalname", None) == "test_bad_input"}
+    cases = [c for c in CASES if c[0] in selected]
     workers = int(os.environ.get("MOTIONCOMP_TEST_WORKERS", "4"))
     with ThreadPoolExecutor(workers) as pool:
-        done = pool.map(lambda c: _run_case(root, f, c), CASES)
-        return {c[0]: r for c, r in zip(CASES, done)}
+        done = pool.map(lambda c: _run_case(root, f, c), cases)
+        return {c[0]: r for c, r in zip(cases, done)}
 
 
 def test_there_are_enough_cases_and_every_command_is_covered():

@@ -31,8 +31,9 @@ def bench(
         overwrite: Replace an existing file at --json (in OUT only the bench block is ever replaced).
     """
     from motioncomp.commands.checks import check_bench
+    from motioncomp.commands.outputs import hold_outputs
 
-    check_bench(out, json, overwrite)
+    hold_outputs([("--out", out), ("--json", json)], lambda: check_bench(out, json, overwrite, reproduce_dir))
     from motioncomp.bench.markdown import check_block
     from motioncomp.bench.run import run_benchmarks, write_benchmarks
     from motioncomp.runtime.device import resolve_device

@@ -57,8 +57,9 @@ def compose(
         backend: torch, or onnxruntime (CPU, fp32): then each RUN_DIR is an ONNX export (`export RUN --format onnx`).
     """
     from motioncomp.commands.checks import check_sampling
+    from motioncomp.commands.outputs import hold_outputs
 
-    check_sampling(out, n, seed, steps, overwrite, runs, device, obs)
+    hold_outputs([("--out", out)], lambda: check_sampling(out, n, seed, steps, overwrite, runs, device, obs, weights_from))
     chosen = options.chosen(sampler)
     from motioncomp.commands.workflows import compose_to_file, parse_numbers
 

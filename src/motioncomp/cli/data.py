@@ -40,8 +40,9 @@ def generate(
         overwrite: Replace an existing dataset (or trajectory file) at OUT.
     """
     from motioncomp.commands.checks import check_generate
+    from motioncomp.commands.outputs import hold_outputs
 
-    check_generate(out, n, seed, dt, horizon, workers, overwrite)
+    hold_outputs([("--out", out)], lambda: check_generate(out, n, seed, dt, horizon, workers, overwrite, q0))
     from motioncomp.data.generate import generate_demonstrations, load_initial_states
     from motioncomp.trajectories import save_trajectories
 
@@ -75,8 +76,9 @@ def plot(
         overwrite: Replace an existing PNG at OUT.
     """
     from motioncomp.commands.checks import check_plot
+    from motioncomp.commands.outputs import hold_outputs
 
-    check_plot(out, max_paths, overwrite)
+    hold_outputs([("--out", out)], lambda: check_plot(out, max_paths, overwrite, path))
     from motioncomp.commands.workflows import warn_limits
     from motioncomp.trajectories import load_trajectories
 

@@ -38,9 +38,14 @@ def execute(
         video_count: Number of rollouts side by side in the video.
         settle: Seconds of holding the last state after each motion, included in tracking.
         limit_jerk: Smooth toppra's timing to the FR3's jerk limit (off: command toppra's timing as is).
-        overwrite: Replace an existing --out (and --json).
+        overwrite: Replace an existing --out (and --json, --video).
         progress: Show a progress bar.
     """
+    from motioncomp.commands.checks import check_execute
+    from motioncomp.commands.outputs import hold_outputs
+
+    hold_outputs([("--out", out), ("--json", json), ("--video", video)],
+                 lambda: check_execute(input, out, json, video, overwrite))
     from motioncomp.execution import execute_file, format_summary, load_result
 
     summary = execute_file(input, out, speed=speed, json_path=json, settle_s=settle, limit_jerk=limit_jerk,

@@ -18,35 +18,41 @@ def explore(
     weights: Optional[str] = None,
     screenshot: Optional[Path] = None,
     overwrite: bool = False,
+    save_dir: Path = Path("."),
 ) -> None:
     """Compose policies by hand in a local web app: weight sliders, sampler, start states, the FR3 in 3-D.
 
-    Open the printed address in a browser. Save writes the shown samples and prints the exact
+    Open the printed address in a browser. Save writes the shown samples as a .npz under --save-dir
+    (never outside it, an existing file only with "overwrite existing" ticked) and prints the exact
     `motioncomp compose` command that reproduces them.
 
     Args:
         runs: One or more run directories written by `motioncomp train`.
         port: Port to serve on (an error if it is in use).
-        host: Address to bind; the default serves this machine only.
+        host: Address to bind; the default serves this machine only (any other prints a warning: whoever reaches
+            it can compose and Save).
         device: Torch device for sampling (cpu, cuda, mps).
-        out: Default file name in the Save box.
+        out: Default file name in the Save box, relative to --save-dir.
         threads: Torch CPU threads for sampling (one request is small; more threads only help on an idle many-core machine).
         weights: The weight sliders' start, comma-separated, one per run (default: 1 each), e.g. 0.5,0.5.
         screenshot: Instead of serving, write a PNG of the page in headless Chromium (Playwright) and exit (the README's docs/explore.png).
         overwrite: Replace an existing --screenshot PNG.
+        save_dir: The only directory Save writes into (an existing one).
     """
     from motioncomp.commands.workflows import parse_numbers
 
     w = None if weights is None else parse_numbers(weights, ",", "--weights")
     if screenshot is not None:
+        from motioncomp.commands.outputs import hold_outputs
         from motioncomp.explore.screenshot import explore_screenshot
 
+        hold_outputs([("--screenshot", screenshot)])
         explore_screenshot(runs, screenshot, weights=w, device=device, threads=threads, overwrite=overwrite)
         print(f"wrote {screenshot}")
         return
     from motioncomp.explore.server import serve
 
-    serve(runs, host=host, port=port, device=device, out=out, threads=threads, weights=w)
+    serve(runs, host=host, port=port, device=device, out=out, threads=threads, weights=w, save_dir=save_dir)
 
 
 COMMANDS = {"explore": explore}

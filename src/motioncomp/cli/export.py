@@ -43,6 +43,10 @@ def export(
         skip_infeasible: Leave out trajectories that cannot be timed within the FR3's limits.
         overwrite: Replace an existing export at OUT (never anything else).
     """
+    from motioncomp.commands.checks import check_export
+    from motioncomp.commands.outputs import hold_outputs
+
+    hold_outputs([("--out", out)], lambda: check_export(input, out))
     from motioncomp.commands.exports import export_any
 
     print(export_any(input, out, format, fps=fps, speed=speed, topic=topic, skip_infeasible=skip_infeasible,

@@ -41,9 +41,11 @@ def fit(
         overwrite: Replace an existing FIT.json at OUT (and the few-shot run directory).
     """
     from motioncomp.commands.checks import check_fit
+    from motioncomp.commands.outputs import hold_outputs
 
     target = fewshot_out or out.with_name(out.stem + "_fewshot")
-    check_fit(out, seed, overwrite, target if include_fewshot else None)
+    hold_outputs([("--out", out), ("--fewshot-out", target if include_fewshot else None)],
+                 lambda: check_fit(out, seed, overwrite, target if include_fewshot else None, tuple(runs), demos))
     from motioncomp.fit.fewshot import FinetuneConfig
     from motioncomp.fit.policies import ObjectiveSettings, fit_to_file
 

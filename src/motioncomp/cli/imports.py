@@ -33,9 +33,10 @@ def import_(
         resample: time (equally spaced in time) or arc (equally spaced along the joint-space path).
         overwrite: Replace an existing dataset at OUT.
     """
-    from motioncomp.commands.outputs import check_out, trajectory_kind
+    from motioncomp.commands.checks import check_import
+    from motioncomp.commands.outputs import hold_outputs
 
-    check_out(out, trajectory_kind(out), overwrite)
+    hold_outputs([("--out", out)], lambda: check_import(source, out, overwrite))
     from motioncomp.export.demos import import_demonstrations
 
     ts = import_demonstrations(source, out, fmt=format, state_key=state_key, horizon=horizon, how=resample,

@@ -48,8 +48,9 @@ def evaluate(
         overwrite: Replace an existing JSON file at --json.
     """
     from motioncomp.commands.checks import check_evaluate
+    from motioncomp.commands.outputs import hold_outputs
 
-    check_evaluate(json, bootstrap, seed, level, gamma, overwrite)
+    hold_outputs([("--json", json)], lambda: check_evaluate(json, bootstrap, seed, level, gamma, overwrite, (a, b)))
     from motioncomp.commands.workflows import evaluate_files
     from motioncomp.metrics.evaluate import format_evaluation
 

@@ -57,9 +57,10 @@ def train(
         overwrite: Start OUT again if it already holds a run (its checkpoint and log are deleted).
     """
     from motioncomp.commands.checks import check_train
+    from motioncomp.commands.outputs import hold_outputs
 
-    check_train(data_dir, out, seed, steps, resume, overwrite, batch_size=batch_size, threads=threads, lr=lr,
-                device=device)
+    hold_outputs([("--out", out)], lambda: check_train(data_dir, out, seed, steps, resume, overwrite,
+                                                       batch_size=batch_size, threads=threads, lr=lr, device=device))
     from motioncomp.diffusion.train import TrainConfig, train_policy
 
     config = TrainConfig(preset=preset, steps=steps, batch_size=batch_size, lr=lr, seed=seed, device=device,
@@ -108,8 +109,9 @@ def sample(
         backend: torch, or onnxruntime (CPU, fp32): then each RUN_DIR is an ONNX export (`export RUN --format onnx`).
     """
     from motioncomp.commands.checks import check_sampling
+    from motioncomp.commands.outputs import hold_outputs
 
-    check_sampling(out, n, seed, steps, overwrite, [run_dir], device, obs)
+    hold_outputs([("--out", out)], lambda: check_sampling(out, n, seed, steps, overwrite, [run_dir], device, obs))
     chosen = options.chosen(sampler)
     from motioncomp.commands.workflows import sample_to_file
 

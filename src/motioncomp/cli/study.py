@@ -36,9 +36,10 @@ def toy2d(
         overwrite: Replace an earlier toy2d output in OUT.
     """
     from motioncomp.commands.checks import check_toy2d
+    from motioncomp.commands.outputs import hold_outputs
     from motioncomp.runtime.errors import MotioncompError
 
-    check_toy2d(out, n, seed, overwrite)
+    hold_outputs([("--out", out)], lambda: check_toy2d(out, n, seed, overwrite))
     from motioncomp.commands.workflows import parse_numbers
 
     pairs = [parse_numbers(w, ":", "--weights") for w in weights.split(",")]
@@ -92,9 +93,10 @@ def reproduce(
         md, page = render_report(out)
         print(f"report: {md} and {page}")
         return
+    from motioncomp.commands.outputs import hold_outputs
     from motioncomp.study.presets import check_reproduce
 
-    check_reproduce(out, threads, device, samplers)
+    hold_outputs([("--out", out)], lambda: check_reproduce(out, threads, device, samplers))
     from motioncomp.study.reproduce import reproduce as run
 
     result = run(preset=preset, out=out, only=only, device=device, progress=progress,

@@ -47,23 +47,35 @@ def check_weights(runs: Sequence[Path], weights: Sequence[float] | None) -> None
         raise MotioncompError(f"--weights must lie in [{lo:g}, {hi:g}] (the sliders' range), got {bad[0]:g}")
 
 
+def check_save_dir(save_dir: Path) -> Path:
+    """``--save-dir`` must be an existing directory (Save writes only under it)."""
+    if not Path(save_dir).is_dir():
+        raise MotioncompError(f"--save-dir {save_dir} is not an existing directory")
+    return Path(save_dir)
+
+
 def start_explorer(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
-                   out: Path = Path("composed.npz"), weights: Sequence[float] | None = None):
-    """Load the policies, start the viser server and the app (its weight sliders at ``weights``, default 1 each),
-    and wait for the first samples; returns (server, app)."""
+                   out: Path = Path("composed.npz"), weights: Sequence[float] | None = None,
+                   save_dir: Path = Path(".")):
+    """Load the policies, start the viser server (refusing cross-origin websockets) and the app (its weight
+    sliders at ``weights``, default 1 each), and wait for the first samples; returns (server, app). Save writes
+    only under ``save_dir``."""
     import viser
 
     from motioncomp.explore.app import ExplorerApp
     from motioncomp.explore.engine import Engine
+    from motioncomp.explore.origins import checking_origins, is_loopback
 
     check_port(host, port)
+    check_save_dir(save_dir)
     engine = Engine(runs, device)
-    with contextlib.redirect_stdout(io.StringIO()):  # viser prints its own address box; we print one line
+    # viser prints its own address box; we print one line
+    with contextlib.redirect_stdout(io.StringIO()), checking_origins(is_loopback(host)):
         server = viser.ViserServer(host=host, port=port, label="motioncomp explore", verbose=False)
     if server.get_port() != port:  # lost a race for the port: viser took another one
         server.stop()
         raise MotioncompError(f"cannot serve on {host}:{port}: the port was taken while starting")
-    app = ExplorerApp(server, engine, out)
+    app = ExplorerApp(server, engine, out, save_dir)
     for slider, w in zip(app.weights, weights or ()):
         slider.value = float(w)
     app.submit()
@@ -82,12 +94,19 @@ def set_threads(threads: int | None) -> None:
 
 
 def serve(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
-          out: Path = Path("composed.npz"), threads: int | None = 1, weights: Sequence[float] | None = None) -> None:
-    """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C (``threads``: torch CPU threads, None: torch's;
-    ``weights``: the sliders' start, checked by :func:`check_weights`)."""
+          out: Path = Path("composed.npz"), threads: int | None = 1, weights: Sequence[float] | None = None,
+          save_dir: Path = Path(".")) -> None:
+    """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C (``threads``: torch CPU threads,
+    None: torch's; ``weights``: the sliders' start, checked by :func:`check_weights`); warns when ``host`` is
+    reachable from other machines."""
+    from motioncomp.explore.origins import warning_for_host
+
     check_weights(runs, weights)
+    check_save_dir(save_dir)
+    if (warning := warning_for_host(host)) is not None:
+        print(f"motioncomp explore: warning: {warning}", file=sys.stderr)
     set_threads(threads)
-    server, app = start_explorer(runs, host, port, device, out, weights)
+    server, app = start_explorer(runs, host, port, device, out, weights, save_dir)
     if app.error:
         print(f"motioncomp explore: warning: the first composition failed: {app.error}", file=sys.stderr)
     print(f"motioncomp explore: serving http://{host}:{port} ({', '.join(app.engine.names)}); Ctrl-C stops",
