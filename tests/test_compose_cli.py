@@ -146,3 +146,23 @@ def test_negated_product_stays_inside_the_joint_limits(runs, capsys, tmp_path):
         assert code == 0, cap.err
         q = load_trajectories(out).q
         assert joint_limit_violations(q)["outside"] == 0 and np.isfinite(q).all()
+
+
+@pytest.mark.parametrize("native, slowdown, asked, used", [(False, 5.0, None, "fp32"), (True, 0.5, None, "bf16"),
+                                                           (True, 0.95, None, "fp32"), (False, 5.0, "bf16", "bf16")])
+def test_compose_and_sample_run_and_record_the_precision_auto_resolves_to(runs, capsys, tmp_path, monkeypatch,
+                                                                          native, slowdown, asked, used):
+    from motioncomp.runtime import precision as pr
+
+    monkeypatch.setattr(pr, "native_bf16", lambda device: native)  # the capability probe and benchmark, forced
+    monkeypatch.setattr(pr, "bf16_slowdown", lambda device: slowdown)
+    for cmd, run_dirs in (("compose", [str(runs["a"]), str(runs["b"])]), ("sample", [str(runs["a"])])):
+        common = [cmd, *run_dirs, "--n", "3", "--no-progress", "--device", "cpu", "--threads", "1"]
+        ref, out = tmp_path / f"{cmd}_fp32.npz", tmp_path / f"{cmd}.npz"
+        assert _run([*common, "--out", str(ref), "--precision", "fp32"], capsys)[0] == 0
+        code, cap = _run([*common, "--out", str(out), *([] if asked is None else ["--precision", asked])], capsys)
+        assert code == 0, cap.err
+        ts = load_trajectories(out)
+        assert ts.meta["precision"] == used and load_trajectories(ref).meta["precision"] == "fp32"
+        assert np.array_equal(ts.q, load_trajectories(ref).q) == (used == "fp32")  # bf16 networks round differently
+        assert ("without native bf16" in cap.err) == (asked == "bf16" and not native)

@@ -3,6 +3,7 @@
 import shlex
 import socket
 import threading
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -78,6 +79,20 @@ def test_engine_is_deterministic_weights_move_the_paths_and_parents_are_reused(e
     assert d.parents is not a.parents and a.executability["n"] == 6
     x = a.executability
     assert x["inside_limits"] == 6 and x["jerk_ratio"] > 0 and x["duration_s"] > 0 and len(x["parent_durations_s"]) == 2
+
+
+def test_the_engine_resolves_the_precision_once_and_records_and_prints_it(tiny_runs, monkeypatch):  # noqa: F811
+    from motioncomp.runtime import precision as pr
+
+    monkeypatch.setattr(pr, "bf16_slowdown", lambda device: 0.5)  # the benchmark favours bf16 ...
+    monkeypatch.setattr(pr, "native_bf16", lambda device: False)  # ... but the CPU has no native bf16
+    slow = Engine(tiny_runs)
+    monkeypatch.setattr(pr, "native_bf16", lambda device: True)
+    fast, req = Engine(tiny_runs), Request(weights=(1.0, 1.0), n=3, seed=0)
+    assert (fast.precision, slow.precision) == ("bf16", "fp32")
+    bf16, fp32 = fast.compose(req), slow.compose(req)
+    assert bf16.composed.meta["precision"] == "bf16" and fp32.composed.meta["precision"] == "fp32"
+    assert bf16.digest != fp32.digest and "--precision bf16" in fast.command(req, Path("x.npz"))
 
 
 def test_a_parent_is_that_policy_composed_alone(engine, tiny_runs):  # noqa: F811

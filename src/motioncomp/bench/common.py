@@ -9,6 +9,7 @@ from typing import Callable
 import torch
 
 from motioncomp.runtime.device import machine_info  # noqa: F401  (bench modules read it from here)
+from motioncomp.runtime.precision import cpu_capability, native_bf16
 
 
 def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int | Callable[[], object] = 1) -> dict:
@@ -46,7 +47,8 @@ def interleaved_times(fns: dict[str, Callable[[], object]], repeats: int) -> dic
 
 
 def matmul_peak_gflops(n: int = 1024, repeats: int = 7, device: str | torch.device = "cpu") -> dict:
-    """Achieved fp32 GFLOP/s of an n x n matmul on ``device``: the ceiling for training ratios."""
+    """Achieved fp32 GFLOP/s of an n x n matmul on ``device``: the ceiling for training ratios; with the CPU
+    capability torch reports (its kernels' instruction set) and whether the device has native bf16."""
     device = torch.device(device)
     a = torch.randn(n, n, device=device)
     b = torch.randn(n, n, device=device)
@@ -59,4 +61,5 @@ def matmul_peak_gflops(n: int = 1024, repeats: int = 7, device: str | torch.devi
 
     t = median_time(run, repeats=repeats, warmup=2)
     flops = 4 * 2 * n**3
-    return {"gflops": flops / t["median_s"] / 1e9, "n": n, "threads": torch.get_num_threads(), **t}
+    return {"gflops": flops / t["median_s"] / 1e9, "n": n, "threads": torch.get_num_threads(),
+            "cpu_capability": cpu_capability(), "native_bf16": native_bf16(device), **t}

@@ -23,6 +23,7 @@ from motioncomp.bench.markdown import prepend_section, render_rows
 from motioncomp.bench.quality import StudyRun
 from motioncomp.diffusion.representation import DEFAULT_KIND, KIND
 from motioncomp.runtime.files import atomic_write_json
+from motioncomp.runtime.precision import resolve_precision
 
 COMPOSED_250_TARGET_S = 8.0
 EVAL_RATIO_TARGET = 1.15
@@ -33,7 +34,8 @@ REPRODUCE_TARGET_S = 20 * 60
 def bench_composed_250(n: int = 250, preset: str = "cpu", repeats: int = 3, device: str = "cpu",
                        peak_gflops: float | None = None, kind: str = KIND) -> dict:
     """Seconds for ``n`` composed trajectories of 2 policies with ddpm-100 (target: 250 in < 8 s), with the
-    networks in fp32 and in bf16 (autocast), timed alternately; plus the fp32 FLOP floor at ``peak_gflops``.
+    networks in fp32 and in bf16 (autocast), timed alternately, and what ``--precision auto`` picks here; plus
+    the fp32 FLOP floor at ``peak_gflops``.
     ``kind``: the policies' representation (delta_q, 64 rows, is what the target was set on)."""
     from motioncomp.bench.sampling import random_policies
     from motioncomp.sampling.composition import Composition
@@ -49,7 +51,8 @@ def bench_composed_250(n: int = 250, preset: str = "cpu", repeats: int = 3, devi
     flops = n * comp.schedule.T * 2 * policies[0].model.flops_per_sample()
     out = {"n": n, "representation": kind, "rows": policies[0].event_shape[0], "target_s": COMPOSED_250_TARGET_S,
            "times": times, "flops": flops,
-           "median_s": statistics.median(times["fp32"]), "bf16_median_s": statistics.median(times["bf16"])}
+           "median_s": statistics.median(times["fp32"]), "bf16_median_s": statistics.median(times["bf16"]),
+           "auto_precision": resolve_precision("auto", device)}
     if peak_gflops:
         out["fp32_flop_floor_s"] = flops / (peak_gflops * 1e9)
     return out
@@ -104,6 +107,10 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun
         log(f"[bench] {name} ...")
         out[name] = fn()
         log(f"[bench] {name} done in {time.perf_counter() - t0:.1f} s")
+        if name == "peak":
+            p = out["peak"]
+            log(f"[bench] fp32 matmul peak {p['gflops']:.1f} GFLOP/s ({p['threads']} threads), torch CPU capability "
+                f"{p.get('cpu_capability', '?')}, native bf16: {'yes' if p.get('native_bf16') else 'no'}")
     out["reproduce"] = reproduce_timings(results_file) if results_file is not None else None
     from motioncomp.bench.quality import bench_sampler_quality
     from motioncomp.bench.table1_samplers import bench_table1_samplers
@@ -134,7 +141,10 @@ def _from_run(what: str, fn, reproduce: StudyRun | None, log) -> dict:
 def summary_rows(r: dict) -> list[tuple[str, str, str, str]]:
     """The headline rows of BENCHMARKS.md: quantity, value, target, met."""
     ok = lambda b: "yes" if b else "**no**"  # noqa: E731
-    rows = [("fp32 matmul peak", f"{r['peak']['gflops']:.1f} GFLOP/s ({r['peak']['threads']} threads)", "–", "–")]
+    peak = r["peak"]
+    cpu = f", CPU {peak['cpu_capability']}{', native bf16' if peak.get('native_bf16') else ''}" \
+        if "cpu_capability" in peak else ""
+    rows = [("fp32 matmul peak", f"{peak['gflops']:.1f} GFLOP/s ({peak['threads']} threads{cpu})", "–", "–")]
     fk = r["fk"]["points_configs_per_s"]
     rows.append(("FK control points", f"{fk / 1e3:.0f}k configs/s", ">= 200k/s on one core", ok(fk >= 2e5)))
     g = r["generate"]["median_s"]

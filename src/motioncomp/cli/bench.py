@@ -11,6 +11,7 @@ def bench(
     out: Path = Path("BENCHMARKS.md"),
     json: Path | None = None,
     device: Literal["cpu", "cuda", "auto"] = "cpu",
+    threads: int | None = None,
     reproduce_dir: Path = Path("runs/paper"),
     overwrite: bool = False,
 ) -> None:
@@ -26,6 +27,7 @@ def bench(
         out: Markdown file to add the results to.
         json: Also write every raw number to this JSON file.
         device: Where to run the network benchmarks (auto: cuda if available).
+        threads: CPU threads for torch (default: OMP_NUM_THREADS if set, else the cores other processes leave free).
         reproduce_dir: Output folder of the last `motioncomp reproduce` run.
         overwrite: Replace an existing file at --json (OUT is always added to, never replaced).
     """
@@ -34,11 +36,13 @@ def bench(
     check_bench(out, json, overwrite)
     from motioncomp.bench.run import run_benchmarks, write_benchmarks
     from motioncomp.runtime.device import resolve_device
+    from motioncomp.runtime.threads import threads_for
     from motioncomp.study.layout import RunLayout
 
     run = RunLayout(reproduce_dir)  # the study knows its folders; bench gets plain paths through it
-    result = run_benchmarks(quick=quick, device=str(resolve_device(device)), reproduce=run,
-                            results_file=run.results())
+    with threads_for(threads):
+        result = run_benchmarks(quick=quick, device=str(resolve_device(device)), reproduce=run,
+                                results_file=run.results())
     write_benchmarks(result, out, json)
     print(f"wrote {out}")
 

@@ -29,7 +29,8 @@ def compose(
     ula_levels: Optional[str] = None,
     particles: Optional[int] = None,
     device: str = "auto",
-    precision: Literal["fp32", "bf16"] = "fp32",
+    threads: Optional[int] = None,
+    precision: Literal["auto", "fp32", "bf16"] = "auto",
     progress: bool = True,
     overwrite: bool = False,
 ) -> None:
@@ -54,7 +55,9 @@ def compose(
         ula_levels: MCMC levels LO:HI (ula default: the less noisy half, 0:T/2-1; uhmc/smc: the lowest quarter).
         particles: smc only: particles per initial state (default 1; each output trajectory is drawn from its own q0's).
         device: auto, cpu, cuda, mps.
-        precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
+        threads: CPU threads for torch (default: OMP_NUM_THREADS if set, else the cores other processes leave free).
+        precision: Network precision: auto (default: bf16 where the CPU/GPU computes it natively and a quick
+            check finds it faster, else fp32), fp32, or bf16 (autocast; several times slower without native bf16).
         progress: Show a progress bar.
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
     """
@@ -62,6 +65,8 @@ def compose(
 
     check_sampling(out, n, seed, steps, overwrite, runs, device, obs)
     from motioncomp.commands.workflows import compose_to_file, parse_levels, parse_numbers
+    from motioncomp.runtime.precision import resolve_precision
+    from motioncomp.runtime.threads import threads_for
 
     ula = {}
     if ula_steps is not None:
@@ -72,9 +77,11 @@ def compose(
         ula["levels"] = parse_levels(ula_levels)
     if particles is not None:
         ula["particles"] = particles
-    ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
-                         weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed, steps=steps, eta=eta, ula=ula,
-                         device=device, progress=progress, precision=precision)
+    with threads_for(threads, progress):
+        precision = resolve_precision(precision, device)  # the resolved one goes into the composition's meta
+        ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
+                             weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed,
+                             steps=steps, eta=eta, ula=ula, device=device, progress=progress, precision=precision)
     print(f"wrote {len(ts)} composed trajectories ({ts.meta['spec']}, {sampler}) to {out}")
 
 

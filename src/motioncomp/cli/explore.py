@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Literal, Optional
 
 import tyro
 
@@ -15,6 +15,7 @@ def explore(
     device: str = "cpu",
     out: Path = Path("composed.npz"),
     threads: Optional[int] = 1,
+    precision: Literal["auto", "fp32", "bf16"] = "auto",
 ) -> None:
     """Compose policies by hand in a local web app: weight sliders, sampler, start states, the FR3 in 3-D.
 
@@ -28,10 +29,11 @@ def explore(
         device: Torch device for sampling (cpu, cuda, mps).
         out: Default file name in the Save box.
         threads: Torch CPU threads for sampling (one request is small; more threads only help on an idle many-core machine).
+        precision: Network precision: auto (bf16 only where it is native and faster, else fp32), fp32 or bf16.
     """
     from motioncomp.explore.server import serve
 
-    serve(runs, host=host, port=port, device=device, out=out, threads=threads)
+    serve(runs, host=host, port=port, device=device, out=out, threads=threads, precision=precision)
 
 
 COMMANDS = {"explore": explore}

@@ -39,7 +39,7 @@ def train(
         lr: Peak learning rate (default: the preset's).
         seed: Seed of initialisation, batches and noise (0 to 2**32-1).
         device: auto (cuda, then mps, then cpu), cpu, cuda, cuda:1, mps.
-        threads: CPU threads for torch (default: all cores; 1 is faster on a busy shared machine).
+        threads: CPU threads for torch (default: OMP_NUM_THREADS if set, else the cores other processes leave free).
         parameterisation: How the DiT's output becomes ε: x0 (default: it predicts the clean trajectory), v, direct,
             or energy (a scalar energy whose gradient is the score; needed by the mala and hmc samplers; ~2x the
             training cost per step).
@@ -55,10 +55,12 @@ def train(
     check_train(data_dir, out, seed, steps, resume, overwrite, batch_size=batch_size, threads=threads, lr=lr,
                 device=device)
     from motioncomp.diffusion.train import TrainConfig, train_policy
+    from motioncomp.runtime.threads import threads_for
 
     config = TrainConfig(preset=preset, steps=steps, batch_size=batch_size, lr=lr, seed=seed, device=device,
                          threads=threads, parameterisation=parameterisation, representation=representation)
-    summary = train_policy(data_dir, out, config, resume=resume, progress=progress, overwrite=overwrite)
+    with threads_for(threads, progress):
+        summary = train_policy(data_dir, out, config, resume=resume, progress=progress, overwrite=overwrite)
     if summary.get("already_done"):
         print(f"{summary['run_dir']} is already at step {summary['step']}: nothing to train")
         return
@@ -76,7 +78,8 @@ def sample(
     eta: float = 0.0,
     seed: int = 0,
     device: str = "auto",
-    precision: Literal["fp32", "bf16"] = "fp32",
+    threads: Optional[int] = None,
+    precision: Literal["auto", "fp32", "bf16"] = "auto",
     progress: bool = True,
     overwrite: bool = False,
 ) -> None:
@@ -92,7 +95,9 @@ def sample(
         eta: DDIM noise (0 = deterministic).
         seed: Seed of the sampler's noise (and of the q0 subset for data:/FILE obs).
         device: auto, cpu, cuda, mps.
-        precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
+        threads: CPU threads for torch (default: OMP_NUM_THREADS if set, else the cores other processes leave free).
+        precision: Network precision: auto (default: bf16 where the CPU/GPU computes it natively and a quick
+            check finds it faster, else fp32), fp32, or bf16 (autocast; several times slower without native bf16).
         progress: Show a progress bar.
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
     """
@@ -100,9 +105,13 @@ def sample(
 
     check_sampling(out, n, seed, steps, overwrite, [run_dir], device, obs)
     from motioncomp.commands.workflows import sample_to_file
+    from motioncomp.runtime.precision import resolve_precision
+    from motioncomp.runtime.threads import threads_for
 
-    path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, eta=eta, seed=seed,
-                      device=device, progress=progress, precision=precision)
+    with threads_for(threads, progress):
+        precision = resolve_precision(precision, device)  # the resolved one goes into the samples' meta
+        path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, eta=eta, seed=seed,
+                              device=device, progress=progress, precision=precision)
     print(f"wrote {n} samples to {path}")
 
 

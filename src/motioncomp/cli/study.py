@@ -81,7 +81,7 @@ def reproduce(
         only: Run only these experiments (comma-separated: toy2d, table1, table2, fig4, fig5; table3 = fig4,fig5).
         device: auto (cuda, then mps, then cpu), cpu, cuda, ...
         progress: Show progress bars inside the stages.
-        threads: torch CPU threads (default: torch's, all cores; 1 is much faster on a busy shared machine).
+        threads: torch CPU threads (default: OMP_NUM_THREADS if set, else the cores other processes leave free).
         samplers: Samplers of the compositions, comma-separated (default: the preset's, ddpm,ula), from ddpm, ddim,
             ula, uhmc, smc; each with its defaults (docs/samplers.md). Stages already run are reused.
         report_only: Only re-render report.md and report.html from OUT/results.json; runs no stage.

@@ -24,6 +24,7 @@ from motioncomp.diffusion.checkpoint import load_policy
 from motioncomp.robot.fr3 import DOF, home_qpos, joint_limits, load_fr3  # noqa: F401 (re-exported for scene/app)
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.files import atomic_write_bytes
+from motioncomp.runtime.precision import resolve_precision
 from motioncomp.sampling.composition import MODES, Composition
 from motioncomp.sampling.obs import resolve_obs
 from motioncomp.sampling.registry import SAMPLERS
@@ -87,11 +88,12 @@ def executability(ts: TrajectorySet, parents: list[TrajectorySet]) -> dict:
 class Engine:
     """The loaded policies of ``runs`` and everything the explorer asks of them."""
 
-    def __init__(self, runs: list[Path], device: str = "cpu"):
+    def __init__(self, runs: list[Path], device: str = "cpu", precision: str = "auto"):
         self.runs = [Path(r) for r in runs]
         if not self.runs:
             raise MotioncompError("explore needs at least one run directory")
         self.device = device
+        self.precision = resolve_precision(precision, device)  # resolved once: every request uses the same
         self.policies = [load_policy(r, device) for r in self.runs]
         self.check(Request(weights=(1.0,) * len(self.runs)))
         metas = [p.config.get("dataset", {}) for p in self.policies]
@@ -143,9 +145,9 @@ class Engine:
 
     def _sample(self, comp: Composition, req: Request, q0: np.ndarray) -> TrajectorySet:
         meta = {"kind": "composition", "weights": list(req.weights), "mode": req.mode, "sampler": req.sampler,
-                "steps": req.steps, "seed": req.seed, "n": req.n, "dt": self.dt}
+                "steps": req.steps, "seed": req.seed, "n": req.n, "dt": self.dt, "precision": self.precision}
         return sample_composition(comp, q0, torch.Generator().manual_seed(req.seed), meta, sampler=req.sampler,
-                                  steps=req.steps, device=self.device)
+                                  steps=req.steps, device=self.device, precision=self.precision)
 
     def parents(self, req: Request, q0: np.ndarray) -> list[TrajectorySet]:
         """Each policy alone (weight 1) with the request's sampler, steps, seed and q0; cached across weight changes."""
@@ -178,7 +180,7 @@ class Engine:
         argv = ["motioncomp", "compose", *map(str, self.runs), "--out", str(out),
                 "--weights", ",".join(repr(float(w)) for w in req.weights), "--mode", req.mode,
                 "--sampler", req.sampler, "--steps", str(req.steps), "--n", str(req.n), "--seed", str(req.seed),
-                "--obs", self.obs_argument(req, out), "--device", self.device]
+                "--obs", self.obs_argument(req, out), "--device", self.device, "--precision", self.precision]
         return shlex.join(argv)
 
     def save(self, req: Request, out: Path) -> str:
@@ -198,7 +200,8 @@ class Engine:
             atomic_write_bytes(Path(obs), buf.getvalue())
         try:
             compose_to_file(self.runs, out, weights=list(req.weights), mode=req.mode, sampler=req.sampler,
-                            n=req.n, obs=obs, seed=req.seed, steps=req.steps, device=self.device)
+                            n=req.n, obs=obs, seed=req.seed, steps=req.steps, device=self.device,
+                            precision=self.precision)
         except BaseException:
             if q0_file:
                 Path(obs).unlink(missing_ok=True)

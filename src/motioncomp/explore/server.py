@@ -33,7 +33,7 @@ def check_port(host: str, port: int) -> None:
 
 
 def start_explorer(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
-                   out: Path = Path("composed.npz")):
+                   out: Path = Path("composed.npz"), precision: str = "auto"):
     """Load the policies, start the viser server and the app, and wait for the first samples; returns (server, app)."""
     import viser
 
@@ -41,7 +41,7 @@ def start_explorer(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAU
     from motioncomp.explore.engine import Engine
 
     check_port(host, port)
-    engine = Engine(runs, device)
+    engine = Engine(runs, device, precision)
     with contextlib.redirect_stdout(io.StringIO()):  # viser prints its own address box; we print one line
         server = viser.ViserServer(host=host, port=port, label="motioncomp explore", verbose=False)
     if server.get_port() != port:  # lost a race for the port: viser took another one
@@ -54,15 +54,16 @@ def start_explorer(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAU
 
 
 def serve(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
-          out: Path = Path("composed.npz"), threads: int | None = 1) -> None:
-    """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C (``threads``: torch CPU threads, None: torch's)."""
+          out: Path = Path("composed.npz"), threads: int | None = 1, precision: str = "auto") -> None:
+    """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C (``threads``: torch CPU threads, None: torch's;
+    ``precision``: the networks', see :func:`motioncomp.runtime.precision.resolve_precision`)."""
     if threads is not None:
         import torch
 
         if threads <= 0:
             raise MotioncompError(f"--threads must be > 0, got {threads}")
         torch.set_num_threads(threads)
-    server, app = start_explorer(runs, host, port, device, out)
+    server, app = start_explorer(runs, host, port, device, out, precision)
     if app.error:
         print(f"motioncomp explore: warning: the first composition failed: {app.error}", file=sys.stderr)
     print(f"motioncomp explore: serving http://{host}:{port} ({', '.join(app.engine.names)}); Ctrl-C stops",

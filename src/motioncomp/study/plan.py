@@ -22,6 +22,7 @@ from typing import Sequence
 
 import numpy as np
 
+from motioncomp.runtime.precision import resolve_precision
 from motioncomp.study import layout
 from motioncomp.study.cache import Pipeline, Stage, StageContext
 from motioncomp.study.evaluate import evaluate, evaluation_code
@@ -51,8 +52,9 @@ def derive_seed(base: int, *parts: str) -> int:
 class Study(VideoStages):
     """Plans the shared stages for one preset into ``pipeline`` (videos: :class:`~motioncomp.study.videos.VideoStages`)."""
 
-    def __init__(self, pipeline: Pipeline, preset: ReproducePreset, device: str = "cpu"):
+    def __init__(self, pipeline: Pipeline, preset: ReproducePreset, device: str = "cpu", precision: str = "auto"):
         self.pipeline, self.preset, self.device = pipeline, preset, device
+        self.precision = resolve_precision(precision, device)  # the sampling stages' networks (fp32 or bf16)
 
     def seed(self, *parts: str) -> int:
         """The seed of the stage named by ``parts`` (see :func:`derive_seed`)."""
@@ -151,16 +153,19 @@ class Study(VideoStages):
         cfg = {"specs": list(specs), "weights": [float(w) for w in weights], "mode": mode, "sampler": sampler,
                "steps": p.sampling_steps, "ula": options, "n": p.n_eval, "seed": self.seed("samples", name, sampler),
                "code": stage_code("sample")}
+        if self.precision != "fp32":  # so fp32 stages keep the configs, and cache keys, they had before bf16 existed
+            cfg["precision"] = self.precision
 
         def run(ctx: StageContext) -> dict:
             from motioncomp.commands.workflows import compose_policies
 
             ts = compose_policies([ctx.path(r) for r in runs], cfg["weights"], mode=mode, sampler=sampler,
                                   n=cfg["n"], obs=str(ctx.path(q0) / Q0_FILE), seed=cfg["seed"], steps=cfg["steps"],
-                                  ula=options or None, device=self.device, progress=ctx.progress)
+                                  ula=options or None, device=self.device, progress=ctx.progress,
+                                  precision=self.precision)
             ts.meta["specs"] = list(specs)
             save_trajectories(ctx.dir / SET_FILE, ts)
-            return {"n": len(ts), "seed": cfg["seed"]}
+            return {"n": len(ts), "seed": cfg["seed"], "precision": self.precision}
 
         label = f"{'sample' if sampler != 'interpolate-config' else 'baseline'} {name} ({sampler})"
         return self.pipeline.add(Stage(layout.samples_key(name, sampler), label, cfg, run, deps=(q0, *runs)))

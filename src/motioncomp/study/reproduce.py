@@ -22,6 +22,7 @@ from pathlib import Path
 from motioncomp.metrics import DEFAULT_GAMMA
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.files import atomic_write_json, read_json
+from motioncomp.runtime.threads import use_threads
 from motioncomp.study import formatting, report, report_html
 from motioncomp.study.cache import STAGE_FILE, Pipeline, Stage, StageContext, source_hash
 from motioncomp.study.experiments import executability, fewshot, modes, table1, table2, toy2d
@@ -127,8 +128,7 @@ def reproduce(preset: str = "quick", out: str | Path = "runs/paper", only: str |
     ``only`` restricts the run to some experiments (comma-separated: toy2d, table1, table2, fig4,
     fig5, or table3 for fig4+fig5). ``samplers`` (comma-separated registry names, e.g. ``ddpm,ula,smc``)
     replaces the preset's samplers of the compositions; stages of samplers already run are reused. ``threads`` sets torch's CPU threads for the run (restored
-    afterwards; None keeps torch's default). On a busy shared machine 1 thread is several times
-    faster than 2, because idle-spinning intra-op threads compete with other processes.
+    afterwards; None: the cores other processes leave free, :func:`motioncomp.runtime.threads.use_threads`).
     ``log`` receives the per-stage progress lines (default stderr).
     """
     import torch
@@ -138,8 +138,7 @@ def reproduce(preset: str = "quick", out: str | Path = "runs/paper", only: str |
     chosen = select_experiments(only)
     get_preset(preset, samplers)  # bad names fail before anything runs
     before = torch.get_num_threads()
-    if threads is not None:
-        torch.set_num_threads(threads)
+    use_threads(threads, progress)
     try:
         return _reproduce(preset, Path(out), chosen, device, progress, log, samplers)
     finally:
