@@ -120,8 +120,8 @@ def test_cli_errors_are_one_line(trained, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv,message", [
-    (["train", "{tmp}", "--out", "{tmp}/r", "--seed", "-1"], "--seed"),
-    (["train", "{tmp}", "--out", "{tmp}/r", "--preset", "huge"], "--preset"),
+    (["train", "{tmp}", "--out", "{tmp}_r", "--seed", "-1"], "--seed"),
+    (["train", "{tmp}", "--out", "{tmp}_r", "--preset", "huge"], "--preset"),
     (["sample", "{tmp}", "--out", "x.npz", "--n", "0"], "--n"),
     (["sample", "{tmp}", "--out", "x.npz", "--sampler", "ula", "--ula.step-scale", "-1"], "ula step_scale"),
     (["compose", "{tmp}", "--out", "x.npz", "--sampler", "smc", "--smc.particles", "0"], "smc particles"),

@@ -7,7 +7,7 @@ from typing import Annotated, Literal, Optional
 
 import tyro
 
-from motioncomp.sampling.options import PRECISIONS
+from motioncomp.runtime.precision_names import PRECISION_CHOICES
 from motioncomp.sampling.registry import COMPOSE_CHOICES, SamplerOptionSet
 
 ComposeSampler = Literal[COMPOSE_CHOICES]  # the registered samplers plus interpolate-config
@@ -26,7 +26,8 @@ def compose(
     steps: Optional[int] = None,
     options: Annotated[SamplerOptionSet, tyro.conf.arg(name="")] = SamplerOptionSet(),
     device: str = "auto",
-    precision: Literal[PRECISIONS] = PRECISIONS[0],
+    threads: Optional[int] = None,
+    precision: Literal[PRECISION_CHOICES] = PRECISION_CHOICES[0],
     progress: bool = True,
     overwrite: bool = False,
     backend: Literal["torch", "onnxruntime"] = "torch",
@@ -51,7 +52,9 @@ def compose(
         options: The chosen sampler's options, --SAMPLER.OPTION (e.g. --ula.mcmc-steps 4, --smc.particles 8,
             --ddim.eta 0.5); setting another sampler's is an error.
         device: auto, cpu, cuda, mps.
-        precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
+        threads: CPU threads for torch (default: OMP_NUM_THREADS if set, else the cores other processes leave free).
+        precision: Network precision: auto (default: bf16 where the CPU/GPU computes it natively and a quick
+            check finds it faster, else fp32), fp32, or bf16 (autocast; several times slower without native bf16).
         progress: Show a progress bar.
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
         backend: torch, or onnxruntime (CPU, fp32): then each RUN_DIR is an ONNX export (`export RUN --format onnx`).
@@ -62,10 +65,15 @@ def compose(
     hold_outputs([("--out", out)], lambda: check_sampling(out, n, seed, steps, overwrite, runs, device, obs, weights_from))
     chosen = options.chosen(sampler)
     from motioncomp.commands.workflows import compose_to_file, parse_numbers
+    from motioncomp.runtime.precision import resolve_precision
+    from motioncomp.runtime.threads import threads_for
 
-    ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
-                         weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed, steps=steps,
-                         options=chosen, device=device, progress=progress, precision=precision, backend=backend)
+    with threads_for(threads, progress):
+        precision = resolve_precision(precision, device)  # the resolved one goes into the composition's meta
+        ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
+                             weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed,
+                             steps=steps, options=chosen, device=device, progress=progress, precision=precision,
+                             backend=backend)
     print(f"wrote {len(ts)} composed trajectories ({ts.meta['spec']}, {sampler}) to {out}")
 
 

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Literal, Optional
 
 import tyro
+
+from motioncomp.runtime.precision_names import PRECISION_CHOICES
 
 
 def explore(
@@ -19,6 +21,7 @@ def explore(
     screenshot: Optional[Path] = None,
     overwrite: bool = False,
     save_dir: Path = Path("."),
+    precision: Literal[PRECISION_CHOICES] = PRECISION_CHOICES[0],
 ) -> None:
     """Compose policies by hand in a local web app: weight sliders, sampler, start states, the FR3 in 3-D.
 
@@ -38,21 +41,23 @@ def explore(
         screenshot: Instead of serving, write a PNG of the page in headless Chromium (Playwright) and exit (the README's docs/explore.png).
         overwrite: Replace an existing --screenshot PNG.
         save_dir: The only directory Save writes into (an existing one).
+        precision: Network precision: auto (bf16 only where it is native and faster, else fp32), fp32 or bf16.
     """
     from motioncomp.commands.workflows import parse_numbers
 
     w = None if weights is None else parse_numbers(weights, ",", "--weights")
     if screenshot is not None:
         from motioncomp.commands.outputs import hold_outputs
-        from motioncomp.explore.screenshot import explore_screenshot
+        from motioncomp.explore.screenshot import check_screenshot, explore_screenshot
 
-        hold_outputs([("--screenshot", screenshot)])
+        hold_outputs([("--screenshot", screenshot)], lambda: check_screenshot(runs, screenshot, w, overwrite))
         explore_screenshot(runs, screenshot, weights=w, device=device, threads=threads, overwrite=overwrite)
         print(f"wrote {screenshot}")
         return
     from motioncomp.explore.server import serve
 
-    serve(runs, host=host, port=port, device=device, out=out, threads=threads, weights=w, save_dir=save_dir)
+    serve(runs, host=host, port=port, device=device, out=out, threads=threads, weights=w, save_dir=save_dir,
+          precision=precision)
 
 
 COMMANDS = {"explore": explore}

@@ -56,10 +56,10 @@ def check_save_dir(save_dir: Path) -> Path:
 
 def start_explorer(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
                    out: Path = Path("composed.npz"), weights: Sequence[float] | None = None,
-                   save_dir: Path = Path(".")):
+                   save_dir: Path = Path("."), precision: str = "auto"):
     """Load the policies, start the viser server (refusing cross-origin websockets) and the app (its weight
     sliders at ``weights``, default 1 each), and wait for the first samples; returns (server, app). Save writes
-    only under ``save_dir``."""
+    only under ``save_dir``; ``precision`` is the networks' (:func:`motioncomp.runtime.precision.resolve_precision`)."""
     import viser
 
     from motioncomp.explore.app import ExplorerApp
@@ -68,7 +68,7 @@ def start_explorer(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAU
 
     check_port(host, port)
     check_save_dir(save_dir)
-    engine = Engine(runs, device)
+    engine = Engine(runs, device, precision)
     # viser prints its own address box; we print one line
     with contextlib.redirect_stdout(io.StringIO()), checking_origins(is_loopback(host)):
         server = viser.ViserServer(host=host, port=port, label="motioncomp explore", verbose=False)
@@ -95,9 +95,10 @@ def set_threads(threads: int | None) -> None:
 
 def serve(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
           out: Path = Path("composed.npz"), threads: int | None = 1, weights: Sequence[float] | None = None,
-          save_dir: Path = Path(".")) -> None:
+          save_dir: Path = Path("."), precision: str = "auto") -> None:
     """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C (``threads``: torch CPU threads,
-    None: torch's; ``weights``: the sliders' start, checked by :func:`check_weights`); warns when ``host`` is
+    None: torch's; ``weights``: the sliders' start, checked by :func:`check_weights`; ``precision``: the
+    networks'); warns when ``host`` is
     reachable from other machines."""
     from motioncomp.explore.origins import warning_for_host
 
@@ -106,7 +107,7 @@ def serve(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, 
     if (warning := warning_for_host(host)) is not None:
         print(f"motioncomp explore: warning: {warning}", file=sys.stderr)
     set_threads(threads)
-    server, app = start_explorer(runs, host, port, device, out, weights, save_dir)
+    server, app = start_explorer(runs, host, port, device, out, weights, save_dir, precision)
     if app.error:
         print(f"motioncomp explore: warning: the first composition failed: {app.error}", file=sys.stderr)
     print(f"motioncomp explore: serving http://{host}:{port} ({', '.join(app.engine.names)}); Ctrl-C stops",

@@ -11,16 +11,13 @@ defaults are and how they were chosen: docs/samplers.md.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
 from collections.abc import Mapping
+from dataclasses import dataclass, fields, replace
 from typing import ClassVar, Literal
 
 import numpy as np
 
 from motioncomp.runtime.errors import MotioncompError
-
-# The network precisions every sampler takes (``precision=``; sampling.steps.StepContext); the first is the default.
-PRECISIONS = ("fp32", "bf16")
 
 
 def check_positive(sampler: str, name: str, value, integer: bool = False, allow_zero: bool = False) -> None:

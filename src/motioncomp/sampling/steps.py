@@ -16,8 +16,8 @@ import torch
 
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.precision_names import PRECISIONS
 from motioncomp.sampling.denoiser import denoiser_info
-from motioncomp.sampling.options import PRECISIONS
 
 
 def trailing_timesteps(T: int, steps: int) -> list[int]:
