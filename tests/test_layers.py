@@ -26,6 +26,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("runtime",),  # errors, atomic files, devices and threads, signals, workers, memory, faults
     (FACE,),
     ("robot",),
+    ("scene",),  # obstacles, the scene's MuJoCo model, torch kinematics and distances (robot + runtime only)
     ("trajectories",),
     ("data",),
     ("model",),

@@ -22,11 +22,12 @@ HOME_KEY = "home"
 DOF = 7
 
 
-def _load(entry: str) -> mujoco.MjModel:
+def _load(entry: str, what: str = "model"):
     import mujoco_menagerie
 
     try:
-        return mujoco_menagerie.load(ROBOT_NAME, entry)
+        robot = mujoco_menagerie.get(ROBOT_NAME)
+        return robot.spec(entry) if what == "spec" else robot.model(entry)
     except Exception as e:  # MenagerieError, DownloadError, network errors, ...
         root = os.environ.get("MENAGERIE_ROOT")
         where = f"MENAGERIE_ROOT={root}" if root else "MENAGERIE_ROOT is unset"
@@ -40,6 +41,11 @@ def _load(entry: str) -> mujoco.MjModel:
 def load_fr3(entry: str = MODEL_ENTRY) -> mujoco.MjModel:
     """The FR3 ``MjModel`` (cached; treat as read-only). ``entry`` is ``"fr3"`` or ``"scene"``."""
     return _load(entry)
+
+
+def fr3_spec(entry: str = SCENE_ENTRY) -> mujoco.MjSpec:
+    """A fresh, editable ``MjSpec`` of the FR3 (``"scene"``: arm plus floor and lights; ``"fr3"``: the bare arm)."""
+    return _load(entry, "spec")
 
 
 def home_qpos() -> np.ndarray:
