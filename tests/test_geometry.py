@@ -44,6 +44,19 @@ def test_sphere_centres_follow_the_bodies_and_have_gradients():
     assert torch.isfinite(q.grad).all() and q.grad.abs().sum() > 0
 
 
+def test_analytic_jacobian_equals_autograd_through_the_torch_chain():
+    arm = ArmSpheres()
+    q = torch.tensor(_random_q(5, seed=3)).reshape(5, 1, 7).expand(5, 2, 7).contiguous()
+    w = torch.randn(5, 2, len(arm), 3, dtype=torch.float64, generator=torch.Generator().manual_seed(0))
+    grads = []
+    for autograd in (False, True):
+        z = q.clone().requires_grad_(True)
+        c = arm.centres(z, autograd=autograd)
+        grads.append((c, torch.autograd.grad((w * c).sum() + (c ** 3).sum(), z)[0]))
+    assert (grads[0][0] - grads[1][0]).abs().max() < 1e-12
+    assert (grads[0][1] - grads[1][1]).abs().max() < 1e-10
+
+
 def test_every_collision_mesh_vertex_is_inside_the_spheres():
     m = load_fr3()
     data = json.loads(DATA.read_text())

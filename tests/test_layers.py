@@ -32,6 +32,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("model",),
     ("diffusion",),
     ("sampling",),
+    ("constraints",),  # trajectory costs as experts (scene geometry + the denoiser protocol)
     ("toy",),
     ("metrics", "execution", "export"),
     ("viz",),

@@ -87,6 +87,7 @@ class ForwardKinematics:
             bodies.append((parent, Bp.T @ Q @ B, u, joint))
             basis.append(B)
         self._bodies = bodies
+        self.basis = tuple(basis)  # B per body: its frame R = M @ B.T (see the module docstring)
         self.body_names = tuple(model.body(b).name for b in range(model.nbody))
 
         try:
@@ -140,6 +141,10 @@ class ForwardKinematics:
             xs.append(x)
             Ms.append(M)
         return xs, Ms
+
+    def frames(self, q: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Origins (n, 3) and modified frames M = R @ B (n, 3, 3) of every body (``basis``) for q (n, nq)."""
+        return self._forward(np.asarray(q, dtype=np.float64))
 
     def _batched(self, q, fn, widths: tuple[tuple[int, ...], ...]) -> tuple[np.ndarray, ...]:
         q = _as_numpy(q)

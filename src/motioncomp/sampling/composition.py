@@ -14,6 +14,11 @@ sum (a nested composition equals the flat one) and lets all leaves be evaluated 
 Speed: leaf experts that offer group evaluation (``batch_key`` and ``eps_group``, see
 :mod:`motioncomp.sampling.denoiser`) are grouped by :func:`~motioncomp.sampling.groups.group_experts`
 and each group is evaluated by the evaluator its experts provide; the rest are called one by one.
+
+Guides: a leaf with ``eps_given(x, t, obs, prior_eps)`` (a constraint, :mod:`motioncomp.constraints`) is
+evaluated after all the others, given their weighted ε sum (the prior's), since its ε acts on the prior's x0
+estimate; it counts 0 in ``weight_sum`` when it says so (it carries no noise). Its ``log_potential`` gives
+the potential that ``smc`` twists the particle weights with (:meth:`Composition.log_potential`).
 """
 
 from __future__ import annotations
@@ -74,7 +79,14 @@ class Composition:
                                        for d, w in zip(self.leaves, self.leaf_weights) if w > 0)
         # Counts how often the noise enters the composed ε; the samplers' last step divides it out.
         self.weight_sum = sum(w * denoiser_info(d).weight_sum for d, w in zip(self.leaves, self.leaf_weights))
-        self.groups: list[ExpertGroup] = group_experts(self.leaves, self.leaf_weights, batching)
+        prior = [i for i, d in enumerate(self.leaves) if not callable(getattr(d, "eps_given", None))]
+        self.guides = [(self.leaves[i], self.leaf_weights[i]) for i in range(len(self.leaves)) if i not in prior]
+        for d, w in self.guides:
+            if w < 0:
+                raise MotioncompError(f"constraint {getattr(d, 'name', type(d).__name__)} has weight {w:g}: a constraint "
+                                      "takes a weight >= 0 (a negated constraint is an attractor)")
+        self.groups: list[ExpertGroup] = group_experts([self.leaves[i] for i in prior],
+                                                       [self.leaf_weights[i] for i in prior], batching)
 
     def _flatten(self) -> tuple[list, list[float]]:
         leaves: list = []
@@ -92,23 +104,45 @@ class Composition:
         return len(self.leaves)
 
     def eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None) -> torch.Tensor:
-        """Σ_i w_i ε_i(x, t, obs) over the leaf experts."""
+        """Σ_i w_i ε_i(x, t, obs) over the leaf experts (guides last, given the others' sum)."""
         out = None
         for g in self.groups:
             e = g.weighted_eps(x, t, obs)
             out = e if out is None else out + e
+        return self._add_guides(out, x, t, obs)
+
+    def _guide_terms(self, prior, x, t, obs) -> list[tuple[float, torch.Tensor]]:
+        return [(w, d.eps_given(x, t, obs, prior)) for d, w in self.guides]
+
+    def _add_guides(self, prior, x, t, obs):
+        out = prior
+        for w, e in self._guide_terms(prior, x, t, obs):
+            out = w * e if out is None else out + w * e
+        return out
+
+    def log_potential(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None,
+                      prior_eps: torch.Tensor | None) -> torch.Tensor | None:
+        """Σ w_i log G_i(x, t) over the guides that have a ``log_potential`` (None when none has); (B,)."""
+        out = None
+        for d, w in self.guides:
+            fn = getattr(d, "log_potential", None)
+            if callable(fn):
+                term = w * fn(x, t, obs, prior_eps)
+                out = term if out is None else out + term
         return out
 
     def expert_eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None) -> list[tuple[float, torch.Tensor]]:
         """(w_i, ε_i(x, t, obs)) for every leaf expert, group by group (the order of :attr:`groups`).
 
         Groups that offer ``expert_eps`` evaluate their experts together; for the others each expert's
-        ``eps`` is called. Σ_i w_i ε_i equals :meth:`eps` up to the order of summation.
+        ``eps`` is called. The guides come last (the final ``len(self.guides)`` pairs). Σ_i w_i ε_i equals :meth:`eps` up to the order of summation.
         """
         out: list[tuple[float, torch.Tensor]] = []
         for g in self.groups:
             each = g.expert_eps(x, t, obs) if hasattr(g, "expert_eps") else [e.eps(x, t, obs) for e in g.experts]
             out += list(zip(g.weights, each))
+        if self.guides:  # last, given the others' sum (see the module docstring)
+            out += self._guide_terms(sum(w * e for w, e in out) if out else None, x, t, obs)
         return out
 
     def energy(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None) -> torch.Tensor:

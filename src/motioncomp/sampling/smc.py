@@ -19,6 +19,8 @@ resampling or at every such level, ``move_every``), the weights take the step's 
 particles the DDPM move. At the end each group is resampled once more to equal weights. Groups:
 :mod:`motioncomp.sampling.particles` (equal obs rows; ``particles`` copies of each row).
 
+Guides (constraint experts) enter as a twist of the weights instead: :mod:`motioncomp.sampling.twist`.
+
 Defaults, the derivation and the measurements: docs/samplers.md, BENCHMARKS.md.
 """
 
@@ -34,6 +36,7 @@ from motioncomp.sampling.denoiser import denoiser_info
 from motioncomp.sampling.particles import ParticleWeights, particle_groups
 from motioncomp.sampling.steps import (NoiseSource, StepContext, alpha_bar, check_levels, check_positive,
                                        ddpm_step_from_eps, grid)
+from motioncomp.sampling.twist import guide_count, twisted_step
 from motioncomp.sampling.uhmc import check_hmc_options, leapfrog_size, underdamped_moves
 from motioncomp.sampling.ula import langevin_steps, step_size
 
@@ -86,9 +89,12 @@ def settings(T: int, **options) -> dict:
     return o
 
 
-def _increment(ctx: ExpertContext, x: torch.Tensor, t: int, prev: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """(composed ε at x_t, the FK log-weight increment of the step t -> prev) per particle."""
+def _increment(ctx: ExpertContext, x: torch.Tensor, t: int, prev: int,
+               guides: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
+    """(composed ε at x_t, the FK log-weight increment of the step t -> prev) per particle; the last ``guides``
+    terms (constraint experts) stay out of the rate (their twist: :mod:`motioncomp.sampling.twist`)."""
     terms = ctx.terms_at(x, t)
+    terms = terms[: len(terms) - guides]
     eps_c = sum(w * e for w, e in terms)
     beta = 1.0 - alpha_bar(ctx.schedule, t) / alpha_bar(ctx.schedule, prev)
     sq = lambda e: e.double().flatten(1).square().sum(1)  # noqa: E731
@@ -129,6 +135,7 @@ def smc(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, st
     groups = particle_groups(obs_p, x.shape[0])
     pw = ParticleWeights(groups, x.shape[0], o["ess_threshold"])
     lo, hi = o["levels"]
+    guides = guide_count(denoiser)
     with torch.inference_mode():
         for i, (t, prev) in enumerate(tqdm(grid(ctx, steps), desc="smc", disable=not progress, leave=False)):
             ancestors = pw.maybe_resample(generator)
@@ -138,12 +145,16 @@ def smc(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, st
                     ancestors is not None or o["move_every"] == "level"):
                 x = _move(ctx, x, t, o, noise)
                 ctx.record(f"step {i + 1} (t={t}, {o['moves']} moves)", x)
-            eps_c, inc = _increment(ctx, x, t, prev)
+            eps_c, inc = _increment(ctx, x, t, prev, guides)
+            if guides:
+                x, twist = twisted_step(ctx, x, t, prev, noise, ctx.terms_at(x, t), guides)
+                inc = inc + twist
             pw.add(inc)
             if not pw.finite():
                 raise MotioncompError(f"smc particle weights became NaN/inf at step {i + 1} (t={t}, ESS before it "
                                       f"{pw.ess_trace[-1]:.3g}; check the composition's weights and the denoisers)")
-            x = ddpm_step_from_eps(ctx, x, eps_c, t, prev, noise)
+            if not guides:
+                x = ddpm_step_from_eps(ctx, x, eps_c, t, prev, noise)
             ctx.record(f"step {i + 1} (t={t})", x)
     ctx.check()
     rows = [g[g < n] for g in groups]  # the output rows of each group (its copies of the original obs rows)

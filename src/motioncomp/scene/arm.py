@@ -10,6 +10,7 @@ import torch
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.scene import distance
+from motioncomp.scene.fast_points import BodyPoints
 from motioncomp.scene.fit_spheres import DATA
 from motioncomp.scene.mjmodel import BASE_LINKS
 from motioncomp.scene.shapes import Box, Capsule, Scene, Sphere
@@ -35,6 +36,7 @@ class ArmSpheres:
         self._radius = torch.tensor([s["radius"] for s in spheres], dtype=torch.float64)
         # Spheres of links that can approach the table (the base links stand on it).
         self.table_mask = torch.tensor([b not in BASE_LINKS for b in self.body_names])
+        self._fast = BodyPoints(self._body.numpy(), self._local.numpy())
 
     def __len__(self) -> int:
         return len(self.body_names)
@@ -43,9 +45,12 @@ class ArmSpheres:
         """Radii (S,) in the dtype and on the device of ``like``."""
         return self._radius.to(dtype=like.dtype, device=like.device)
 
-    def centres(self, q: torch.Tensor) -> torch.Tensor:
-        """Sphere centres (..., S, 3) for joint vectors q (..., 7); differentiable in q."""
-        return self.kinematics.points(q, self._body.to(q.device), self._local.to(q.device))
+    def centres(self, q: torch.Tensor, autograd: bool = False) -> torch.Tensor:
+        """Sphere centres (..., S, 3) for joint vectors q (..., 7); differentiable in q, by the analytic Jacobian
+        (:mod:`motioncomp.scene.fast_points`) or, with ``autograd``, through the torch chain."""
+        if autograd:
+            return self.kinematics.points(q, self._body.to(q.device), self._local.to(q.device))
+        return self._fast(q)
 
 
 @functools.lru_cache(maxsize=None)

@@ -1,0 +1,120 @@
+"""Constraints as experts: composed with a prior, every sampler moves samples out of an obstacle and to a goal."""
+
+import numpy as np
+import pytest
+import torch
+
+from motioncomp.constraints import ConstraintExpert, PointCost, constrain, scene_constraints
+from motioncomp.constraints.costs import ClearanceCost, JointLimitCost, ee_positions
+from motioncomp.diffusion.representation import Representation
+from motioncomp.diffusion.schedule import Schedule
+from motioncomp.robot.fr3 import home_qpos
+from motioncomp.robot.kinematics import default_fk
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.sampling.composition import Composition
+from motioncomp.sampling.samplers import sample
+from motioncomp.scene import Scene, Sphere
+from motioncomp.scene.arm import min_clearance
+
+H = 16
+SAMPLERS = {"ddpm": {}, "ddim": {}, "ula": {"mcmc_steps": 1}, "uhmc": {"mcmc_steps": 1, "leapfrog": 2},
+            "smc": {"particles": 2, "mcmc_steps": 1}}
+
+
+class GaussianTrajectories:
+    """A policy-like prior with an exact ε: x ~ N(mean, s² I) in a B-spline representation (any q0)."""
+
+    def __init__(self, rep: Representation, mean: np.ndarray, s: float):
+        self.representation, self.schedule = rep, Schedule()
+        self.mean, self.s2 = torch.as_tensor(mean, dtype=torch.float32), s * s
+        self.event_shape, self.clip_range = tuple(mean.shape), rep.clip_range
+
+    def eps(self, x, t, obs):
+        a = self.schedule.alphas_cumprod[t].float().view(-1, 1, 1)
+        return (1 - a).sqrt() * (x - a.sqrt() * self.mean) / (a * self.s2 + 1 - a)
+
+
+@pytest.fixture(scope="module")
+def world():
+    """A straight joint-space motion from home as the prior's mean, and a 4 cm ball on its hand path halfway."""
+    rep = Representation.for_robot(kind="bspline:6", horizon=H)
+    q0 = home_qpos()
+    s = np.linspace(0, 1, H + 1)[:, None]
+    q = q0 + s * np.array([0.6, 0.4, 0, 0.4, 0, 0.0, 0])
+    prior = GaussianTrajectories(rep, rep.encode(q[None])[0], 0.05)
+    ee = default_fk().ee(q)
+    return prior, Scene((Sphere(tuple(ee[H // 2]), 0.04),)), ee[-1]
+
+
+def _obs(n):
+    return torch.tensor(np.tile(home_qpos(), (n, 1)), dtype=torch.float32)
+
+
+def _decode(prior, x, obs):
+    return prior.representation.decode(x.double(), obs.double())
+
+
+@pytest.mark.parametrize("sampler", list(SAMPLERS))
+def test_every_sampler_avoids_the_obstacle(world, sampler):
+    prior, scene, _ = world
+    n, obs = 4, _obs(4)
+    opts = SAMPLERS[sampler]
+    free = sample(prior, n, obs=obs, sampler=sampler, generator=torch.Generator().manual_seed(0), **opts)
+    comp = constrain(prior, scene_constraints(prior, scene), [1.0])
+    x = sample(comp, n, obs=obs, sampler=sampler, generator=torch.Generator().manual_seed(0), **opts)
+    before = min_clearance(scene, _decode(prior, free, obs)).min(1).values
+    after = min_clearance(scene, _decode(prior, x, obs)).min(1).values
+    assert (before < -0.03).all()  # the prior's samples go through the ball
+    assert (after > 0).all(), after  # every constrained sample clears it
+
+
+def test_goal_constraint_reaches_the_goal(world):
+    prior, _, end = world
+    goal = end + np.array([0.0, 0.06, 0.0])
+    n, obs = 4, _obs(4)
+    comp = constrain(prior, scene_constraints(prior, goal=goal, goal_tolerance=0.005), [1.0])
+    x = sample(comp, n, obs=obs, generator=torch.Generator().manual_seed(1))
+    free = sample(prior, n, obs=obs, generator=torch.Generator().manual_seed(1))
+    err = lambda x: np.linalg.norm(default_fk().ee(_decode(prior, x, obs)[:, -1].numpy()) - goal, axis=1)  # noqa: E731
+    # the prior (spread 0.05 units) pulls back at every level, so the goal is approached, not met exactly
+    assert (err(free) > 0.04).all() and (err(x) < err(free) / 2.5).all(), (err(free), err(x))
+
+
+def test_a_constraint_counts_zero_in_the_weight_sum_and_refuses_negative_weights(world):
+    prior, scene, _ = world
+    (c,) = scene_constraints(prior, scene)
+    comp = Composition([prior, c], [1.0, 3.0], mode="product")
+    assert comp.weight_sum == 1.0 and comp.positive_weight_sum == 1.0 and len(comp.guides) == 1
+    with pytest.raises(MotioncompError, match="a negated constraint is an attractor"):
+        Composition([prior, c], [1.0, -1.0], mode="product")
+    with pytest.raises(MotioncompError, match="a negated constraint is an attractor"):
+        constrain(prior, [c], [-0.5])
+
+
+def test_constraint_eps_is_zero_on_noisy_levels_and_moves_x0_by_the_guided_steps(world):
+    prior, scene, _ = world
+    c = ConstraintExpert(ClearanceCost(scene), prior, steps=3, levels=0.3)
+    obs = _obs(2)
+    x = prior.mean.expand(2, -1, -1).clone()
+    assert torch.equal(c.eps(x, torch.full((2,), 50), obs), torch.zeros_like(x))
+    t = torch.full((2,), 10)
+    prior_eps = prior.eps(x, t, obs)
+    with torch.inference_mode():  # as the samplers call it
+        e = c.eps_given(x, t, obs, prior_eps)
+    a = float(prior.schedule.alphas_cumprod[10])
+    x0 = (x - (1 - a) ** 0.5 * prior_eps) / a ** 0.5
+    guided = (x - (1 - a) ** 0.5 * (prior_eps + e)) / a ** 0.5
+    torch.testing.assert_close(guided.double(), c.guided_x0(x0, obs), atol=1e-5, rtol=0)
+    cost = lambda z: c.trajectory_cost(z, obs)  # noqa: E731
+    assert (cost(guided) < cost(x0)).all()
+
+
+def test_costs_vanish_inside_the_constraints_and_grow_outside():
+    q = torch.tensor(np.tile(home_qpos(), (1, 3, 1)))
+    ee = ee_positions(q[:, -1])[0].numpy()
+    np.testing.assert_allclose(ee, default_fk().ee(home_qpos()), atol=1e-12)
+    assert PointCost(ee + [0.005, 0, 0], tolerance=0.01)(q).item() == 0.0
+    np.testing.assert_allclose(PointCost(ee + [0.03, 0, 0], tolerance=0.01)(q).item(), 4.0)  # (3 cm - 1 cm)² in cm²
+    assert JointLimitCost(0.05)(q).item() == 0.0
+    far = Scene((Sphere((2.0, 0, 0), 0.1),))
+    assert ClearanceCost(far)(q).item() == 0.0
