@@ -21,6 +21,7 @@ def execute(
     limit_jerk: bool = True,
     overwrite: bool = False,
     progress: bool = True,
+    scene: Path | None = None,
 ) -> None:
     """Time-parameterise each trajectory under the FR3's limits and run it in MuJoCo physics at 1 kHz.
 
@@ -40,11 +41,13 @@ def execute(
         limit_jerk: Smooth toppra's timing to the FR3's jerk limit (off: command toppra's timing as is).
         overwrite: Replace an existing --out (and --json).
         progress: Show a progress bar.
+        scene: Scene file (docs/scenes.md): its obstacles and table are in the physics; contacts with them are
+            obstacle_collision.
     """
     from motioncomp.execution import execute_file, format_summary, load_result
 
     summary = execute_file(input, out, speed=speed, json_path=json, settle_s=settle, limit_jerk=limit_jerk,
-                           overwrite=overwrite, progress=progress)
+                           overwrite=overwrite, progress=progress, scene_file=scene)
     print(f"wrote {out}: {format_summary(summary)}")
     if video is not None:
         from motioncomp.viz.physics_video import stream_labels, write_physics_video

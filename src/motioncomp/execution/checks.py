@@ -14,14 +14,18 @@ TRACKING_TOLERANCE_M = 5e-3  # largest end-effector tracking error of an executa
 WORLD_BODY = 0  # the floor (and anything else fixed in the scene) belongs to the world body
 
 
-def contact_kinds(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[bool, bool]:
+def contact_kinds(model: mujoco.MjModel, data: mujoco.MjData, obstacles: dict[int, str] | None = None
+                  ) -> tuple[bool, bool]:
     """Whether ``data``'s contacts include a self-collision (two non-adjacent robot bodies) and a floor one.
 
     A floor collision is a contact between a robot geom and a geom of the world body (the scene's
-    floor); a self-collision is one between robot bodies that are not parent and child.
+    floor); a self-collision is one between robot bodies that are not parent and child. Contacts with
+    the geoms ``obstacles`` (a scene's, :func:`motioncomp.scene.mjmodel.scene_geoms`) are neither.
     """
     self_hit = floor_hit = False
     for c in data.contact[: data.ncon]:
+        if obstacles and (c.geom1 in obstacles or c.geom2 in obstacles):
+            continue
         a, b = model.geom_bodyid[c.geom1], model.geom_bodyid[c.geom2]
         if (a == WORLD_BODY) != (b == WORLD_BODY):
             floor_hit = True
@@ -55,6 +59,7 @@ def check_rollout(rollout: Rollout, limits: JointLimits, path_margin: float) -> 
         "duration": (rollout.motion_steps - 1) * rollout.dt,
         "track_max": float(err.max()), "track_mean": float(err.mean()),
         "self_collision": bool(rollout.self_contact.any()), "floor_collision": bool(rollout.floor_contact.any()),
+        "obstacle_collision": bool(rollout.obstacle_contact is not None and rollout.obstacle_contact.any()),
         "limit_margin": float(limits.margin(rollout.q).min()), "path_margin": float(path_margin),
         "peak_torque": peak_tau, "torque_ratio": float((peak_tau / limits.torque).max()),
         "saturation": float(rollout.saturated.mean()),
@@ -76,6 +81,8 @@ def failures(rec: dict, jerk_limit: float) -> list[str]:
         reasons.append("self_collision: contact between non-adjacent links")
     if rec["floor_collision"]:
         reasons.append("floor_collision: contact with the floor")
+    if rec.get("obstacle_collision"):
+        reasons.append("obstacle_collision: contact with an obstacle of the scene")
     if rec["saturation"] > 0:
         reasons.append(f"torque_saturation: {rec['saturation']:.1%} of steps, peak {rec['torque_ratio']:.2f}x limit")
     if rec["peak_jerk"] > jerk_limit * (1 + 1e-9):

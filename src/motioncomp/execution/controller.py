@@ -20,17 +20,20 @@ import numpy as np
 from motioncomp.robot.fr3 import DOF, SCENE_ENTRY, load_fr3
 from motioncomp.robot.limits import JointLimits
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.scene.mjmodel import scene_model
+from motioncomp.scene.shapes import Scene
 
 CONTROL_DT = 1e-3  # s; the FR3's 1 kHz control rate
 FRANKA_STIFFNESS = (600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0)  # Nm/rad
 FRANKA_DAMPING = (50.0, 50.0, 50.0, 20.0, 20.0, 20.0, 10.0)  # Nm·s/rad
 
 
-def physics_model(dt: float = CONTROL_DT) -> mujoco.MjModel:
-    """A copy of the menagerie FR3 scene (arm and floor) stepping at ``dt`` with its actuators disabled."""
+def physics_model(dt: float = CONTROL_DT, scene: Scene | None = None) -> mujoco.MjModel:
+    """A copy of the menagerie FR3 scene (arm and floor, plus ``scene``'s obstacles and table when given)
+    stepping at ``dt`` with its actuators disabled."""
     if not (np.isfinite(dt) and dt > 0):
         raise MotioncompError(f"the control period must be positive, got {dt}")
-    model = copy.deepcopy(load_fr3(SCENE_ENTRY))
+    model = copy.deepcopy(load_fr3(SCENE_ENTRY)) if scene is None or scene.empty else scene_model(scene)
     model.opt.timestep = dt
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
     return model

@@ -14,9 +14,10 @@ from motioncomp.execution.simulate import SETTLE_S, simulate
 from motioncomp.robot.fr3 import DOF
 from motioncomp.robot.limits import JointLimits, fr3_limits
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.scene.shapes import Scene
 
-SCALARS = ("duration", "track_max", "track_mean", "self_collision", "floor_collision", "limit_margin",
-           "path_margin", "torque_ratio", "saturation", "peak_jerk", "raw_peak_jerk", "executable")
+SCALARS = ("duration", "track_max", "track_mean", "self_collision", "floor_collision", "obstacle_collision",
+           "limit_margin", "path_margin", "torque_ratio", "saturation", "peak_jerk", "raw_peak_jerk", "executable")
 
 
 @dataclass
@@ -53,7 +54,7 @@ def check_paths(q: np.ndarray) -> np.ndarray:
 def untimed_record(path_margin: float, why: str) -> dict:
     """The record of a path that could not be time-parameterised: NaN measures, not executable."""
     rec = {k: np.nan for k in SCALARS}
-    rec.update(self_collision=False, floor_collision=False, path_margin=path_margin, executable=False,
+    rec.update(self_collision=False, floor_collision=False, obstacle_collision=False, path_margin=path_margin, executable=False,
                peak_torque=np.full(DOF, np.nan), reasons=[f"timing: {why}"])
     return rec
 
@@ -65,18 +66,20 @@ def _pad(streams: list[np.ndarray]) -> np.ndarray:
 
 def execute_trajectories(q: np.ndarray, speed: float = 1.0, settle_s: float = SETTLE_S,
                          limits: JointLimits | None = None, limit_jerk: bool = True,
-                         progress: bool = False, max_duration_s: float | None = None) -> ExecutionResult:
+                         progress: bool = False, max_duration_s: float | None = None,
+                         scene: Scene | None = None) -> ExecutionResult:
     """Time-parameterise each path of ``q`` (N, L+1, 7) at ``speed`` × the limits and run it in physics.
 
     Each trajectory starts at its first state at rest, runs at 1 kHz under the impedance controller
     and holds its last state for ``settle_s``; ``check_rollout`` judges it against the unscaled limits.
     A path whose timing lasts longer than ``max_duration_s`` is not simulated: it is recorded as not
-    executable, with its duration and the reason.
+    executable, with its duration and the reason. With a ``scene`` its obstacles and table are in the
+    physics, and a contact of the arm with one of them is an ``obstacle_collision``.
     """
     q = check_paths(q)
     limits = limits or fr3_limits()
     limits.scaled(speed)  # one-line error for a non-positive speed before any work
-    controller = ImpedanceController(physics_model(CONTROL_DT), limits)
+    controller = ImpedanceController(physics_model(CONTROL_DT, scene), limits)
     recs, cmd, sim, wall = [], [], [], 0.0
     for path in tqdm(q, desc="execute", unit="traj", disable=not progress):
         margin = float(limits.margin(path).min())
@@ -124,6 +127,7 @@ def summarize(result: ExecutionResult) -> dict:
         "fraction_executable": float(r["executable"].mean()),
         "fraction_self_collision": float(r["self_collision"].mean()),
         "fraction_floor_collision": float(r["floor_collision"].mean()),
+        "fraction_obstacle_collision": float(r["obstacle_collision"].mean()),
         "fraction_saturated": float((r["saturation"] > 0).mean()),
         "median_duration_s": _finite(r["duration"], np.median),
         "median_track_max_m": _finite(r["track_max"], np.median), "max_track_max_m": _finite(r["track_max"], np.max),

@@ -12,6 +12,7 @@ from motioncomp.execution.execute import SCALARS, ExecutionResult, execute_traje
 from motioncomp.execution.simulate import SETTLE_S
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.files import atomic_save_npz, atomic_write_json
+from motioncomp.scene import check_start, load_scene, scene_to_dict
 from motioncomp.trajectories import load_trajectories
 
 
@@ -30,7 +31,9 @@ def load_result(path: Path) -> ExecutionResult:
     try:
         with np.load(path, allow_pickle=False) as z:
             keys = SCALARS + ("peak_torque", "reasons")
-            records = {k: z[k] for k in keys}
+            # records written before scenes existed have no obstacle_collision: none was possible
+            records = {k: z[k] if k in z or k != "obstacle_collision" else np.zeros(len(z["length"]), dtype=bool)
+                       for k in keys}
             q_cmd, q_sim, length, meta = z["q_cmd"], z["q_sim"], z["length"], json.loads(str(z["meta"]))
     except (KeyError, zipfile.BadZipFile, ValueError, OSError, EOFError, json.JSONDecodeError) as e:
         raise MotioncompError(f"{path} is not an execution record: {type(e).__name__}: {e}") from None
@@ -40,19 +43,25 @@ def load_result(path: Path) -> ExecutionResult:
 
 def execute_file(input: Path, out: Path, speed: float = 1.0, json_path: Path | None = None,
                  settle_s: float = SETTLE_S, limit_jerk: bool = True, overwrite: bool = False,
-                 progress: bool = False) -> dict:
+                 progress: bool = False, scene_file: Path | None = None) -> dict:
     """Execute every trajectory of the set at ``input`` in physics; write records to ``out`` (.npz) and
-    the summary to ``json_path``; return the summary. Refuses an existing ``out`` unless ``overwrite``."""
+    the summary to ``json_path``; return the summary. Refuses an existing ``out`` unless ``overwrite``.
+    ``scene_file``: run in that scene (docs/scenes.md); refused when an obstacle touches a start state."""
     out = Path(out)
     if out.suffix != ".npz":
         raise MotioncompError(f"--out must be a .npz file, got {out}")
     for target in (out, json_path):
         if target is not None and Path(target).exists() and not overwrite:
             raise MotioncompError(f"{target} exists; pass --overwrite to replace it")
+    scene = None if scene_file is None else load_scene(scene_file)
     ts = load_trajectories(input)
-    result = execute_trajectories(ts.q, speed=speed, settle_s=settle_s, limit_jerk=limit_jerk, progress=progress)
-    summary = {"input": str(input), **summarize(result)}
-    save_result(out, result, {"input": str(input), "spec": ts.meta.get("spec"), "limit_jerk": limit_jerk})
+    if scene is not None:
+        check_start(scene, ts.q[:, 0])
+    result = execute_trajectories(ts.q, speed=speed, settle_s=settle_s, limit_jerk=limit_jerk, progress=progress,
+                                  scene=scene)
+    where = {} if scene is None else {"scene": scene_to_dict(scene)}
+    summary = {"input": str(input), **where, **summarize(result)}
+    save_result(out, result, {"input": str(input), "spec": ts.meta.get("spec"), "limit_jerk": limit_jerk, **where})
     if json_path is not None:
         atomic_write_json(Path(json_path), summary)
     return summary

@@ -12,7 +12,8 @@ class Rollout:
     """One simulated execution, T control steps of ``dt``: the reference and the state at each step's start.
 
     ``q_ref``, ``qd_ref``, ``qdd_ref``, ``q``, ``qd``, ``tau`` (the demanded, unclipped torque) are
-    (T, 7); ``saturated``, ``self_contact``, ``floor_contact`` are (T,) booleans; ``motion_steps``
+    (T, 7); ``saturated``, ``self_contact``, ``floor_contact`` (and ``obstacle_contact``, None without a
+    scene) are (T,) booleans; ``motion_steps``
     counts the steps before the settle hold; ``wall_s`` is the wall-clock time of the physics loop.
     """
 
@@ -28,6 +29,7 @@ class Rollout:
     floor_contact: np.ndarray
     motion_steps: int
     wall_s: float
+    obstacle_contact: np.ndarray | None = None
 
     @property
     def steps(self) -> int:

@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 
 from motioncomp.execution.checks import contact_kinds
+from motioncomp.scene.mjmodel import obstacle_contacts, scene_geoms
 from motioncomp.execution.controller import ImpedanceController
 from motioncomp.execution.rollout import Rollout
 from motioncomp.robot.fr3 import DOF
@@ -45,7 +46,8 @@ def simulate(ref: TimedTrajectory, controller: ImpedanceController, settle_s: fl
     data.qvel[:] = 0.0
     full_q, full_qd, full_qdd = model.qpos0.copy(), np.zeros(nv), np.zeros(nv)
     out = {k: np.zeros((steps, DOF)) for k in ("q", "qd", "tau")}
-    flags = {k: np.zeros(steps, dtype=bool) for k in ("saturated", "self_contact", "floor_contact")}
+    flags = {k: np.zeros(steps, dtype=bool) for k in ("saturated", "self_contact", "floor_contact", "obstacle_contact")}
+    obstacles = scene_geoms(model)
     start = time.perf_counter()
     for i in range(steps):
         full_q[:DOF], full_qd[:DOF], full_qdd[:DOF] = q_ref[i], qd_ref[i], qdd_ref[i]
@@ -55,7 +57,9 @@ def simulate(ref: TimedTrajectory, controller: ImpedanceController, settle_s: fl
         out["tau"][i] = tau[:DOF]
         mujoco.mj_step(model, data)
         if data.ncon:
-            flags["self_contact"][i], flags["floor_contact"][i] = contact_kinds(model, data)
+            flags["self_contact"][i], flags["floor_contact"][i] = contact_kinds(model, data, obstacles)
+            flags["obstacle_contact"][i] = bool(obstacles) and bool(obstacle_contacts(model, data, obstacles))
     wall = time.perf_counter() - start
     return Rollout(dt, q_ref, qd_ref, qdd_ref, out["q"], out["qd"], out["tau"], flags["saturated"],
-                   flags["self_contact"], flags["floor_contact"], len(ref.q), wall)
+                   flags["self_contact"], flags["floor_contact"], len(ref.q), wall,
+                   flags["obstacle_contact"] if obstacles else None)
