@@ -32,6 +32,11 @@ def compose(
     precision: Literal["fp32", "bf16"] = "fp32",
     progress: bool = True,
     overwrite: bool = False,
+    scene: Optional[Path] = None,
+    obstacle: Annotated[tuple[str, ...], tyro.conf.UseAppendAction] = (),
+    table: Optional[float] = None,
+    goal: Optional[str] = None,
+    constraint_weight: float = 1.0,
 ) -> None:
     """Sample N trajectories from a weighted composition of the policies in RUN_DIR... and save them.
 
@@ -57,11 +62,19 @@ def compose(
         precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
         progress: Show a progress bar.
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
+        scene: Scene file (docs/scenes.md): sample with its obstacles and table as constraints (docs/constraints.md).
+        obstacle: An obstacle sphere:X,Y,Z,R or box:X,Y,Z,HX,HY,HZ (m, FR3 base frame; repeatable; adds to --scene).
+        table: Height (m) of a table plane the arm must stay above (replaces the scene's).
+        goal: End-effector goal x,y,z (m) for the last state.
+        constraint_weight: Weight (>= 0) of every constraint in the composition (1: the guided x0 estimate itself).
     """
     from motioncomp.commands.checks import check_sampling
 
     check_sampling(out, n, seed, steps, overwrite, runs, device, obs)
+    from motioncomp.commands.scenes import constraint_request
     from motioncomp.commands.workflows import compose_to_file, parse_levels, parse_numbers
+
+    constraints = constraint_request(scene, obstacle, table, goal, constraint_weight)
 
     ula = {}
     if ula_steps is not None:
@@ -74,7 +87,7 @@ def compose(
         ula["particles"] = particles
     ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
                          weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed, steps=steps, eta=eta, ula=ula,
-                         device=device, progress=progress, precision=precision)
+                         device=device, progress=progress, precision=precision, constraints=constraints)
     print(f"wrote {len(ts)} composed trajectories ({ts.meta['spec']}, {sampler}) to {out}")
 
 

@@ -79,6 +79,11 @@ def sample(
     precision: Literal["fp32", "bf16"] = "fp32",
     progress: bool = True,
     overwrite: bool = False,
+    scene: Optional[Path] = None,
+    obstacle: Annotated[tuple[str, ...], tyro.conf.UseAppendAction] = (),
+    table: Optional[float] = None,
+    goal: Optional[str] = None,
+    constraint_weight: float = 1.0,
 ) -> None:
     """Sample N trajectories from the policy in RUN_DIR and save them as a trajectory-set .npz.
 
@@ -95,14 +100,22 @@ def sample(
         precision: Network precision: fp32, or bf16 (autocast; ~1.5x faster on CPUs with AVX512-BF16).
         progress: Show a progress bar.
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
+        scene: Scene file (docs/scenes.md): sample with its obstacles and table as constraints (docs/constraints.md).
+        obstacle: An obstacle sphere:X,Y,Z,R or box:X,Y,Z,HX,HY,HZ (m, FR3 base frame; repeatable; adds to --scene).
+        table: Height (m) of a table plane the arm must stay above (replaces the scene's).
+        goal: End-effector goal x,y,z (m) for the last state.
+        constraint_weight: Weight (>= 0) of every constraint in the composition (1: the guided x0 estimate itself).
     """
     from motioncomp.commands.checks import check_sampling
 
     check_sampling(out, n, seed, steps, overwrite, [run_dir], device, obs)
+    from motioncomp.commands.scenes import constraint_request
     from motioncomp.commands.workflows import sample_to_file
 
+    constraints = constraint_request(scene, obstacle, table, goal, constraint_weight)
+
     path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, eta=eta, seed=seed,
-                      device=device, progress=progress, precision=precision)
+                      device=device, progress=progress, precision=precision, constraints=constraints)
     print(f"wrote {n} samples to {path}")
 
 

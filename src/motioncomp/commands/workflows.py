@@ -27,6 +27,8 @@ from motioncomp.runtime.values import warn
 if TYPE_CHECKING:
     import torch
 
+    from motioncomp.commands.scenes import ConstraintRequest
+
     from motioncomp.sampling.composition import Composition
 
 
@@ -88,19 +90,24 @@ def _check_steps(n: int, steps: int | None) -> None:
 
 def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100, sampler: str = "ddpm",
                    steps: int | None = None, eta: float = 0.0, seed: int = 0, device: str = "auto",
-                   progress: bool = True, precision: str = "fp32") -> Path:
-    """``motioncomp sample``: load a run, resolve ``obs``, sample and save a trajectory set at ``out``."""
+                   progress: bool = True, precision: str = "fp32", constraints: ConstraintRequest | None = None) -> Path:
+    """``motioncomp sample``: load a run, resolve ``obs``, sample and save a trajectory set at ``out``;
+    ``constraints``: sample the policy times them and record the scene (:mod:`motioncomp.commands.scenes`)."""
     from motioncomp.runtime.device import resolve_device
     from motioncomp.diffusion.checkpoint import load_policy
     from motioncomp.sampling.obs import resolve_obs
+    from motioncomp.commands.scenes import constrained, scene_record
     from motioncomp.sampling.rollout import sample_policy
 
     _check_steps(n, steps)
     policy = load_policy(run_dir, resolve_device(device))
     check_memory(sampling_bytes(n, policy.config["model"]), f"sampling --n {n}", "sample in smaller batches")
     q0 = resolve_obs(obs, n, seed, dof=policy.representation.dof)
+    den = None if constraints is None else constrained(policy, policy, constraints, q0)
     ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, eta=eta, progress=progress,
-                       precision=precision, meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs})
+                       precision=precision, meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs}, denoiser=den)
+    if constraints is not None:
+        ts.meta["constraints"] = scene_record(constraints, ts.q)
     record_limits(ts, "samples")
     save_trajectories(Path(out), ts)
     return Path(out)
@@ -138,7 +145,8 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
                      sampler: Literal["ddpm", "ddim", "ula", "interpolate-config"] = "ddpm", n: int = 100,
                      obs: str = "home", seed: int = 0, steps: int | None = None, eta: float = 0.0,
                      ula: dict | None = None, device: str = "auto", progress: bool = False,
-                     precision: str = "fp32", weights_from: Path | None = None) -> TrajectorySet:
+                     precision: str = "fp32", weights_from: Path | None = None,
+                     constraints: ConstraintRequest | None = None) -> TrajectorySet:
     """Sample ``n`` trajectories from the composition of the policies in ``runs`` (weights default to equal).
 
     ``weights_from`` names a FIT.json (``motioncomp fit``) whose weights to use; it must match ``runs``.
@@ -146,7 +154,8 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
     ``precision`` is the networks' (``fp32`` or ``bf16``, see ``motioncomp.sampling.steps``).
     ``ula`` holds ULA options (``mcmc_steps``, ``step_scale``, ``levels``, ``max_step``, ``stable``).
     The returned set's ``meta`` records the composition (:func:`composition_meta`), the precision
-    and the sampler's settings with defaults filled in (ULA).
+    and the sampler's settings with defaults filled in (ULA). ``constraints``: compose with them too and
+    record the scene, clearances and collisions under ``meta["constraints"]``.
     """
     import torch
 
@@ -157,6 +166,8 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
 
     runs, ula = [Path(r) for r in runs], dict(ula or {})
     _check_compose(runs, sampler, n, steps, eta, ula)
+    if constraints is not None and sampler == "interpolate-config":
+        raise MotioncompError("interpolate-config takes no constraints (--scene, --obstacle, --table, --goal)")
     if weights_from is not None:
         from motioncomp.fit.policies import weights_from_fit
 
@@ -177,8 +188,16 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
 
         q = interpolate_config(comp, q0, generator=generator, steps=steps, progress=progress, precision=precision)
         return TrajectorySet.from_joints(q, meta=meta | {"baseline_sampler": "ddpm"})
-    return sample_composition(comp, q0, generator, meta, sampler=sampler, steps=steps, eta=eta, ula=ula,
-                              device=dev, progress=progress, precision=precision)
+    if constraints is None:
+        return sample_composition(comp, q0, generator, meta, sampler=sampler, steps=steps, eta=eta, ula=ula,
+                                  device=dev, progress=progress, precision=precision)
+    from motioncomp.commands.scenes import constrained, scene_record
+
+    full = constrained(comp, comp.denoisers[0], constraints, q0)
+    ts = sample_composition(full, q0, generator, meta, sampler=sampler, steps=steps, eta=eta, ula=ula,
+                            device=dev, progress=progress, precision=precision)
+    ts.meta["constraints"] = scene_record(constraints, ts.q)
+    return ts
 
 
 def sample_composition(comp: Composition, q0: np.ndarray, generator: torch.Generator, meta: dict, *,

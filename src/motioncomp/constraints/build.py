@@ -54,5 +54,7 @@ def constrain(prior, constraints: Sequence[ConstraintExpert], weights: Sequence[
     if not constraints:
         return prior
     w = check_constraint_weights(weights, len(constraints))
+    if isinstance(prior, Composition):  # flat, so the first expert is still the prior's first (a policy)
+        return Composition([*prior.denoisers, *constraints], [*prior.weights, *w], mode="product")
     names = ["prior"] + [c.name for c in constraints]
     return Composition([prior, *constraints], [1.0, *w], mode="product", names=names)

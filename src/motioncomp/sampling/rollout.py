@@ -23,13 +23,14 @@ def to_trajectory_set(x: torch.Tensor, q0: np.ndarray, representation, meta: dic
 
 def sample_policy(policy, q0: np.ndarray, *, sampler: str = "ddpm", steps: int | None = None, seed: int = 0,
                   eta: float = 0.0, progress: bool = False, meta: dict | None = None,
-                  precision: str = "fp32") -> TrajectorySet:
+                  precision: str = "fp32", denoiser=None) -> TrajectorySet:
     """Draw one trajectory per row of q0 (n, dof) from ``policy``; reproducible for a given seed.
 
     The noise comes from ``torch.Generator().manual_seed(seed)`` on the CPU and the policy sees
     ``obs = torch.as_tensor(q0, dtype=torch.float32)``: a one-policy composition that does the same
     gives the same samples. Samplers that record statistics (ε-evaluations, ESS, acceptance) put them
-    under ``sampler_stats`` in the metadata.
+    under ``sampler_stats`` in the metadata. ``denoiser`` (default: the policy) is what is sampled, e.g. the
+    policy times constraints; the metadata is the policy's.
     """
     q0 = np.asarray(q0, dtype=np.float64)
     if q0.ndim != 2 or q0.shape[0] <= 0:
@@ -37,7 +38,7 @@ def sample_policy(policy, q0: np.ndarray, *, sampler: str = "ddpm", steps: int |
     generator = torch.Generator().manual_seed(seed)
     obs = torch.as_tensor(q0, dtype=torch.float32, device=policy.device)
     stats: dict = {}
-    x = sample(policy, q0.shape[0], obs=obs, sampler=sampler, steps=steps, eta=eta, generator=generator,
+    x = sample(policy if denoiser is None else denoiser, q0.shape[0], obs=obs, sampler=sampler, steps=steps, eta=eta, generator=generator,
                event_shape=policy.event_shape, device=policy.device, progress=progress, precision=precision,
                stats=stats)
     data_meta = policy.config.get("dataset", {}).get("meta", {})

@@ -1,0 +1,91 @@
+"""Constraints from the command line (``--scene``, ``--obstacle``, ``--table``, ``--goal``, ``--constraint-weight``)
+and what a constrained sample records: the scene, each sample's minimum clearance and whether it collides."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import mujoco
+import numpy as np
+
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.scene import Scene, check_start, parse_goal, scene_from_args, scene_model, scene_to_dict
+from motioncomp.scene.mjmodel import obstacle_contacts, scene_geoms
+
+
+@dataclass(frozen=True)
+class ConstraintRequest:
+    """A scene (obstacles and table; may be empty), an end-effector goal (3,) or None, and their weight (>= 0)."""
+
+    scene: Scene
+    goal: tuple[float, float, float] | None
+    weight: float
+
+    def to_dict(self) -> dict:
+        """What the output's metadata records of the request."""
+        return {"scene": scene_to_dict(self.scene), "goal": None if self.goal is None else list(self.goal),
+                "constraint_weight": self.weight}
+
+
+def constraint_request(scene_file: Path | None = None, obstacles: Sequence[str] = (), table: float | None = None,
+                       goal: str | None = None, weight: float = 1.0) -> ConstraintRequest | None:
+    """The checked request of the CLI's constraint flags (one-line errors), or None when none was given."""
+    if not (isinstance(weight, (int, float)) and math.isfinite(weight) and weight >= 0):
+        raise MotioncompError(f"--constraint-weight must be finite and >= 0, got {weight} "
+                              "(a negated constraint is an attractor)")
+    scene = scene_from_args(scene_file, obstacles, table)
+    target = None if goal is None else tuple(float(v) for v in parse_goal(goal))
+    if scene.empty and target is None:
+        return None
+    return ConstraintRequest(scene, target, float(weight))
+
+
+def constrained(prior, policy, request: ConstraintRequest, q0: np.ndarray):
+    """``prior`` (a policy or a composition of ``policy``'s family) times the request's constraint experts,
+    after refusing a scene that already touches the arm at a start state q0 (N, 7)."""
+    from motioncomp.constraints import constrain, scene_constraints
+
+    check_start(request.scene, q0)
+    experts = scene_constraints(policy, None if request.scene.empty else request.scene, request.goal)
+    return constrain(prior, experts, [request.weight])
+
+
+def collisions(scene: Scene, q: np.ndarray) -> np.ndarray:
+    """Per trajectory of q (N, T, 7): whether any state's arm (its collision meshes) touches an obstacle."""
+    if scene.empty:
+        return np.zeros(len(q), dtype=bool)
+    model = scene_model(scene, "fr3")
+    data, geoms = mujoco.MjData(model), scene_geoms(model)
+    out = np.zeros(len(q), dtype=bool)
+    for i, path in enumerate(q):
+        for state in path:
+            data.qpos[:7] = state
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_collision(model, data)
+            if obstacle_contacts(model, data, geoms):
+                out[i] = True
+                break
+    return out
+
+
+def scene_record(request: ConstraintRequest, q: np.ndarray, goal_tolerance: float = 0.01) -> dict:
+    """The request plus, per trajectory of q (N, T, 7), ``min_clearance`` (m, between the arm's spheres and the
+    obstacles, a lower bound on the meshes'), ``collides`` (MuJoCo contacts at any state) and the goal error."""
+    import torch
+
+    from motioncomp.robot.kinematics import default_fk
+    from motioncomp.scene.arm import min_clearance
+
+    out = request.to_dict()
+    if not request.scene.empty:
+        clear = min_clearance(request.scene, torch.as_tensor(q, dtype=torch.float64)).min(1).values.numpy()
+        hit = collisions(request.scene, q)
+        out.update(min_clearance=[round(float(c), 6) for c in clear], collides=[bool(h) for h in hit],
+                   collision_rate=float(hit.mean()))
+    if request.goal is not None:
+        err = np.linalg.norm(default_fk().ee(q[:, -1]) - np.asarray(request.goal), axis=1)
+        out.update(goal_error=[round(float(e), 6) for e in err], goal_tolerance=goal_tolerance)
+    return out
