@@ -63,3 +63,18 @@ def test_execute_with_a_scene_file(tiny_runs, tmp_path, capsys):  # noqa: F811
     assert code == 0, cap.err
     summary = json.loads((tmp_path / "e.json").read_text())
     assert summary["scene"]["obstacles"][0]["type"] == "sphere" and "fraction_obstacle_collision" in summary
+
+
+def test_evaluate_reports_the_scene_of_an_input(tiny_runs, tmp_path, capsys):  # noqa: F811
+    a, b = tmp_path / "a.npz", tmp_path / "b.npz"
+    common = ["--n", "4", "--no-progress"]
+    assert run_cli(["sample", str(tiny_runs[0]), "--out", str(a), *common, "--obstacle", "sphere:0.3,0.4,0.5,0.05"],
+                   capsys)[0] == 0
+    assert run_cli(["sample", str(tiny_runs[1]), "--out", str(b), *common], capsys)[0] == 0
+    code, cap = run_cli(["evaluate", str(a), str(b), "--json", str(tmp_path / "ev.json")], capsys)
+    assert code == 0, cap.err
+    ev = json.loads((tmp_path / "ev.json").read_text())
+    assert set(ev["scene"]) == {"a"} and 0.0 <= ev["scene"]["a"]["collision_rate"] <= 1.0
+    recorded = load_trajectories(a).meta["constraints"]
+    assert ev["scene"]["a"]["min_clearance_m"] == pytest.approx(min(recorded["min_clearance"]), abs=1e-6)
+    assert "a: in a scene of 1 obstacle(s), collision rate" in cap.out

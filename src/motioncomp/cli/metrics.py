@@ -56,6 +56,11 @@ def evaluate(
     result = evaluate_files(a, b, json=json, gamma=gamma, bootstrap=bootstrap, seed=seed, level=level,
                             sharp_gamma=sharp_gamma, duration_paths=duration_paths)
     print(format_evaluation(result))
+    if "scene" in result:
+        from motioncomp.commands.scenes import format_scene_summary
+
+        for name, s in result["scene"].items():
+            print(format_scene_summary(name, s))
 
 
 COMMANDS = {"evaluate": evaluate}

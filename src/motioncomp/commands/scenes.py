@@ -89,3 +89,43 @@ def scene_record(request: ConstraintRequest, q: np.ndarray, goal_tolerance: floa
         err = np.linalg.norm(default_fk().ee(q[:, -1]) - np.asarray(request.goal), axis=1)
         out.update(goal_error=[round(float(e), 6) for e in err], goal_tolerance=goal_tolerance)
     return out
+
+
+def request_from_meta(meta: dict) -> ConstraintRequest | None:
+    """The request a trajectory set's ``meta["constraints"]`` records (the scene re-validated), or None."""
+    from motioncomp.scene import scene_from_dict
+
+    c = meta.get("constraints")
+    if not isinstance(c, dict) or "scene" not in c:
+        return None
+    goal = c.get("goal")
+    return ConstraintRequest(scene_from_dict(c["scene"], "the input's constraints.scene"),
+                             None if goal is None else tuple(float(v) for v in goal), float(c.get("constraint_weight", 1.0)))
+
+
+def scene_summary(meta: dict, q: np.ndarray) -> dict | None:
+    """Collision rate, smallest and median minimum clearance (m) and median goal error (m) of the trajectories q
+    (N, T, 7) in the scene their ``meta`` carries, recomputed from q; None when it carries none."""
+    request = request_from_meta(meta)
+    if request is None:
+        return None
+    rec = scene_record(request, q)
+    out: dict = {"obstacles": len(request.scene.obstacles), "table": request.scene.table}
+    if "min_clearance" in rec:
+        clear = np.array(rec["min_clearance"])
+        out.update(collision_rate=rec["collision_rate"], min_clearance_m=float(clear.min()),
+                   median_min_clearance_m=float(np.median(clear)))
+    if "goal_error" in rec:
+        out["median_goal_error_m"] = float(np.median(rec["goal_error"]))
+    return out
+
+
+def format_scene_summary(name: str, s: dict) -> str:
+    """One line of :func:`scene_summary` for the terminal."""
+    parts = [f"{name}: in a scene of {s['obstacles']} obstacle(s)" + ("" if s["table"] is None else " and a table")]
+    if "collision_rate" in s:
+        parts.append(f"collision rate {s['collision_rate']:.1%}, min clearance {100 * s['min_clearance_m']:.1f} cm "
+                     f"(median {100 * s['median_min_clearance_m']:.1f} cm)")
+    if "median_goal_error_m" in s:
+        parts.append(f"median goal error {100 * s['median_goal_error_m']:.1f} cm")
+    return ", ".join(parts)

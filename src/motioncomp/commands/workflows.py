@@ -67,7 +67,9 @@ def warn_limits(ts: TrajectorySet, path: Path) -> None:
 
 def evaluate_files(a: Path, b: Path, *, json: Path | None = None, bootstrap: int = 0, **kwargs) -> dict:
     """``motioncomp evaluate``: load both sets (warning about joint limits), check the bootstrap fits in
-    memory, evaluate (:func:`motioncomp.metrics.evaluate.evaluate_sets`) and write ``json`` if given."""
+    memory, evaluate (:func:`motioncomp.metrics.evaluate.evaluate_sets`) and write ``json`` if given.
+    A set that carries a scene (``meta["constraints"]``) gets its clearance and collision rate under
+    ``result["scene"]["a"|"b"]`` (:func:`motioncomp.commands.scenes.scene_summary`)."""
     from motioncomp.commands.checks import check_bootstrap_memory
     from motioncomp.metrics.evaluate import evaluate_sets, write_evaluation
 
@@ -75,7 +77,12 @@ def evaluate_files(a: Path, b: Path, *, json: Path | None = None, bootstrap: int
     for ts, p in zip(sets, (a, b)):
         warn_limits(ts, p)
     check_bootstrap_memory(bootstrap, len(sets[0]), len(sets[1]))
+    from motioncomp.commands.scenes import scene_summary
+
     result = evaluate_sets(*sets, bootstrap=bootstrap, **kwargs) | {"a": str(a), "b": str(b)}
+    scenes = {k: s for k, ts in zip("ab", sets) if (s := scene_summary(ts.meta, ts.q)) is not None}
+    if scenes:
+        result["scene"] = scenes
     if json is not None:
         write_evaluation(json, result)
     return result
