@@ -7,7 +7,6 @@ import torch
 from motioncomp.constraints import ConstraintExpert, PointCost, constrain, scene_constraints
 from motioncomp.constraints.costs import ClearanceCost, JointLimitCost, ee_positions
 from motioncomp.diffusion.representation import Representation
-from motioncomp.diffusion.schedule import Schedule
 from motioncomp.robot.fr3 import home_qpos
 from motioncomp.robot.kinematics import default_fk
 from motioncomp.runtime.errors import MotioncompError
@@ -15,23 +14,11 @@ from motioncomp.sampling.composition import Composition
 from motioncomp.sampling.samplers import sample
 from motioncomp.scene import Scene, Sphere
 from motioncomp.scene.arm import min_clearance
+from motioncomp.toy.trajectory_prior import GaussianTrajectories
 
 H = 16
 SAMPLERS = {"ddpm": {}, "ddim": {}, "ula": {"mcmc_steps": 1}, "uhmc": {"mcmc_steps": 1, "leapfrog": 2},
             "smc": {"particles": 2, "mcmc_steps": 1}}
-
-
-class GaussianTrajectories:
-    """A policy-like prior with an exact ε: x ~ N(mean, s² I) in a B-spline representation (any q0)."""
-
-    def __init__(self, rep: Representation, mean: np.ndarray, s: float):
-        self.representation, self.schedule = rep, Schedule()
-        self.mean, self.s2 = torch.as_tensor(mean, dtype=torch.float32), s * s
-        self.event_shape, self.clip_range = tuple(mean.shape), rep.clip_range
-
-    def eps(self, x, t, obs):
-        a = self.schedule.alphas_cumprod[t].float().view(-1, 1, 1)
-        return (1 - a).sqrt() * (x - a.sqrt() * self.mean) / (a * self.s2 + 1 - a)
 
 
 @pytest.fixture(scope="module")

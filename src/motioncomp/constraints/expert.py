@@ -28,7 +28,7 @@ from motioncomp.sampling.denoiser import denoiser_info
 from motioncomp.sampling.steps import alpha_bar, clamp_to
 
 Cost = Callable[[torch.Tensor], torch.Tensor]  # q (B, L+1, 7) float64 -> (B,)
-DEFAULT_STEPS = 4
+DEFAULT_STEPS = 4  # inner gradient steps per level (docs/constraints.md: the goal needs them, obstacles not)
 DEFAULT_STEP_SIZE = 2e-3  # units of x per unit of cost gradient (costs in cm², docs/constraints.md)
 DEFAULT_LEVELS = 0.3  # the fraction of the levels, from the clean end, where the guidance acts
 
