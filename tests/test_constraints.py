@@ -105,3 +105,32 @@ def test_costs_vanish_inside_the_constraints_and_grow_outside():
     assert JointLimitCost(0.05)(q).item() == 0.0
     far = Scene((Sphere((2.0, 0, 0), 0.1),))
     assert ClearanceCost(far)(q).item() == 0.0
+
+
+def test_smc_twist_reaches_the_tilted_target_where_the_drift_alone_does_not():
+    """Prior N(0, s²) on the last control point of joint 1, cost κ (scale·x − d)²: the target p·exp(−C) is the
+    Gaussian N(m, v) of precision 1/s² + 2κ scale² and mean v (2κ scale d). With a small guidance step the
+    drift barely moves the samples; smc's potential must do the rest."""
+    rep = Representation.for_robot(kind="bspline:4", horizon=8)
+    s, scale, d = 0.3, rep.scale, 0.25
+    kappa = 1.0 / (2 * scale ** 2 * s ** 2)  # the cost's curvature equals the prior's: m = 0.5 at d = 0.25
+    prior = GaussianTrajectories(rep, np.zeros((4, 7)), s)
+    q0 = torch.tensor(home_qpos())
+
+    def cost(q):
+        return kappa * (q[:, -1, 0] - q0[0] - d) ** 2
+
+    c = ConstraintExpert(cost, prior, steps=1, step_size=1e-4, levels=0.3)
+    var = 1.0 / (1 / s ** 2 + 2 * kappa * scale ** 2)
+    mean = var * 2 * kappa * scale * d
+    n = 512  # equal q0 rows: one particle group of n
+    obs = _obs(n)
+    comp = Composition([prior, c], [1.0, 1.0], mode="product")
+    stats = {}
+    x = sample(comp, n, obs=obs, sampler="smc", generator=torch.Generator().manual_seed(0), stats=stats)
+    drift = sample(comp, n, obs=obs, sampler="ddpm", generator=torch.Generator().manual_seed(0))
+    got, moved = float(x[:, -1, 0].mean()), float(drift[:, -1, 0].mean())
+    # the smc estimate's standard error: sqrt(var / ESS), ESS >= the smallest ESS after the last resampling
+    se = (var / max(min(stats["ess"][-25:]) * n, 1.0)) ** 0.5
+    assert abs(got - mean) < 4 * se + 0.02, (got, mean, se)  # 4 SE, plus 0.02 for the Euler-discretised weights
+    assert abs(moved - mean) > 0.3  # the drift alone stays near the prior's mean 0

@@ -19,7 +19,8 @@ resampling or at every such level, ``move_every``), the weights take the step's 
 particles the DDPM move. At the end each group is resampled once more to equal weights. Groups:
 :mod:`motioncomp.sampling.particles` (equal obs rows; ``particles`` copies of each row).
 
-Guides (constraint experts) enter as a twist of the weights instead: :mod:`motioncomp.sampling.twist`.
+Guides (constraint experts) enter as a twist of the weights instead, and no moves are taken on the levels
+where they act: :mod:`motioncomp.sampling.twist`.
 
 Defaults, the derivation and the measurements: docs/samplers.md, BENCHMARKS.md.
 """
@@ -36,7 +37,7 @@ from motioncomp.sampling.denoiser import denoiser_info
 from motioncomp.sampling.particles import ParticleWeights, particle_groups
 from motioncomp.sampling.steps import (NoiseSource, StepContext, alpha_bar, check_levels, check_positive,
                                        ddpm_step_from_eps, grid)
-from motioncomp.sampling.twist import guide_count, twisted_step
+from motioncomp.sampling.twist import guide_count, guided_from, twisted_step
 from motioncomp.sampling.uhmc import check_hmc_options, leapfrog_size, underdamped_moves
 from motioncomp.sampling.ula import langevin_steps, step_size
 
@@ -135,13 +136,13 @@ def smc(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, st
     groups = particle_groups(obs_p, x.shape[0])
     pw = ParticleWeights(groups, x.shape[0], o["ess_threshold"])
     lo, hi = o["levels"]
-    guides = guide_count(denoiser)
+    guides, guided = guide_count(denoiser), guided_from(denoiser)
     with torch.inference_mode():
         for i, (t, prev) in enumerate(tqdm(grid(ctx, steps), desc="smc", disable=not progress, leave=False)):
             ancestors = pw.maybe_resample(generator)
             if ancestors is not None:
                 x = x[ancestors.to(x.device)]
-            if o["mcmc_steps"] and o["moves"] != "none" and lo <= t <= hi and (
+            if o["mcmc_steps"] and o["moves"] != "none" and lo <= t <= hi and t >= guided and (
                     ancestors is not None or o["move_every"] == "level"):
                 x = _move(ctx, x, t, o, noise)
                 ctx.record(f"step {i + 1} (t={t}, {o['moves']} moves)", x)

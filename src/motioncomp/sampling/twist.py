@@ -9,6 +9,9 @@ guides' ε. The step t -> prev then multiplies the weight by (Wu et al. 2023, tw
 
 both transitions Gaussian with the DDPM step's std, their means from the prior's and the composed ε. At the
 last step (std 0) only the potentials' ratio is kept, and G_{-1} is exp(−λ C) of the clean sample itself.
+
+The MCMC moves leave the prior's π_t invariant, not the twisted one, so on the levels where a guide acts
+(below :func:`guided_from`) they would undo what the weights select; smc takes no moves there.
 """
 
 from __future__ import annotations
@@ -21,6 +24,12 @@ from motioncomp.sampling.steps import NoiseSource, StepContext, ddpm_coefficient
 def guide_count(denoiser) -> int:
     """How many guides (constraint experts) the composition has; they are the last terms of ``expert_eps``."""
     return len(getattr(denoiser, "guides", ()) or ())
+
+
+def guided_from(denoiser) -> float:
+    """The level below which some guide acts (its ``t_max``; -inf without guides)."""
+    return max((float(getattr(d, "t_max", float("inf"))) for d, _ in getattr(denoiser, "guides", ()) or ()),
+               default=float("-inf"))
 
 
 def log_potential(ctx: StepContext, x: torch.Tensor, t: int, prior_eps: torch.Tensor | None) -> torch.Tensor:
