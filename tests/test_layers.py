@@ -26,11 +26,13 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("runtime",),  # errors, atomic files, devices and threads, signals, workers, memory, faults
     (FACE,),
     ("robot",),
+    ("scene",),  # obstacles, the scene's MuJoCo model, torch kinematics and distances (robot + runtime only)
     ("trajectories",),
     ("data",),
     ("model",),
     ("diffusion",),
     ("sampling",),
+    ("constraints",),  # trajectory costs as experts (scene geometry + the denoiser protocol)
     ("toy",),
     ("metrics", "execution", "export"),
     ("deploy",),  # ONNX export of a run and the ONNX Runtime policy (above export: its atomic directories)

@@ -28,6 +28,8 @@ from motioncomp.runtime.values import warn
 if TYPE_CHECKING:
     import torch
 
+    from motioncomp.commands.scenes import ConstraintRequest
+
     from motioncomp.sampling.composition import Composition
 
 
@@ -58,7 +60,9 @@ def warn_limits(ts: TrajectorySet, path: Path) -> None:
 
 def evaluate_files(a: Path, b: Path, *, json: Path | None = None, bootstrap: int = 0, **kwargs) -> dict:
     """``motioncomp evaluate``: load both sets (warning about joint limits), check the bootstrap fits in
-    memory, evaluate (:func:`motioncomp.metrics.evaluate.evaluate_sets`) and write ``json`` if given."""
+    memory, evaluate (:func:`motioncomp.metrics.evaluate.evaluate_sets`) and write ``json`` if given.
+    A set that carries a scene (``meta["constraints"]``) gets its clearance and collision rate under
+    ``result["scene"]["a"|"b"]`` (:func:`motioncomp.commands.scenes.scene_summary`)."""
     from motioncomp.commands.checks import check_bootstrap_memory
     from motioncomp.metrics.evaluate import evaluate_sets, write_evaluation
 
@@ -66,7 +70,12 @@ def evaluate_files(a: Path, b: Path, *, json: Path | None = None, bootstrap: int
     for ts, p in zip(sets, (a, b)):
         warn_limits(ts, p)
     check_bootstrap_memory(bootstrap, len(sets[0]), len(sets[1]))
+    from motioncomp.commands.scenes import scene_summary
+
     result = evaluate_sets(*sets, bootstrap=bootstrap, **kwargs) | {"a": str(a), "b": str(b)}
+    scenes = {k: s for k, ts in zip("ab", sets) if (s := scene_summary(ts.meta, ts.q)) is not None}
+    if scenes:
+        result["scene"] = scenes
     if json is not None:
         write_evaluation(json, result)
     return result
@@ -81,12 +90,14 @@ def _check_steps(n: int, steps: int | None) -> None:
 
 def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100, sampler: str = "ddpm",
                    steps: int | None = None, options: dict | None = None, seed: int = 0, device: str = "auto",
-                   progress: bool = True, precision: str = "fp32", backend: str = "torch") -> Path:
+                   progress: bool = True, precision: str = "fp32", backend: str = "torch",
+                   constraints: ConstraintRequest | None = None) -> Path:
     """``motioncomp sample``: load a run (``backend``: see :mod:`motioncomp.commands.backends`), resolve ``obs``,
     sample with ``sampler`` and its ``options`` (the fields of its options dataclass) and save a trajectory set
-    at ``out``."""
+    at ``out``; ``constraints``: sample the policy times them and record the scene (:mod:`motioncomp.commands.scenes`)."""
     from motioncomp.commands.backends import backend_device, load_expert
     from motioncomp.sampling.obs import resolve_obs
+    from motioncomp.commands.scenes import constrained, scene_record
     from motioncomp.sampling.rollout import sample_policy
 
     _check_steps(n, steps)
@@ -94,9 +105,12 @@ def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100,
     policy = load_expert(run_dir, backend_device(device, backend, precision), backend)
     check_memory(sampling_bytes(n, policy.config["model"]), f"sampling --n {n}", "sample in smaller batches")
     q0 = resolve_obs(obs, n, seed, dof=policy.representation.dof)
+    den = None if constraints is None else constrained(policy, policy, constraints, q0)
     ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, options=options, progress=progress,
                        precision=precision, meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs}
-                       | ({"backend": backend} if backend != "torch" else {}))
+                       | ({"backend": backend} if backend != "torch" else {}), denoiser=den)
+    if constraints is not None:
+        ts.meta["constraints"] = scene_record(constraints, ts.q)
     record_limits(ts, "samples")
     save_trajectories(Path(out), ts)
     return Path(out)
@@ -133,7 +147,7 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
                      sampler: str = "ddpm", n: int = 100, obs: str = "home", seed: int = 0,
                      steps: int | None = None, options: dict | None = None, device: str = "auto", progress: bool = False,
                      precision: str = "fp32", weights_from: Path | None = None,
-                     backend: str = "torch") -> TrajectorySet:
+                     backend: str = "torch", constraints: ConstraintRequest | None = None) -> TrajectorySet:
     """Sample ``n`` trajectories from the composition of the policies in ``runs`` (weights default to equal).
 
     ``weights_from`` names a FIT.json (``motioncomp fit``) whose weights to use; it must match ``runs``.
@@ -143,7 +157,8 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
     options dataclass, e.g. ``{"mcmc_steps": 4}`` for ula).
     ``backend`` ``onnxruntime`` loads ONNX export directories instead of runs (:mod:`motioncomp.commands.backends`).
     The returned set's ``meta`` records the composition (:func:`composition_meta`), the precision and, under the
-    sampler's name, its options with defaults filled in.
+    sampler's name, its options with defaults filled in. ``constraints``: compose with them too and record the
+    scene, clearances and collisions under ``meta["constraints"]``.
     """
     import torch
 
@@ -153,6 +168,8 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
 
     runs, options = [Path(r) for r in runs], dict(options or {})
     _check_compose(runs, sampler, n, steps, options)
+    if constraints is not None and sampler == "interpolate-config":
+        raise MotioncompError("interpolate-config takes no constraints (--scene, --obstacle, --table, --goal)")
     if weights_from is not None:
         from motioncomp.fit.policies import weights_from_fit
 
@@ -175,8 +192,16 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
 
         q = interpolate_config(comp, q0, generator=generator, steps=steps, progress=progress, precision=precision)
         return TrajectorySet.from_joints(q, meta=meta | {"baseline_sampler": "ddpm"})
-    return sample_composition(comp, q0, generator, meta, sampler=sampler, steps=steps, options=options,
-                              device=dev, progress=progress, precision=precision)
+    if constraints is None:
+        return sample_composition(comp, q0, generator, meta, sampler=sampler, steps=steps, options=options,
+                                  device=dev, progress=progress, precision=precision)
+    from motioncomp.commands.scenes import constrained, scene_record
+
+    full = constrained(comp, comp.denoisers[0], constraints, q0)
+    ts = sample_composition(full, q0, generator, meta, sampler=sampler, steps=steps, options=options,
+                            device=dev, progress=progress, precision=precision)
+    ts.meta["constraints"] = scene_record(constraints, ts.q)
+    return ts
 
 
 def sample_composition(comp: Composition, q0: np.ndarray, generator: torch.Generator, meta: dict, *,

@@ -19,6 +19,9 @@ resampling or at every such level, ``move_every``), the weights take the step's 
 particles the DDPM move. At the end each group is resampled once more to equal weights. Groups:
 :mod:`motioncomp.sampling.particles` (equal obs rows; ``particles`` copies of each row).
 
+Guides (constraint experts) enter as a twist of the weights instead, and no moves are taken on the levels
+where they act: :mod:`motioncomp.sampling.twist`.
+
 Defaults, the derivation and the measurements: docs/samplers.md, BENCHMARKS.md.
 """
 
@@ -35,6 +38,7 @@ from motioncomp.sampling.options import SmcOptions
 from motioncomp.sampling.particles import ParticleWeights, particle_groups
 from motioncomp.sampling.steps import NoiseSource, StepContext, alpha_bar, ddpm_step_from_eps
 from motioncomp.sampling.uhmc import leapfrog_size, underdamped_moves
+from motioncomp.sampling.twist import guide_count, guided_from, twisted_step
 from motioncomp.sampling.ula import langevin_steps, step_size
 
 
@@ -62,9 +66,12 @@ class ExpertContext(StepContext):
         return self.last[2]
 
 
-def _increment(ctx: ExpertContext, x: torch.Tensor, t: int, prev: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """(composed ε at x_t, the FK log-weight increment of the step t -> prev) per particle."""
+def _increment(ctx: ExpertContext, x: torch.Tensor, t: int, prev: int,
+               guides: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
+    """(composed ε at x_t, the FK log-weight increment of the step t -> prev) per particle; the last ``guides``
+    terms (constraint experts) stay out of the rate (their twist: :mod:`motioncomp.sampling.twist`)."""
     terms = ctx.terms_at(x, t)
+    terms = terms[: len(terms) - guides]
     eps_c = sum(w * e for w, e in terms)
     beta = 1.0 - alpha_bar(ctx.schedule, t) / alpha_bar(ctx.schedule, prev)
     sq = lambda e: e.double().flatten(1).square().sum(1)  # noqa: E731
@@ -103,20 +110,24 @@ def smc(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, st
     ctx = ExpertContext(denoiser, obs_p, x.shape[0], x.device, "smc", precision)
     groups = particle_groups(obs_p, x.shape[0])
     pw = ParticleWeights(groups, x.shape[0], o.ess_threshold)
+    guides, guided = guide_count(denoiser), guided_from(denoiser)
 
     def step(x: torch.Tensor, level: Level) -> torch.Tensor:
         ancestors = pw.maybe_resample(generator)
         if ancestors is not None:
             x = x[ancestors.to(x.device)]
-        if level.mcmc and (ancestors is not None or o.move_every == "level"):
+        if level.mcmc and level.t >= guided and (ancestors is not None or o.move_every == "level"):
             x = _move(ctx, x, level.t, o, noise)
             ctx.record(level.label(f"{o.moves} moves"), x)
-        eps_c, inc = _increment(ctx, x, level.t, level.prev)
+        eps_c, inc = _increment(ctx, x, level.t, level.prev, guides)
+        if guides:
+            x, twist = twisted_step(ctx, x, level.t, level.prev, noise, ctx.terms_at(x, level.t), guides)
+            inc = inc + twist
         pw.add(inc)
         if not pw.finite():
             raise MotioncompError(f"smc particle weights became NaN/inf at step {level.i + 1} (t={level.t}, ESS before it "
                                   f"{pw.ess_trace[-1]:.3g}; check the composition's weights and the denoisers)")
-        return ddpm_step_from_eps(ctx, x, eps_c, level.t, level.prev, noise)
+        return x if guides else ddpm_step_from_eps(ctx, x, eps_c, level.t, level.prev, noise)
 
     x = run_levels(ctx, x, steps, step, o.mcmc_levels(), progress)
     rows = [g[g < n] for g in groups]  # the output rows of each group (its copies of the original obs rows)
