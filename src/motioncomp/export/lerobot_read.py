@@ -14,6 +14,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from motioncomp.export import layout
+from motioncomp.export.lerobot_columns import check_totals, index_column, state_shape, vector_column
 from motioncomp.robot.fr3 import DOF
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.files import read_json
@@ -30,28 +31,23 @@ def _read_tables(root: Path, folder: str, columns: list[str] | None = None) -> p
         raise MotioncompError(f"corrupt LeRobot dataset {root}: {str(e).splitlines()[0]}") from None
 
 
-def _vectors(table: pa.Table, name: str, dof: int) -> np.ndarray:
-    values = table.column(name).combine_chunks().flatten().to_numpy(zero_copy_only=False)
-    return np.asarray(values, dtype=np.float64).reshape(-1, dof)
-
-
 def _episodes_q(root: Path, dof: int) -> tuple[np.ndarray, np.ndarray]:
     """q (N, T, dof) and the task index of each episode, in episode order."""
     table = _read_tables(root, layout.DATA_DIR, [layout.STATE, "episode_index", "frame_index", "task_index"])
     if table.num_rows == 0:
         raise MotioncompError(f"LeRobot dataset {root} has no frames")
-    episode = table.column("episode_index").to_numpy()
-    frame = table.column("frame_index").to_numpy()
+    episode = index_column(table, "episode_index", root)
+    frame = index_column(table, "frame_index", root)
     order = np.lexsort((frame, episode))
     episode, frame = episode[order], frame[order]
-    state = _vectors(table, layout.STATE, dof)[order]
+    state = vector_column(table, layout.STATE, dof, root)[order]
     ids, starts, lengths = np.unique(episode, return_index=True, return_counts=True)
     if np.any(lengths != lengths[0]):
         raise MotioncompError(f"LeRobot dataset {root}: episodes have different lengths "
                               f"({lengths.min()} to {lengths.max()} frames); a trajectory set needs one length")
     if np.any(frame.reshape(len(ids), -1) != np.arange(lengths[0])):
         raise MotioncompError(f"LeRobot dataset {root}: frame_index is not 0..length-1 in every episode")
-    task = table.column("task_index").to_numpy()[order][starts]
+    task = index_column(table, "task_index", root)[order][starts]
     return state.reshape(len(ids), lengths[0], dof), task
 
 
@@ -59,11 +55,14 @@ def _task_texts(root: Path) -> list[str]:
     path = root / layout.TASKS_PATH
     if not path.is_file():
         return []
-    table = pq.read_table(path)
+    try:
+        table = pq.read_table(path)
+    except (pa.ArrowException, OSError) as e:
+        raise MotioncompError(f"corrupt LeRobot tasks file {path}: not readable as parquet ({type(e).__name__})") from None
     text = [c for c in table.column_names if c != "task_index"]
     if "task_index" not in table.column_names or len(text) != 1:
         raise MotioncompError(f"{path}: expected the columns task_index and the task text, got {table.column_names}")
-    order = np.argsort(table.column("task_index").to_numpy())
+    order = np.argsort(index_column(table, "task_index", path))
     return [str(table.column(text[0])[int(i)].as_py()) for i in order]
 
 
@@ -72,12 +71,12 @@ def _episode_extras(root: Path, n: int) -> tuple[np.ndarray | None, np.ndarray |
     table = _read_tables(root, layout.EPISODES_DIR)
     if table.num_rows != n:
         raise MotioncompError(f"LeRobot dataset {root}: {table.num_rows} episode rows for {n} episodes")
-    table = table.take(np.argsort(table.column("episode_index").to_numpy()))
+    table = table.take(np.argsort(index_column(table, "episode_index", root)))
     label = params = None
     if layout.LABEL_COLUMN in table.column_names:
         label = table.column(layout.LABEL_COLUMN).to_numpy()
     if layout.PARAMS_COLUMN in table.column_names:
-        params = np.array(table.column(layout.PARAMS_COLUMN).to_pylist(), dtype=np.float64)
+        params = vector_column(table, layout.PARAMS_COLUMN, None, root)
     return label, params
 
 
@@ -96,10 +95,11 @@ def read_lerobot(path: Path) -> TrajectorySet:
     version = str(info.get("codebase_version"))
     if not version.startswith("v3."):
         raise MotioncompError(f"{root}: LeRobot codebase {version} is not supported (v3.x only)")
-    shape = info["features"].get(layout.STATE, {}).get("shape")
-    if list(shape or []) != [DOF]:
+    shape = state_shape(info, layout.STATE, root)
+    if shape != [DOF]:
         raise MotioncompError(f"{root}: '{layout.STATE}' has shape {shape}; FR3 joint positions need [{DOF}]")
     q, task = _episodes_q(root, DOF)
+    check_totals(info, q.shape[0], q.shape[0] * q.shape[1], root)
     label, params = _episode_extras(root, len(q))
     meta_path = root / layout.MOTIONCOMP_META_PATH
     if meta_path.is_file():
@@ -108,7 +108,11 @@ def read_lerobot(path: Path) -> TrajectorySet:
         label = task.astype(np.int64)
         fps = info.get("fps")
         dt = 1.0 / fps if isinstance(fps, (int, float)) and fps > 0 else None
+        names = _task_texts(root)
+        if names and label.max() >= len(names):
+            raise MotioncompError(f"LeRobot dataset {root}: task_index {label.max()} is not in "
+                                  f"{layout.TASKS_PATH} ({len(names)} tasks)")
         meta = {"robot": info.get("robot_type"), "dt": dt, "L": q.shape[1] - 1,
-                "n": len(q), "label_names": _task_texts(root), "source": f"LeRobot dataset {root}"}
+                "n": len(q), "label_names": names, "source": f"LeRobot dataset {root}"}
     return TrajectorySet(q=q, ee=np.asarray(default_fk().ee(q), dtype=np.float64), label=label,
                          params=params, meta=meta)

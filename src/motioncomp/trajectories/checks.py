@@ -3,7 +3,7 @@
 A set is rejected (one-line :class:`MotioncompError` naming the file and the field) when its
 arrays are not real numbers of the documented shapes, hold NaN or inf, hold no trajectory, when
 ``label``/``params``/``ee`` do not have one row per trajectory, or when its metadata is not a JSON
-object or contradicts the arrays (``L``, ``robot.dof``). Joint limits are counted here
+object or contradicts the arrays (``n``, ``L``, ``robot.dof``). Joint limits are counted here
 (:func:`joint_limit_excess`) and judged by each command: training data and initial states must lie
 within them, analysis commands warn.
 """
@@ -60,7 +60,8 @@ def check_set(q, ee, label, params, meta: dict, where: Path) -> None:
     if label is not None and label.dtype.kind not in "iu":
         raise MotioncompError(f"{where}: 'label' must hold integers, got {label.dtype}")
     robot = meta.get("robot")
-    checks = (("L", meta.get("L"), states - 1), ("robot.dof", robot.get("dof") if isinstance(robot, dict) else None, dof))
+    checks = (("n", meta.get("n"), n), ("L", meta.get("L"), states - 1),
+              ("robot.dof", robot.get("dof") if isinstance(robot, dict) else None, dof))
     for field, stored, actual in checks:
         if stored is not None and stored != actual:
             raise MotioncompError(f"{where}: metadata {field}={stored} contradicts the arrays ({field}={actual})")

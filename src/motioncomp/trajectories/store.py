@@ -68,12 +68,23 @@ def _read_npz(npz_path: Path) -> dict:
         raise MotioncompError(f"corrupt trajectory file {npz_path}: {reason}") from None
 
 
+def _checked(ts: TrajectorySet, where: Path) -> TrajectorySet:
+    """A set a registered reader returned, put through the same checks as the native format's."""
+    meta = check_meta(ts.meta, where)
+    q = real_array(ts.q, f"{where}: 'q'")
+    ee = None if ts.ee is None else real_array(ts.ee, f"{where}: 'ee'")
+    params = None if ts.params is None else real_array(ts.params, f"{where}: 'params'")
+    label = None if ts.label is None else np.asarray(ts.label)
+    check_set(q, ee, label, params, meta, where)
+    return TrajectorySet(q=q, ee=ee, label=label, params=params, meta=meta)
+
+
 def load_trajectories(path: Path) -> TrajectorySet:
     """Load a dataset directory, a trajectory ``.npz`` or a set in a registered format (a LeRobot export),
     validated (:mod:`motioncomp.trajectories.checks`); one-line errors."""
     path = Path(path)
     if (other := read_registered(path)) is not None:
-        return other
+        return _checked(other, path)
     npz_path = path / EPISODES_FILE if path.is_dir() else path
     if not npz_path.is_file():
         raise MotioncompError(f"no trajectory set at {path} (expected a dataset dir with {EPISODES_FILE} or a .npz file)")

@@ -62,9 +62,12 @@ class TrajectorySet:
         return joint_limit_excess(self.q)
 
     def subset(self, index: np.ndarray) -> "TrajectorySet":
-        """The trajectories at ``index`` (indices or a boolean mask), sharing the metadata."""
+        """The trajectories at ``index`` (indices or a boolean mask), with a copy of the metadata whose ``n``
+        (when recorded) counts the subset."""
         pick = lambda a: None if a is None else a[index]  # noqa: E731
-        return TrajectorySet(self.q[index], pick(self.ee), pick(self.label), pick(self.params), dict(self.meta))
+        q = self.q[index]
+        meta = dict(self.meta) | ({"n": len(q)} if "n" in self.meta else {})
+        return TrajectorySet(q, pick(self.ee), pick(self.label), pick(self.params), meta)
 
 
 def load_q0_array(path: Path, what: str, dof: int) -> np.ndarray:
