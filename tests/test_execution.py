@@ -171,3 +171,24 @@ def test_physics_video_tiles_say_what_and_how_long():
 
     assert stream_labels(np.array([951, 1001]), 0.001) == ["#0, 0.95 s", "#1, 1.00 s"]
     assert stream_labels(np.array([501]), 0.002, ["product ddpm #0"]) == ["product ddpm #0, 1.00 s"]
+
+
+def test_absurd_paths_are_refused_without_timing_them():
+    """Values x 1e6 once sampled ~1e5 s of timing at 1 ms (a hang): now recorded, not timed, in no time."""
+    import time
+
+    from motioncomp.robot.timing import TimingTooLong, duration_lower_bound, time_optimal
+
+    lim = fr3_limits()
+    far = straight(STEP)[None] * 1e6
+    t0 = time.perf_counter()
+    r = execute_trajectories(np.concatenate([far, far[:, :1].repeat(far.shape[1], 1)])).records
+    assert time.perf_counter() - t0 < 5.0
+    assert not r["executable"].any() and all(x.startswith("path_outside_limits:") for x in r["reasons"])
+    assert all(x.endswith("(not timed)") for x in r["reasons"])
+    # the bound is each joint's travel over its velocity limit: a lower bound of toppra's duration
+    path = straight(STEP)
+    bound = duration_lower_bound(path, lim)
+    assert bound == pytest.approx(np.abs(STEP / lim.velocity).max()) and bound <= time_optimal(path, lim).duration
+    with pytest.raises(TimingTooLong, match="not timed"):
+        time_optimal(path, lim.scaled(1e-4), max_duration=10.0)

@@ -41,6 +41,9 @@ def execute(
         overwrite: Replace an existing --out (and --json).
         progress: Show a progress bar.
     """
+    from motioncomp.commands.checks import check_execute
+
+    check_execute(video_count)
     from motioncomp.execution import execute_file, format_summary, load_result
 
     summary = execute_file(input, out, speed=speed, json_path=json, settle_s=settle, limit_jerk=limit_jerk,

@@ -126,6 +126,11 @@ def check_fit(out: Path, seed: int, overwrite: bool, fewshot_out: Path | None) -
         check_out(fewshot_out, RUN, overwrite, flag="--fewshot-out")
 
 
+def check_execute(video_count: int) -> None:
+    """``motioncomp execute``: --video-count (checked whether or not --video is given, before any work)."""
+    check_positive(video_count, "--video-count")
+
+
 def check_bench(out: Path, json: Path | None, overwrite: bool) -> None:
     """``motioncomp bench``: OUT is a Markdown file (new, or one it adds a section to), --json a .json file."""
     if Path(out).suffix.lower() != ".md":

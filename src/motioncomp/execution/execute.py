@@ -13,10 +13,14 @@ from motioncomp.execution.reference import reference
 from motioncomp.execution.simulate import SETTLE_S, simulate
 from motioncomp.robot.fr3 import DOF
 from motioncomp.robot.limits import JointLimits, fr3_limits
+from motioncomp.robot.timing import TimingTooLong
 from motioncomp.runtime.errors import MotioncompError
 
 SCALARS = ("duration", "track_max", "track_mean", "self_collision", "floor_collision", "limit_margin",
            "path_margin", "torque_ratio", "saturation", "peak_jerk", "raw_peak_jerk", "executable")
+MAX_DURATION_S = 120.0  # default cap on a motion's timing: demonstrations last seconds; beyond it, not simulated
+MAX_SETTLE_S = 60.0  # longest hold after a motion (the hold is simulated at 1 kHz too)
+FAR_OUTSIDE_RAD = 2 * np.pi  # a joint over a full turn past its stop: not a configuration of the arm, not timed
 
 
 @dataclass
@@ -63,41 +67,57 @@ def _pad(streams: list[np.ndarray]) -> np.ndarray:
     return np.stack([np.concatenate([s, np.repeat(s[-1:], length - len(s), 0)]) for s in streams])
 
 
+def _check_settle(settle_s: float) -> None:
+    if not (np.isfinite(settle_s) and 0 <= settle_s <= MAX_SETTLE_S):
+        raise MotioncompError(f"the settle time must be 0 to {MAX_SETTLE_S:g} seconds, got {settle_s}")
+
+
+def _not_simulated(margin: float, reason: str, **fields) -> dict:
+    return {**untimed_record(margin, ""), **fields, "reasons": [reason]}
+
+
+def _execute_path(path: np.ndarray, controller: ImpedanceController, limits: JointLimits, speed: float,
+                  settle_s: float, limit_jerk: bool, max_duration_s: float | None):
+    """(record, commanded stream, simulated stream, physics wall time) of one path."""
+    margin = float(limits.margin(path).min())
+    if margin < -FAR_OUTSIDE_RAD:
+        return _not_simulated(margin, f"path_outside_limits: by {-margin:.3g} rad (not timed)"), path[:1], path[:1], 0.0
+    try:
+        ref, raw_jerk = reference(path, limits, speed, CONTROL_DT, limit_jerk, max_duration_s)
+    except TimingTooLong as e:
+        rec = _not_simulated(margin, f"too_slow: {e}", duration=e.duration if e.timed else np.nan)
+        return rec, path[:1], path[:1], 0.0
+    except MotioncompError as e:  # no timing exists: infeasible, not bad input
+        return untimed_record(margin, str(e)), path[:1], path[:1], 0.0
+    rollout = simulate(ref, controller, settle_s)
+    rec = {**check_rollout(rollout, limits, margin), "raw_peak_jerk": raw_jerk}
+    return rec, rollout.q_ref, rollout.q, rollout.wall_s
+
+
 def execute_trajectories(q: np.ndarray, speed: float = 1.0, settle_s: float = SETTLE_S,
                          limits: JointLimits | None = None, limit_jerk: bool = True,
-                         progress: bool = False, max_duration_s: float | None = None) -> ExecutionResult:
+                         progress: bool = False, max_duration_s: float | None = MAX_DURATION_S) -> ExecutionResult:
     """Time-parameterise each path of ``q`` (N, L+1, 7) at ``speed`` × the limits and run it in physics.
 
     Each trajectory starts at its first state at rest, runs at 1 kHz under the impedance controller
     and holds its last state for ``settle_s``; ``check_rollout`` judges it against the unscaled limits.
-    A path whose timing lasts longer than ``max_duration_s`` is not simulated: it is recorded as not
-    executable, with its duration and the reason.
+    A path whose timing lasts longer than ``max_duration_s`` (None: no cap) is not simulated, nor
+    one more than :data:`FAR_OUTSIDE_RAD` outside the joint limits: each is recorded as not
+    executable, with the reason (and the duration when it was timed).
     """
     q = check_paths(q)
     limits = limits or fr3_limits()
-    limits.scaled(speed)  # one-line error for a non-positive speed before any work
+    limits.scaled(speed)  # one-line errors for a bad speed or settle time before any work
+    _check_settle(settle_s)
     controller = ImpedanceController(physics_model(CONTROL_DT), limits)
     recs, cmd, sim, wall = [], [], [], 0.0
     for path in tqdm(q, desc="execute", unit="traj", disable=not progress):
-        margin = float(limits.margin(path).min())
-        try:
-            ref, raw_jerk = reference(path, limits, speed, CONTROL_DT, limit_jerk)
-        except MotioncompError as e:  # no timing exists: infeasible, not bad input
-            recs.append(untimed_record(margin, str(e)))
-            cmd.append(path[:1])
-            sim.append(path[:1])
-            continue
-        if max_duration_s is not None and ref.duration > max_duration_s:
-            recs.append({**untimed_record(margin, ""), "duration": ref.duration, "raw_peak_jerk": raw_jerk,
-                         "reasons": [f"too_slow: {ref.duration:.2f} s > {max_duration_s:g} s (not simulated)"]})
-            cmd.append(path[:1])
-            sim.append(path[:1])
-            continue
-        rollout = simulate(ref, controller, settle_s)
-        recs.append({**check_rollout(rollout, limits, margin), "raw_peak_jerk": raw_jerk})
-        cmd.append(rollout.q_ref)
-        sim.append(rollout.q)
-        wall += rollout.wall_s
+        rec, q_cmd, q_sim, seconds = _execute_path(path, controller, limits, speed, settle_s, limit_jerk,
+                                                   max_duration_s)
+        recs.append(rec)
+        cmd.append(q_cmd)
+        sim.append(q_sim)
+        wall += seconds
     records = {k: np.array([r[k] for r in recs]) for k in SCALARS + ("peak_torque",)}
     records["reasons"] = np.array(["; ".join(r["reasons"]) for r in recs], dtype=str)
     return ExecutionResult(records, _pad(cmd), _pad(sim), np.array([len(s) for s in sim]), CONTROL_DT,

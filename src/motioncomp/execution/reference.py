@@ -44,17 +44,18 @@ def jerk_limited(traj: TimedTrajectory, jerk: np.ndarray, dt: float) -> TimedTra
 
 
 def reference(path: np.ndarray, limits: JointLimits, speed: float = 1.0, dt: float = 1e-3,
-              limit_jerk: bool = True) -> tuple[TimedTrajectory, float]:
+              limit_jerk: bool = True, max_duration: float | None = None) -> tuple[TimedTrajectory, float]:
     """The command stream for ``path`` (L+1, dof) at ``speed`` × the limits, and toppra's own peak jerk.
 
     Time-optimal under ``limits.scaled(speed)`` (velocity × s, acceleration × s²), then, with
     ``limit_jerk``, jerk-limited to the scaled jerk limit (× s³). The second value is the peak
-    jerk [rad/s³] of the timing before the jerk limiting, for the record.
+    jerk [rad/s³] of the timing before the jerk limiting, for the record. ``max_duration`` is
+    :func:`~motioncomp.robot.timing.time_optimal`'s.
     """
     if not (np.isfinite(dt) and dt > 0):
         raise MotioncompError(f"the control period must be positive, got {dt}")
     scaled = limits.scaled(speed)
-    timed = time_optimal(path, scaled, dt=dt)
+    timed = time_optimal(path, scaled, dt=dt, max_duration=max_duration)
     raw = float(stream_jerk(timed.qdd, dt).max())
     return (jerk_limited(timed, scaled.jerk, dt) if limit_jerk else timed), raw
 

@@ -38,8 +38,13 @@ class JointLimits:
         """The limits of the same motion run ``speed`` times faster: velocity × s, acceleration × s², jerk × s³."""
         if not (np.isfinite(speed) and speed > 0):
             raise MotioncompError(f"speed must be a positive number, got {speed}")
-        return JointLimits(self.lower, self.upper, self.velocity * speed, self.acceleration * speed**2,
-                           self.jerk * speed**3, self.torque, self.source)
+        with np.errstate(over="ignore", under="ignore"):
+            s = np.float64(speed)
+            v, a, j = self.velocity * s, self.acceleration * s**2, self.jerk * s**3
+        if not all(np.isfinite(x).all() and (x > 0).all() for x in (v, a, j)):
+            raise MotioncompError(f"speed {speed} scales the limits out of floating-point range (velocity x speed, "
+                                  "acceleration x speed^2, jerk x speed^3)")
+        return JointLimits(self.lower, self.upper, v, a, j, self.torque, self.source)
 
     def margin(self, q: np.ndarray) -> np.ndarray:
         """Smallest distance [rad] of each configuration in ``q`` (..., dof) to its joint range; < 0 when outside."""

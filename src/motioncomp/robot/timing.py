@@ -39,6 +39,26 @@ class TimedTrajectory:
         return np.abs(np.diff(self.qdd, axis=0) / np.diff(self.t)[:, None]).max(axis=0)
 
 
+class TimingTooLong(MotioncompError):
+    """A timing over the cap asked for; ``duration`` is its length, or a lower bound when ``timed`` is False."""
+
+    def __init__(self, duration: float, cap: float, timed: bool):
+        self.duration, self.cap, self.timed = float(duration), float(cap), timed
+        what = f"{duration:.3g} s" if timed else f"at least {duration:.3g} s"
+        super().__init__(f"{what} > {cap:g} s (not {'simulated' if timed else 'timed'})")
+
+
+def duration_lower_bound(path: np.ndarray, limits: JointLimits) -> float:
+    """A lower bound [s] on any timing of ``path`` (L+1, dof): each joint's travel over its velocity limit.
+
+    The spline passes through every waypoint, so joint j travels at least the waypoints' total
+    variation; cheap, and what keeps a path of absurd values from being sampled at all.
+    """
+    travel = np.abs(np.diff(np.asarray(path, dtype=np.float64), axis=0)).sum(axis=0)
+    with np.errstate(over="ignore"):
+        return float((travel / limits.velocity).max())
+
+
 def _check_path(path: np.ndarray, limits: JointLimits) -> np.ndarray:
     path = np.asarray(path, dtype=np.float64)
     if path.ndim != 2 or path.shape[1] != limits.dof or path.shape[0] < 2:
@@ -66,10 +86,12 @@ def _toppra(path: np.ndarray, limits: JointLimits, grid_points: int):
 
 
 def time_optimal(path: np.ndarray, limits: JointLimits, dt: float = 1e-3,
-                 grid_points: int = GRID_POINTS) -> TimedTrajectory:
+                 grid_points: int = GRID_POINTS, max_duration: float | None = None) -> TimedTrajectory:
     """The fastest rest-to-rest timing of ``path`` (L+1, dof) under ``limits``, sampled every ``dt`` seconds.
 
-    A path that does not move gives a single-sample trajectory of duration 0.
+    A path that does not move gives a single-sample trajectory of duration 0. With ``max_duration``,
+    a path whose timing would last longer raises :class:`TimingTooLong` before it is sampled (and
+    before toppra runs when :func:`duration_lower_bound` already exceeds it).
     """
     path = _check_path(path, limits)
     if not (np.isfinite(dt) and dt > 0):
@@ -77,7 +99,11 @@ def time_optimal(path: np.ndarray, limits: JointLimits, dt: float = 1e-3,
     if np.abs(path - path[0]).max() < 1e-12:
         zero = np.zeros((1, path.shape[1]))
         return TimedTrajectory(np.zeros(1), path[:1].copy(), zero, zero.copy())
+    if max_duration is not None and (bound := duration_lower_bound(path, limits)) > max_duration:
+        raise TimingTooLong(bound, max_duration, timed=False)
     traj = _toppra(path, limits, grid_points)
+    if max_duration is not None and traj.duration > max_duration:
+        raise TimingTooLong(traj.duration, max_duration, timed=True)
     n = int(np.ceil(traj.duration / dt)) + 1
     t = np.minimum(np.arange(n) * dt, traj.duration)
     return TimedTrajectory(t, traj(t), traj(t, 1), traj(t, 2))
