@@ -60,7 +60,7 @@ def compose(
     """
     from motioncomp.commands.checks import check_sampling
 
-    check_sampling(out, n, seed, steps, overwrite, runs, device, obs)
+    check_sampling(out, n, seed, steps, overwrite, runs, device, obs, particles)
     from motioncomp.commands.workflows import compose_to_file, parse_levels, parse_numbers
 
     ula = {}

@@ -83,9 +83,9 @@ def check_train(data: Path, out: Path, seed: int, steps: int | None, resume: boo
 
 
 def check_sampling(out: Path, n: int, seed: int, steps: int | None, overwrite: bool, runs: list[Path],
-                   device: str, obs: str) -> None:
-    """``motioncomp sample`` and ``compose``: OUT, --n, --seed, --steps, --device, each run's config.json, the
-    memory it would take and --obs."""
+                   device: str, obs: str, particles: int | None = None) -> None:
+    """``motioncomp sample`` and ``compose``: OUT, --n, --seed, --steps, --device, --particles, each run's
+    config.json, the memory it would take and --obs."""
     from motioncomp.diffusion.run_config import read_config  # json only: a bad run fails before torch loads
 
     check_out(out, trajectory_kind(out), overwrite)
@@ -93,9 +93,11 @@ def check_sampling(out: Path, n: int, seed: int, steps: int | None, overwrite: b
     check_seed(seed)
     check_positive(steps, "--steps", allow_none=True)
     check_device_name(device)
+    check_positive(particles, "--particles", allow_none=True)
     configs = [read_config(run) for run in runs]
     if configs:
-        check_memory(sampling_bytes(n, configs[0]["model"], len(configs)), f"sampling --n {n}",
+        what = f"sampling --n {n}" + (f" --particles {particles}" if particles else "")
+        check_memory(sampling_bytes(n, configs[0]["model"], len(configs), particles or 1), what,
                      "sample in smaller batches")
     from motioncomp.sampling.obs import resolve_obs  # numpy and the robot model, no torch
 

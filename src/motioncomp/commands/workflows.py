@@ -164,8 +164,8 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
     weights = [1.0] * len(runs) if weights is None else list(weights)
     dev = resolve_device(device)
     comp = Composition([load_policy(r, dev) for r in runs], weights, mode, names=[str(r) for r in runs])
-    check_memory(sampling_bytes(n, comp.denoisers[0].config["model"], len(runs)), f"composing --n {n}",
-                 "sample in smaller batches")
+    check_memory(sampling_bytes(n, comp.denoisers[0].config["model"], len(runs), int(ula.get("particles", 1))),
+                 f"composing --n {n}", "sample in smaller batches")
     q0 = resolve_obs(obs, n, seed, dof=comp.denoisers[0].representation.dof)
     generator = torch.Generator().manual_seed(seed)
     meta = composition_meta(comp, runs, weights, sampler=sampler, steps=steps, eta=eta, seed=seed, obs=obs, n=n)

@@ -22,6 +22,7 @@ import torch
 from motioncomp.commands.workflows import sample_composition
 from motioncomp.diffusion.checkpoint import load_policy
 from motioncomp.robot.fr3 import DOF, home_qpos, joint_limits, load_fr3  # noqa: F401 (re-exported for scene/app)
+from motioncomp.runtime.device import resolve_device
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.files import atomic_write_bytes
 from motioncomp.sampling.composition import MODES, Composition
@@ -92,7 +93,8 @@ class Engine:
         if not self.runs:
             raise MotioncompError("explore needs at least one run directory")
         self.device = device
-        self.policies = [load_policy(r, device) for r in self.runs]
+        dev = resolve_device(device)  # a one-line error for a device this machine lacks, as compose gives
+        self.policies = [load_policy(r, dev) for r in self.runs]
         self.check(Request(weights=(1.0,) * len(self.runs)))
         metas = [p.config.get("dataset", {}) for p in self.policies]
         self.names = [m.get("meta", {}).get("spec") or r.name for m, r in zip(metas, self.runs)]

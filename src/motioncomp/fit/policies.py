@@ -8,6 +8,7 @@ back with :func:`weights_from_fit`, which refuses a FIT.json whose policies' con
 from __future__ import annotations
 
 import hashlib
+import math
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -146,6 +147,24 @@ def fit_to_file(runs: Sequence[Path], demos: Path, out: Path, **kwargs) -> dict:
     return doc
 
 
+def check_fit_document(doc, path: Path) -> dict:
+    """``doc`` if it is a FIT document: a mode, finite numeric weights, one {run, sha256} entry per weight."""
+    if not isinstance(doc, dict) or doc.get("format") != FIT_FORMAT:
+        raise MotioncompError(f"{path} is not a motioncomp FIT.json (format {FIT_FORMAT})")
+    weights, policies = doc.get("weights"), doc.get("policies")
+    if doc.get("mode") not in MODES:
+        raise MotioncompError(f"{path}: 'mode' must be one of {', '.join(MODES)}, got {doc.get('mode')!r}")
+    if not isinstance(weights, list) or not weights or not all(
+            isinstance(w, (int, float)) and not isinstance(w, bool) and math.isfinite(w) for w in weights):
+        raise MotioncompError(f"{path}: 'weights' must be a list of finite numbers, got {weights!r:.80}")
+    if not isinstance(policies, list) or not all(
+            isinstance(e, dict) and isinstance(e.get("run"), str) and isinstance(e.get("sha256"), str) for e in policies):
+        raise MotioncompError(f"{path}: 'policies' must be a list of {{run, sha256}} objects, got {policies!r:.80}")
+    if len(weights) != len(policies):
+        raise MotioncompError(f"{path}: {len(weights)} weights for {len(policies)} policies")
+    return doc
+
+
 def weights_from_fit(path: Path, runs: Sequence[Path], weights: Sequence[float] | None = None,
                      mode: str = "blend") -> tuple[list[float], str]:
     """The (weights, mode) of a FIT.json for ``runs``; one-line errors unless they are the fitted policies.
@@ -153,9 +172,7 @@ def weights_from_fit(path: Path, runs: Sequence[Path], weights: Sequence[float] 
     ``runs`` must list the FIT's policies in its order with equal content hashes; ``weights`` must be
     None (the FIT gives them) and ``mode`` must be the FIT's.
     """
-    doc = read_json(Path(path))
-    if not isinstance(doc, dict) or doc.get("format") != FIT_FORMAT:
-        raise MotioncompError(f"{path} is not a motioncomp FIT.json (format {FIT_FORMAT})")
+    doc = check_fit_document(read_json(Path(path)), Path(path))
     if weights is not None:
         raise MotioncompError("give --weights or --weights-from, not both")
     fitted = doc["policies"]

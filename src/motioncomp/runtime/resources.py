@@ -60,12 +60,14 @@ def demonstrations_bytes(n: int, horizon: int, workers: int = 1) -> float:
     return n * 2e3 + trajectory_bytes(n, horizon + 1) * 2 + 1e3 * (horizon + 1) * workers
 
 
-def sampling_bytes(n: int, model: dict, policies: int = 1) -> float:
-    """Memory to sample n trajectories in one batch from ``policies`` DiTs of config ``model`` (dict of DiTConfig).
+def sampling_bytes(n: int, model: dict, policies: int = 1, particles: int = 1) -> float:
+    """Memory to sample n trajectories in one batch from ``policies`` DiTs of config ``model`` (dict of DiTConfig),
+    each trajectory carried by ``particles`` particles (SMC; the batch is n x particles).
 
     The peak is one block's activations for the whole batch: tokens x hidden x (mlp_ratio + 8)
     float32 values per trajectory and policy, plus the float64 result with its FK points.
     """
+    n = float(n) * max(1, particles)
     tokens = max(1, int(model.get("horizon", 64)) // max(1, int(model.get("patch", 1))))
     per = tokens * int(model.get("hidden", 128)) * (float(model.get("mlp_ratio", 4.0)) + 8) * 4 * policies
     return float(n) * (per + trajectory_bytes(1, int(model.get("horizon", 64)) + 1, extra=3 * 12))

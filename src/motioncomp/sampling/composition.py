@@ -41,8 +41,8 @@ def normalise_weights(weights: Sequence[float], mode: str, n: int) -> list[float
         raise MotioncompError(f"weights must be numbers, got {weights!r}") from None
     if len(w) != n:
         raise MotioncompError(f"got {len(w)} weights for {n} denoisers")
-    if not all(math.isfinite(v) for v in w):
-        raise MotioncompError(f"weights must be finite, got {w}")
+    if not all(math.isfinite(v) for v in w) or not math.isfinite(sum(abs(v) for v in w) * 2):
+        raise MotioncompError(f"weights must be finite (their sum too), got {w}")
     if mode == "blend":
         total = sum(w)
         if not total > 0:

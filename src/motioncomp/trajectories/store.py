@@ -34,6 +34,10 @@ def save_trajectories(path: Path, traj: TrajectorySet) -> None:
     stale ``meta.json``, which :func:`load_trajectories` rejects, or (in a fresh dir) a whole set.
     """
     path = Path(path)
+    try:  # never write a set that load_trajectories would refuse (a sampler that diverged to NaN, say)
+        check_set(real_array(traj.q, "'q'"), traj.ee, traj.label, traj.params, check_meta(traj.meta, path), path)
+    except MotioncompError as e:
+        raise MotioncompError(f"not writing {path}: {e}") from None
     arrays = {"q": traj.q}
     for name in ("ee", "label", "params"):
         if getattr(traj, name) is not None:
