@@ -89,4 +89,6 @@ def render_report(out_dir: Path) -> tuple[Path, Path]:
     path = Path(out_dir) / RESULTS_FILE
     if not path.is_file():
         raise MotioncompError(f"no {RESULTS_FILE} in {out_dir} (run `motioncomp reproduce` there first)")
-    return write_report(read_json(path), Path(out_dir))
+    from motioncomp.study.results_check import check_results
+
+    return write_report(check_results(read_json(path), path), Path(out_dir))
