@@ -15,6 +15,7 @@ starts from the older of the two, losing only the steps since it.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 from pathlib import Path
@@ -46,8 +47,19 @@ def save_weights(run_dir: Path, model: torch.nn.Module, config: dict) -> None:
     atomic_write_json(run_dir / CONFIG_FILE, {"format": FORMAT, "version": __version__, **config})
 
 
+IDENTITY = ("model", "parameterisation", "schedule", "representation", "horizon", "dof")  # what the weights mean
+
+
+def config_hash(config: dict) -> str:
+    """SHA-256 of the config fields that say what the weights compute (:data:`IDENTITY`), as canonical JSON."""
+    identity = {k: config.get(k) for k in IDENTITY}
+    identity["parameterisation"] = identity["parameterisation"] or LEGACY_PARAMETERISATION
+    return hashlib.sha256(json.dumps(identity, sort_keys=True, default=str).encode()).hexdigest()
+
+
 def _weights_metadata(config: dict) -> dict:
-    """What the weights file records about the config it was saved with (checked on load): step and sizes."""
+    """What the weights file records about the config it was saved with (checked on load): step, sizes, the
+    parameterisation, representation and model config, and :func:`config_hash`."""
     meta = {"step": config.get("step", 0)}
     if "horizon" in config:
         meta["horizon"] = config["horizon"]
@@ -55,6 +67,11 @@ def _weights_metadata(config: dict) -> dict:
         meta["T"] = config["schedule"].get("num_train_timesteps")
     if "model" in config:
         meta["patch"] = config["model"].get("patch")
+    meta["parameterisation"] = config.get("parameterisation", LEGACY_PARAMETERISATION)
+    for key in ("representation", "model"):
+        if key in config:
+            meta[key] = json.loads(json.dumps(config[key], default=str))
+    meta["config_sha256"] = config_hash(config)
     return meta
 
 
@@ -81,17 +98,31 @@ def load_train_state(run_dir: Path) -> dict:
         raise MotioncompError(f"corrupt training state {path}: {type(e).__name__}: {e}") from None
 
 
+def _first_difference(key: str, value, stored) -> tuple[str, object, object]:
+    """The dotted name and both values of the first field where ``value`` and ``stored`` differ."""
+    if isinstance(value, dict) and isinstance(stored, dict):
+        for k in sorted(set(value) | set(stored)):
+            if value.get(k) != stored.get(k):
+                return _first_difference(f"{key}.{k}", value.get(k), stored.get(k))
+    return key, value, stored
+
+
 def check_weights_metadata(config: dict, path: Path) -> None:
-    """One-line error if the sizes recorded in the weights file differ from ``config`` (older files record none)."""
+    """One-line error if what the weights file records about its config differs from ``config``: sizes,
+    parameterisation, representation, model config, then the config hash. Older files record fewer of
+    these (T, horizon and patch; or nothing): what they record is checked."""
     try:
         with safe_open(str(path), "pt") as f:
             stored = json.loads((f.metadata() or {}).get("motioncomp", "{}"))
     except (SafetensorError, OSError, json.JSONDecodeError):
         return  # load_state_dict reports unreadable files
+    if not isinstance(stored, dict):
+        raise MotioncompError(f"{path}: the weights' motioncomp metadata is not a JSON object")
     for key, value in _weights_metadata(config).items():
         if key != "step" and key in stored and stored[key] != value:
-            raise MotioncompError(f"{path.parent / CONFIG_FILE}: {key} is {value} but the weights were saved with "
-                                  f"{key} {stored[key]}")
+            field, now, then = _first_difference(key, value, stored[key])
+            raise MotioncompError(f"{path.parent / CONFIG_FILE}: {field} is {now!r:.80} but the weights were saved "
+                                  f"with {field} {then!r:.80} (weights from another run?)")
 
 
 def build_model(config: dict) -> EpsModel:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.files import read_json
+from motioncomp.runtime.resources import check_memory
 
 CONFIG_FILE = "config.json"
 FORMAT = "motioncomp-policy/1"
@@ -54,6 +55,11 @@ def check_config(config: dict, where: Path) -> None:
         v = model.get(key)
         if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
             raise MotioncompError(f"{where}: model.{key} must be a positive integer, got {v!r}")
+    ratio = model.get("mlp_ratio", 4.0)
+    if isinstance(ratio, bool) or not isinstance(ratio, (int, float)) or not 0 < ratio < 1e6:
+        raise MotioncompError(f"{where}: model.mlp_ratio must be a positive number, got {ratio!r}")
+    # the DiT's weights: about depth x (4 + 2 x mlp_ratio + 6) x hidden^2 float32 values (attention, MLP, adaLN)
+    check_memory(4.0 * model["depth"] * (10 + 2 * ratio) * model["hidden"] ** 2, f"the model in {where}")
     if model["horizon"] % model["patch"]:
         raise MotioncompError(f"{where}: model.patch {model['patch']} does not divide model.horizon {model['horizon']}")
     T = config["schedule"].get("num_train_timesteps")

@@ -46,6 +46,9 @@ class DiTConfig:
             raise MotioncompError(f"hidden {self.hidden} must split into {self.heads} heads of even size")
         if self.hidden % 2:
             raise MotioncompError(f"hidden must be even for the sin-cos embedding, got {self.hidden}")
+        if not (isinstance(self.mlp_ratio, (int, float)) and 0 < self.mlp_ratio * self.hidden < float("inf")
+                and int(self.hidden * self.mlp_ratio) >= 1):
+            raise MotioncompError(f"mlp_ratio must be a positive number (hidden x mlp_ratio >= 1), got {self.mlp_ratio}")
 
     @property
     def tokens(self) -> int:
