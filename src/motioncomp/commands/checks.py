@@ -11,9 +11,12 @@ import sys
 from pathlib import Path
 
 from motioncomp.runtime.errors import MotioncompError
-from motioncomp.runtime.resources import bootstrap_bytes, check_memory, demonstrations_bytes, sampling_bytes
+from motioncomp.runtime.resources import (bootstrap_bytes, check_memory, demonstrations_bytes, sampling_bytes,
+                                          trajectory_bytes)
 from motioncomp.commands.outputs import RUN, TOY2D, check_out, output_kind, trajectory_kind
-from motioncomp.runtime.values import check_finite, check_positive, check_seed
+from motioncomp.runtime.values import check_finite, check_positive, check_seed, check_threads
+
+FLOAT32_MAX = 3.4028234663852886e38
 
 
 def check_generate(out: Path, n: int | None, seed: int, dt: float, horizon: int, workers: int,
@@ -73,10 +76,14 @@ def check_train(data: Path, out: Path, seed: int, steps: int | None, resume: boo
     check_seed(seed)
     check_positive(steps, "--steps", allow_none=True)
     check_device_name(device)
-    for value, flag in ((batch_size, "--batch-size"), (threads, "--threads")):
-        check_positive(value, flag, allow_none=True)
+    check_positive(batch_size, "--batch-size", allow_none=True)
+    check_threads(threads)
+    if batch_size is not None:  # a lower bound: each sample holds at least two 7-joint states (and their ee)
+        check_memory(trajectory_bytes(batch_size, 2), f"--batch-size {batch_size}")
     if lr is not None:
         check_finite(lr, "--lr", positive=True)
+        if lr > FLOAT32_MAX:
+            raise MotioncompError(f"--lr must fit in float32 (at most {FLOAT32_MAX:.3g}), got {lr}")
     from motioncomp.trajectories import load_trajectories  # numpy only: a bad dataset fails before torch loads
 
     load_trajectories(data)
@@ -116,6 +123,7 @@ def check_toy2d(out: Path, n: int, seed: int, overwrite: bool) -> None:
     check_out(out, TOY2D, overwrite)
     check_positive(n, "--n", minimum=2)
     check_seed(seed)
+    check_memory(trajectory_bytes(n, 1, dof=2, extra=0) * 8, f"--n {n}")  # samples, noise and the sampler's state
 
 
 def check_fit(out: Path, seed: int, overwrite: bool, fewshot_out: Path | None) -> None:

@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.values import check_threads
 
 DEFAULT_HOST = "127.0.0.1"  # local only unless asked otherwise
 DEFAULT_PORT = 8080
@@ -59,8 +60,7 @@ def serve(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, 
     if threads is not None:
         import torch
 
-        if threads <= 0:
-            raise MotioncompError(f"--threads must be > 0, got {threads}")
+        check_threads(threads)
         torch.set_num_threads(threads)
     server, app = start_explorer(runs, host, port, device, out)
     if app.error:

@@ -25,6 +25,10 @@ from motioncomp.runtime.files import atomic_write_json
 from motioncomp.trajectories import TrajectorySet
 
 
+FLOAT32_TINY = float(np.finfo(np.float32).tiny)  # timestamps are float32: the period must be a normal float32
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
 def resolve_fps(meta: dict, fps: float | None) -> int | float:
     """``fps`` if given, else 1/``meta["dt"]``; an int when it is a whole number (LeRobot's type for fps)."""
     if fps is None:
@@ -32,8 +36,8 @@ def resolve_fps(meta: dict, fps: float | None) -> int | float:
         if not isinstance(dt, (int, float)) or not dt > 0:
             raise MotioncompError("the trajectory set records no control period dt; pass --fps")
         fps = 1.0 / dt
-    if not (math.isfinite(fps) and fps > 0):
-        raise MotioncompError(f"--fps must be a positive number, got {fps}")
+    if not (math.isfinite(fps) and fps > 0 and FLOAT32_TINY <= 1.0 / fps <= FLOAT32_MAX):
+        raise MotioncompError(f"--fps must be a positive number whose period 1/fps is a normal float32, got {fps}")
     return int(round(fps)) if abs(fps - round(fps)) < 1e-9 else float(fps)
 
 

@@ -32,9 +32,21 @@ def check_positive(value, flag: str, allow_none: bool = False, minimum: float = 
 
 
 def check_finite(value: float, flag: str, positive: bool = False) -> None:
-    """One-line error unless ``value`` is a finite number (and > 0 when ``positive``)."""
-    if not math.isfinite(value) or (positive and not value > 0):
-        raise MotioncompError(f"{flag} must be a finite{' positive' if positive else ''} number, got {value}")
+    """One-line error unless ``value`` is a finite number (and, when ``positive``, > 0 and not subnormal:
+    a positive value below ``sys.float_info.min`` overflows to inf when inverted)."""
+    if not math.isfinite(value) or (positive and not value >= sys.float_info.min):
+        raise MotioncompError(f"{flag} must be a finite{' positive (not subnormal)' if positive else ''} number, "
+                              f"got {value}")
+
+
+MAX_THREADS = 1024  # torch takes any int32; far past any machine's cores, and a huge value hangs thread start-up
+
+
+def check_threads(threads: int | None, flag: str = "--threads") -> None:
+    """One-line error unless ``threads`` is None or an integer from 1 to :data:`MAX_THREADS`."""
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
+                                or not 1 <= threads <= MAX_THREADS):
+        raise MotioncompError(f"{flag} must be an integer from 1 to {MAX_THREADS}, got {threads}")
 
 
 def warn(message: str) -> None:

@@ -113,10 +113,10 @@ def check_reproduce(out: Path, threads: int | None, device: str = "auto", sample
     """``motioncomp reproduce``: OUT is new, empty or an earlier reproduce output (which it updates); --samplers known."""
     from motioncomp.commands.checks import check_device_name
     from motioncomp.commands.outputs import STUDY, check_out
-    from motioncomp.runtime.values import check_positive
+    from motioncomp.runtime.values import check_threads
 
     if samplers is not None:
         parse_samplers(samplers)
     check_out(out, STUDY, reuse=True)
-    check_positive(threads, "--threads", allow_none=True)
+    check_threads(threads)
     check_device_name(device)
