@@ -190,3 +190,99 @@ CASES = [
     ("fit-seed-negative", "fit {run} {run} --demos {data} --seed -1 --out {out}/f.json", "--seed"),
     ("compose-weights-from-text", "compose {run} {run} --weights-from {afile} --out {out}/c.npz", "afile.txt"),
 ]
+
+_BEFORE_ISSUE_22 = len(CASES)
+# issue 22, the newer surfaces: LeRobot read-back (columns, info.json, motioncomp.json contradicting the parquet)
+_LEROBOT = [
+    ("lr_state_str", "must hold lists of 7 numbers"), ("lr_state_nan", "NaN"), ("lr_state_six", "has 6 values"),
+    ("lr_state_ragged", "not realigned"), ("lr_state_scalar", "must hold lists"), ("lr_state_null", "is null"),
+    ("lr_state_inner_null", "null value"), ("lr_episode_str", "'episode_index' must hold integers"),
+    ("lr_frame_float", "'frame_index' must hold integers"), ("lr_feat_str", "must be a JSON object"),
+    ("lr_shape_str", "shape"), ("lr_total_frames", "total_frames=5"), ("lr_total_episodes", "total_episodes=99"),
+    ("lr_meta_n", "n=99"), ("lr_meta_L", "L=99"), ("lr_meta_dof", "robot.dof=6"), ("lr_meta_list", "JSON object"),
+    ("lr_tasks_corrupt", "tasks.parquet"), ("lr_task_big", "task_index 1000000"),
+]
+CASES += [(f"plot-{name}", f"plot {{{name}}} --out {{out}}/p.png", needle) for name, needle in _LEROBOT]
+CASES += [
+    ("eval-lr-ragged", "evaluate {lr_state_ragged} {data}", "not realigned"),
+    ("eval-lr-nan", "evaluate {data} {lr_state_nan}", "NaN"),
+    ("eval-lr-meta-L", "evaluate {lr_meta_L} {data}", "L=99"),
+    ("eval-lr-tasks", "evaluate {lr_tasks_corrupt} {data}", "tasks.parquet"),
+    ("train-lr-six", "train {lr_state_six} --out {out}/r --preset tiny", "has 6 values"),
+    ("train-lr-meta-dof", "train {lr_meta_dof} --out {out}/r --preset tiny", "robot.dof=6"),
+    ("export-lr-ragged", "export {lr_state_ragged} --format lerobot --out {out}/l", "not realigned"),
+    ("exec-lr-str", "execute {lr_state_str} --out {out}/e.npz", "must hold lists"),
+    ("fit-lr-null", "fit {run} {run} --demos {lr_state_null} --out {out}/f.json", "is null"),
+    # metadata n contradicting the arrays, on the .npz and dataset-directory paths
+    ("plot-npz-meta-n", "plot {npz_meta_n} --out {out}/p.png", "n=99"),
+    ("eval-dir-meta-n", "evaluate {dir_meta_n} {data}", "n=99"),
+    ("train-dir-meta-n", "train {dir_meta_n} --out {out}/r --preset tiny", "n=99"),
+    # compose --weights-from: FIT.json documents of the wrong shape
+    *[(f"compose-{name.replace('_', '-')}", f"compose {{run}} {{run}} --weights-from {{{name}}} --out {{out}}/c.npz "
+       "--device cpu", needle) for name, needle in (
+        ("fit_w_str", "'weights' must be a list"), ("fit_w_null", "'weights' must be a list"),
+        ("fit_w_nested", "'weights' must be a list"), ("fit_w_bool", "'weights' must be a list"),
+        ("fit_no_w", "'weights' must be a list"), ("fit_no_p", "'policies' must be a list"),
+        ("fit_p_str", "'policies' must be a list"), ("fit_p_ints", "'policies' must be a list"),
+        ("fit_mode", "'mode'"), ("fit_count", "1 weights for 2 policies"), ("fit_w_big", "finite"))],
+    # compose: memory of the particles, overflowing weights
+    ("compose-particles-huge", "compose {run} {run} --n 2 --sampler smc --particles 100000000 --out {out}/x.npz "
+     "--device cpu", "memory"),
+    ("compose-particles-negative", "compose {run} {run} --n 2 --sampler smc --particles -2 --out {out}/x.npz",
+     "--particles"),
+    ("compose-weights-overflow", "compose {run} {run} --n 2 --weights 1e308,1e308 --out {out}/x.npz --device cpu",
+     "finite"),
+    ("compose-product-overflow", "compose {run} {run} --n 2 --mode product --weights 1e308,1e308 --out {out}/x.npz "
+     "--device cpu", "finite"),
+    ("compose-product-nan-result", "compose {run} {run} --n 2 --mode product --weights 1e300,1e300 --steps 2 "
+     "--out {out}/x.npz --device cpu", "NaN"),
+    # weights that do not belong to the config they are loaded with; configs that cannot be built
+    ("sample-weights-param-v", "sample {run_param_v} --n 2 --out {out}/x.npz --device cpu", "parameterisation"),
+    ("sample-weights-rep-sine", "sample {run_rep_sine} --n 2 --out {out}/x.npz --device cpu", "representation.kind"),
+    ("compose-weights-param-v", "compose {run} {run_param_v} --n 2 --out {out}/x.npz --device cpu", "parameterisation"),
+    ("fit-weights-rep-sine", "fit {run} {run_rep_sine} --demos {data} --out {out}/f.json --device cpu",
+     "representation.kind"),
+    ("sample-hidden-huge", "sample {run_hidden_huge} --n 2 --out {out}/x.npz --device cpu", "memory"),
+    ("sample-mlp-nan", "sample {run_mlp_nan} --n 2 --out {out}/x.npz --device cpu", "mlp_ratio"),
+    # explore checks the device name as compose does
+    ("explore-device-cuda", "explore {run} --port 18767 --device cuda", "cuda"),
+    ("explore-device-tpu", "explore {run} --port 18768 --device tpu", "tpu"),
+    ("explore-threads-huge", "explore {run} --port 18769 --threads 100000000000", "--threads"),
+    # execute: numeric extremes and --video-count, all before any work
+    ("exec-speed-overflow", "execute {traj} --out {out}/e.npz --speed 1e300", "floating-point range"),
+    ("exec-speed-underflow", "execute {traj} --out {out}/e.npz --speed 1e-300", "floating-point range"),
+    ("exec-speed-subnormal", "execute {traj} --out {out}/e.npz --speed 1e-320", "floating-point range"),
+    ("exec-speed-nan", "execute {traj} --out {out}/e.npz --speed nan", "speed"),
+    ("exec-settle-huge", "execute {traj} --out {out}/e.npz --settle 1e9", "settle"),
+    ("exec-settle-nan", "execute {traj} --out {out}/e.npz --settle nan", "settle"),
+    ("exec-settle-negative", "execute {traj} --out {out}/e.npz --settle -1", "settle"),
+    ("exec-video-count-zero", "execute {traj} --out {out}/e.npz --video {out}/v.mp4 --video-count 0", "--video-count"),
+    ("exec-video-count-negative", "execute {traj} --out {out}/e.npz --video {out}/v.mp4 --video-count -2",
+     "--video-count"),
+    # reproduce --report-only on a results.json that breaks the layout
+    *[(f"repro-report-{name[4:]}", f"reproduce --report-only --out {{{name}}}", needle) for name, needle in (
+        ("res_list", "JSON object"), ("res_exp_list", "experiments must be an object"), ("res_exp_str", "experiments.a"),
+        ("res_tables", "tables must be a list"), ("res_rows", "rows"), ("res_holds", "holds"), ("res_claim", "'claim'"),
+        ("res_ours", "ours"), ("res_timings", "timings"), ("res_meta", "meta must be an object"))],
+    # numeric extremes of the older commands
+    ("gen-dt-subnormal", "generate --primitive reach+x --n 2 --dt 1e-320 --out {out}/x", "subnormal"),
+    ("eval-gamma-subnormal", "evaluate {data} {traj} --gamma 1e-320", "subnormal"),
+    ("train-lr-overflow", "train {data} --out {out}/r --preset tiny --lr 1e308", "float32"),
+    ("train-lr-subnormal", "train {data} --out {out}/r --preset tiny --lr 1e-320", "subnormal"),
+    ("train-batch-huge", "train {data} --out {out}/r --preset tiny --batch-size 1000000000000", "memory"),
+    ("train-threads-huge", "train {data} --out {out}/r --preset tiny --threads 100000000", "--threads"),
+    ("train-batch-huge-overwrite", "train {data} --out {run} --preset tiny --overwrite --batch-size 1000000000000",
+     "memory"),
+    ("toy-n-huge", "toy2d --out {out}/t --analytic --n 1000000000000", "memory"),
+    ("toy-weights-overflow", "toy2d --out {out}/t --analytic --weights 1e308:1e308", "finite"),
+    ("repro-threads-huge", "reproduce --preset smoke --out {out}/r --threads 100000", "--threads"),
+    ("export-fps-subnormal", "export {data} --format lerobot --out {out}/l --fps 1e-320", "--fps"),
+    ("export-fps-overflow", "export {data} --format lerobot --out {out}/l --fps 1e308", "--fps"),
+]
+
+# The issue-22 cases outside this representative subset are marked slow (one or two per class run by default).
+_FAST = {"plot-lr_state_ragged", "plot-lr_meta_n", "eval-lr-nan", "plot-npz-meta-n", "compose-fit-w-str",
+         "compose-fit-no-p", "compose-particles-huge", "compose-weights-overflow", "sample-weights-param-v",
+         "sample-weights-rep-sine", "explore-device-tpu", "exec-speed-overflow", "exec-video-count-zero",
+         "repro-report-list", "repro-report-holds", "gen-dt-subnormal", "train-batch-huge-overwrite"}
+SLOW = {c[0] for c in CASES[_BEFORE_ISSUE_22:]} - _FAST

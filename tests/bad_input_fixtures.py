@@ -131,7 +131,9 @@ def build(root: Path) -> dict[str, Path]:
     (f["otherdir"] / "notes.txt").write_text("mine\n")
     f["md"] = root / "notes.md"
     f["md"].write_text("# notes\n")
-    return f
+    from bad_input_fixtures_more import build_more
+
+    return f | build_more(root, f)
 
 
 def snapshot(root: Path) -> dict[str, str]:

@@ -2,7 +2,8 @@
 
 Every case runs ``motioncomp`` in a subprocess (a small thread pool runs them side by side) on the
 tiny fixtures of ``bad_input_fixtures.py``, built once. ``{name}`` in a case is a fixture's path,
-``{out}`` a fresh path in the case's own folder. A case marked ``usage`` is a malformed argument
+``{out}`` a fresh path in the case's own folder. The bulk of the newer cases is marked ``slow``
+(``-m "not slow"`` runs one or two of each class). A case marked ``usage`` is a malformed argument
 that tyro reports with its usage box; every other case must end with one ``motioncomp: error:``
 line that contains the needle (any lines before it must be ``motioncomp: warning:`` lines).
 """
@@ -16,7 +17,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-from bad_input_cases import CASES
+from bad_input_cases import CASES, SLOW
 from bad_input_fixtures import build, snapshot
 
 # The console script next to this interpreter (a venv's bin/), else the same entry point through -c.
@@ -48,12 +49,16 @@ def _run_case(root: Path, f: dict, case: tuple) -> tuple:
 
 
 @pytest.fixture(scope="module")
-def results(fixtures):
+def results(fixtures, request):
+    """Every selected case's result, run side by side (``-m "not slow"`` leaves the slow ones out)."""
     root, f = fixtures
+    selected = {item.callspec.params["case"][0] for item in request.session.items
+                if hasattr(item, "callspec") and "case" in item.callspec.params}
+    todo = [c for c in CASES if c[0] in selected]
     workers = int(os.environ.get("MOTIONCOMP_TEST_WORKERS", "4"))
     with ThreadPoolExecutor(workers) as pool:
-        done = pool.map(lambda c: _run_case(root, f, c), CASES)
-        return {c[0]: r for c, r in zip(CASES, done)}
+        done = pool.map(lambda c: _run_case(root, f, c), todo)
+        return {c[0]: r for c, r in zip(todo, done)}
 
 
 def test_there_are_enough_cases_and_every_command_is_covered():
@@ -64,7 +69,8 @@ def test_there_are_enough_cases_and_every_command_is_covered():
     assert set(collect_commands()) <= covered
 
 
-@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+@pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.slow) if c[0] in SLOW else c for c in CASES],
+                         ids=[c[0] for c in CASES])
 def test_bad_input(results, case):
     code, err, changed = results[case[0]]
     assert code == 2, (code, err[-2000:])

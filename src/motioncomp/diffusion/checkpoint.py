@@ -7,9 +7,10 @@
 - ``log.jsonl``: one JSON object per logged step (train loss, periodic validation loss).
 
 Every file is written to a temp file and renamed, so a kill at any moment leaves the previous
-save intact. Loading checks that ``config.json`` agrees with itself, with the weights' shapes and
-with the sizes recorded inside the weights file (:func:`check_config`), naming the field that does
-not. The training state is written first: if a kill separates it from the weights, resume
+save intact. Loading checks that ``config.json`` agrees with itself (:func:`check_config`), with
+the weights' shapes and with what the weights file's header records about the config it was
+saved with (sizes, parameterisation, representation, model config and :func:`config_hash`),
+naming the field that does not. The training state is written first: if a kill separates it from the weights, resume
 starts from the older of the two, losing only the steps since it.
 """
 
