@@ -149,7 +149,9 @@ def build(root: Path) -> dict[str, Path]:
     f["md"] = root / "notes.md"
     f["md"].write_text("# notes\n")
     f |= _output_fixtures(root, f)
-    return f
+    from bad_input_fixtures_more import build_more
+
+    return f | build_more(root, f)
 
 
 def snapshot(root: Path) -> dict[str, str]:

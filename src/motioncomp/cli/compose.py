@@ -72,8 +72,9 @@ def compose(
     from motioncomp.commands.checks import check_sampling
     from motioncomp.commands.outputs import hold_outputs
 
-    hold_outputs([("--out", out)], lambda: check_sampling(out, n, seed, steps, overwrite, runs, device, obs, weights_from))
     chosen = options.chosen(sampler)
+    hold_outputs([("--out", out)], lambda: check_sampling(out, n, seed, steps, overwrite, runs, device, obs, weights_from,
+                                                          chosen.get("particles")))
     from motioncomp.commands.scenes import constraint_request
     from motioncomp.commands.workflows import compose_to_file, parse_numbers
     from motioncomp.runtime.precision import resolve_precision

@@ -11,10 +11,13 @@ import sys
 from pathlib import Path
 
 from motioncomp.runtime.errors import MotioncompError
-from motioncomp.runtime.resources import bootstrap_bytes, check_memory, demonstrations_bytes, sampling_bytes
+from motioncomp.runtime.resources import (bootstrap_bytes, check_memory, demonstrations_bytes, sampling_bytes,
+                                          trajectory_bytes)
 from motioncomp.commands.outputs import (EXECUTION, RUN, TOY2D, VIDEO, check_apart, check_out, output_kind,
                                          trajectory_kind)
-from motioncomp.runtime.values import check_finite, check_positive, check_seed
+from motioncomp.runtime.values import check_finite, check_positive, check_seed, check_threads
+
+FLOAT32_MAX = 3.4028234663852886e38
 
 
 def obs_input(obs: str) -> Path | None:
@@ -84,19 +87,23 @@ def check_train(data: Path, out: Path, seed: int, steps: int | None, resume: boo
     check_seed(seed)
     check_positive(steps, "--steps", allow_none=True)
     check_device_name(device)
-    for value, flag in ((batch_size, "--batch-size"), (threads, "--threads")):
-        check_positive(value, flag, allow_none=True)
+    check_positive(batch_size, "--batch-size", allow_none=True)
+    check_threads(threads)
+    if batch_size is not None:  # a lower bound: each sample holds at least two 7-joint states (and their ee)
+        check_memory(trajectory_bytes(batch_size, 2), f"--batch-size {batch_size}")
     if lr is not None:
         check_finite(lr, "--lr", positive=True)
+        if lr > FLOAT32_MAX:
+            raise MotioncompError(f"--lr must fit in float32 (at most {FLOAT32_MAX:.3g}), got {lr}")
     from motioncomp.trajectories import load_trajectories  # numpy only: a bad dataset fails before torch loads
 
     load_trajectories(data)
 
 
 def check_sampling(out: Path, n: int, seed: int, steps: int | None, overwrite: bool, runs: list[Path],
-                   device: str, obs: str, weights_from: Path | None = None) -> None:
-    """``motioncomp sample`` and ``compose``: OUT (apart from every input), --n, --seed, --steps, --device, each
-    run's config.json, the memory it would take and --obs."""
+                   device: str, obs: str, weights_from: Path | None = None, particles: int | None = None) -> None:
+    """``motioncomp sample`` and ``compose``: OUT (apart from every input), --n, --seed, --steps, --device,
+    --smc.particles, each run's config.json, the memory it would take and --obs."""
     from motioncomp.diffusion.run_config import read_config  # json only: a bad run fails before torch loads
 
     check_apart([*(("RUN_DIR", r) for r in runs), ("--obs", obs_input(obs)), ("--weights-from", weights_from)],
@@ -106,9 +113,11 @@ def check_sampling(out: Path, n: int, seed: int, steps: int | None, overwrite: b
     check_seed(seed)
     check_positive(steps, "--steps", allow_none=True)
     check_device_name(device)
+    check_positive(particles, "--smc.particles", allow_none=True)
     configs = [read_config(run) for run in runs]
     if configs:
-        check_memory(sampling_bytes(n, configs[0]["model"], len(configs)), f"sampling --n {n}",
+        what = f"sampling --n {n}" + (f" --smc.particles {particles}" if particles else "")
+        check_memory(sampling_bytes(n, configs[0]["model"], len(configs), particles or 1), what,
                      "sample in smaller batches")
     from motioncomp.sampling.obs import resolve_obs  # numpy and the robot model, no torch
 
@@ -127,6 +136,7 @@ def check_toy2d(out: Path, n: int, seed: int, overwrite: bool) -> None:
     check_out(out, TOY2D, overwrite)
     check_positive(n, "--n", minimum=2)
     check_seed(seed)
+    check_memory(trajectory_bytes(n, 1, dof=2, extra=0) * 8, f"--n {n}")  # samples, noise and the sampler's state
 
 
 def check_fit(out: Path, seed: int, overwrite: bool, fewshot_out: Path | None, runs: tuple[Path, ...] = (),
@@ -155,9 +165,12 @@ def check_bench(out: Path, json: Path | None, overwrite: bool, reproduce_dir: Pa
         check_out(json, "JSON file", overwrite, flag="--json")
 
 
-def check_execute(input: Path, out: Path, json: Path | None, video: Path | None, overwrite: bool) -> None:
+def check_execute(input: Path, out: Path, json: Path | None, video: Path | None, overwrite: bool,
+                  video_count: int = 1) -> None:
     """``motioncomp execute``: OUT a .npz, --json a .json, --video a .mp4, each new (or, with --overwrite, one of
-    its own kind), apart from INPUT and from each other; all before the first write."""
+    its own kind), apart from INPUT and from each other, and --video-count (whether or not --video is given); all
+    before the first write."""
+    check_positive(video_count, "--video-count")
     if Path(out).suffix != ".npz":
         raise MotioncompError(f"--out must be a .npz file, got {out}")
     for flag, path, suffix in (("--json", json, ".json"), ("--video", video, ".mp4")):

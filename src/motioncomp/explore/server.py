@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Sequence
 
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.values import check_threads
 
 DEFAULT_HOST = "127.0.0.1"  # local only unless asked otherwise
 DEFAULT_PORT = 8080
@@ -88,8 +89,7 @@ def set_threads(threads: int | None) -> None:
     if threads is not None:
         import torch
 
-        if threads <= 0:
-            raise MotioncompError(f"--threads must be > 0, got {threads}")
+        check_threads(threads)
         torch.set_num_threads(threads)
 
 
