@@ -25,6 +25,7 @@ _SCRIPT = Path(sys.executable).with_name("motioncomp")
 EXE = [str(_SCRIPT)] if _SCRIPT.is_file() else [
     sys.executable, "-c", "import sys; from motioncomp.cli.main import main; sys.argv[0] = 'motioncomp'; main()"]
 NP = "--no-progress"
+PROGRESS = ("generate", "train", "sample", "compose", "toy2d", "reproduce")  # the commands that take NP
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +40,7 @@ def _run_case(root: Path, f: dict, case: tuple) -> tuple:
     out = root / "cases" / name
     out.mkdir(parents=True)
     argv = [a.format(out=out, **f) for a in args.split()]
-    if argv[0] in ("generate", "train", "sample", "compose", "toy2d", "reproduce"):
+    if argv[0] in PROGRESS:
         argv.append(NP)
     before = snapshot(root / "in")
     env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "PYTHONWARNINGS": "ignore"}
@@ -65,9 +66,7 @@ def test_there_are_enough_cases_and_every_command_is_covered():
     assert set(collect_commands()) <= covered
 
 
-@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
-def test_bad_input(results, case):
-    code, err, changed = results[case[0]]
+def _check(case: tuple, code: int, err: str, changed: bool) -> None:
     assert code == 2, (code, err[-2000:])
     assert "Traceback" not in err, err[-2000:]
     assert not changed, "an output was created or changed"
@@ -80,6 +79,30 @@ def test_bad_input(results, case):
     assert len(lines[-1]) < 400 and case[2] in lines[-1], lines[-1]
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+def test_bad_input(results, case):
+    _check(case, *results[case[0]])
+
+
+# Cases that need no fixture, one or two per command: in-process, so they run in the fast loop too.
+IN_PROCESS = ("gen-seed-negative", "gen-bad-spec", "gen-n-text", "plot-missing", "train-missing-data",
+              "sample-missing-run", "toy-n-zero", "repro-only-bogus", "bench-out-suffix", "unknown-command",
+              "exec-missing", "export-missing")
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if c[0] in IN_PROCESS], ids=lambda c: c[0])
+def test_bad_input_in_process(case, tmp_path, capsys):
+    from cli_helpers import run_cli
+
+    out = tmp_path / case[0]
+    out.mkdir()
+    argv = [a.format(out=out) for a in case[1].split()]
+    code, cap = run_cli(argv + ([NP] if argv[0] in PROGRESS else []), capsys)
+    _check(case, code, cap.err, snapshot(out) != {})
+
+
+@pytest.mark.slow
 def test_sets_outside_the_joint_limits_are_counted_and_warned_about(fixtures):
     """Analysis commands accept them with a warning; written sets record the count (training refuses: a case above)."""
     from motioncomp.io import TrajectorySet, load_trajectories

@@ -2,6 +2,8 @@
 
 import itertools
 
+import pytest
+
 from motioncomp.bench.common import matmul_peak_gflops, median_time
 from motioncomp.bench.markdown import HEADER, prepend_section, render_rows
 
@@ -33,6 +35,7 @@ def test_matmul_peak_is_positive_and_counts_flops():
     assert abs(r["gflops"] - 4 * 2 * 128**3 / r["median_s"] / 1e9) < 1e-6
 
 
+@pytest.mark.slow
 def test_training_flops_count_the_rows_the_network_sees():
     from motioncomp.bench.training import bench_training
     from motioncomp.diffusion.representation import DEFAULT_COEFFS

@@ -114,6 +114,7 @@ def test_non_positive_speed_is_an_error():
         execute_trajectories(straight(STEP)[None], speed=0.0)
 
 
+@pytest.mark.slow
 def test_cli_execute_file_video_and_refusals(tmp_path, capsys):
     from motioncomp.cli.main import main
 

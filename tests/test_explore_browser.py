@@ -25,8 +25,12 @@ CHROMIUM = os.environ.get("MOTIONCOMP_CHROMIUM") or shutil.which("chromium") or 
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader"]
 DIGEST = re.compile(r"paths digest: ([0-9a-f]{12})")
 
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no Chromium installed (Debian: apt-get install chromium)")
-sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright's Python package is not installed")
+try:
+    from playwright import sync_api
+except ImportError:
+    sync_api = None
+needs_browser = pytest.mark.skipif(CHROMIUM is None or sync_api is None,
+                                   reason="no Chromium installed (Debian: apt-get install chromium) or no Playwright")
 
 
 def _free_port() -> int:
@@ -88,6 +92,29 @@ def _non_white(png: bytes) -> float:
     return float((scene.min(axis=2) < 200).mean())
 
 
+def test_the_page_the_browser_loads_carries_the_whole_client(tiny_runs, tmp_path):  # noqa: F811
+    """No browser needed: ``/`` serves viser's web client with its code inline and nothing fetched from elsewhere,
+    so the browser test (and a user offline) gets a working page."""
+    import urllib.request
+
+    from motioncomp.explore.server import start_explorer
+
+    port = _free_port()
+    server, app = start_explorer(tiny_runs, port=port, out=tmp_path / "c.npz")
+    try:
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=30) as r:
+            status, kind, page = r.status, r.headers.get("Content-Type", ""), r.read().decode()
+    finally:
+        app.close()
+        server.stop()
+    assert status == 200 and kind.startswith("text/html") and page.lstrip().lower().startswith("<!doctype html>")
+    assert "<script" in page and len(page) > 100_000  # the client's bundle itself, not a loader
+    assert not re.search(r"""(?:src|href)=["']?(?:https?:)?//""", page)  # no CDN, no remote asset
+
+
+@pytest.mark.browser
+@pytest.mark.slow
+@needs_browser
 def test_dragging_a_weight_slider_redraws_the_paths_without_console_errors(explorer, tmp_path):
     errors: list[str] = []
     with sync_api.sync_playwright() as p:

@@ -73,6 +73,7 @@ def _start_generate(tmp_path: Path) -> tuple[subprocess.Popen, list[int]]:
     return p, workers
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_killed_generate_leaves_no_workers(tmp_path):
     p, workers = _start_generate(tmp_path)
@@ -86,6 +87,7 @@ def test_killed_generate_leaves_no_workers(tmp_path):
     assert not (tmp_path / "ds").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_ctrl_c_stops_generate_and_its_workers_at_once(tmp_path):
     p, workers = _start_generate(tmp_path)
@@ -119,6 +121,23 @@ def _write_in_child(path: Path, spec: str, seed: int, fault: str) -> int:
                           env=env, timeout=120).returncode
 
 
+def test_a_fault_point_fires_at_its_nth_hit_with_its_signal(tmp_path, monkeypatch):
+    """In-process and fast: SIGINT (Python's KeyboardInterrupt) instead of a kill, on the second dataset write only."""
+    from motioncomp import faults
+
+    monkeypatch.setattr(faults, "_hits", {})
+    monkeypatch.setenv(faults.ENV, "dataset:between-writes@2!INT, atomic:elsewhere.npz")
+    old, new = _small_set("reach+x", 0), _small_set("circle-yz", 1)
+    save_trajectories(tmp_path / "a", old)  # the first hit passes
+    with pytest.raises(KeyboardInterrupt):
+        save_trajectories(tmp_path / "b", new)  # the second stops between episodes.npz and meta.json
+    assert not (tmp_path / "b" / "meta.json").exists() and (tmp_path / "b" / "episodes.npz").is_file()
+    ts = load_trajectories(tmp_path / "b")  # as after a kill there: the new set, whole (its meta is inside)
+    assert ts.meta == new.meta and np.array_equal(ts.q, new.q)
+    faults.fault_point("atomic:meta.json")  # a point that is not armed does nothing
+    assert faults._hits == {"dataset:between-writes": 2}
+
+
 # (kill point, over an existing set?, what loading then gives)
 DATASET_KILLS = [
     ("atomic:episodes.npz", False, "absent"), ("dataset:between-writes", False, "new"), ("atomic:meta.json", False, "new"),
@@ -126,6 +145,7 @@ DATASET_KILLS = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fault, over, expected", DATASET_KILLS)
 def test_killed_dataset_write_loads_whole_or_is_rejected(tmp_path, fault, over, expected):
     old, new = _small_set("reach+x", 0), _small_set("circle-yz", 1)
@@ -171,6 +191,7 @@ def uninterrupted(train_data, tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig, code", [("TERM", 143), ("INT", 130)])
 def test_signal_during_train_saves_the_step_and_resume_is_bitwise_equal(train_data, uninterrupted, tmp_path,
                                                                        sig, code):
@@ -188,6 +209,7 @@ def test_signal_during_train_saves_the_step_and_resume_is_bitwise_equal(train_da
     assert _log(out) == _log(uninterrupted)
 
 
+@pytest.mark.slow
 def test_kill_mid_checkpoint_leaves_a_temp_that_resume_removes(train_data, uninterrupted, tmp_path):
     out = tmp_path / "run"
     p = run("train", train_data, "--out", out, *TRAIN, fault="atomic:model.safetensors@2")  # the last save
@@ -199,10 +221,12 @@ def test_kill_mid_checkpoint_leaves_a_temp_that_resume_removes(train_data, unint
     assert (out / "model.safetensors").read_bytes() == (uninterrupted / "model.safetensors").read_bytes()
 
 
+@pytest.mark.slow
 def test_recorded_device_is_the_one_used(uninterrupted):
     assert json.loads((uninterrupted / "config.json").read_text())["train"]["device"] == "cpu"
 
 
+@pytest.mark.slow
 def test_resume_at_the_requested_step_says_so(train_data, uninterrupted):
     p = run("train", train_data, "--out", uninterrupted, *TRAIN, "--resume")
     assert p.returncode == 0 and "already at step 12" in p.stdout, (p.stdout, p.stderr)
@@ -234,6 +258,7 @@ def _reproduce(out: Path, fault: str | None = None) -> int:
                           capture_output=True).returncode
 
 
+@pytest.mark.slow
 def test_interrupted_reproduce_then_rerun_gives_the_same_results(tmp_path):
     """Killed inside its first stage (its samples computed, not yet written), then rerun: the uninterrupted results."""
     whole, cut = tmp_path / "whole", tmp_path / "cut"

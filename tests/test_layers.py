@@ -106,6 +106,7 @@ def imported() -> dict[str, subprocess.CompletedProcess]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("package", PACKAGES)
 def test_importing_a_package_alone_loads_only_allowed_packages(package, imported):
     _require(package)

@@ -117,6 +117,7 @@ def test_params_are_nan_padded_per_part():
         assert np.isnan(params).tolist() == ([False, True, True] if label == 0 else [True, False, False])
 
 
+@pytest.mark.slow
 def test_mixture_frequencies():
     spec = parse_spec("reach+x:3|reach+y:1|circle-xy:1")
     rng = np.random.default_rng(0)

@@ -40,6 +40,7 @@ def _targets(ts, spec, i):
     return ts.ee[i, 0] + spec.displacement(s, ts.label[i], ts.params[i])
 
 
+@pytest.mark.slow
 def test_every_demo_of_every_primitive_respects_the_primitive_jerk_bound():
     # the generator redraws a demo that breaks the bound, so the IK itself must never need that:
     # no draw that tracked its target was rejected for chatter or the bound

@@ -13,7 +13,8 @@ from motioncomp.study.report import write_report
 from test_report import make_results
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no Chromium on PATH (apt-get install chromium; .ci/run does)")
+needs_chromium = pytest.mark.skipif(CHROMIUM is None,
+                                    reason="no Chromium on PATH (apt-get install chromium; .ci/run does)")
 # The verdict badges' colours (report_html.STYLE): green, red, amber.
 BADGES = {"reproduced": (0x1A, 0x7F, 0x37), "did not reproduce": (0xCF, 0x22, 0x2E), "inconclusive": (0xBF, 0x87, 0x00)}
 
@@ -32,6 +33,22 @@ def page(tmp_path_factory):
     return out / "report.html"
 
 
+def test_the_badge_colours_looked_for_are_the_stylesheets(page):
+    """The screenshot test counts pixels of these colours: each verdict's badge class in the page has that colour."""
+    import re
+
+    from motioncomp.study.report import VERDICTS
+
+    html = page.read_text()
+    for verdict, css, _ in VERDICTS.values():
+        hex_colour = re.search(rf"\.{css}\{{background:#([0-9a-f]{{6}})\}}", html).group(1)
+        assert tuple(bytes.fromhex(hex_colour)) == BADGES[verdict], verdict
+        assert f"class='badge {css}'" in html  # the page draws that badge
+
+
+@pytest.mark.browser
+@pytest.mark.slow
+@needs_chromium
 def test_dom_puts_the_scoreboard_first(page):
     dom = _chromium("--dump-dom", page.as_uri()).stdout
     assert "<body>" in dom
@@ -41,6 +58,9 @@ def test_dom_puts_the_scoreboard_first(page):
     assert body.index('id="scoreboard"') < body.index('id="exp-table1"')
 
 
+@pytest.mark.browser
+@pytest.mark.slow
+@needs_chromium
 def test_first_screen_shows_the_scoreboard(page, tmp_path):
     from PIL import Image
 

@@ -38,6 +38,7 @@ def smoke(tmp_path_factory):
             "mtimes": mtimes}
 
 
+@pytest.mark.slow
 def test_results_hold_every_experiment(smoke):
     results = json.loads((smoke["out"] / "results.json").read_text())
     assert list(results["experiments"]) == list(EXPERIMENTS)
@@ -76,6 +77,7 @@ def test_results_hold_every_experiment(smoke):
     assert results["meta"]["preset"] == "smoke" and results["meta"]["stage_seeds"]
 
 
+@pytest.mark.slow
 def test_fewshot_reports_every_method_per_target_and_the_sweep(smoke):
     exp = json.loads((smoke["out"] / "results.json").read_text())["experiments"]["fewshot"]
     rows = exp["tables"][0]["rows"]
@@ -87,6 +89,7 @@ def test_fewshot_reports_every_method_per_target_and_the_sweep(smoke):
     assert (smoke["out"] / "report.md").read_text().count("Few-shot skills") == 1
 
 
+@pytest.mark.slow
 def test_report_files_exist(smoke):
     out = smoke["out"]
     md, html = (out / "report.md").read_text(), (out / "report.html").read_text()
@@ -102,6 +105,7 @@ def test_report_files_exist(smoke):
     assert list((out / "videos").rglob("*.mp4"))
 
 
+@pytest.mark.slow
 def test_ground_truths_share_the_samples_initial_states(smoke):
     from motioncomp.io import load_trajectories
 
@@ -114,6 +118,7 @@ def test_ground_truths_share_the_samples_initial_states(smoke):
     assert not np.allclose(draws[0].q[:, 1:], draws[1].q[:, 1:])  # two different draws
 
 
+@pytest.mark.slow
 def test_second_run_reuses_everything(smoke):
     statuses = {e["stage"]: e["status"] for e in smoke["second_log"]}
     assert statuses and set(statuses.values()) == {"reused"}
@@ -254,6 +259,7 @@ def test_mode_predictions_and_ground_truth_specs():
     assert [t.primitive.name for t in spec.parts[0].terms] == ["reach-y", "circle-xy@+y"]
 
 
+@pytest.mark.slow
 def test_sampler_quality_bench_reads_a_reproduce_run(smoke, tmp_path):
     from motioncomp.bench.quality import bench_sampler_quality, quality_rows, quality_section
     from motioncomp.study.layout import RunLayout
@@ -280,6 +286,7 @@ def test_sampler_quality_bench_reads_a_reproduce_run(smoke, tmp_path):
 
 
 
+@pytest.mark.slow
 def test_table1_sampler_bench_reads_a_reproduce_run(smoke, tmp_path):
     from motioncomp.bench.table1_samplers import bench_table1_samplers, table1_section
     from motioncomp.study.layout import RunLayout
@@ -300,6 +307,7 @@ def test_table1_sampler_bench_reads_a_reproduce_run(smoke, tmp_path):
     with pytest.raises(MotioncompError, match="no finished reproduce run"):
         bench_table1_samplers(RunLayout(tmp_path))
 
+@pytest.mark.slow
 def test_samplers_option_adds_only_the_new_samplers_stages(smoke, tmp_path):
     import shutil
 
@@ -318,6 +326,7 @@ def test_samplers_option_adds_only_the_new_samplers_stages(smoke, tmp_path):
     assert [(r[0], r[1]) for r in rows] == [(m, s) for m in ("product", "blend") for s in ("ddpm", "smc")]
 
 
+@pytest.mark.slow
 def test_load_set_reads_a_run_root_given_as_path_or_str(smoke):
     from motioncomp.io import load_trajectories
     from motioncomp.study.layout import load_set

@@ -220,7 +220,8 @@ def test_deferred_nan_check_on_accelerators_names_the_first_bad_step():
         ctx.check()
 
 
-@pytest.mark.parametrize("sampler", ["ddpm", "ddim", "ula"])
+@pytest.mark.parametrize("sampler", [pytest.param("ddpm", marks=pytest.mark.slow), "ddim",
+                                     pytest.param("ula", marks=pytest.mark.slow)])
 def test_bf16_network_precision_stays_close_to_fp32(sampler):
     """bf16 autocast changes the network's arithmetic, not the sampler's: same noise, nearly the same samples."""
     from motioncomp.diffusion.policy import Policy

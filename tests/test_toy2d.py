@@ -45,6 +45,7 @@ def test_product_mode_unequal_variances_ula_exact_ddpm_not():
     assert ddpm["mean_rel"] > 0.15 and ddpm["var_rel"] > 0.15
 
 
+@pytest.mark.slow
 def test_learned_experts_reach_the_analytic_means():
     result = toy2d(sampler="ddpm", analytic=False, n=1000, seed=0, progress=False)
     for row in result["weightings"]:
@@ -54,6 +55,7 @@ def test_learned_experts_reach_the_analytic_means():
         assert np.allclose(np.diag(e["cov"]), 1.0, rtol=0.25)
 
 
+@pytest.mark.slow
 def test_learned_experts_under_ula_reach_the_analytic_blend():
     # ULA equilibrates to the composed density far from both experts' data (the origin for 1:1):
     # a learned ε that extrapolates badly there shifts the means (measured up to 0.87) and
@@ -66,6 +68,7 @@ def test_learned_experts_under_ula_reach_the_analytic_blend():
     assert np.allclose(var, 1.0, atol=0.3), var
 
 
+@pytest.mark.slow
 def test_learned_eps_extrapolates_the_gaussian_score():
     from motioncomp.toy.analytic import GaussianMixtureDenoiser
     from motioncomp.toy.mlp import train_toy_denoiser

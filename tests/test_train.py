@@ -99,12 +99,16 @@ def test_saved_weights_are_the_ema_and_load_identically(run_dir):
     assert set(a.signature) == {"horizon", "dof", "robot", "schedule", "representation"}
 
 
-def test_same_seed_same_weights_and_loss_goes_down(data_dir, run_dir, tmp_path):
+def test_same_seed_same_weights(data_dir, run_dir, tmp_path):
     train_policy(data_dir, tmp_path / "again", tiny(), progress=False)
     assert losses(tmp_path / "again") == losses(run_dir)
     train_policy(data_dir, tmp_path / "other", tiny(seed=1), progress=False)
     assert losses(tmp_path / "other") != losses(run_dir)
-    # training lowers the held-out loss well below that of the fresh model (ε = σ_t x_t)
+
+
+@pytest.mark.slow
+def test_training_lowers_the_held_out_loss(data_dir, tmp_path):
+    # well below that of the fresh model (ε = σ_t x_t)
     train_policy(data_dir, tmp_path / "longer", tiny(steps=100, lr=3e-3, log_every=50, val_every=50), progress=False)
     trained = [json.loads(line)["val_loss"] for line in (tmp_path / "longer" / "log.jsonl").read_text().splitlines()]
     fresh = _fresh_val_loss(tmp_path / "longer", data_dir)

@@ -13,6 +13,7 @@ def _two_tiles(T: int = 6) -> np.ndarray:
     return np.stack([h + s * np.array([0.6, 0.2, 0, 0.3, 0, 0.2, 0]), h + s * np.array([-0.6, 0, 0, 0, 0, 0, 0])])
 
 
+@pytest.mark.slow
 def test_render_frames_shape_and_motion():
     from motioncomp.viz.video import render_frames
 
@@ -50,6 +51,7 @@ def _tile_stats(frame: np.ndarray) -> dict:
     return {"white": white, "orange": orange}
 
 
+@pytest.mark.slow
 def test_camera_frames_the_arm_and_the_path():
     from motioncomp.robot.fr3 import home_qpos
     from motioncomp.viz.video import render_frames
@@ -68,6 +70,7 @@ def test_camera_frames_the_arm_and_the_path():
     assert _tile_stats(still[-1])["orange"] < last["orange"]
 
 
+@pytest.mark.slow
 def test_labels_are_drawn_into_each_tile():
     from motioncomp.viz.video import render_frames
 
