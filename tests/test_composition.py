@@ -13,6 +13,7 @@ from motioncomp.toy.analytic import GaussianMixtureDenoiser as G
 from motioncomp.toy.analytic import gaussian_product
 from motioncomp.sampling.composition import Composition, normalise_weights
 from motioncomp.sampling.samplers import sample
+from stats import DDPM_VAR_BIAS, mean_tolerance, ula_product_tolerances, var_tolerance
 
 A, B, C = G.gaussian([5, 5], 1.0), G.gaussian([-5, -5], 1.0), G.gaussian([0, 3], [0.5, 2.0])
 
@@ -111,21 +112,24 @@ def test_blend_of_equal_variance_gaussians_closed_form():
         for w in [(1, 1), (2, 1), (1, 2)]:
             comp = Composition([A, B], w, "blend")
             x = sample(comp, n, obs=None, sampler=sampler, generator=torch.Generator().manual_seed(1)).double()
-            exact = 5.0 * (w[0] - w[1]) / sum(w)
-            se = x.std(0) / np.sqrt(n)
-            assert torch.all((x.mean(0) - exact).abs() < 4 * se), (sampler, w, x.mean(0))
-            assert torch.allclose(x.var(0), torch.ones(2, dtype=torch.float64), rtol=0.1), (sampler, w, x.var(0))
+            exact, ones = 5.0 * (w[0] - w[1]) / sum(w), torch.ones(2, dtype=torch.float64)
+            assert torch.all((x.mean(0) - exact).abs() < mean_tolerance(x.std(0), n)), (sampler, w, x.mean(0))  # 4 SE
+            rtol = var_tolerance(n) + (DDPM_VAR_BIAS if sampler == "ddpm" else 0.0)  # 4 SE (+ ddpm's known bias)
+            assert torch.allclose(x.var(0), ones, rtol=rtol, atol=0), (sampler, w, x.var(0))
 
 
 def test_product_of_unequal_gaussians_needs_ula():
     A4 = G.gaussian([-5, -5], 4.0)
     mean, cov = gaussian_product([[5, 5], [-5, -5]], [1.0, 4.0], [1, 1])
     assert np.allclose(mean, 3.0) and np.allclose(cov, 0.8 * np.eye(2))
-    comp = Composition([A, A4], [1, 1], "product")
-    ula = sample(comp, 2000, obs=None, sampler="ula", generator=torch.Generator().manual_seed(0)).double()
-    ddpm = sample(comp, 2000, obs=None, sampler="ddpm", generator=torch.Generator().manual_seed(0)).double()
-    assert torch.all((ula.mean(0) / 3.0 - 1).abs() < 0.05) and torch.all((ula.var(0) / 0.8 - 1).abs() < 0.05)
-    assert torch.all((ddpm.mean(0) / 3.0 - 1).abs() > 0.15) and torch.all((ddpm.var(0) / 0.8 - 1).abs() > 0.15)
+    comp, n = Composition([A, A4], [1, 1], "product"), 2000
+    ula = sample(comp, n, obs=None, sampler="ula", generator=torch.Generator().manual_seed(0)).double()
+    ddpm = sample(comp, n, obs=None, sampler="ddpm", generator=torch.Generator().manual_seed(0)).double()
+    # ULA's known bias on this product, plus 4 SE of noise
+    mean_tol, var_tol = ula_product_tolerances(n)
+    assert torch.all((ula.mean(0) / 3.0 - 1).abs() < mean_tol) and torch.all((ula.var(0) / 0.8 - 1).abs() < var_tol)
+    # reverse diffusion is off by ~28% (mean) and ~33% (variance): outside both bands by > 4 of its own SE
+    assert torch.all((ddpm.mean(0) / 3.0 - 1).abs() > mean_tol) and torch.all((ddpm.var(0) / 0.8 - 1).abs() > var_tol)
 
 
 
@@ -140,10 +144,11 @@ def test_the_last_step_of_a_product_leaves_no_noise_where_the_data_has_none(samp
     assert comp.weight_sum == pytest.approx(sum(weights))
     x = sample(comp, 500, obs=None, sampler=sampler, steps=50,
                generator=torch.Generator().manual_seed(0)).double()
+    # 1e-3 is 10 SD of the target along y (SD <= 1e-4): no draw of 500 gets there by chance (p ~ 1e-20)
     assert x[:, 1].abs().max() < 1e-3, (sampler, x[:, 1].abs().max())
     # DDIM's deterministic flow on a summed score collapses the spread, and SMC's one group of 500 particles
     # ends in copies of a few; the others keep it.
-    if sampler not in ("ddim", "smc"):
+    if sampler not in ("ddim", "smc"):  # the target's variance along x is 1/sum(w) (0.33-0.71); SE(s²)/σ² = 6%
         assert 0.1 < x[:, 0].var() < 2.0
 
 

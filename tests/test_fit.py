@@ -14,6 +14,7 @@ from motioncomp.fit.optimise import fit_weights
 from motioncomp.io import TrajectorySet, load_trajectories, save_trajectories
 from motioncomp.robot.fr3 import home_qpos
 from motioncomp.toy.analytic import GaussianMixtureDenoiser
+from stats import mean_tolerance
 
 
 def _points(x):
@@ -29,7 +30,9 @@ def test_blend_weight_of_two_gaussians_is_recovered_from_20_samples(seed):
     demos = np.random.default_rng(100 + seed).normal(w * m1 + (1 - w) * m2, 0.5, (20, 2))
     objective = CRNObjective([a, b], demos[:, None, :], _points, mode="blend", n=200, steps=20, seed=seed)
     result = fit_weights(objective, 2, "blend", budget=30)
-    assert abs(result.weights[0] - w) < 0.05, result.weights
+    # The fit matches the demos' mean x = 3 - 6w: SE(w) = sqrt(0.5²/20 + 0.5²/200) / 6 = 0.020 (the demos and the
+    # objective's 200 samples; 0.018 measured over 30 seeds), so 4 SE = 0.078 (the equal blend 0.5 is 10 SE away)
+    assert abs(result.weights[0] - w) < mean_tolerance(0.5, 1 / (1 / 20 + 1 / 200)) / 6, result.weights
     assert result.evaluations <= 30 and len(objective.trace) == result.evaluations
     assert result.value == min(e["value"] for e in result.trace)
 
@@ -39,7 +42,8 @@ def test_common_random_numbers_make_the_objective_repeatable_and_the_budget_bind
     demos = np.random.default_rng(0).normal([0.0, 0.0], 0.5, (10, 1, 2))
     objective = CRNObjective([a, b], demos, _points, mode="blend", n=50, steps=10, seed=3)
     assert objective([0.4, 0.6]) == objective([0.4, 0.6])
-    assert objective([0.5, 0.5]) < objective([0.9, 0.1])  # demos sit at the w = 0.5 blend's mean
+    # demos sit at the w = 0.5 blend's mean, w = 0.9 puts the samples' mean 2.4 away (14 SE of the means' difference)
+    assert objective([0.5, 0.5]) < objective([0.9, 0.1])
     assert fit_weights(objective, 2, "blend", budget=3).evaluations == 3
     with pytest.raises(MotioncompError, match="budget"):
         fit_weights(objective, 2, "blend", budget=0)

@@ -14,9 +14,10 @@ from motioncomp.metrics import (
     mmd_fk_points,
     shares_initial_states,
 )
-from motioncomp.metrics.mmd import grams, points_to_features
+from motioncomp.metrics.mmd import grams, kernel_gram, mmd_from_grams, points_to_features
 from motioncomp.robot.fr3 import home_qpos, joint_limits
 from motioncomp.robot.kinematics import default_fk
+from stats import mean_tolerance
 
 STATES = 17  # short trajectories keep the tests fast
 
@@ -65,13 +66,26 @@ def test_precomputed_points_and_symmetry():
     assert mmd_fk(X, Y) == v  # deterministic
 
 
+def null_se(X, Y, perms: int = 200) -> float:
+    """SD of MMD-FK over random splits of X ∪ Y into sets of their sizes: the estimator's standard error when both
+    sets come from one distribution (a permutation estimate)."""
+    F = points_to_features(fk_points(np.concatenate([X, Y])))
+    K, rng, values = kernel_gram(F, F), np.random.default_rng(0), []
+    for _ in range(perms):
+        i = rng.permutation(len(F))
+        a, b = i[:len(X)], i[len(X):]
+        values.append(mmd_from_grams(K[np.ix_(a, a)], K[np.ix_(b, b)], K[np.ix_(a, b)]))
+    return float(np.std(values))
+
+
 def test_two_samples_of_one_distribution_are_close_and_a_shift_grows():
     X = paths(4, 80)
+    se = null_se(X, paths(5, 80))  # ~0.004 at 80 vs 80 (0.0042 over 100 seeds)
     null = [mmd_fk(X, paths(seed, 80)) for seed in (5, 6, 7)]
-    signal = mmd_fk(X, paths(5, 80, shift=0.1))
-    assert max(abs(v) for v in null) < 0.015
-    assert signal > 5 * max(abs(v) for v in null)
-    shifts = [0.0, 0.05, 0.1, 0.2, 0.4, 0.8]
+    assert max(abs(v) for v in null) < 4 * se  # 4 SE
+    assert mmd_fk(X, paths(5, 80, shift=0.2)) > 4 * se  # a 0.2 rad shift: 0.12 ± 0.02, outside the null band
+    # each step adds >= 5.7 SD of its increment (100 seeds; 0 -> 0.05 rad did not: 1.3 SD, 8% of seeds decrease)
+    shifts = [0.0, 0.2, 0.4, 0.8]
     for f in (mmd_fk, mmd_ee, mmd_config):
         values = [f(X, paths(5, 80, shift=s)) for s in shifts]
         assert np.all(np.diff(values) > 0), (f.__name__, values)
@@ -112,7 +126,7 @@ def test_bootstrap_interval_and_duplicate_handling():
     reps = r["replicates"]
     # Pairs of the same original trajectory are left out, so replicates centre on the value;
     # excluding only the resampled diagonal would shift them up by ~2 standard deviations here.
-    assert abs(reps.mean() - r["value"]) < 0.25 * reps.std()
+    assert abs(reps.mean() - r["value"]) < mean_tolerance(reps.std(), len(reps), k=5)  # 5 SE of the replicates' mean
     again = mmd_bootstrap(X, Y, n_boot=400, seed=0)
     assert again["low"] == r["low"] and again["high"] == r["high"]
     assert mmd_bootstrap(X, Y, n_boot=400, seed=1)["low"] != r["low"]

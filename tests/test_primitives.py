@@ -6,6 +6,7 @@ import pytest
 from motioncomp.data.primitives import get_primitive, min_jerk, primitive_names
 from motioncomp.data.spec import parse_spec
 from motioncomp.errors import MotioncompError
+from stats import proportion_tolerance
 
 S = np.linspace(0.0, 1.0, 2001)
 AX = {"x": 0, "y": 1, "z": 2}
@@ -92,7 +93,8 @@ def test_sampled_params_stay_in_range():
         lo, hi = np.array(list(p.param_ranges.values())).T
         draws = np.stack([p.sample_params(rng) for _ in range(200)])
         assert np.all(draws >= lo) and np.all(draws <= hi)
-        assert draws.std(0).min() > 0.2 * (hi - lo).min()  # they do vary
+        # they do vary: a uniform draw's SD is 0.29 (hi - lo), known to ~3% at 200 draws (> 9 SE above 0.2)
+        assert draws.std(0).min() > 0.2 * (hi - lo).min()
 
 
 def test_spec_parsing_and_canonical_form():
@@ -123,11 +125,11 @@ def test_mixture_frequencies():
     rng = np.random.default_rng(0)
     n = 20000
     labels = np.array([spec.sample(rng)[0] for _ in range(n)])
-    freq = np.bincount(labels, minlength=3) / n
-    np.testing.assert_allclose(freq, [0.6, 0.2, 0.2], atol=0.015)
+    freq, p = np.bincount(labels, minlength=3) / n, np.array([0.6, 0.2, 0.2])
+    assert np.all(np.abs(freq - p) <= proportion_tolerance(p, n)), freq  # 4 SE: sqrt(p(1-p)/n)
     eq = parse_spec("reach+x|reach-x|shake+x|oscillate-z")
     labels = np.array([eq.sample(rng)[0] for _ in range(n)])
-    np.testing.assert_allclose(np.bincount(labels, minlength=4) / n, 0.25, atol=0.015)
+    assert np.all(np.abs(np.bincount(labels, minlength=4) / n - 0.25) <= proportion_tolerance(0.25, n))  # 4 SE
 
 
 def test_superposition_is_sum_of_scaled_parts():

@@ -15,6 +15,7 @@ from motioncomp.sampling.ddpm import ddpm
 from motioncomp.sampling.samplers import sample
 from motioncomp.sampling.ula import curvature_bound, default_levels, step_size, ula_settings
 from motioncomp.sampling.steps import trailing_timesteps
+from stats import DDPM_VAR_BIAS, mean_tolerance, var_tolerance
 
 SCHED = Schedule()
 
@@ -103,11 +104,12 @@ def test_nan_guard_names_the_step(sampler, nan_t):
 
 @pytest.mark.parametrize("sampler,kw", [("ddpm", {}), ("ddim", {"steps": 50}), ("ula", {})])
 def test_single_gaussian_closed_form(sampler, kw):
-    d = GaussianMixtureDenoiser.gaussian([2.0, -1.0], [0.25, 1.5])
-    x = sample(d, 3000, obs=None, sampler=sampler, generator=torch.Generator().manual_seed(0), **kw).double()
-    se = torch.sqrt(torch.tensor([0.25, 1.5]) / 3000)
-    assert torch.all((x.mean(0) - torch.tensor([2.0, -1.0])).abs() < 4 * se)
-    assert torch.allclose(x.var(0), torch.tensor([0.25, 1.5], dtype=torch.float64), rtol=0.1)
+    n, var = 3000, torch.tensor([0.25, 1.5], dtype=torch.float64)
+    d = GaussianMixtureDenoiser.gaussian([2.0, -1.0], var.tolist())
+    x = sample(d, n, obs=None, sampler=sampler, generator=torch.Generator().manual_seed(0), **kw).double()
+    assert torch.all((x.mean(0) - torch.tensor([2.0, -1.0])).abs() < mean_tolerance(var.sqrt(), n))  # 4 SE
+    bias = 0.0 if sampler == "ula" else DDPM_VAR_BIAS  # ula's Langevin steps remove the reverse chain's bias
+    assert torch.allclose(x.var(0), var, rtol=bias + var_tolerance(n), atol=0)  # 4 SE: SE(s²)/σ² = sqrt(2/(n-1))
 
 
 def test_ula_step_size_cap_and_defaults():
@@ -140,7 +142,7 @@ def test_ula_variance_inflation_in_a_stiff_direction_on_the_last_levels(t, infla
     x = math.sqrt(var_t) * torch.randn(20000, 1, generator=gen)
     with torch.inference_mode():
         x = langevin_steps(ctx, x, t, 30, step_size(d, t, 4.0, None, True), NoiseSource(gen, torch.device("cpu")))
-    assert float(x.var()) / var_t == pytest.approx(inflation, rel=0.04)
+    assert float(x.var()) / var_t == pytest.approx(inflation, rel=var_tolerance(20000))  # 4.0 SE: sqrt(2/n) = 1%
 
 def test_ula_with_zero_mcmc_steps_is_ddpm():
     d = Wiggly(1.0)
@@ -153,7 +155,7 @@ def test_custom_schedule_and_short_ddpm():
     sched = Schedule(ScheduleConfig(num_train_timesteps=50, beta_schedule="linear", beta_end=0.2))  # ᾱ_T ≈ 0.006
     d = GaussianMixtureDenoiser.gaussian([1.0, 1.0], 1.0, schedule=sched)
     x = sample(d, 2000, obs=None, sampler="ddpm", steps=25, generator=torch.Generator().manual_seed(0))
-    assert x.shape == (2000, 2) and (x.mean(0) - 1).abs().max() < 0.15
+    assert x.shape == (2000, 2) and (x.mean(0) - 1).abs().max() < mean_tolerance(1.0, 2000)  # 4 SE (= 0.089)
 
 
 @pytest.mark.parametrize("kwargs,match", [
@@ -261,7 +263,8 @@ def test_samplers_keep_samples_inside_the_denoisers_bounds(sampler, options):
     obs = torch.zeros(64, 1)
     x_free = sample(free, 64, obs=obs, sampler=sampler, steps=20, generator=torch.Generator().manual_seed(0), **options)
     x_box = sample(boxed, 64, obs=obs, sampler=sampler, steps=20, generator=torch.Generator().manual_seed(0), **options)
-    assert (x_free[:, 0] > 1.0).float().mean() > 0.9  # unbounded, the samples sit near 5, far outside the box
+    # unbounded, the samples sit near 5, far outside the box (a draw of N(5, 1) falls below 1 with p = 3e-5)
+    assert (x_free[:, 0] > 1.0).float().mean() > 0.9
     assert x_box[:, 0].min() >= -1.0 and x_box[:, 0].max() <= 1.0
     assert x_box[:, 1].min() >= -2.0 and x_box[:, 1].max() <= 0.5
 

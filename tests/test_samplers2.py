@@ -15,6 +15,7 @@ from motioncomp.sampling.samplers import sample
 from motioncomp.sampling.smc import ExpertContext, _increment, settings
 from motioncomp.sampling.uhmc import uhmc_settings
 from motioncomp.toy.analytic import GaussianMixtureDenoiser
+from stats import mean_tolerance, norm_tolerance, smc_n_eff, var_tolerance
 
 
 def _run(comp, n, sampler, seed=0, obs=None, **kw):
@@ -23,16 +24,27 @@ def _run(comp, n, sampler, seed=0, obs=None, **kw):
     return x, stats
 
 
-@pytest.mark.parametrize("product,sampler,mean_tol,var_tol", [
+def _tolerances(mean, cov, n_eff, mean_bias, var_bias):
+    """product_errors' bounds: the bias a sampler may keep plus 4 standard errors at n_eff draws."""
+    mean_tol = mean_bias + norm_tolerance(np.trace(cov), n_eff) / np.linalg.norm(mean)  # 4 SE: RMS of ‖m̂-m‖
+    var_tol = var_bias + var_tolerance(n_eff)  # 4 SE of each dimension's s²/σ² - 1 (var_err averages them)
+    return mean_tol, var_tol
+
+
+# The bias allowed: the benchmark targets (1% / 3%; uhmc keeps 1-1.5% on the 3-D mean), BENCHMARKS.md.
+@pytest.mark.parametrize("product,sampler,mean_bias,var_bias", [
     ("2d", "uhmc", 0.01, 0.03), ("2d", "smc", 0.01, 0.03), ("3d", "uhmc", 0.015, 0.03), ("3d", "smc", 0.01, 0.03)])
-def test_defaults_reach_the_target_on_analytic_products(product, sampler, mean_tol, var_tol):
+def test_defaults_reach_the_target_on_analytic_products(product, sampler, mean_bias, var_bias):
     comp, mean, cov = product_target(product)
-    x, stats = _run(comp, 6000, sampler)
+    n = 6000
+    x, stats = _run(comp, n, sampler)
     err = product_errors(x.numpy(), mean, cov)
     assert stats["evals_per_sample"] <= 300
-    assert err["mean_err"] <= mean_tol and err["var_err"] <= var_tol, err
-    ddpm = product_errors(_run(comp, 6000, "ddpm")[0].numpy(), mean, cov)
-    assert ddpm["mean_err"] > 5 * err["mean_err"]  # reverse diffusion is far off: the test can tell
+    n_eff = smc_n_eff(n, stats["final_ess"]) if sampler == "smc" else n  # uhmc: one independent chain per row
+    mean_tol, var_tol = _tolerances(mean, cov, n_eff, mean_bias, var_bias)
+    assert err["mean_err"] <= mean_tol and err["var_err"] <= var_tol, (err, mean_tol, var_tol)
+    ddpm = product_errors(_run(comp, n, "ddpm")[0].numpy(), mean, cov)
+    assert ddpm["mean_err"] > mean_tol and ddpm["var_err"] > var_tol  # reverse diffusion misses the band: it can tell
 
 
 def test_3d_product_closed_form():
@@ -90,10 +102,12 @@ def test_smc_groups_keep_each_output_with_its_own_obs():
     obs = torch.tensor([[4.0, 0.0], [0.0, -6.0]]).repeat_interleave(600, 0)[torch.randperm(1200, generator=torch.Generator().manual_seed(1))]
     x, stats = _run(comp, 1200, "smc", obs=obs)
     assert stats["groups"] == 2 and stats["resamplings"] >= 1 and len(stats["ess"]) == 100
+    n_eff = smc_n_eff(600, stats["final_ess"])  # per group of 600; final_ess is the smallest group's
     for row in (torch.tensor([4.0, 0.0]), torch.tensor([0.0, -6.0])):
         sel = (obs == row).all(1)
-        exact = 0.25 * row  # (obs - 0.5 obs) / 2: the product of N(obs, I) and N(-0.5 obs, I)
-        assert torch.allclose(x[sel].mean(0), exact, atol=0.1)
+        exact = 0.25 * row  # (obs - 0.5 obs) / 2: the product of N(obs, I) and N(-0.5 obs, I), variance 1/2
+        # 4 SE: sqrt(0.5 / n_eff); the other group's mean lies >= 1.8 away
+        assert torch.allclose(x[sel].mean(0), exact, rtol=0, atol=mean_tolerance(0.5**0.5, n_eff))
     x2, stats2 = _run(comp, 4, "smc", obs=obs[:4], particles=8)
     assert x2.shape == (4, 2) and stats2["particles"] == 8 and stats2["evals_per_sample"] == 8 * 200
 
@@ -175,16 +189,22 @@ def test_toy_energy_gradient_is_minus_the_score():
     assert torch.allclose(g, -e.score(x.detach(), t), atol=1e-10)
 
 
-@pytest.mark.parametrize("sampler,mean_tol,var_tol,evals", [("hmc", 0.01, 0.03, 300), ("mala", 0.025, 0.04, 200)])
-def test_metropolis_samplers_on_the_energy_product(sampler, mean_tol, var_tol, evals):
+# Bias allowed: hmc the benchmark targets; mala keeps ~1.6% mean and ~2% variance error (BENCHMARKS.md).
+@pytest.mark.parametrize("sampler,mean_bias,var_bias,evals", [("hmc", 0.01, 0.03, 300), ("mala", 0.025, 0.04, 200)])
+def test_metropolis_samplers_on_the_energy_product(sampler, mean_bias, var_bias, evals):
     comp, mean, cov = _energy_product("2d")
-    x, stats = _run(comp, 3000, sampler)
+    n = 3000
+    x, stats = _run(comp, n, sampler)
     err = product_errors(x.numpy(), mean, cov)
-    assert err["mean_err"] <= mean_tol and err["var_err"] <= var_tol, err
+    mean_tol, var_tol = _tolerances(mean, cov, n, mean_bias, var_bias)  # one independent chain per row: n_eff = n
+    assert err["mean_err"] <= mean_tol and err["var_err"] <= var_tol, (err, mean_tol, var_tol)
+    # acceptance: 0.985 (hmc) / 0.991 (mala) over 3000 chains; its SE is < 0.001, so both bounds are > 15 SE away
     assert stats["evals_per_sample"] == evals and 0.5 < stats["acceptance"] < 1.0
     assert len(stats["acceptance_by_level"]) == 25
-    assert set(stats["step_factor_by_level"].values()) == {1.0}  # acceptance above 0.6: the step is never cut
+    # acceptance above 0.6: the step is never cut (the lowest level accepts 0.95, > 100 SE above the cut)
+    assert set(stats["step_factor_by_level"].values()) == {1.0}
     # an absurd step is rejected almost always, the acceptance rate says so, and the step shrinks level by level
+    # (4 seeds at n = 200: acceptance 0 at level 9, 0.88-0.93 at level 0 once the step is cut to 0.02-0.03)
     _, bad = _run(comp, 200, sampler, step_scale=1e4, cap_scale=1e4, levels=(0, 9))
     acc, factor = bad["acceptance_by_level"], bad["step_factor_by_level"]
     assert acc["9"] < 0.2 and factor["9"] == 1.0

@@ -9,6 +9,7 @@ import torch
 from motioncomp.errors import MotioncompError
 from motioncomp.toy.analytic import gaussian_product
 from motioncomp.toy.toy2d import check_against_exact, relative_errors, toy2d, weight_key
+from stats import DDPM_VAR_BIAS, mean_tolerance, ula_product_tolerances, var_tolerance
 
 
 def test_gaussian_product_closed_form():
@@ -24,12 +25,14 @@ def test_gaussian_product_closed_form():
 
 @pytest.mark.parametrize("sampler", ["ddpm", "ula"])
 def test_analytic_blend_matches_closed_form(sampler, tmp_path):
-    result = toy2d(sampler=sampler, analytic=True, n=1500, out_dir=tmp_path, seed=0, progress=False)
-    assert check_against_exact(result) == []
+    n = 1500
+    result = toy2d(sampler=sampler, analytic=True, n=n, out_dir=tmp_path, seed=0, progress=False)
+    var_rel = var_tolerance(n) + (DDPM_VAR_BIAS if sampler == "ddpm" else 0.0)  # 4 SE (+ ddpm's known bias)
+    assert check_against_exact(result, mean_se=4.0, var_rel=var_rel) == []  # means: 4 SE
     exact = np.array([r["exact_mean"] for r in result["weightings"]])
     assert np.allclose(exact, [[0, 0], [5 / 3, 5 / 3], [-5 / 3, -5 / 3]])
     for e, m in zip(result["experts"], ([5, 5], [-5, -5])):
-        assert np.allclose(e["mean"], m, atol=0.15)
+        assert np.allclose(e["mean"], m, rtol=0, atol=mean_tolerance(1.0, n))  # 4 SE (unit variance)
     saved = json.loads((tmp_path / "stats.json").read_text())
     assert saved["weightings"][1]["mean"] == pytest.approx(result["weightings"][1]["mean"])
     with np.load(tmp_path / "samples.npz") as z:
@@ -38,16 +41,21 @@ def test_analytic_blend_matches_closed_form(sampler, tmp_path):
 
 
 def test_product_mode_unequal_variances_ula_exact_ddpm_not():
-    kw = dict(weights=[(1, 1)], analytic=True, n=1500, mode="product", stds=(1.0, 2.0), seed=1, progress=False)
+    n = 3000  # at 1500 ddpm's ~32% variance error would sit only 3.9 of its SE outside ULA's band
+    kw = dict(weights=[(1, 1)], analytic=True, n=n, mode="product", stds=(1.0, 2.0), seed=1, progress=False)
     ula = relative_errors(toy2d(sampler="ula", **kw)["weightings"][0])
     ddpm = relative_errors(toy2d(sampler="ddpm", **kw)["weightings"][0])
-    assert ula["mean_rel"] < 0.05 and ula["var_rel"] < 0.05
-    assert ddpm["mean_rel"] > 0.15 and ddpm["var_rel"] > 0.15
+    # the target N((3, 3), 0.8 I): ULA's known bias plus 4 SE of noise
+    mean_tol, var_tol = ula_product_tolerances(n)
+    assert ula["mean_rel"] < mean_tol and ula["var_rel"] < var_tol, ula
+    assert ddpm["mean_rel"] > mean_tol and ddpm["var_rel"] > var_tol, ddpm  # ~28% / ~32% off: outside by > 7 SE
 
 
 @pytest.mark.slow
 def test_learned_experts_reach_the_analytic_means():
     result = toy2d(sampler="ddpm", analytic=False, n=1000, seed=0, progress=False)
+    # Sampling noise at n = 1000: SE(mean) = 0.032, SE(s²)/σ² = 0.045. The bounds are 16, 9 and 5.6 SE; the learned
+    # ε's own bias takes the rest (measured: means <= 0.05 off, expert variances 0.93-0.98).
     for row in result["weightings"]:
         assert np.abs(np.array(row["mean"]) - row["exact_mean"]).max() < 0.5, row
     for e in result["experts"]:
@@ -60,8 +68,10 @@ def test_learned_experts_under_ula_reach_the_analytic_blend():
     # ULA equilibrates to the composed density far from both experts' data (the origin for 1:1):
     # a learned ε that extrapolates badly there shifts the means (measured up to 0.87) and
     # shrinks the variances (0.22 instead of 1) although DDPM with the same experts looks fine.
-    result = toy2d(sampler="ula", analytic=False, n=300, seed=0, progress=False)
+    result = toy2d(sampler="ula", analytic=False, n=600, seed=0, progress=False)
     rows = result["weightings"]
+    # n = 600: the bounds are 12 SE (mean, SE 0.041) and 5.2 SE (variance ratio, SE 0.058); the learned ε's bias
+    # measured at n = 1200: means <= 0.08 off, variance ratios 0.92-1.06
     mean_err = [np.abs(np.array(r["mean"]) - r["exact_mean"]).max() for r in rows]
     assert max(mean_err) < 0.5, mean_err
     var = [np.diag(r["cov"]) / np.diag(r["exact_cov"]) for r in rows]
