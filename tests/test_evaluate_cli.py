@@ -36,6 +36,7 @@ def test_evaluate_round_trip(tmp_path, capsys):
     assert res["protocol"] == "independent" and res["shared_q0_fraction"] == 0.0
     ci = res["ci"]
     assert ci["n_boot"] == 30 and ci["seed"] == 4 and ci["level"] == 0.95
+    # replicates centre on the value, so it leaves the 2.5-97.5% range of 30 only if <= 1 falls on one side: p ~ 6e-8
     assert ci["low"] <= res["value"] <= ci["high"]
     assert f"{res['value']:.6f}" in printed
     sharp = res["sharp"]
@@ -61,10 +62,12 @@ def test_sharp_gamma_sees_centimetres_and_reach_end_points(tmp_path):
     X, Y = tight(0, 20), tight(1, 20)
     Y[:, :, 0] += 0.03  # the base joint: every control point moves by 1-2 cm
     res = evaluate_sets(TrajectorySet(q=Y), TrajectorySet(q=X, meta={"spec": "reach+x"}), duration_paths=2)
-    assert res["value"] < 0.05 and res["sharp"]["value"] > 0.5  # gamma = 1 barely sees it, gamma = 100 does
+    # gamma = 1 barely sees it, gamma = 100 does: 0.022 and 0.72, 13 and 6 SD (spread over 30 seeds) from the bounds
+    assert res["value"] < 0.05 and res["sharp"]["value"] > 0.5
     sm = res["smoothness"]
     ep = sm["samples"]["endpoint"]  # samples without a spec take the reference's
     assert ep["spec"] == "reach+x" and ep["off_axis_median"] > 0.01
+    # the same move made twice: 2% is 7 SD of the ratio (0.0028 over 30 seeds)
     assert sm["duration_ratio"] == pytest.approx(1.0, rel=0.02) and sm["samples"]["duration_paths"] == 2
     out = tmp_path / "eval.json"
     main(["evaluate", str(_save(tmp_path / "a.npz", X[:, :3])), str(_save(tmp_path / "b.npz", Y[:, :3])),

@@ -270,7 +270,8 @@ def test_sampler_quality_bench_reads_a_reproduce_run(smoke, tmp_path):
     rows = r["rows"]
     assert [rows[k]["evaluations"] for k in configs] == [100, 4, 4 + 2 * 2]  # ula: Langevin on levels t < 50
     assert rows["ddim-4 bf16"]["evaluation_ratio"] == pytest.approx(0.04)
-    assert rows["ddpm-100"]["mmd_spiral_within_ddpm100_ci"]  # its own value lies in its own interval
+    # its own value lies in its own interval: outside the 2.5-97.5% range of 20 centred replicates with p ~ 4e-5
+    assert rows["ddpm-100"]["mmd_spiral_within_ddpm100_ci"]
     for row in rows.values():
         for key in ("mmd_spiral", "mmd_scaled"):
             m = row[key]
