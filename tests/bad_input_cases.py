@@ -214,7 +214,6 @@ CASES = [
 ]
 CASES += OUTPUT_CASES  # outputs placed inside inputs, execute's outputs
 
-_FIRST_NEWER_CASE = len(CASES)
 # the newer surfaces: LeRobot read-back (columns, info.json, motioncomp.json contradicting the parquet)
 _LEROBOT = [
     ("lr_state_str", "must hold lists of 7 numbers"), ("lr_state_nan", "NaN"), ("lr_state_six", "has 6 values"),
@@ -302,10 +301,3 @@ CASES += [
     ("export-fps-subnormal", "export {data} --format lerobot --out {out}/l --fps 1e-320", "--fps"),
     ("export-fps-overflow", "export {data} --format lerobot --out {out}/l --fps 1e308", "--fps"),
 ]
-
-# The newer surfaces' cases outside this representative subset are marked slow (one or two per class run by default).
-_FAST = {"plot-lr_state_ragged", "plot-lr_meta_n", "eval-lr-nan", "plot-npz-meta-n", "compose-fit-w-str",
-         "compose-fit-no-p", "compose-particles-huge", "compose-weights-overflow", "sample-weights-param-v",
-         "sample-weights-rep-sine", "explore-device-tpu", "exec-speed-overflow", "exec-video-count-zero",
-         "repro-report-list", "repro-report-holds", "gen-dt-subnormal", "train-batch-huge-overwrite"}
-SLOW = {c[0] for c in CASES[_FIRST_NEWER_CASE:]} - _FAST

@@ -94,6 +94,7 @@ def test_matmul_peak_is_positive_and_counts_flops():
     assert abs(r["gflops"] - 4 * 2 * 128**3 / r["median_s"] / 1e9) < 1e-6
 
 
+@pytest.mark.slow
 def test_training_flops_count_the_rows_the_network_sees():
     from motioncomp.bench.training import bench_training
     from motioncomp.diffusion.representation import DEFAULT_COEFFS

@@ -7,6 +7,7 @@ The README's ``docs/explore.png`` comes from ``motioncomp explore RUN... --scree
 """
 
 import os
+import re
 import queue
 import subprocess
 import sys
@@ -22,8 +23,12 @@ from motioncomp.explore.screenshot import CHROMIUM_ARGS, find_chromium, free_por
 
 CHROMIUM = find_chromium()
 
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no Chromium installed (Debian: apt-get install chromium)")
-sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright's Python package is not installed")
+try:
+    from playwright import sync_api
+except ImportError:
+    sync_api = None
+needs_browser = pytest.mark.skipif(CHROMIUM is None or sync_api is None,
+                                   reason="no Chromium installed (Debian: apt-get install chromium) or no Playwright")
 
 
 @pytest.fixture(scope="module")
@@ -75,6 +80,29 @@ def _non_white(png: bytes) -> float:
     return float((scene.min(axis=2) < 200).mean())
 
 
+def test_the_page_the_browser_loads_carries_the_whole_client(tiny_runs, tmp_path):  # noqa: F811
+    """No browser needed: ``/`` serves viser's web client with its code inline and nothing fetched from elsewhere,
+    so the browser test (and a user offline) gets a working page."""
+    import urllib.request
+
+    from motioncomp.explore.server import start_explorer
+
+    port = free_port()
+    server, app = start_explorer(tiny_runs, port=port, out=tmp_path / "c.npz")
+    try:
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=30) as r:
+            status, kind, page = r.status, r.headers.get("Content-Type", ""), r.read().decode()
+    finally:
+        app.close()
+        server.stop()
+    assert status == 200 and kind.startswith("text/html") and page.lstrip().lower().startswith("<!doctype html>")
+    assert "<script" in page and len(page) > 100_000  # the client's bundle itself, not a loader
+    assert not re.search(r"""(?:src|href)=["']?(?:https?:)?//""", page)  # no CDN, no remote asset
+
+
+@pytest.mark.browser
+@pytest.mark.slow
+@needs_browser
 def test_dragging_a_weight_slider_redraws_the_paths_without_console_errors(explorer, tmp_path):
     errors: list[str] = []
     with sync_api.sync_playwright() as p:
@@ -107,6 +135,9 @@ def test_dragging_a_weight_slider_redraws_the_paths_without_console_errors(explo
     print(f"browser: new paths on screen {seconds:.2f} s after the drag ended; screenshot {tmp_path / 'explore.png'}")
 
 
+@pytest.mark.slow
+@pytest.mark.browser
+@needs_browser
 def test_explore_screenshot_writes_the_page_with_the_weights_given_and_times_slider_moves(tiny_runs, tmp_path):  # noqa: F811
     from motioncomp.explore.screenshot import explore_screenshot
 

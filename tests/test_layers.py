@@ -173,6 +173,7 @@ def imported() -> dict[str, subprocess.CompletedProcess]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("package", sorted(LAYER))
 def test_importing_a_package_alone_loads_only_lower_layers(package, imported):
     run = imported[package]

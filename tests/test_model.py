@@ -10,6 +10,7 @@ from motioncomp.diffusion.schedule import Schedule
 from motioncomp.model.dit import DiT1D, DiTConfig, sincos_1d
 from motioncomp.model.presets import MODEL_PRESETS, get_model_preset
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.precision_names import PRECISION_CHOICES
 
 CFG = DiTConfig(horizon=16, dof=7, cond_dim=7, patch=4, hidden=32, depth=2, heads=2)
 
@@ -121,7 +122,7 @@ def test_defaults_agree():
     hints = typing.get_type_hints(train)
     assert set(typing.get_args(hints["parameterisation"])) == set(PARAMETERISATIONS)
     assert set(typing.get_args(hints["preset"])) == set(TRAIN_PRESETS)
-    assert typing.get_args(typing.get_type_hints(sample)["precision"]) == ("fp32", "bf16")
+    assert typing.get_args(typing.get_type_hints(sample)["precision"]) == PRECISION_CHOICES
 
 
 def test_representation_round_trip_and_fixed_normalisation():

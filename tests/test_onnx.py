@@ -77,7 +77,7 @@ def test_onnx_export_refusals_write_nothing(runs, capsys, tmp_path):
     (bad / "config.json").write_text(json.dumps(config))
     out = tmp_path / "onnx_bad"
     code, cap = run_cli(["export", str(bad), "--format", "onnx", "--out", str(out)], capsys)
-    assert code == 2 and "do not match config.json" in cap.err and len(cap.err.strip().splitlines()) == 1
+    assert code == 2 and "the weights were saved with" in cap.err and len(cap.err.strip().splitlines()) == 1
     assert not out.exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
     code, cap = run_cli(["export", str(runs["a"]), "--format", "onnx", "--out", str(runs["b"]), "--overwrite"], capsys)
     assert code == 2 and "not replacing it" in cap.err and (runs["b"] / "model.safetensors").is_file()

@@ -122,7 +122,7 @@ def test_infeasible_trajectory_is_an_error_unless_skipped(with_infeasible, tmp_p
 def test_bad_outputs_are_refused_and_nothing_is_written(demos, tmp_path, capsys):
     src, _ = demos
     cases = [
-        (src / "bag.mcap", "inside an existing dataset directory"),
+        (src / "bag.mcap", "lies inside the input"),
         (tmp_path / "bag.bag", "a ros2 export is a .mcap file"),
         (tmp_path / "dir.mcap", "is an existing directory"),
     ]
