@@ -120,3 +120,15 @@ def test_sampling_benches_build_policies_in_the_representation_asked_for():
     assert [r[0] for r in rows] == ["250 composed trajectories, 2 policies (bspline, 12 rows), ddpm-100, fp32",
                                     "250 composed trajectories, 2 policies (bspline, 12 rows), ddpm-100, bf16 networks"]
     assert [r[3] for r in rows] == ["no", "yes"]
+
+
+def test_constraint_bench_geometry_rows_equal_mujoco():
+    """The constraints bench's equality table: differentiable FK, the sphere Jacobian and every distance vs MuJoCo."""
+    import re
+
+    from motioncomp.bench.constraints import equality
+
+    rows = equality(n=5)
+    assert len(rows) == 7  # positions, rotations, Jacobian, sphere/box/capsule, plane
+    errors = [float(re.findall(r"\| ([0-9.e+-]+)(?: m)? \|$", r)[0]) for r in rows]
+    assert max(errors) < 1e-9, rows

@@ -7,7 +7,7 @@
 2. Torch kinematics vs ``mj_kinematics`` (body positions, rotations), the analytic sphere Jacobian vs autograd,
    and each signed distance vs MuJoCo's ``mj_geomDistance`` between a sphere geom and the obstacle geom.
 
-    python scripts/constraints_timing.py [--preset cpu] [--n 16] [--repeats 5]
+    python -m motioncomp.bench.constraints [--preset cpu] [--n 16] [--repeats 5]
 
 Prints markdown; the numbers are in docs/constraints.md.
 """
