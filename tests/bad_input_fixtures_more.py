@@ -37,7 +37,8 @@ def _lerobot(root: Path, data: Path) -> dict[str, Path]:
     from motioncomp.trajectories import load_trajectories
 
     good = root / "lerobot"
-    write_lerobot(load_trajectories(data), good)
+    if not good.exists():  # the output fixtures may have written the same export already
+        write_lerobot(load_trajectories(data), good)
     f32 = pa.list_(pa.float32())
 
     def state(t, rows, type=f32):
