@@ -1,7 +1,8 @@
 """Bad input through the real console script: exit 2, one short message naming the input, no traceback, nothing written.
 
-Every case runs ``motioncomp`` in a subprocess (a small thread pool runs them side by side) on the
-tiny fixtures of ``bad_input_fixtures.py``, built once. ``{name}`` in a case is a fixture's path,
+Every case runs the console entry point on the tiny fixtures of ``bad_input_fixtures.py``, built once: one
+case per command and every usage case as the real ``motioncomp`` script in a subprocess (a small thread
+pool runs them side by side), the rest through ``main(argv)`` in this process. ``{name}`` in a case is a fixture's path,
 ``{out}`` a fresh path in the case's own folder. The bulk of the newer cases is marked ``slow``
 (``-m "not slow"`` runs one or two of each class). A case marked ``usage`` is a malformed argument
 that tyro reports with its usage box; every other case must end with one ``motioncomp: error:``
@@ -13,6 +14,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -49,12 +51,28 @@ def _run_case(root: Path, f: dict, case: tuple) -> tuple:
     return p.returncode, p.stderr, changed
 
 
+def _run_in_process(root: Path, f: dict, case: tuple, capsys) -> tuple:
+    """The same as :func:`_run_case` through ``main(argv)`` in this process (no interpreter start-up)."""
+    import torch
+    from cli_helpers import run_cli
+
+    out = root / "cases" / case[0]
+    out.mkdir(parents=True)
+    argv = [a.format(out=out, **f) for a in case[1].split()]
+    before, threads = snapshot(root / "in"), torch.get_num_threads()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        code, cap = run_cli(argv + ([NP] if argv[0] in PROGRESS else []), capsys)
+    torch.set_num_threads(threads)
+    return code, cap.err, snapshot(root / "in") != before or snapshot(out) != {}
+
+
 @pytest.fixture(scope="module")
 def results(fixtures, request):
-    """Every selected case's result, run side by side (``-m "not slow"`` leaves the slow ones out)."""
+    """The subprocess cases' results, run side by side (``-m "not slow"`` leaves them out)."""
     root, f = fixtures
     selected = {item.callspec.params["case"][0] for item in request.session.items
-                if getattr(item, "originalname", None) == "test_bad_input"}
+                if getattr(item, "originalname", None) == "test_bad_input_subprocess"}
     todo = [c for c in CASES if c[0] in selected]
     workers = int(os.environ.get("MOTIONCOMP_TEST_WORKERS", "4"))
     with ThreadPoolExecutor(workers) as pool:
@@ -83,10 +101,23 @@ def _check(case: tuple, code: int, err: str, changed: bool) -> None:
     assert len(lines[-1]) < 400 and case[2] in lines[-1], lines[-1]
 
 
+# One case per command (and every tyro usage case) runs through the real console script in a subprocess: the exit
+# code, the one-line message and the missing traceback as a user sees them. The rest run the same entry point
+# in-process (``main(argv)``), which checks the same things without an interpreter start-up per case.
+SUBPROCESS = tuple(dict.fromkeys([c[0] for c in CASES if len(c) > 3] + list(
+    {c[1].split()[0]: c[0] for c in reversed(CASES)}.values())))
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
-def test_bad_input(results, case):
+@pytest.mark.parametrize("case", [c for c in CASES if c[0] in SUBPROCESS], ids=lambda c: c[0])
+def test_bad_input_subprocess(results, case):
     _check(case, *results[case[0]])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", [c for c in CASES if c[0] not in SUBPROCESS], ids=lambda c: c[0])
+def test_bad_input(fixtures, case, capsys):
+    _check(case, *_run_in_process(*fixtures, case, capsys))
 
 
 # Cases that need no fixture, one or two per command: in-process, so they run in the fast loop too.

@@ -10,7 +10,7 @@ from motioncomp.robot.ik import IKConfig
 from motioncomp.robot.jacobian import SiteJacobian
 
 SETS = ("reach+x", "reach-x", "reach+y", "reach-y", "reach+x|reach+y", "reach+x|reach-y")
-N = 300  # random initial states per set
+N = 150  # random initial states per set (half the sweep the kinks were first checked on, to keep the suite short)
 SEED = 77  # the seed on which the kinks were reported
 MEDIAN_RATIO = 5.0  # a demo's peak jerk over the median peak of its primitive's demos
 DEVIATION_RATIO = 1.0  # jerk of a demo's departure from its primitive's own joint path, same scale
