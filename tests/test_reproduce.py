@@ -337,3 +337,35 @@ def test_load_set_reads_a_run_root_given_as_path_or_str(smoke):
     for root in (smoke["out"], str(smoke["out"])):  # a Path's own .root is "/", not the run
         got = load_set(root, key).q
         assert got.shape == want.shape == (8, *want.shape[1:]) and np.array_equal(got, want)
+
+
+TIMING_META = ("machine", "machine_info", "timings", "total_s")
+
+
+def _timing_free(obj):
+    """``obj`` (a results.json) without timings and machine: meta's, every "seconds" key and table column."""
+    if isinstance(obj, dict):
+        if "columns" in obj and "rows" in obj and "seconds" in obj["columns"]:
+            i = obj["columns"].index("seconds")
+            obj = {**obj, "columns": obj["columns"][:i] + obj["columns"][i + 1:],
+                   "rows": [r[:i] + r[i + 1:] for r in obj["rows"]]}
+        return {k: _timing_free(v) for k, v in obj.items() if k != "seconds"}
+    return [_timing_free(v) for v in obj] if isinstance(obj, list) else obj
+
+
+@pytest.mark.slow
+def test_ray_executor_gives_the_local_results_and_a_local_rerun_reuses_them(smoke, tmp_path):
+    pytest.importorskip("ray", reason="ray is not installed (pip install -e '.[ray]')")
+    from motioncomp.cli.main import main
+    from motioncomp.study.reproduce import reproduce
+
+    out = tmp_path / "ray"
+    main(["reproduce", "--preset", "smoke", "--out", str(out), "--no-progress", "--threads", "1",
+          "--executor", "ray", "--ray-cpus", "2"])
+    local, ray = (json.loads((d / "results.json").read_text()) for d in (smoke["out"], out))
+    for doc in (local, ray):
+        doc["meta"] = {k: v for k, v in doc["meta"].items() if k not in TIMING_META}
+    assert list(ray["experiments"]) == list(EXPERIMENTS)
+    assert _timing_free(ray) == _timing_free(local)  # every table, claim and number
+    again = reproduce("smoke", out, threads=1, progress=False, log=lambda s: None)
+    assert set(again["stages"].values()) == {"reused"}

@@ -67,6 +67,11 @@ def reproduce(
     threads: int | None = None,
     samplers: str | None = None,
     report_only: bool = False,
+    executor: Literal["local", "ray"] = "local",
+    address: str | None = None,
+    ray_cpus: int | None = None,
+    train_cpus: int = 1,
+    plan_only: bool = False,
 ) -> None:
     """Reproduce the paper: generate the datasets, train the policies, compose, evaluate, plot, render, report.
 
@@ -86,12 +91,23 @@ def reproduce(
         samplers: Samplers of the compositions, comma-separated (default: the preset's, ddpm,ula), from ddpm, ddim,
             ula, uhmc, smc; each with its defaults (docs/samplers.md). Stages already run are reused.
         report_only: Only re-render report.md and report.html from OUT/results.json; runs no stage.
+        executor: local (stages one after another in this process) or ray (stages in parallel as Ray tasks).
+        address: The Ray cluster to use (host:port from `ray start --head`, or auto); default: a local Ray.
+        ray_cpus: CPUs of the local Ray (default: all cores).
+        train_cpus: CPUs and torch threads per training task on Ray without a GPU.
+        plan_only: Print the plan's critical path and speed-up bounds for 1-16 workers from the stage times
+            recorded in OUT (a finished run); runs no stage.
     """
     if report_only:  # re-renders the report of an existing OUT; writes nothing else
         from motioncomp.study.report import render_report
 
         md, page = render_report(out)
         print(f"report: {md} and {page}")
+        return
+    if plan_only:
+        from motioncomp.study.sizing import print_plan
+
+        print_plan(preset, out, only, samplers, device)
         return
     from motioncomp.commands.outputs import hold_outputs
     from motioncomp.study.presets import check_reproduce
@@ -100,10 +116,51 @@ def reproduce(
     from motioncomp.study.reproduce import reproduce as run
 
     result = run(preset=preset, out=out, only=only, device=device, progress=progress,
-                 threads=threads, samplers=samplers)
+                 threads=threads, samplers=samplers, executor=executor, address=address, ray_cpus=ray_cpus,
+                 train_cpus=train_cpus)
     ran = sum(s == "ran" for s in result["stages"].values())
     print(f"report: {result['report_md']} and {result['report_html']} (results: {result['results']}); "
           f"{ran} stages ran, {len(result['stages']) - ran} reused, {result['seconds']:.1f} s")
 
 
-COMMANDS = {"toy2d": toy2d, "reproduce": reproduce}
+def train_many(
+    specs: list[str],
+    out: Path,
+    preset: Literal["quick", "paper", "smoke"] = "quick",
+    steps: int | None = None,
+    device: str = "auto",
+    executor: Literal["local", "ray"] = "local",
+    address: str | None = None,
+    ray_cpus: int | None = None,
+    train_cpus: int = 1,
+    progress: bool = True,
+) -> None:
+    """Train a skill library: generate demonstrations of each primitive spec and train a policy on them.
+
+    Each skill's run directory is OUT/policies/<spec> (its demonstrations: OUT/data/<spec>). A rerun
+    skips finished skills and resumes interrupted ones; with --executor ray they train in parallel.
+
+    Args:
+        specs: Primitive specs (e.g. reach+x circle-yz), one skill each.
+        out: The library's directory.
+        preset: The reproduce preset whose demonstrations, model and training steps each skill gets.
+        steps: Training steps instead of the preset's.
+        device: auto (cuda, then mps, then cpu), cpu, cuda, ...
+        executor: local (one skill after another in this process) or ray (in parallel as Ray tasks).
+        address: The Ray cluster to use (host:port from `ray start --head`, or auto); default: a local Ray.
+        ray_cpus: CPUs of the local Ray (default: all cores).
+        train_cpus: CPUs and torch threads per training task on Ray without a GPU.
+        progress: Show progress bars inside the stages.
+    """
+    from motioncomp.commands.outputs import STUDY, check_out, hold_outputs
+
+    hold_outputs([("--out", out)], lambda: check_out(out, STUDY, reuse=True))  # a stage cache, as reproduce's
+    from motioncomp.study.skills import train_many as run
+
+    result = run(specs, out, preset, steps, device, executor, address, ray_cpus, train_cpus, progress)
+    ran = sum(s == "ran" for s in result["stages"].values())
+    print(f"{len(result['runs'])} skills in {out}/policies; {ran} stages ran, "
+          f"{len(result['stages']) - ran} reused, {result['seconds']:.1f} s")
+
+
+COMMANDS = {"toy2d": toy2d, "reproduce": reproduce, "train-many": train_many}

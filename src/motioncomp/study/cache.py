@@ -190,24 +190,29 @@ class Pipeline:
         with open(self.root / LOG_FILE, "a") as f:
             f.write(json.dumps({"time": round(time.time(), 3), **entry}, default=_json_default) + "\n")
 
-    def run(self, keys: Iterable[str] | None = None, start: int = 0, total: int | None = None) -> dict[str, dict]:
+    def run(self, keys: Iterable[str] | None = None, start: int = 0, total: int | None = None,
+            executor: Any = None) -> dict[str, dict]:
         """Run (or reuse) the stages ``keys`` (default: all) and their dependencies; returns the records.
 
         Progress lines count from ``start + 1`` to ``total`` (default: the number of stages run).
+        ``executor`` (an object with ``run(pipeline, tags)``, see :mod:`motioncomp.study.executors`)
+        runs them instead of this process, in order.
         """
         order = self.closure(self.stages if keys is None else keys)
         total = start + len(order) if total is None else total
+        tags = {k: f"[{i}/{total}] {self.stages[k].label}" for i, k in enumerate(order, start=start + 1)}
+        return self.run_in_order(tags) if executor is None else executor.run(self, tags)
+
+    def run_in_order(self, tags: dict[str, str]) -> dict[str, dict]:
+        """Run (or reuse) the stages ``tags`` names, one after another in this process (their log tags as values)."""
         records: dict[str, dict] = {}
         summaries: dict[str, dict] = {}
-        for i, key in enumerate(order, start=start + 1):
+        for key, tag in tags.items():
             st = self.stages[key]
             h = self.hash(key)
-            tag = f"[{i}/{total}] {st.label}"
             rec = self.record(key)
             if rec is not None:
-                self.status[key] = "reused"
-                self.log(f"{tag}: reused")
-                self._append_log(stage=key, status="reused", hash=h)
+                self.reuse(key, tag)
             else:
                 rec = self._execute(st, h, tag, summaries)
             records[key] = rec
@@ -215,25 +220,66 @@ class Pipeline:
         return records
 
     def _execute(self, st: Stage, h: str, tag: str, summaries: dict[str, dict]) -> dict:
-        d = self.root / st.key
-        pending = _read(d / PENDING_FILE)
-        resume = st.resumable and pending is not None and pending.get("hash") == h
-        if d.exists() and not resume:
-            shutil.rmtree(d)
-        d.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(d / PENDING_FILE, {"hash": h, "key": st.key})
+        resume = resumes(self.root, st, h)
+        self.begin(st, h, tag, resume)
+        rec = execute_stage(self.root, st, h, resume, self.progress,
+                            {k: summaries[k] for k in st.deps if k in summaries})
+        self.finish(rec, tag)
+        return rec
+
+    def begin(self, st: Stage, h: str, tag: str, resume: bool) -> None:
+        """Log and record that stage ``st`` starts (an executor calls it before running the stage)."""
         self.log(f"{tag} ..." + (" (resuming)" if resume else ""))
         self._append_log(stage=st.key, status="started", hash=h, resume=resume)
-        t0 = time.perf_counter()
-        ctx = StageContext(dir=d, root=self.root, resume=resume, progress=self.progress,
-                           summaries={k: summaries[k] for k in st.deps if k in summaries})
-        summary = st.run(ctx) or {}
-        seconds = time.perf_counter() - t0
-        rec = {"key": st.key, "label": st.label, "hash": h, "config": st.config, "deps": list(st.deps),
-               "summary": summary, "seconds": round(seconds, 3), "finished": time.strftime("%Y-%m-%dT%H:%M:%S")}
-        atomic_write_json(d / STAGE_FILE, rec)
-        (d / PENDING_FILE).unlink(missing_ok=True)
-        self.status[st.key] = "ran"
-        self.log(f"{tag}: done in {seconds:.1f} s")
-        self._append_log(stage=st.key, status="ran", hash=h, seconds=round(seconds, 3))
-        return rec
+
+    def finish(self, rec: dict, tag: str) -> None:
+        """Log and record that the stage of record ``rec`` ran."""
+        self.status[rec["key"]] = "ran"
+        self.log(f"{tag}: done in {rec['seconds']:.1f} s")
+        self._append_log(stage=rec["key"], status="ran", hash=rec["hash"], seconds=rec["seconds"])
+
+    def fail(self, key: str, tag: str, error: str) -> None:
+        """Log and record that stage ``key`` raised ``error`` (one line)."""
+        self.status[key] = "failed"
+        self.log(f"{tag}: FAILED: {error}")
+        self._append_log(stage=key, status="failed", hash=self.hash(key), error=error)
+
+    def reuse(self, key: str, tag: str) -> None:
+        """Log and record that stage ``key`` is reused from its record."""
+        self.status[key] = "reused"
+        self.log(f"{tag}: reused")
+        self._append_log(stage=key, status="reused", hash=self.hash(key))
+
+
+def resumes(root: Path, st: Stage, h: str) -> bool:
+    """Whether stage ``st`` (hash ``h``) resumes its partial output: resumable, and interrupted with this hash."""
+    pending = _read(Path(root) / st.key / PENDING_FILE)
+    return st.resumable and pending is not None and pending.get("hash") == h
+
+
+def execute_stage(root: Path, st: Stage, h: str, resume: bool, progress: bool, summaries: dict[str, dict]) -> dict:
+    """Run stage ``st`` into ``root/key`` and write its ``stage.json``; returns that record.
+
+    Any executor runs a stage through this function, in whichever process: the directory is
+    emptied unless the stage resumes, ``.pending.json`` (hash, host and process id) marks it as
+    running until the record is written, and every file is written atomically, so a process
+    killed mid-stage leaves a stage that the next run redoes or resumes.
+    """
+    import os
+    import socket
+
+    d = Path(root) / st.key
+    if d.exists() and not resume:
+        shutil.rmtree(d)
+    d.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(d / PENDING_FILE, {"hash": h, "key": st.key, "host": socket.gethostname(), "pid": os.getpid()})
+    started, t0 = time.time(), time.perf_counter()
+    ctx = StageContext(dir=d, root=Path(root), resume=resume, progress=progress, summaries=summaries)
+    summary = st.run(ctx) or {}
+    seconds = time.perf_counter() - t0
+    rec = {"key": st.key, "label": st.label, "hash": h, "config": st.config, "deps": list(st.deps),
+           "summary": summary, "seconds": round(seconds, 3), "started_at": round(started, 3),
+           "finished": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    atomic_write_json(d / STAGE_FILE, rec)
+    (d / PENDING_FILE).unlink(missing_ok=True)
+    return rec

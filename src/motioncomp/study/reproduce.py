@@ -25,6 +25,7 @@ from motioncomp.runtime.files import atomic_write_json, read_json
 from motioncomp.runtime.threads import use_threads
 from motioncomp.study import formatting, report, report_html
 from motioncomp.study.cache import STAGE_FILE, Pipeline, Stage, StageContext, source_hash
+from motioncomp.study.executors import LocalExecutor, RayExecutor, make_executor
 from motioncomp.study.experiments import executability, fewshot, modes, table1, table2, toy2d
 from motioncomp.study.layout import RESULT_FILE, RESULTS_FILE
 from motioncomp.study.plan import Study
@@ -122,31 +123,36 @@ def _report_stage(pipeline: Pipeline, study: Study, results: dict[str, str], mac
 
 def reproduce(preset: str = "quick", out: str | Path = "runs/paper", only: str | None = None,
               device: str = "auto", progress: bool = True, threads: int | None = None, log=None,
-              samplers: str | None = None) -> dict:
+              samplers: str | None = None, executor: str = "local", address: str | None = None,
+              ray_cpus: int | None = None, train_cpus: int = 1) -> dict:
     """Run (or resume) the study with ``preset`` into ``out``; returns paths, per-stage status and seconds.
 
     ``only`` restricts the run to some experiments (comma-separated: toy2d, table1, table2, fig4,
     fig5, or table3 for fig4+fig5). ``samplers`` (comma-separated registry names, e.g. ``ddpm,ula,smc``)
     replaces the preset's samplers of the compositions; stages of samplers already run are reused. ``threads`` sets torch's CPU threads for the run (restored
     afterwards; None: the cores other processes leave free, :func:`motioncomp.runtime.threads.use_threads`).
-    ``log`` receives the per-stage progress lines (default stderr).
+    ``log`` receives the per-stage progress lines (default stderr). ``executor`` runs the stages:
+    ``local`` in this process, in order; ``ray`` as Ray tasks in parallel, on the cluster at
+    ``address`` or on a local Ray with ``ray_cpus`` CPUs, training with ``train_cpus`` CPUs and
+    threads per policy (:mod:`motioncomp.study.executors`).
     """
     import torch
 
     if threads is not None and threads <= 0:
         raise MotioncompError(f"threads must be > 0, got {threads}")
     chosen = select_experiments(only)
-    get_preset(preset, samplers)  # bad names fail before anything runs
+    p = get_preset(preset, samplers)  # bad names fail before anything runs
+    runner = make_executor(executor, address, ray_cpus, device, train_cpus, p.gen_workers, Path(out))
     before = torch.get_num_threads()
     use_threads(threads, progress)
     try:
-        return _reproduce(preset, Path(out), chosen, device, progress, log, samplers)
+        return _reproduce(preset, Path(out), chosen, device, progress, log, samplers, runner)
     finally:
         torch.set_num_threads(before)
 
 
 def _reproduce(preset: str, out: Path, chosen: list[str], device: str, progress: bool, log,
-               samplers: str | None) -> dict:
+               samplers: str | None, runner: LocalExecutor | RayExecutor) -> dict:
     from motioncomp.runtime.device import machine_info, resolve_device
 
     t0 = time.perf_counter()
@@ -155,7 +161,9 @@ def _reproduce(preset: str, out: Path, chosen: list[str], device: str, progress:
     study, result_keys = plan_study(pipeline, preset, dev, samplers)
     keys = [result_keys[e] for e in chosen]
     total = len(pipeline.closure(keys)) + 1
-    pipeline.run(keys, total=total)
+    runner.device = dev
+    with runner:
+        pipeline.run(keys, total=total, executor=runner)
     fresh = {e: k for e, k in result_keys.items() if pipeline.record(k) is not None}
     machine = {k: v for k, v in machine_info().items() if k != "torch_threads"} | {"device": dev}
     report_key = pipeline.add(_report_stage(pipeline, study, fresh, machine))
