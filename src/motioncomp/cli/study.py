@@ -1,9 +1,12 @@
-"""``toy2d`` and ``reproduce``: the 2-D toy of the paper's Fig. 2, and the whole study, cached stage by stage."""
+"""``toy2d``, ``reproduce`` and ``train-many``: the 2-D toy of the paper's Fig. 2, the whole study, cached stage by
+stage, and a skill library."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
+
+import tyro
 
 
 def toy2d(
@@ -124,7 +127,7 @@ def reproduce(
 
 
 def train_many(
-    specs: list[str],
+    specs: Annotated[list[str], tyro.conf.arg(metavar="SPEC"), tyro.conf.Positional],
     out: Path,
     preset: Literal["quick", "paper", "smoke"] = "quick",
     steps: int | None = None,

@@ -20,7 +20,7 @@ from typing import Any, Literal
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.study.cache import Pipeline, Stage, execute_stage, resumes
-from motioncomp.study.raycluster import check_cluster_storage, import_ray, start_ray
+from motioncomp.study.raycluster import check_cluster_storage, import_ray, probe_address, start_ray
 
 EXECUTORS = ("local", "ray")
 ExecutorName = Literal["local", "ray"]
@@ -84,6 +84,9 @@ class RayExecutor:
                  train_cpus: int = 1, gen_cpus: int = 1, root: Path | None = None):
         if train_cpus <= 0 or gen_cpus <= 0 or (cpus is not None and cpus <= 0):
             raise MotioncompError("--ray-cpus, --train-cpus and generation CPUs must be > 0")
+        if address is not None:  # a dead address or a missing extra fails before anything is planned
+            probe_address(address)
+        import_ray()
         self.address, self.cpus, self.device = address, cpus, device
         self.train_cpus, self.gen_cpus, self.root = train_cpus, gen_cpus, root
         self._started = False

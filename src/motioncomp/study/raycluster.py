@@ -59,7 +59,10 @@ def start_ray(address: str | None = None, cpus: int | None = None) -> bool:
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     if address is not None:
         probe_address(address)
-        ray.init(address=address, include_dashboard=False, log_to_driver=True, configure_logging=False)
+        try:
+            ray.init(address=address, include_dashboard=False, log_to_driver=True, configure_logging=False)
+        except ConnectionError as e:  # something listens there, but not a Ray cluster's GCS
+            raise MotioncompError(f"cannot connect to a Ray cluster at {address}: {e}") from None
     else:
         ray.init(num_cpus=cpus or os.cpu_count(), object_store_memory=OBJECT_STORE_BYTES,
                  include_dashboard=False, log_to_driver=True, configure_logging=False)

@@ -146,7 +146,8 @@ def reproduce(preset: str = "quick", out: str | Path = "runs/paper", only: str |
     before = torch.get_num_threads()
     use_threads(threads, progress)
     try:
-        return _reproduce(preset, Path(out), chosen, device, progress, log, samplers, runner)
+        with runner:  # Ray connects (or fails) before the planning
+            return _reproduce(preset, Path(out), chosen, device, progress, log, samplers, runner)
     finally:
         torch.set_num_threads(before)
 
@@ -162,8 +163,7 @@ def _reproduce(preset: str, out: Path, chosen: list[str], device: str, progress:
     keys = [result_keys[e] for e in chosen]
     total = len(pipeline.closure(keys)) + 1
     runner.device = dev
-    with runner:
-        pipeline.run(keys, total=total, executor=runner)
+    pipeline.run(keys, total=total, executor=runner)
     fresh = {e: k for e, k in result_keys.items() if pipeline.record(k) is not None}
     machine = {k: v for k, v in machine_info().items() if k != "torch_threads"} | {"device": dev}
     report_key = pipeline.add(_report_stage(pipeline, study, fresh, machine))

@@ -3,8 +3,8 @@
 Each stage's time is the ``seconds`` its ``stage.json`` recorded (whichever executor ran it).
 The critical path is the longest chain of dependent stages; with W workers no schedule beats
 ``max(critical path, total / W)``, so ``total / max(critical, total / W)`` bounds the speed-up.
-Beside the bound, a greedy list schedule (each ready stage to the first free worker, in planning
-order, one worker per stage) gives a speed-up that a simple scheduler such as Ray's reaches.
+Beside the bound, a greedy list schedule (a free worker takes the first ready stage in planning
+order, one worker per stage) gives a speed-up that a simple scheduler such as Ray's can reach.
 Both assume each stage takes on a worker what it took in the recorded run.
 """
 
@@ -70,16 +70,29 @@ def plan_times(pipeline: Pipeline, keys: list[str]) -> PlanTimes:
 
 
 def greedy_makespan(times: PlanTimes, workers: int) -> float:
-    """The end time of a list schedule on ``workers`` workers: ready stages, in planning order, to free workers."""
-    order = list(times.seconds)
-    done_at: dict[str, float] = {}
-    free = [0.0] * workers
-    for k in order:
-        ready = max((done_at[d] for d in times.deps[k]), default=0.0)
-        start = max(heapq.heappop(free), ready)
-        done_at[k] = start + times.seconds[k]
-        heapq.heappush(free, done_at[k])
-    return max(done_at.values(), default=0.0)
+    """The end time of a list schedule on ``workers`` workers: whenever a worker is free it takes the
+    first ready stage in planning order (a stage is ready when its dependencies have finished)."""
+    index = {k: i for i, k in enumerate(times.seconds)}
+    waiting = {k: len(times.deps[k]) for k in index}
+    children: dict[str, list[str]] = {k: [] for k in index}
+    for k in index:
+        for d in times.deps[k]:
+            children[d].append(k)
+    ready = [index[k] for k, n in waiting.items() if n == 0]
+    heapq.heapify(ready)
+    keys, running, now, free = list(index), [], 0.0, workers
+    while ready or running:
+        while free and ready:
+            k = keys[heapq.heappop(ready)]
+            heapq.heappush(running, (now + times.seconds[k], index[k]))
+            free -= 1
+        now, i = heapq.heappop(running)
+        free += 1
+        for c in children[keys[i]]:
+            waiting[c] -= 1
+            if waiting[c] == 0:
+                heapq.heappush(ready, index[c])
+    return now
 
 
 def scaling_table(times: PlanTimes, workers: tuple[int, ...] = WORKERS) -> list[dict]:

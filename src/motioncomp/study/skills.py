@@ -58,9 +58,9 @@ def train_many(specs: list[str], out: str | Path, preset: str = "quick", steps: 
     t0 = time.perf_counter()
     dev = str(resolve_device(device))
     pipeline = Pipeline(Path(out), progress=progress, log=log)
-    keys = plan_skills(pipeline, specs, preset, dev, steps)
     runner = make_executor(executor, address, ray_cpus, dev, train_cpus, get_preset(preset).gen_workers, Path(out))
-    with runner:
+    with runner:  # Ray connects (or fails) before the planning
+        keys = plan_skills(pipeline, specs, preset, dev, steps)
         pipeline.run(list(keys.values()), executor=runner)
     return {"runs": {spec: str(Path(out) / key) for spec, key in keys.items()}, "stages": dict(pipeline.status),
             "seconds": time.perf_counter() - t0}
