@@ -91,7 +91,7 @@ def test_bad_input(results, case):
 
 # Cases that need no fixture, one or two per command: in-process, so they run in the fast loop too.
 IN_PROCESS = ("gen-seed-negative", "gen-bad-spec", "gen-n-text", "plot-missing", "train-missing-data",
-              "sample-missing-run", "toy-n-zero", "repro-only-bogus", "bench-out-suffix", "unknown-command",
+              "sample-missing-run", "toy-n-zero", "repro-only-bogus", "many-bad-spec", "bench-out-suffix", "unknown-command",
               "exec-missing", "export-missing")
 
 

@@ -36,9 +36,11 @@ def plan_skills(pipeline: Pipeline, specs: list[str], preset: str, device: str,
     return {spec: study.policy(spec) for spec in dict.fromkeys(specs)}
 
 
-def _check_specs(specs: list[str]) -> None:
+def _check_args(specs: list[str], steps: int | None) -> None:
     from motioncomp.data.spec import parse_spec
 
+    if steps is not None and steps <= 0:
+        raise MotioncompError(f"--steps must be > 0, got {steps}")
     for spec in specs:
         parse_spec(spec)  # a one-line error for a bad spec, before any stage runs
 
@@ -54,7 +56,7 @@ def train_many(specs: list[str], out: str | Path, preset: str = "quick", steps: 
     """
     from motioncomp.runtime.device import resolve_device
 
-    _check_specs(specs)
+    _check_args(specs, steps)
     t0 = time.perf_counter()
     dev = str(resolve_device(device))
     pipeline = Pipeline(Path(out), progress=progress, log=log)
