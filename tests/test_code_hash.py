@@ -2,13 +2,13 @@
 
 from pathlib import Path
 
-from motioncomp.study import cache, plan
+from motioncomp.study import cache, codehash, plan
 
 
 def _hash_of(tmp_path: Path, name: str, text: str) -> str:
     path = tmp_path / name
     path.write_text(text)
-    return cache._file_hash(path)
+    return codehash._file_hash(path)
 
 
 def test_docstrings_and_comments_do_not_change_the_hash(tmp_path):

@@ -369,3 +369,22 @@ def test_ray_executor_gives_the_local_results_and_a_local_rerun_reuses_them(smok
     assert _timing_free(ray) == _timing_free(local)  # every table, claim and number
     again = reproduce("smoke", out, threads=1, progress=False, log=lambda s: None)
     assert set(again["stages"].values()) == {"reused"}
+
+
+@pytest.mark.slow
+def test_plan_only_prints_the_critical_path_and_the_scaling_bounds(smoke, capsys):
+    import re
+
+    from motioncomp.cli.main import main
+
+    capsys.readouterr()
+    main(["reproduce", "--preset", "smoke", "--out", str(smoke["out"]), "--plan-only", "--device", "cpu"])
+    text = capsys.readouterr().out
+    n, total, critical = re.search(r"(\d+) stages, ([\d.]+) s of recorded compute; critical path ([\d.]+) s", text).groups()
+    meta = json.loads((smoke["out"] / "results.json").read_text())["meta"]
+    assert abs(float(total) - meta["total_s"]) < 0.2 and "no recorded time" not in text  # the report's own sum
+    rows = [[float(x) for x in line.split()] for line in text.splitlines() if re.fullmatch(r"\s*\d+(\s+[\d.]+){4}", line)]
+    assert [r[0] for r in rows] == [1, 2, 4, 8, 16] and rows[0][2] == rows[0][4] == 1.0
+    for w, bound_s, bound_x, greedy_s, greedy_x in rows:
+        assert bound_s >= float(critical) - 0.1 and greedy_s >= bound_s - 0.1 and bound_x <= w + 1e-9
+    assert all(a[2] <= b[2] for a, b in zip(rows, rows[1:]))
