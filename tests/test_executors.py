@@ -219,3 +219,28 @@ def test_train_many_trains_three_skills_in_parallel_and_resumes(local_ray, tmp_p
         assert rec["summary"]["step"] == 150 and (tmp_path / keys[spec] / "model.safetensors").is_file()
     # Two CPUs: two stages of the first run (datasets, trainings) ran at the same time for over a second.
     assert _overlap(tmp_path, [*(f"data/{s}" for s in specs), keys["reach+x"], keys["reach+y"]]) > 1.0
+
+
+@pytest.mark.slow
+def test_train_many_takes_dataset_directories_keyed_on_their_content(tmp_path):
+    from motioncomp.data.generate import generate_demonstrations
+    from motioncomp.study.skills import train_many
+    from motioncomp.trajectories import save_trajectories
+
+    src = tmp_path / "teleop"
+    save_trajectories(src, generate_demonstrations("reach+x", 8, seed=0, progress=False))
+    lib = tmp_path / "lib"
+
+    def run():
+        return train_many([str(src), "reach+y"], lib, preset="smoke", steps=3, device="cpu", progress=False,
+                          log=lambda s: None)
+
+    first = run()
+    assert set(first["runs"].values()) == {str(lib / "policies" / "teleop"), str(lib / "policies" / "reach+y")}
+    assert (lib / "data" / "teleop" / "episodes.npz").read_bytes() == (src / "episodes.npz").read_bytes()
+    assert (lib / "policies" / "teleop" / "model.safetensors").is_file()
+    assert set(run()["stages"].values()) == {"reused"}
+    save_trajectories(src, generate_demonstrations("reach+x", 8, seed=1, progress=False))  # new content
+    again = run()["stages"]
+    assert again == {"data/teleop": "ran", "policies/teleop": "ran", "data/reach+y": "reused",
+                     "policies/reach+y": "reused"}

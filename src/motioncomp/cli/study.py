@@ -138,13 +138,13 @@ def train_many(
     train_cpus: int = 1,
     progress: bool = True,
 ) -> None:
-    """Train a skill library: generate demonstrations of each primitive spec and train a policy on them.
+    """Train a skill library: a policy per primitive spec (demonstrations generated) or dataset directory.
 
-    Each skill's run directory is OUT/policies/<spec> (its demonstrations: OUT/data/<spec>). A rerun
+    Each skill's run directory is OUT/policies/<spec or dataset name> (its demonstrations: OUT/data/...). A rerun
     skips finished skills and resumes interrupted ones; with --executor ray they train in parallel.
 
     Args:
-        specs: Primitive specs (e.g. reach+x circle-yz), one skill each.
+        specs: Primitive specs (e.g. reach+x circle-yz) or dataset directories (copied, named by their folder).
         out: The library's directory.
         preset: The reproduce preset whose demonstrations, model and training steps each skill gets.
         steps: Training steps instead of the preset's.

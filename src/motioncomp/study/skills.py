@@ -1,8 +1,11 @@
-"""``train-many``: a skill library, one trained policy per primitive spec, on the study's executors.
+"""``train-many``: a skill library, one trained policy per primitive spec or dataset directory, on the study's executors.
 
 Each skill is the study's own pair of cached stages (:meth:`Study.dataset` and
 :meth:`Study.policy`): ``DIR/data/<spec>`` holds its demonstrations and ``DIR/policies/<spec>``
-is its run directory (what ``sample``, ``compose`` and ``execute`` read). The sizes come from a
+is its run directory (what ``sample``, ``compose`` and ``execute`` read). A dataset directory
+(``episodes.npz`` + ``meta.json``, e.g. from ``motioncomp import``) is copied into
+``DIR/data/<its name>`` instead of generated, keyed on a hash of its files, so a changed dataset
+retrains its skill. The sizes come from a
 reproduce preset (demonstrations, model, steps), optionally with other training steps. Stages
 are cached like the study's, so a rerun skips every finished skill, resumes an interrupted
 training and regenerates only what is missing; with ``--executor ray`` the skills train in
@@ -12,19 +15,71 @@ parallel.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import time
 from pathlib import Path
 
 from motioncomp.runtime.errors import MotioncompError
-from motioncomp.study.cache import Pipeline
+from motioncomp.runtime.files import atomic_write_bytes
+from motioncomp.study import layout
+from motioncomp.study.cache import Pipeline, Stage, StageContext
 from motioncomp.study.executors import make_executor
 from motioncomp.study.plan import Study
-from motioncomp.study.presets import get_preset
+from motioncomp.study.presets import ReproducePreset, get_preset
+from motioncomp.study.stagecode import stage_code
+from motioncomp.trajectories import EPISODES_FILE, META_FILE, load_trajectories
+
+DATASET_FILES = (EPISODES_FILE, META_FILE)
+
+
+class SkillStudy(Study):
+    """A :class:`Study` whose datasets may be given: ``sources`` maps a skill name to a dataset directory."""
+
+    def __init__(self, pipeline: Pipeline, preset: ReproducePreset, device: str, sources: dict[str, Path]):
+        super().__init__(pipeline, preset, device)
+        self.sources = sources
+
+    def dataset(self, spec: str) -> str:
+        """The demonstrations of skill ``spec``: a copy of its given dataset directory, else generated."""
+        if spec not in self.sources:
+            return super().dataset(spec)
+        src = self.sources[spec]
+        cfg = {"files": _files_hash(src), "code": stage_code("data")}  # the content, wherever it lies
+
+        def run(ctx: StageContext) -> dict:
+            for name in DATASET_FILES:
+                atomic_write_bytes(ctx.dir / name, (src / name).read_bytes())
+            return {"source": str(src), "n": len(load_trajectories(ctx.dir))}
+
+        return self.pipeline.add(Stage(layout.dataset_key(spec), f"copy {src}", cfg, run))
+
+
+def _files_hash(src: Path) -> str:
+    h = hashlib.sha256()
+    for name in DATASET_FILES:
+        h.update((src / name).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _is_dataset(path: Path) -> bool:
+    return all((path / name).is_file() for name in DATASET_FILES)
+
+
+def skill_sources(specs: list[str]) -> dict[str, Path]:
+    """The specs that are dataset directories, by skill name (the directory's name); one-line errors for clashes."""
+    sources: dict[str, Path] = {}
+    for spec in specs:
+        path = Path(spec)
+        if _is_dataset(path):
+            if path.name in sources or path.name in specs:
+                raise MotioncompError(f"two skills would be called '{path.name}': rename one dataset directory")
+            sources[path.name] = path.resolve()
+    return sources
 
 
 def plan_skills(pipeline: Pipeline, specs: list[str], preset: str, device: str,
                 steps: int | None = None) -> dict[str, str]:
-    """Plan the dataset and policy stage of every spec into ``pipeline``; returns spec -> policy stage key."""
+    """Plan the dataset and policy stage of every spec (or dataset dir) into ``pipeline``; returns spec -> policy key."""
     if not specs:
         raise MotioncompError("train-many needs at least one primitive spec")
     if steps is not None and steps <= 0:
@@ -32,8 +87,10 @@ def plan_skills(pipeline: Pipeline, specs: list[str], preset: str, device: str,
     p = get_preset(preset)
     if steps is not None:
         p = dataclasses.replace(p, train_steps=steps)
-    study = Study(pipeline, p, device)
-    return {spec: study.policy(spec) for spec in dict.fromkeys(specs)}
+    sources = skill_sources(specs)
+    names = {spec: Path(spec).name if _is_dataset(Path(spec)) else spec for spec in dict.fromkeys(specs)}
+    study = SkillStudy(pipeline, p, device, sources)
+    return {spec: study.policy(name) for spec, name in names.items()}
 
 
 def _check_args(specs: list[str], steps: int | None) -> None:
@@ -41,8 +98,10 @@ def _check_args(specs: list[str], steps: int | None) -> None:
 
     if steps is not None and steps <= 0:
         raise MotioncompError(f"--steps must be > 0, got {steps}")
+    skill_sources(specs)  # name clashes
     for spec in specs:
-        parse_spec(spec)  # a one-line error for a bad spec, before any stage runs
+        if not _is_dataset(Path(spec)):
+            parse_spec(spec)  # a one-line error for a bad spec, before any stage runs
 
 
 def train_many(specs: list[str], out: str | Path, preset: str = "quick", steps: int | None = None,
