@@ -58,7 +58,9 @@ def test_resources_by_kind_and_one_line_errors():
     assert stage_resources(train, "cuda:0", 3, 2) == ({"num_cpus": 1, "num_gpus": 1}, 1)
     assert stage_resources(train, "cpu", 3, 2) == ({"num_cpus": 3}, 3)
     assert stage_resources(gen, "cpu", 3, 2) == ({"num_cpus": 2}, 1)
-    assert stage_resources(other, "cuda", 3, 2) == ({"num_cpus": 1}, 1)
+    assert stage_resources(other, "cuda", 3, 2) == ({"num_cpus": 1, "num_gpus": 0.25}, 1)  # runs a policy
+    assert stage_resources(other, "cpu", 3, 2) == ({"num_cpus": 1}, 1)
+    assert stage_resources(_stage("results/table1"), "cuda", 3, 2) == ({"num_cpus": 1}, 1)
     assert one_line(ValueError("bad\nmore")) == "ValueError: bad"
     assert one_line(MotioncompError("short")) == "short"
     with pytest.raises(MotioncompError, match="unknown executor 'dask'"):

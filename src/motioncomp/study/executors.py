@@ -2,8 +2,9 @@
 
 The ray executor submits every stage whose dependencies are done as a Ray task, asking for
 resources by kind: a training stage one GPU when the device is CUDA, else ``train_cpus`` CPUs
-(and as many torch threads); a generation stage ``gen_cpus`` CPUs (its worker processes); any
-other stage one CPU and one torch thread. Every stage runs through
+(and as many torch threads); a generation stage ``gen_cpus`` CPUs (its worker processes); on
+CUDA a stage that runs policies (samples, few-shot fits) a quarter of a GPU, since Ray hides the
+GPUs from a task that asks for none; any other stage one CPU and one torch thread. Every stage runs through
 :func:`motioncomp.study.cache.execute_stage`, so keys, configs, hashes and files are the same
 whichever executor computed a stage, and one run reuses what the other computed.
 
@@ -25,6 +26,8 @@ from motioncomp.study.raycluster import check_cluster_storage, import_ray, probe
 EXECUTORS = ("local", "ray")
 ExecutorName = Literal["local", "ray"]
 GENERATION_PREFIXES = ("data/", "gt/")
+DEVICE_PREFIXES = ("samples/", "fewshot/")  # stages that run policies on the study's device
+SHARED_GPU = 0.25  # of one GPU for such a stage on CUDA: Ray hides the GPUs from a task that asks for none
 
 
 class LocalExecutor:
@@ -51,6 +54,8 @@ def stage_resources(st: Stage, device: str, train_cpus: int, gen_cpus: int) -> t
         return {"num_cpus": train_cpus}, train_cpus
     if st.key.startswith(GENERATION_PREFIXES):
         return {"num_cpus": gen_cpus}, 1
+    if st.key.startswith(DEVICE_PREFIXES) and device.startswith("cuda"):
+        return {"num_cpus": 1, "num_gpus": SHARED_GPU}, 1
     return {"num_cpus": 1}, 1
 
 
