@@ -151,7 +151,7 @@ class Pipeline:
 
         Progress lines count from ``start + 1`` to ``total`` (default: the number of stages run).
         ``executor`` (an object with ``run(pipeline, tags)``, see :mod:`motioncomp.study.executors`)
-        runs them instead of this process, in order.
+        runs them instead of this process, in parallel where it can.
         """
         order = self.closure(self.stages if keys is None else keys)
         total = start + len(order) if total is None else total

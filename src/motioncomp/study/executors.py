@@ -11,7 +11,9 @@ whichever executor computed a stage, and one run reuses what the other computed.
 A stage that raises is logged with its name and a one-line error; the stages that do not
 depend on it still run, and the run then fails with one line naming the failed stages (a rerun
 continues from the cache). Ray does not retry a task whose worker died: the stage keeps its
-``.pending.json`` and no record, and the next run redoes it (training resumes).
+``.pending.json`` and no record, and the next run redoes it (training resumes). A stage's
+``started`` line in ``stages.jsonl`` is written when its task is submitted; its record's
+``started_at`` is when it began to run.
 """
 
 from __future__ import annotations
