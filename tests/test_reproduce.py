@@ -337,3 +337,54 @@ def test_load_set_reads_a_run_root_given_as_path_or_str(smoke):
     for root in (smoke["out"], str(smoke["out"])):  # a Path's own .root is "/", not the run
         got = load_set(root, key).q
         assert got.shape == want.shape == (8, *want.shape[1:]) and np.array_equal(got, want)
+
+
+TIMING_META = ("machine", "machine_info", "timings", "total_s")
+
+
+def _timing_free(obj):
+    """``obj`` (a results.json) without timings and machine: meta's, every "seconds" key and table column."""
+    if isinstance(obj, dict):
+        if "columns" in obj and "rows" in obj and "seconds" in obj["columns"]:
+            i = obj["columns"].index("seconds")
+            obj = {**obj, "columns": obj["columns"][:i] + obj["columns"][i + 1:],
+                   "rows": [r[:i] + r[i + 1:] for r in obj["rows"]]}
+        return {k: _timing_free(v) for k, v in obj.items() if k != "seconds"}
+    return [_timing_free(v) for v in obj] if isinstance(obj, list) else obj
+
+
+@pytest.mark.slow
+def test_ray_executor_gives_the_local_results_and_a_local_rerun_reuses_them(smoke, tmp_path):
+    pytest.importorskip("ray", reason="ray is not installed (pip install -e '.[ray]')")
+    from motioncomp.cli.main import main
+    from motioncomp.study.reproduce import reproduce
+
+    out = tmp_path / "ray"
+    main(["reproduce", "--preset", "smoke", "--out", str(out), "--no-progress", "--threads", "1",
+          "--executor", "ray", "--ray-cpus", "2"])
+    local, ray = (json.loads((d / "results.json").read_text()) for d in (smoke["out"], out))
+    for doc in (local, ray):
+        doc["meta"] = {k: v for k, v in doc["meta"].items() if k not in TIMING_META}
+    assert list(ray["experiments"]) == list(EXPERIMENTS)
+    assert _timing_free(ray) == _timing_free(local)  # every table, claim and number
+    again = reproduce("smoke", out, threads=1, progress=False, log=lambda s: None)
+    assert set(again["stages"].values()) == {"reused"}
+
+
+@pytest.mark.slow
+def test_plan_only_prints_the_critical_path_and_the_scaling_bounds(smoke, capsys):
+    import re
+
+    from motioncomp.cli.main import main
+
+    capsys.readouterr()
+    main(["reproduce", "--preset", "smoke", "--out", str(smoke["out"]), "--plan-only", "--device", "cpu"])
+    text = capsys.readouterr().out
+    n, total, critical = re.search(r"(\d+) stages, ([\d.]+) s of recorded compute; critical path ([\d.]+) s", text).groups()
+    meta = json.loads((smoke["out"] / "results.json").read_text())["meta"]
+    assert abs(float(total) - meta["total_s"]) < 0.2 and "no recorded time" not in text  # the report's own sum
+    rows = [[float(x) for x in line.split()] for line in text.splitlines() if re.fullmatch(r"\s*\d+(\s+[\d.]+){4}", line)]
+    assert [r[0] for r in rows] == [1, 2, 4, 8, 16] and rows[0][2] == rows[0][4] == 1.0
+    for w, bound_s, bound_x, greedy_s, greedy_x in rows:
+        assert bound_s >= float(critical) - 0.1 and greedy_s >= bound_s - 0.1 and bound_x <= w + 1e-9
+    assert all(a[2] <= b[2] for a, b in zip(rows, rows[1:]))
