@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import torch
+from stats import DDPM_VAR_BIAS, mean_tolerance, var_tolerance
 
 from motioncomp.constraints import ConstraintExpert, PointCost, constrain, scene_constraints
 from motioncomp.constraints.costs import ClearanceCost, JointLimitCost, ee_positions
@@ -18,7 +19,7 @@ from motioncomp.toy.trajectory_prior import GaussianTrajectories
 
 H = 16
 SAMPLERS = {"ddpm": {}, "ddim": {}, "ula": {"mcmc_steps": 1}, "uhmc": {"mcmc_steps": 1, "leapfrog": 2},
-            "smc": {"particles": 2, "mcmc_steps": 1}}
+            "smc": {"particles": 2, "mcmc_steps": 1}, "mala": {"mcmc_steps": 1}, "hmc": {"mcmc_steps": 1, "leapfrog": 2}}
 
 
 @pytest.fixture(scope="module")
@@ -134,3 +135,26 @@ def test_smc_twist_reaches_the_tilted_target_where_the_drift_alone_does_not():
     se = (var / max(min(stats["ess"][-25:]) * n, 1.0)) ** 0.5
     assert abs(got - mean) < 4 * se + 0.02, (got, mean, se)  # 4 SE, plus 0.02 for the Euler-discretised weights
     assert abs(moved - mean) > 0.3  # the drift alone stays near the prior's mean 0
+
+
+@pytest.mark.parametrize("sampler", ["mala", "hmc"])
+def test_metropolis_samplers_reach_the_tilted_target_through_the_constraint_energy(sampler):
+    """The set-up of the smc test above: prior N(0, s²), cost κ (scale·x − d)², target N(0.5, s²/2). mala and hmc
+    accept or reject on the prior's energy plus the constraint's, so they end at the target, where the guidance
+    drift alone (ddpm, a tiny step) stays at the prior's mean."""
+    rep = Representation.for_robot(kind="bspline:4", horizon=8)
+    s, scale, d = 0.3, rep.scale, 0.25
+    kappa = 1.0 / (2 * scale ** 2 * s ** 2)
+    prior = GaussianTrajectories(rep, np.zeros((4, 7)), s)
+    q0 = torch.tensor(home_qpos())
+    c = ConstraintExpert(lambda q: kappa * (q[:, -1, 0] - q0[0] - d) ** 2, prior, steps=1, step_size=1e-4)
+    var = 1.0 / (1 / s ** 2 + 2 * kappa * scale ** 2)
+    mean = var * 2 * kappa * scale * d
+    n = 512
+    comp = Composition([prior, c], [1.0, 1.0], mode="product")
+    x = sample(comp, n, obs=_obs(n), sampler=sampler, generator=torch.Generator().manual_seed(0))[:, -1, 0].double()
+    drift = sample(comp, n, obs=_obs(n), sampler="ddpm", generator=torch.Generator().manual_seed(0))
+    assert abs(float(x.mean()) - mean) < mean_tolerance(var ** 0.5, n), float(x.mean())  # 4 SE (0.037)
+    # 4 SE of a sample variance, plus the DDPM-step variance bias (tests/stats.py)
+    assert abs(float(x.var()) / var - 1) < var_tolerance(n) + DDPM_VAR_BIAS, float(x.var())
+    assert abs(float(drift[:, -1, 0].mean()) - mean) > 0.3

@@ -13,7 +13,12 @@ less noisy levels t < ``levels``·T; elsewhere ε_c = 0. The expert carries no n
 composition's weight sum (the samplers' last step). Without a prior ε (used alone) x̂0 = x_t/√ᾱ_t.
 
 ``log_potential`` = −C(decode(x̂0)) on the same levels (0 elsewhere; for t < 0, x itself is clean): the
-potential that ``smc`` twists its particle weights with. The measurements behind the defaults: docs/constraints.md.
+potential that ``smc`` twists its particle weights with.
+
+``energy`` = C(decode(x_t/√ᾱ_t)) on the same levels (0 elsewhere): what ``mala`` and ``hmc`` add, weighted, to
+the policies' energies, so their accept/reject tests the composed density p_t(x)·exp(−λ C) at each guided
+level (exactly the tilted product p_0·exp(−λ C) at the last). The measurements behind the defaults:
+docs/constraints.md.
 """
 
 from __future__ import annotations
@@ -106,6 +111,13 @@ class ConstraintExpert:
             return torch.zeros(x.shape[0], dtype=torch.float64, device=x.device)
         x0 = x if level < 0 else self._x0(x, level, obs, prior_eps)
         return -self.trajectory_cost(x0, obs)
+
+    def energy(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
+        """C(decode(x/√ᾱ_t)) per sample (B,), float64, differentiable in x; 0 where the guidance does not act."""
+        level = self._active(t)
+        if level is None:
+            return (0.0 * x).flatten(1).sum(1).double()  # keeps x in the graph for the samplers' autograd
+        return self.trajectory_cost(self._x0(x, level, obs, None), obs)
 
     def __repr__(self) -> str:
         return f"ConstraintExpert({self.name}, steps={self.steps}, step_size={self.step_size}, levels={self.levels})"

@@ -27,3 +27,9 @@ class GaussianTrajectories:
         """σ_t (x − √ᾱ_t μ) / (ᾱ_t s² + 1 − ᾱ_t): the exact ε of the diffused Gaussian."""
         a = self.schedule.alphas_cumprod.to(x.device)[t].float().view(-1, *([1] * (x.ndim - 1)))
         return (1 - a).sqrt() * (x - a.sqrt() * self.mean.to(x.device)) / (a * self.s2 + 1 - a)
+
+    def energy(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor | None) -> torch.Tensor:
+        """½‖x − √ᾱ_t μ‖² / (ᾱ_t s² + 1 − ᾱ_t) per sample (B,): the energy whose σ_t-scaled gradient is :meth:`eps`."""
+        a = self.schedule.alphas_cumprod.to(x.device)[t].to(x.dtype).view(-1, *([1] * (x.ndim - 1)))
+        r = (x - a.sqrt() * self.mean.to(x.device, x.dtype)).square() / (a * self.s2 + 1 - a)
+        return 0.5 * r.flatten(1).sum(1)
