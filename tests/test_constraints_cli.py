@@ -78,3 +78,22 @@ def test_evaluate_reports_the_scene_of_an_input(tiny_runs, tmp_path, capsys):  #
     recorded = load_trajectories(a).meta["constraints"]
     assert ev["scene"]["a"]["min_clearance_m"] == pytest.approx(min(recorded["min_clearance"]), abs=1e-6)
     assert "a: in a scene of 1 obstacle(s), collision rate" in cap.out
+
+
+@pytest.mark.parametrize("command", ["sample", "execute"])
+def test_no_output_may_overwrite_the_scene_file(tiny_runs, tmp_path, capsys, command):  # noqa: F811
+    scene = tmp_path / "cell" / "scene.json"
+    scene.parent.mkdir()
+    save_scene(scene, Scene((Sphere((0.0, 0.6, 0.3), 0.05),)))
+    before = scene.read_bytes()
+    if command == "sample":  # an output directory that holds the scene file
+        args = ["sample", str(tiny_runs[0]), "--out", str(scene.parent), "--n", "1", "--overwrite"]
+        match = f"--out {scene.parent} contains the input --scene {scene}"
+    else:  # the scene file itself as the summary's path
+        trajs = tmp_path / "s.npz"
+        assert run_cli(["sample", str(tiny_runs[0]), "--out", str(trajs), "--n", "1", "--no-progress"], capsys)[0] == 0
+        args = ["execute", str(trajs), "--out", str(tmp_path / "e.npz"), "--json", str(scene), "--overwrite"]
+        match = f"--json {scene} is the input --scene {scene}"
+    code, cap = run_cli([*args, "--scene", str(scene), "--no-progress"], capsys)
+    assert code != 0 and match in cap.err and len(cap.err.strip().splitlines()) == 1, cap.err
+    assert scene.read_bytes() == before and not (tmp_path / "e.npz").exists()

@@ -74,7 +74,7 @@ def compose(
 
     chosen = options.chosen(sampler)
     hold_outputs([("--out", out)], lambda: check_sampling(out, n, seed, steps, overwrite, runs, device, obs, weights_from,
-                                                          chosen.get("particles")))
+                                                          chosen.get("particles"), scene))
     from motioncomp.commands.scenes import constraint_request
     from motioncomp.commands.workflows import compose_to_file, parse_numbers
     from motioncomp.runtime.precision import resolve_precision

@@ -48,7 +48,7 @@ def execute(
     from motioncomp.commands.outputs import hold_outputs
 
     hold_outputs([("--out", out), ("--json", json), ("--video", video)],
-                 lambda: check_execute(input, out, json, video, overwrite, video_count))
+                 lambda: check_execute(input, out, json, video, overwrite, video_count, scene))
     from motioncomp.execution import execute_file, format_summary, load_result
 
     summary = execute_file(input, out, speed=speed, json_path=json, settle_s=settle, limit_jerk=limit_jerk,

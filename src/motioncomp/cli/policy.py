@@ -125,7 +125,8 @@ def sample(
     from motioncomp.commands.checks import check_sampling
     from motioncomp.commands.outputs import hold_outputs
 
-    hold_outputs([("--out", out)], lambda: check_sampling(out, n, seed, steps, overwrite, [run_dir], device, obs))
+    hold_outputs([("--out", out)], lambda: check_sampling(out, n, seed, steps, overwrite, [run_dir], device, obs,
+                                                                      scene=scene))
     chosen = options.chosen(sampler)
     from motioncomp.commands.scenes import constraint_request
     from motioncomp.commands.workflows import sample_to_file

@@ -101,13 +101,14 @@ def check_train(data: Path, out: Path, seed: int, steps: int | None, resume: boo
 
 
 def check_sampling(out: Path, n: int, seed: int, steps: int | None, overwrite: bool, runs: list[Path],
-                   device: str, obs: str, weights_from: Path | None = None, particles: int | None = None) -> None:
-    """``motioncomp sample`` and ``compose``: OUT (apart from every input), --n, --seed, --steps, --device,
+                   device: str, obs: str, weights_from: Path | None = None, particles: int | None = None,
+                   scene: Path | None = None) -> None:
+    """``motioncomp sample`` and ``compose``: OUT (apart from every input, the --scene file too), --n, --seed, --steps, --device,
     --smc.particles, each run's config.json, the memory it would take and --obs."""
     from motioncomp.diffusion.run_config import read_config  # json only: a bad run fails before torch loads
 
-    check_apart([*(("RUN_DIR", r) for r in runs), ("--obs", obs_input(obs)), ("--weights-from", weights_from)],
-                [("--out", out)])
+    check_apart([*(("RUN_DIR", r) for r in runs), ("--obs", obs_input(obs)), ("--weights-from", weights_from),
+                 ("--scene", scene)], [("--out", out)])
     check_out(out, trajectory_kind(out), overwrite)
     check_positive(n, "--n")
     check_seed(seed)
@@ -166,9 +167,9 @@ def check_bench(out: Path, json: Path | None, overwrite: bool, reproduce_dir: Pa
 
 
 def check_execute(input: Path, out: Path, json: Path | None, video: Path | None, overwrite: bool,
-                  video_count: int = 1) -> None:
+                  video_count: int = 1, scene: Path | None = None) -> None:
     """``motioncomp execute``: OUT a .npz, --json a .json, --video a .mp4, each new (or, with --overwrite, one of
-    its own kind), apart from INPUT and from each other, and --video-count (whether or not --video is given); all
+    its own kind), apart from INPUT and the --scene file and from each other, and --video-count (whether or not --video is given); all
     before the first write."""
     check_positive(video_count, "--video-count")
     if Path(out).suffix != ".npz":
@@ -176,7 +177,7 @@ def check_execute(input: Path, out: Path, json: Path | None, video: Path | None,
     for flag, path, suffix in (("--json", json, ".json"), ("--video", video, ".mp4")):
         if path is not None and Path(path).suffix.lower() != suffix:
             raise MotioncompError(f"{flag} {path}: name the file *{suffix}")
-    check_apart([("INPUT", input)], [("--out", out), ("--json", json), ("--video", video)])
+    check_apart([("INPUT", input), ("--scene", scene)], [("--out", out), ("--json", json), ("--video", video)])
     check_out(out, EXECUTION, overwrite)
     for flag, path, kind in (("--json", json, "JSON file"), ("--video", video, VIDEO)):
         if path is not None:
