@@ -88,3 +88,30 @@ def test_cli_plot_dir_and_npz_without_ee(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         main(["plot", str(tmp_path / "missing"), "--out", str(tmp_path / "m.png")])
     assert e.value.code == 2 and "no trajectory set" in capsys.readouterr().err
+
+
+def _axes():
+    fig = Figure()
+    FigureCanvasAgg(fig)
+    return [fig.add_subplot(1, 4, 1, projection="3d")] + [fig.add_subplot(1, 4, k) for k in (2, 3, 4)]
+
+
+def test_the_scene_a_set_records_is_drawn_with_its_paths(tmp_path):
+    from motioncomp.scene import Box, Scene, Sphere, scene_to_dict
+
+    plain = synthetic_set(n=3)
+    scene = Scene((Sphere((0.45, 0.0, 0.5), 0.04), Box((0.5, 0.1, 0.45), (0.03, 0.02, 0.01))), table=0.4)
+    with_scene = TrajectorySet(plain.q, plain.ee, plain.label, plain.params,
+                               {**plain.meta, "constraints": {"scene": scene_to_dict(scene)}})
+    bare, drawn = _axes(), _axes()
+    draw_paths(bare, plain)
+    draw_paths(drawn, with_scene)
+    assert [len(ax.patches) for ax in bare[1:]] == [0, 0, 0]
+    assert [len(ax.patches) for ax in drawn[1:]] == [2, 3, 3]  # sphere + box; the table band in xz, yz
+    assert len(drawn[0].collections) == len(bare[0].collections) + 3  # two obstacle hulls and the table square
+    circle, box = drawn[1].patches  # xy: the sphere's circle, the box's outline
+    assert circle.center == (0.45, 0.0) and circle.radius == 0.04
+    xy = box.get_xy()
+    np.testing.assert_allclose([xy[:, 0].min(), xy[:, 0].max(), xy[:, 1].min(), xy[:, 1].max()],
+                               [0.47, 0.53, 0.08, 0.12], atol=1e-12)
+    assert plot_paths(with_scene, tmp_path / "s.png").exists()

@@ -2,7 +2,9 @@
 
 ``plot_paths`` draws one row per set (3-D view plus three projections), all rows on the same
 axis limits with equal aspect, so panels of individual and composed policies compare directly.
-``draw_paths`` fills four given axes and is the building block for custom layouts. Figures are
+``draw_paths`` fills four given axes and is the building block for custom layouts. A set whose meta
+records a scene (``sample``/``compose`` with constraints) gets its obstacles and table drawn too
+(:mod:`motioncomp.viz.obstacles`). Figures are
 built on matplotlib's Agg canvas (no display, no pyplot state).
 """
 
@@ -19,6 +21,7 @@ from matplotlib.figure import Figure
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.files import atomic_write_bytes
 from motioncomp.trajectories import TrajectorySet
+from motioncomp.viz.obstacles import draw_scene, scene_of
 
 PROJECTIONS = (("x", "y"), ("x", "z"), ("y", "z"))
 _AXIS = {"x": 0, "y": 1, "z": 2}
@@ -44,7 +47,8 @@ def draw_paths(
     axes: Sequence, ts: TrajectorySet, limits: np.ndarray | None = None, max_paths: int | None = None,
     linewidth: float = 0.8, alpha: float = 0.6,
 ) -> None:
-    """Draw ``ts``'s paths into ``axes`` = (3-D axes, xy, xz, yz), coloured by label, starts marked."""
+    """Draw ``ts``'s paths into ``axes`` = (3-D axes, xy, xz, yz), coloured by label, starts marked, and the
+    obstacles of the scene its meta records."""
     paths = ts.ee_paths()
     labels = ts.label
     if max_paths is not None and len(paths) > max_paths:
@@ -54,6 +58,9 @@ def draw_paths(
     colours, idx = _colours(labels, len(paths))
     names = ts.meta.get("label_names") or []
     ax3d, *ax2d = axes
+    scene = scene_of(ts.meta)
+    if scene is not None:
+        draw_scene(axes, scene, limits)
     for p, c in zip(paths, idx):
         ax3d.plot(p[:, 0], p[:, 1], p[:, 2], color=colours[c], lw=linewidth, alpha=alpha)
         for ax, (a, b) in zip(ax2d, PROJECTIONS):
