@@ -5,9 +5,9 @@ import json
 
 import numpy as np
 import pytest
-
 from cli_helpers import run_cli
 from explore_runs import tiny_runs  # noqa: F401  (module fixture)
+
 from motioncomp.robot.fr3 import home_qpos
 from motioncomp.robot.kinematics import default_fk
 from motioncomp.scene import Scene, Sphere, save_scene
@@ -97,3 +97,12 @@ def test_no_output_may_overwrite_the_scene_file(tiny_runs, tmp_path, capsys, com
     code, cap = run_cli([*args, "--scene", str(scene), "--no-progress"], capsys)
     assert code != 0 and match in cap.err and len(cap.err.strip().splitlines()) == 1, cap.err
     assert scene.read_bytes() == before and not (tmp_path / "e.npz").exists()
+
+
+def test_sample_with_self_collision_records_it(tiny_runs, tmp_path, capsys):  # noqa: F811
+    out = tmp_path / "s.npz"
+    code, cap = run_cli(["sample", str(tiny_runs[0]), "--out", str(out), "--n", "2", "--no-progress",
+                         "--self-collision"], capsys)
+    assert code == 0, cap.err
+    c = load_trajectories(out).meta["constraints"]
+    assert c["self_collision"] is True and c["scene"]["obstacles"] == []

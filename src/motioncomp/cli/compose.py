@@ -36,6 +36,7 @@ def compose(
     table: Optional[float] = None,
     goal: Optional[str] = None,
     constraint_weight: float = 1.0,
+    self_collision: bool = False,
 ) -> None:
     """Sample N trajectories from a weighted composition of the policies in RUN_DIR... and save them.
 
@@ -68,6 +69,7 @@ def compose(
         table: Height (m) of a table plane the arm must stay above (replaces the scene's).
         goal: End-effector goal x,y,z (m) for the last state.
         constraint_weight: Weight (>= 0) of every constraint in the composition (1: the guided x0 estimate itself).
+        self_collision: Also keep non-adjacent links apart (a constraint on the arm's spheres, docs/constraints.md).
     """
     from motioncomp.commands.checks import check_sampling
     from motioncomp.commands.outputs import hold_outputs
@@ -80,7 +82,7 @@ def compose(
     from motioncomp.runtime.precision import resolve_precision
     from motioncomp.runtime.threads import threads_for
 
-    constraints = constraint_request(scene, obstacle, table, goal, constraint_weight)
+    constraints = constraint_request(scene, obstacle, table, goal, constraint_weight, self_collision)
     with threads_for(threads, progress):
         precision = resolve_precision(precision, device)  # the resolved one goes into the composition's meta
         ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),

@@ -18,29 +18,32 @@ from motioncomp.scene.mjmodel import obstacle_contacts, scene_geoms
 
 @dataclass(frozen=True)
 class ConstraintRequest:
-    """A scene (obstacles and table; may be empty), an end-effector goal (3,) or None, and their weight (>= 0)."""
+    """A scene (obstacles and table; may be empty), an end-effector goal (3,) or None, their weight (>= 0), and
+    whether the self-collision of non-adjacent links is a constraint too."""
 
     scene: Scene
     goal: tuple[float, float, float] | None
     weight: float
+    self_collision: bool = False
 
     def to_dict(self) -> dict:
         """What the output's metadata records of the request."""
         return {"scene": scene_to_dict(self.scene), "goal": None if self.goal is None else list(self.goal),
-                "constraint_weight": self.weight}
+                "constraint_weight": self.weight, "self_collision": self.self_collision}
 
 
 def constraint_request(scene_file: Path | None = None, obstacles: Sequence[str] = (), table: float | None = None,
-                       goal: str | None = None, weight: float = 1.0) -> ConstraintRequest | None:
+                       goal: str | None = None, weight: float = 1.0, self_collision: bool = False
+                       ) -> ConstraintRequest | None:
     """The checked request of the CLI's constraint flags (one-line errors), or None when none was given."""
     if not (isinstance(weight, (int, float)) and math.isfinite(weight) and weight >= 0):
         raise MotioncompError(f"--constraint-weight must be finite and >= 0, got {weight} "
                               "(a negated constraint is an attractor)")
     scene = scene_from_args(scene_file, obstacles, table)
     target = None if goal is None else tuple(float(v) for v in parse_goal(goal))
-    if scene.empty and target is None:
+    if scene.empty and target is None and not self_collision:
         return None
-    return ConstraintRequest(scene, target, float(weight))
+    return ConstraintRequest(scene, target, float(weight), bool(self_collision))
 
 
 def constrained(prior, policy, request: ConstraintRequest, q0: np.ndarray):
@@ -49,7 +52,8 @@ def constrained(prior, policy, request: ConstraintRequest, q0: np.ndarray):
     from motioncomp.constraints import constrain, scene_constraints
 
     check_start(request.scene, q0)
-    experts = scene_constraints(policy, None if request.scene.empty else request.scene, request.goal)
+    experts = scene_constraints(policy, None if request.scene.empty else request.scene, request.goal,
+                                self_collision=request.self_collision)
     return constrain(prior, experts, [request.weight])
 
 
@@ -100,7 +104,8 @@ def request_from_meta(meta: dict) -> ConstraintRequest | None:
         return None
     goal = c.get("goal")
     return ConstraintRequest(scene_from_dict(c["scene"], "the input's constraints.scene"),
-                             None if goal is None else tuple(float(v) for v in goal), float(c.get("constraint_weight", 1.0)))
+                             None if goal is None else tuple(float(v) for v in goal), float(c.get("constraint_weight", 1.0)),
+                             bool(c.get("self_collision", False)))
 
 
 def scene_summary(meta: dict, q: np.ndarray) -> dict | None:

@@ -9,6 +9,7 @@ import numpy as np
 
 from motioncomp.constraints.costs import ClearanceCost, JointLimitCost, PointCost
 from motioncomp.constraints.expert import DEFAULT_LEVELS, DEFAULT_STEP_SIZE, DEFAULT_STEPS, ConstraintExpert
+from motioncomp.constraints.self_collision import SelfCollisionCost
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.composition import Composition
 from motioncomp.scene.shapes import Scene
@@ -17,9 +18,10 @@ from motioncomp.scene.shapes import Scene
 def scene_constraints(like, scene: Scene | None = None, goal=None, *, margin: float = 0.02,
                       goal_tolerance: float = 0.01, via: tuple | None = None, joint_margin: float | None = None,
                       steps: int = DEFAULT_STEPS, step_size: float = DEFAULT_STEP_SIZE,
-                      levels: float = DEFAULT_LEVELS) -> list[ConstraintExpert]:
+                      levels: float = DEFAULT_LEVELS, self_collision: bool = False) -> list[ConstraintExpert]:
     """The experts of a scene's obstacles and table, an end-effector ``goal`` (3,), a ``via`` point
-    ((x, y, z), time fraction) and a joint-limit margin (rad), for policies like ``like``; those given only."""
+    ((x, y, z), time fraction), a joint-limit margin (rad) and, with ``self_collision``, the self-collision of
+    non-adjacent links, for policies like ``like``; those given only."""
     opts = dict(steps=steps, step_size=step_size, levels=levels)
     costs = []
     if scene is not None and not scene.empty:
@@ -31,6 +33,8 @@ def scene_constraints(like, scene: Scene | None = None, goal=None, *, margin: fl
         costs.append(PointCost(point, fraction, goal_tolerance, "via"))
     if joint_margin is not None:
         costs.append(JointLimitCost(joint_margin))
+    if self_collision:
+        costs.append(SelfCollisionCost())
     return [ConstraintExpert(c, like, **opts) for c in costs]
 
 

@@ -7,7 +7,7 @@ table is a shaded band below its height in the xz and yz projections and a squar
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.patches import Circle, Polygon
