@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 import torch
+from stats import DDPM_VAR_BIAS, mean_tolerance, ula_product_tolerances, var_tolerance
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.toy.analytic import gaussian_product
 from motioncomp.toy.toy2d import check_against_exact, relative_errors, toy2d, weight_key
-from stats import DDPM_VAR_BIAS, mean_tolerance, ula_product_tolerances, var_tolerance
 
 
 def test_gaussian_product_closed_form():
@@ -101,3 +101,22 @@ def test_seeded_runs_are_identical_and_bad_weights_fail():
         toy2d(weights=[(1, 2, 3)], analytic=True, n=10)
     with pytest.raises(MotioncompError, match="positive sum"):
         toy2d(weights=[(1, -1)], analytic=True, n=10)
+
+
+@pytest.mark.parametrize("sampler", ["uhmc", "smc"])
+def test_every_supported_sampler_reaches_the_blend_means(sampler):
+    n = 600
+    result = toy2d(weights=[(1, 1)], sampler=sampler, analytic=True, n=n, seed=0, progress=False)
+    # means only (4 SE); the variances of these samplers are measured in BENCHMARKS.md
+    assert check_against_exact(result, mean_se=4.0, var_rel=float("inf")) == []
+
+
+def test_the_toy_offers_the_samplers_its_experts_support():
+    from motioncomp.sampling.composition import Composition
+    from motioncomp.sampling.registry import SAMPLERS, supported_samplers
+    from motioncomp.toy.toy2d import toy_experts
+
+    comp = Composition(toy_experts(analytic=True), [1.0, 1.0])
+    assert supported_samplers(comp) == tuple(s for s in SAMPLERS if s not in ("mala", "hmc"))  # no energies
+    with pytest.raises(MotioncompError, match="toy2d cannot sample with 'mala': its experts have no energy"):
+        toy2d(weights=[(1, 1)], sampler="mala", analytic=True, n=10)

@@ -5,11 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
+from motioncomp.sampling.registry import SAMPLERS
+
 
 def toy2d(
     out: Path,
     weights: str = "1:1,2:1,1:2",
-    sampler: Literal["ddpm", "ddim", "ula"] = "ddpm",
+    sampler: Literal[tuple(SAMPLERS)] = "ddpm",
     analytic: bool = False,
     n: int = 1000,
     mode: Literal["blend", "product"] = "blend",
@@ -26,7 +28,8 @@ def toy2d(
     Args:
         out: Output directory.
         weights: Weightings w1:w2, comma-separated.
-        sampler: ddpm, ddim or ula (annealed Langevin with its defaults).
+        sampler: A registered sampler with its defaults (ddpm, ddim, ula, uhmc, smc; mala and hmc need energies,
+            which the toy's experts lack).
         analytic: Use the exact denoisers instead of small MLPs trained on samples (a few seconds).
         n: Samples per panel.
         mode: blend (weights normalised) or product (as given).

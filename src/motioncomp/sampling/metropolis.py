@@ -29,6 +29,7 @@ import torch
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.sampling.levels import Level, annealed, start
 from motioncomp.sampling.options import HmcOptions, MalaOptions
+from motioncomp.sampling.registry import energy_kind
 from motioncomp.sampling.steps import StepContext, inv_sigma
 from motioncomp.sampling.ula import curvature_bound
 
@@ -39,8 +40,7 @@ TARGET_ACCEPTANCE = 0.6
 def require_energy(denoiser, sampler: str) -> None:
     """One-line error unless every expert of ``denoiser`` is energy-parameterised."""
     for leaf in getattr(denoiser, "leaves", [denoiser]):
-        kind = getattr(leaf, "parameterisation", "energy" if callable(getattr(leaf, "energy", None)) else "ε only")
-        if kind != "energy" or not callable(getattr(leaf, "energy", None)):
+        if (kind := energy_kind(leaf)) != "energy":
             raise MotioncompError(f"{sampler} needs energy-parameterised denoisers (train with --parameterisation "
                                   f"energy); this one has parameterisation '{kind}'")
 

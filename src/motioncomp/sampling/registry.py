@@ -10,24 +10,25 @@ whose ``options`` are the fields of its dataclass, that dataclass, and one :data
 from __future__ import annotations
 
 import importlib
-from dataclasses import asdict, dataclass, field, fields, make_dataclass
 from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field, fields, make_dataclass
 
 from motioncomp.runtime.errors import MotioncompError
-from motioncomp.sampling.options import (DdimOptions, DdpmOptions, HmcOptions, MalaOptions, SamplerOptions,
-                                         SmcOptions, UhmcOptions, UlaOptions)
+from motioncomp.sampling.options import (DdimOptions, DdpmOptions, HmcOptions, MalaOptions, SamplerOptions, SmcOptions,
+                                         UhmcOptions, UlaOptions)
 
 
 @dataclass(frozen=True)
 class Sampler:
     """A registered sampler: ``module.function`` runs it; ``options`` is the dataclass of the keyword options it
     takes beyond ``steps``; ``records_stats``: the function takes ``stats: dict`` and fills it (ε-evaluations per
-    sample, acceptance rates, ESS traces)."""
+    sample, acceptance rates, ESS traces); ``needs_energy``: every expert must have an energy."""
 
     module: str
     function_name: str
     options: type[SamplerOptions] = DdpmOptions
     records_stats: bool = False
+    needs_energy: bool = False
 
     def function(self) -> Callable:
         """The sampler's function (imports its module)."""
@@ -48,12 +49,28 @@ SAMPLERS: dict[str, Sampler] = {
     "ula": Sampler("motioncomp.sampling.ula", "ula", UlaOptions),
     "uhmc": Sampler("motioncomp.sampling.uhmc", "uhmc", UhmcOptions, records_stats=True),
     "smc": Sampler("motioncomp.sampling.smc", "smc", SmcOptions, records_stats=True),
-    "mala": Sampler("motioncomp.sampling.metropolis", "mala", MalaOptions, records_stats=True),
-    "hmc": Sampler("motioncomp.sampling.metropolis", "hmc", HmcOptions, records_stats=True),
+    "mala": Sampler("motioncomp.sampling.metropolis", "mala", MalaOptions, records_stats=True, needs_energy=True),
+    "hmc": Sampler("motioncomp.sampling.metropolis", "hmc", HmcOptions, records_stats=True, needs_energy=True),
 }
 
 # What `motioncomp compose --sampler` takes: every sampler plus the joint-space baseline (sampling/baselines.py).
 COMPOSE_CHOICES = (*SAMPLERS, "interpolate-config")
+
+
+def energy_kind(expert) -> str | None:
+    """An expert's parameterisation as the Metropolis samplers see it: ``"energy"`` when it has a callable
+    ``energy`` (and declares no other parameterisation), else what it declares, or ``"ε only"``."""
+    has = callable(getattr(expert, "energy", None))
+    kind = getattr(expert, "parameterisation", "energy" if has else "ε only")
+    return kind if kind != "energy" or has else "ε only"
+
+
+def supported_samplers(denoiser) -> tuple[str, ...]:
+    """The registered samplers that can sample ``denoiser`` (a policy or a composition): every one, less those
+    that need an energy unless each of its experts has one (what a sampler menu offers)."""
+    leaves = getattr(denoiser, "leaves", [denoiser])
+    energy = all(energy_kind(leaf) == "energy" for leaf in leaves)
+    return tuple(name for name, entry in SAMPLERS.items() if energy or not entry.needs_energy)
 
 
 def get_sampler(name: str) -> Sampler:

@@ -23,6 +23,7 @@ import torch
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.files import atomic_save_npz, atomic_write_bytes, atomic_write_json
 from motioncomp.sampling.composition import Composition
+from motioncomp.sampling.registry import SAMPLERS, supported_samplers
 from motioncomp.sampling.samplers import sample
 from motioncomp.toy.analytic import GaussianMixtureDenoiser, gaussian_product
 from motioncomp.toy.figure import render_figure, weight_key
@@ -48,7 +49,7 @@ def sample_stats(x: np.ndarray) -> dict:
             "n": int(len(x))}
 
 
-def toy2d(weights: Sequence[Sequence[float]] = DEFAULT_WEIGHTS, sampler: Literal["ddpm", "ddim", "ula"] = "ddpm",
+def toy2d(weights: Sequence[Sequence[float]] = DEFAULT_WEIGHTS, sampler: str = "ddpm",
           analytic: bool = False, n: int = 1000, out_dir: Path | None = None, seed: int = 0,
           mode: Literal["blend", "product"] = "blend", stds: Sequence[float] = (1.0, 1.0),
           progress: bool = False, **sampler_options) -> dict:
@@ -56,6 +57,7 @@ def toy2d(weights: Sequence[Sequence[float]] = DEFAULT_WEIGHTS, sampler: Literal
 
     The result maps ``experts`` to the two experts' sample stats and ``weightings`` to one entry per
     weighting: the weights, the sample stats and the exact product (``exact_mean``, ``exact_cov``).
+    ``sampler``: any registered sampler the toy's composition supports (a one-line error for the others).
     """
     weights = [tuple(float(v) for v in w) for w in weights]
     if not weights or any(len(w) != 2 for w in weights):
@@ -64,6 +66,10 @@ def toy2d(weights: Sequence[Sequence[float]] = DEFAULT_WEIGHTS, sampler: Literal
         raise MotioncompError(f"toy2d stds must be two positive numbers, got {stds}")
     gen = torch.Generator().manual_seed(seed)
     experts = toy_experts(analytic, stds, seed, progress)
+    if sampler not in (ok := supported_samplers(Composition(experts, weights[0], mode))):
+        raise MotioncompError(f"toy2d cannot sample with '{sampler}': its experts have no energy (valid: "
+                              f"{', '.join(ok)})" if sampler in SAMPLERS else f"unknown sampler '{sampler}' "
+                              f"(valid: {', '.join(ok)})")
     samples: dict[str, np.ndarray] = {}
     for i, e in enumerate(experts):
         samples[f"expert_{i + 1}"] = sample(e, n, obs=None, sampler="ddpm", generator=gen, progress=progress).numpy()
