@@ -22,12 +22,19 @@ def explore(
     overwrite: bool = False,
     save_dir: Path = Path("."),
     precision: Literal[PRECISION_CHOICES] = PRECISION_CHOICES[0],
+    scene: Optional[Path] = None,
+    obstacle: Annotated[tuple[str, ...], tyro.conf.UseAppendAction] = (),
+    table: Optional[float] = None,
+    goal: Optional[str] = None,
+    constraint_weight: float = 1.0,
 ) -> None:
     """Compose policies by hand in a local web app: weight sliders, sampler, start states, the FR3 in 3-D.
 
     Open the printed address in a browser. Save writes the shown samples as a .npz under --save-dir
     (never outside it, an existing file only with "overwrite existing" ticked) and prints the exact
-    `motioncomp compose` command that reproduces them.
+    `motioncomp compose` command that reproduces them. With --scene (or --obstacle, --table, --goal) the samples
+    are composed with the constraints; each obstacle has a gizmo to drag (releasing it resamples) and a size, and
+    "Save scene" writes the scene file under --save-dir.
 
     Args:
         runs: One or more run directories written by `motioncomp train`.
@@ -42,6 +49,11 @@ def explore(
         overwrite: Replace an existing --screenshot PNG.
         save_dir: The only directory Save writes into (an existing one).
         precision: Network precision: auto (bf16 only where it is native and faster, else fp32), fp32 or bf16.
+        scene: Scene file (docs/scenes.md): compose with its obstacles and table as constraints (docs/constraints.md).
+        obstacle: An obstacle sphere:X,Y,Z,R or box:X,Y,Z,HX,HY,HZ (m, FR3 base frame; repeatable; adds to --scene).
+        table: Height (m) of a table plane the arm must stay above (replaces the scene's).
+        goal: End-effector goal x,y,z (m) for the last state.
+        constraint_weight: Weight (>= 0) of every constraint in the composition.
     """
     from motioncomp.commands.workflows import parse_numbers
 
@@ -54,10 +66,12 @@ def explore(
         explore_screenshot(runs, screenshot, weights=w, device=device, threads=threads, overwrite=overwrite)
         print(f"wrote {screenshot}")
         return
+    from motioncomp.commands.scenes import constraint_request
     from motioncomp.explore.server import serve
 
+    constraints = constraint_request(scene, obstacle, table, goal, constraint_weight)
     serve(runs, host=host, port=port, device=device, out=out, threads=threads, weights=w, save_dir=save_dir,
-          precision=precision)
+          precision=precision, constraints=constraints)
 
 
 COMMANDS = {"explore": explore}

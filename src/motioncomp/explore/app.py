@@ -3,19 +3,23 @@
 Every control change submits a fresh :class:`~motioncomp.explore.engine.Request`; the worker
 computes only the newest, and its result redraws the paths and the status line (which shows a
 digest of the drawn paths, so a test can see them change). A playback thread moves the arm
-along the selected composed sample in real time.
+along the selected composed sample in real time. With constraints (``explore --scene``), the scene's
+obstacles can be dragged and resized (:mod:`motioncomp.explore.obstacles`): each release resamples with
+the constraint experts at the new place, and "Save scene" writes the scene as it stands.
 """
 
 from __future__ import annotations
 
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from motioncomp.explore.engine import START_KINDS, Engine, Request, Result, Start, home_qpos, joint_limits, load_fr3
-from motioncomp.explore.saving import save_request
+from motioncomp.explore.obstacles import SceneView
+from motioncomp.explore.saving import save_request, save_scene_file
 from motioncomp.explore.scene import PARENT_COLORS, RobotView, draw_paths, faded
 from motioncomp.explore.worker import LatestWorker
 
@@ -33,10 +37,13 @@ def _num(x: float | None) -> str:
 class ExplorerApp:
     """The GUI and scene of one explorer on ``server`` for ``engine``'s policies."""
 
-    def __init__(self, server, engine: Engine, out: Path = Path("composed.npz"), save_dir: Path = Path(".")):
+    def __init__(self, server, engine: Engine, out: Path = Path("composed.npz"), save_dir: Path = Path("."),
+                 constraints=None):
         self.server = server
         self.engine = engine
         self.save_dir = Path(save_dir)
+        self.constraints = constraints  # a ConstraintRequest; its scene is what the SceneView shows and moves
+        self.scene_view: SceneView | None = None
         self.result: Result | None = None
         self.error: str | None = None
         self._build_scene()
@@ -55,6 +62,8 @@ class ExplorerApp:
         self.robot.set_q(home_qpos())
         self.server.initial_camera.position = (1.1, -0.5, 0.78)
         self.server.initial_camera.look_at = (0.4, 0.0, 0.42)
+        if self.constraints is not None:
+            self.scene_view = SceneView(self.server, self.constraints.scene, self.submit, self.constraints.goal)
 
     def _build_controls(self, out: Path) -> None:
         gui, e = self.server.gui, self.engine
@@ -64,7 +73,7 @@ class ExplorerApp:
                             for name in e.names]
             self.mode = gui.add_dropdown("mode", ("blend", "product"), initial_value="blend")
         with gui.add_folder("Sampler"):
-            self.sampler = gui.add_dropdown("sampler", ("ddpm", "ddim", "ula"), initial_value="ddpm")
+            self.sampler = gui.add_dropdown("sampler", e.samplers, initial_value="ddpm")
             self.steps = gui.add_slider("steps", min=1, max=e.levels, step=1, initial_value=min(DEFAULT_STEPS, e.levels))
             self.n = gui.add_number("samples", initial_value=DEFAULT_N, min=1, max=256, step=1)
             self.seed = gui.add_number("seed", initial_value=0, min=0, max=2**31 - 1, step=1)
@@ -81,6 +90,10 @@ class ExplorerApp:
             self.out = gui.add_text("file", initial_value=str(out))
             self.overwrite = gui.add_checkbox("overwrite existing", initial_value=False)
             self.save_button = gui.add_button("Save trajectories")
+            if self.scene_view is not None:
+                self.scene_out = gui.add_text("scene file", initial_value="scene.json")
+                self.save_scene_button = gui.add_button("Save scene")
+                self.save_scene_button.on_click(lambda _: self.save_scene())
             self.command = gui.add_markdown("")
         legend = " · ".join(f"<span style='color:rgb{faded(PARENT_COLORS[i % len(PARENT_COLORS)], 0.2)}'>"
                             f"{name}</span>" for i, name in enumerate(e.names))
@@ -104,9 +117,12 @@ class ExplorerApp:
         kind = self.start.value
         start = Start(kind, dataset=(self.dataset.value.strip() or None) if kind == "dataset" else None,
                       joints=tuple(round(float(s.value), 6) for s in self.joints) if kind == "joints" else None)
+        constraints = self.constraints
+        if self.scene_view is not None:
+            constraints = replace(constraints, scene=self.scene_view.scene())
         return Request(weights=tuple(round(float(w.value), 6) for w in self.weights), mode=self.mode.value,
                        sampler=self.sampler.value, steps=int(round(self.steps.value)), n=int(self.n.value),
-                       seed=int(self.seed.value), start=start)
+                       seed=int(self.seed.value), start=start, constraints=constraints)
 
     def submit(self) -> int:
         """Queue the controls' current request (replacing any not yet started)."""
@@ -124,7 +140,10 @@ class ExplorerApp:
             f"**{req.n} samples** in {result.seconds:.2f} s · paths digest: `{result.digest}`  \n"
             f"inside the FR3's joint limits: {x['inside_limits']}/{x['n']} · jerk ×{_num(x['jerk_ratio'])} "
             f"the policies' alone · time-optimal duration of sample 0: {_num(x['duration_s'])} s "
-            f"(policies alone: {', '.join(_num(d) for d in x['parent_durations_s'])} s)")
+            f"(policies alone: {', '.join(_num(d) for d in x['parent_durations_s'])} s)"
+            + ("" if result.clearance is None else
+               f"  \nclear of the obstacles: {int((result.clearance > 0).sum())}/{req.n} · smallest clearance "
+               f"{100 * float(result.clearance.min()):.1f} cm"))
 
     def _fail(self, seq: int, req: Request, error: BaseException) -> None:
         self.error = str(error).splitlines()[0] if str(error) else type(error).__name__
@@ -149,6 +168,21 @@ class ExplorerApp:
         self.overwrite.value = False  # each replacement is confirmed anew
         self.command.content = f"Saved {out}. Reproduce with:\n\n```\n{cmd}\n```"
         return cmd
+
+    def save_scene(self) -> Path | None:
+        """Write the scene as the gizmos have it to the "scene file" under the save directory (an existing file only
+        with "overwrite existing" ticked); shows and returns the path."""
+        if self.scene_view is None:
+            return None
+        try:
+            out = save_scene_file(self.save_dir, self.scene_out.value.strip() or "scene.json",
+                                  self.scene_view.scene(), overwrite=bool(self.overwrite.value))
+        except Exception as e:  # shown in the GUI, the server keeps running
+            self.command.content = f"**save failed:** {str(e).splitlines()[0] if str(e) else type(e).__name__}"
+            return None
+        self.overwrite.value = False
+        self.command.content = f"Saved the scene to {out}."
+        return out
 
     def frame(self, t: float) -> np.ndarray | None:
         """Joint vector of the selected sample ``t`` seconds into its replay (linear between steps)."""

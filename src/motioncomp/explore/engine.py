@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from motioncomp.commands.scenes import ConstraintRequest, constrained
 from motioncomp.commands.workflows import sample_composition
 from motioncomp.diffusion.checkpoint import load_policy
 from motioncomp.robot.fr3 import DOF, home_qpos, joint_limits, load_fr3  # noqa: F401 (re-exported for scene/app)
@@ -28,7 +29,8 @@ from motioncomp.runtime.files import atomic_write_bytes
 from motioncomp.runtime.precision import resolve_precision
 from motioncomp.sampling.composition import MODES, Composition
 from motioncomp.sampling.obs import resolve_obs
-from motioncomp.sampling.registry import SAMPLERS
+from motioncomp.sampling.registry import SAMPLERS, supported_samplers
+from motioncomp.scene import save_scene
 from motioncomp.trajectories import TrajectorySet
 
 START_KINDS = ("home", "random", "dataset", "joints")
@@ -45,7 +47,8 @@ class Start:
 
 @dataclass(frozen=True)
 class Request:
-    """One composition to sample: weights (one per policy), mode, sampler, steps, n, seed and start."""
+    """One composition to sample: weights (one per policy), mode, sampler, steps, n, seed, start and the
+    constraints (a scene and goal, :class:`~motioncomp.commands.scenes.ConstraintRequest`) it is composed with."""
 
     weights: tuple[float, ...]
     mode: str = "blend"
@@ -54,11 +57,13 @@ class Request:
     n: int = 16
     seed: int = 0
     start: Start = field(default_factory=Start)
+    constraints: ConstraintRequest | None = None
 
 
 @dataclass
 class Result:
-    """Composed samples for a request, each policy's own samples (same q0 and noise), timing and checks."""
+    """Composed samples for a request, each policy's own samples (same q0 and noise), timing and checks;
+    ``clearance``: each composed sample's smallest clearance (m) to the request's obstacles, when it has any."""
 
     request: Request
     composed: TrajectorySet
@@ -66,6 +71,7 @@ class Result:
     seconds: float
     digest: str
     executability: dict
+    clearance: np.ndarray | None = None
 
 
 def paths_digest(ts: TrajectorySet) -> str:
@@ -86,6 +92,15 @@ def executability(ts: TrajectorySet, parents: list[TrajectorySet]) -> dict:
             "parent_durations_s": [float(time_optimal_durations(p.q, max_paths=1)[0]) for p in parents]}
 
 
+def clearance_of(constraints: ConstraintRequest | None, q: np.ndarray) -> np.ndarray | None:
+    """Each trajectory's smallest clearance (m, arm spheres to obstacles) in the constraints' scene, or None."""
+    if constraints is None or constraints.scene.empty:
+        return None
+    from motioncomp.scene.arm import min_clearance
+
+    return min_clearance(constraints.scene, torch.as_tensor(q, dtype=torch.float64)).min(1).values.numpy()
+
+
 class Engine:
     """The loaded policies of ``runs`` and everything the explorer asks of them."""
 
@@ -97,7 +112,8 @@ class Engine:
         self.precision = resolve_precision(precision, device)  # resolved once: every request uses the same
         dev = resolve_device(device)  # a one-line error for a device this machine lacks, as compose gives
         self.policies = [load_policy(r, dev) for r in self.runs]
-        self.check(Request(weights=(1.0,) * len(self.runs)))
+        self.samplers: tuple[str, ...] = ()  # what the menu offers: every registered sampler the policies support
+        self.samplers = supported_samplers(self.check(Request(weights=(1.0,) * len(self.runs))))
         metas = [p.config.get("dataset", {}) for p in self.policies]
         self.names = [m.get("meta", {}).get("spec") or r.name for m, r in zip(metas, self.runs)]
         self.dataset = metas[0].get("path")
@@ -112,6 +128,9 @@ class Engine:
             raise MotioncompError(f"unknown composition mode '{req.mode}' (valid: {', '.join(MODES)})")
         if req.sampler not in SAMPLERS:
             raise MotioncompError(f"unknown sampler '{req.sampler}' (valid: {', '.join(SAMPLERS)})")
+        if self.samplers and req.sampler not in self.samplers:
+            raise MotioncompError(f"{req.sampler} needs energy-parameterised policies (valid here: "
+                                  f"{', '.join(self.samplers)})")
         if req.steps <= 0 or req.n <= 0:
             raise MotioncompError(f"steps and n must be > 0, got steps={req.steps}, n={req.n}")
         if req.start.kind not in START_KINDS:
@@ -164,10 +183,12 @@ class Engine:
         start = time.perf_counter()
         comp = self.check(req)
         q0 = self.initial_states(req.start, req.n, req.seed)
+        if req.constraints is not None:  # as compose_policies does: the policies' composition times the constraints
+            comp = constrained(comp, comp.denoisers[0], req.constraints, q0)
         composed = self._sample(comp, req, q0)
         parents = self.parents(req, q0)
         return Result(req, composed, parents, time.perf_counter() - start, paths_digest(composed),
-                      executability(composed, parents))
+                      executability(composed, parents), clearance_of(req.constraints, composed.q))
 
     def obs_argument(self, req: Request, out: Path) -> str:
         """The ``--obs`` value that reproduces the request's q0: home, data:DIR, or a q0 file saved beside ``out``."""
@@ -177,35 +198,56 @@ class Engine:
             return f"data:{req.start.dataset or self.dataset}"
         return str(Path(out).with_name(Path(out).stem + "_q0.npy"))
 
+    @staticmethod
+    def scene_file(req: Request, out: Path) -> Path | None:
+        """The scene file written beside ``out`` that the command reads, when the request has obstacles or a table."""
+        if req.constraints is None or req.constraints.scene.empty:
+            return None
+        return Path(out).with_name(Path(out).stem + "_scene.json")
+
+    def constraint_arguments(self, req: Request, out: Path) -> list[str]:
+        """The ``--scene``, ``--goal`` and ``--constraint-weight`` arguments of the request's constraints."""
+        c = req.constraints
+        if c is None:
+            return []
+        scene = self.scene_file(req, out)
+        args = [] if scene is None else ["--scene", str(scene)]
+        if c.goal is not None:
+            args += ["--goal", ",".join(repr(float(v)) for v in c.goal)]
+        return args + ["--constraint-weight", repr(float(c.weight))]
+
     def command(self, req: Request, out: Path) -> str:
         """The exact ``motioncomp compose`` command line that writes this request's samples to ``out``."""
         argv = ["motioncomp", "compose", *map(str, self.runs), "--out", str(out),
                 "--weights", ",".join(repr(float(w)) for w in req.weights), "--mode", req.mode,
                 "--sampler", req.sampler, "--steps", str(req.steps), "--n", str(req.n), "--seed", str(req.seed),
-                "--obs", self.obs_argument(req, out), "--device", self.device, "--precision", self.precision]
+                "--obs", self.obs_argument(req, out), "--device", self.device, "--precision", self.precision,
+                *self.constraint_arguments(req, out)]
         return shlex.join(argv)
 
     def save(self, req: Request, out: Path) -> str:
         """Write the request's samples to ``out`` by running the command's library call; returns the command.
 
-        For random or joint-by-joint starts the q0 file the command reads is written first (and
-        removed again if composing fails), so nothing partial is left behind.
+        For random or joint-by-joint starts the q0 file the command reads is written first, as is the scene
+        file of a request with obstacles (both removed again if composing fails), so nothing partial is left behind.
         """
         from motioncomp.commands.workflows import compose_to_file
 
         out = Path(out)
         obs = self.obs_argument(req, out)
-        q0_file = obs.endswith(".npy")
-        if q0_file:
+        beside = [p for p in (Path(obs) if obs.endswith(".npy") else None, self.scene_file(req, out)) if p]
+        if obs.endswith(".npy"):
             buf = io.BytesIO()
             np.save(buf, self.initial_states(req.start, req.n, req.seed))
             atomic_write_bytes(Path(obs), buf.getvalue())
+        if (scene := self.scene_file(req, out)) is not None:
+            save_scene(scene, req.constraints.scene)
         try:
             compose_to_file(self.runs, out, weights=list(req.weights), mode=req.mode, sampler=req.sampler,
                             n=req.n, obs=obs, seed=req.seed, steps=req.steps, device=self.device,
-                            precision=self.precision)
+                            precision=self.precision, constraints=req.constraints)
         except BaseException:
-            if q0_file:
-                Path(obs).unlink(missing_ok=True)
+            for p in beside:
+                p.unlink(missing_ok=True)
             raise
         return self.command(req, out)

@@ -1,4 +1,5 @@
-"""What the explorer's Save button may write: .npz files under one save directory, never over a file unasked.
+"""What the explorer's Save buttons may write: .npz trajectory files and .json scene files under one save
+directory, never over a file unasked.
 
 The name in the GUI's text field comes from whoever can reach the server, so it is treated as
 untrusted: an absolute path, a ``..`` component, or a name whose resolved path (symlinks followed)
@@ -13,18 +14,20 @@ from pathlib import Path, PurePath
 from motioncomp.commands.outputs import TRAJECTORIES, check_out
 from motioncomp.runtime.claims import claim
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.scene import Scene, save_scene
 
 
-def save_target(save_dir: Path, name: str) -> Path:
-    """The path under ``save_dir`` that the GUI's file ``name`` means; a one-line error if it leaves the directory."""
+def save_target(save_dir: Path, name: str, suffix: str = ".npz", what: str = "a trajectory file") -> Path:
+    """The path under ``save_dir`` that the GUI's file ``name`` (ending in ``suffix``, the file being ``what``)
+    means; a one-line error if it leaves the directory."""
     name = name.strip()
     pure = PurePath(name)
     if not name or pure.is_absolute() or name.startswith("~"):
         raise MotioncompError(f"save: give a file name relative to the save directory, not '{name}'")
     if ".." in pure.parts:
         raise MotioncompError(f"save: '{name}' leaves the save directory ('..' is not allowed)")
-    if pure.suffix != ".npz":
-        raise MotioncompError(f"save: '{name}': Save writes a trajectory file, name it *.npz")
+    if pure.suffix != suffix:
+        raise MotioncompError(f"save: '{name}': Save writes {what}, name it *{suffix}")
     root = Path(save_dir).resolve()
     path = (root / pure).resolve()
     if root not in path.parents:
@@ -40,7 +43,7 @@ def check_save_targets(paths: list[Path], overwrite: bool) -> None:
         if path.exists() or path.is_symlink():
             if not overwrite:
                 raise MotioncompError(f"save: {path.name} exists; tick 'overwrite existing' to replace it")
-            kind = TRAJECTORIES if path.suffix == ".npz" else "array file"
+            kind = {".npz": TRAJECTORIES, ".json": "JSON file"}.get(path.suffix, "array file")
             check_out(path, kind, overwrite=True, flag="save")
 
 
@@ -52,6 +55,17 @@ def save_request(engine, req, save_dir: Path, name: str, overwrite: bool = False
     """
     out = save_target(save_dir, name)
     obs = engine.obs_argument(req, out)
-    check_save_targets([out, *([Path(obs)] if obs.endswith(".npy") else [])], overwrite)
+    beside = [p for p in (Path(obs) if obs.endswith(".npy") else None, engine.scene_file(req, out)) if p]
+    check_save_targets([out, *beside], overwrite)
     with claim(out, "save"):
         return out, engine.save(req, out)
+
+
+def save_scene_file(save_dir: Path, name: str, scene: Scene, overwrite: bool = False) -> Path:
+    """Write ``scene`` (the versioned scene format, atomically) as ``name`` (*.json) under ``save_dir``; the same
+    refusals as :func:`save_request`. Returns the path."""
+    out = save_target(save_dir, name, ".json", "a scene file")
+    check_save_targets([out], overwrite)
+    with claim(out, "save"):
+        save_scene(out, scene)
+    return out

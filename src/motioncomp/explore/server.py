@@ -57,10 +57,12 @@ def check_save_dir(save_dir: Path) -> Path:
 
 def start_explorer(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
                    out: Path = Path("composed.npz"), weights: Sequence[float] | None = None,
-                   save_dir: Path = Path("."), precision: str = "auto"):
+                   save_dir: Path = Path("."), precision: str = "auto", constraints=None):
     """Load the policies, start the viser server (refusing cross-origin websockets) and the app (its weight
     sliders at ``weights``, default 1 each), and wait for the first samples; returns (server, app). Save writes
-    only under ``save_dir``; ``precision`` is the networks' (:func:`motioncomp.runtime.precision.resolve_precision`)."""
+    only under ``save_dir``; ``precision`` is the networks' (:func:`motioncomp.runtime.precision.resolve_precision`);
+    ``constraints`` (a :class:`~motioncomp.commands.scenes.ConstraintRequest`): the scene and goal to compose with,
+    its obstacles draggable."""
     import viser
 
     from motioncomp.explore.app import ExplorerApp
@@ -76,7 +78,7 @@ def start_explorer(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAU
     if server.get_port() != port:  # lost a race for the port: viser took another one
         server.stop()
         raise MotioncompError(f"cannot serve on {host}:{port}: the port was taken while starting")
-    app = ExplorerApp(server, engine, out, save_dir)
+    app = ExplorerApp(server, engine, out, save_dir, constraints)
     for slider, w in zip(app.weights, weights or ()):
         slider.value = float(w)
     app.submit()
@@ -95,11 +97,10 @@ def set_threads(threads: int | None) -> None:
 
 def serve(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, device: str = "cpu",
           out: Path = Path("composed.npz"), threads: int | None = 1, weights: Sequence[float] | None = None,
-          save_dir: Path = Path("."), precision: str = "auto") -> None:
+          save_dir: Path = Path("."), precision: str = "auto", constraints=None) -> None:
     """``motioncomp explore``: serve the explorer at http://host:port until Ctrl-C (``threads``: torch CPU threads,
     None: torch's; ``weights``: the sliders' start, checked by :func:`check_weights`; ``precision``: the
-    networks'); warns when ``host`` is
-    reachable from other machines."""
+    networks'; ``constraints``: as :func:`start_explorer`'s); warns when ``host`` is reachable from other machines."""
     from motioncomp.explore.origins import warning_for_host
 
     check_weights(runs, weights)
@@ -107,7 +108,7 @@ def serve(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, 
     if (warning := warning_for_host(host)) is not None:
         print(f"motioncomp explore: warning: {warning}", file=sys.stderr)
     set_threads(threads)
-    server, app = start_explorer(runs, host, port, device, out, weights, save_dir, precision)
+    server, app = start_explorer(runs, host, port, device, out, weights, save_dir, precision, constraints)
     if app.error:
         print(f"motioncomp explore: warning: the first composition failed: {app.error}", file=sys.stderr)
     print(f"motioncomp explore: serving http://{host}:{port} ({', '.join(app.engine.names)}); Ctrl-C stops",
