@@ -13,6 +13,7 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -146,3 +147,53 @@ def test_explore_screenshot_writes_the_page_with_the_weights_given_and_times_sli
     png = out.read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and _non_white(png) > 0.01, "the 3-D view looks empty"
     assert r["out"] == str(out) and len(r["latency_s"]) == 2 and all(t > 0 for t in r["latency_s"])
+
+
+@pytest.mark.browser
+@pytest.mark.slow
+@needs_browser
+def test_an_obstacle_dropped_into_the_paths_is_avoided_and_the_scene_saved(tiny_runs, tmp_path):  # noqa: F811
+    """The gizmo's drag is driven server-side (a mouse drag of a gizmo's arrow in headless Chromium's software
+    WebGL is not reliable): its pose is set and its release event handled as viser hands it over. The browser shows
+    the resampled paths and the clearance line; the "Save scene" button is clicked in the page."""
+    from types import SimpleNamespace
+
+    from test_explore_scene import FAR, WEIGHTS, in_the_way
+
+    from motioncomp.commands.scenes import ConstraintRequest
+    from motioncomp.explore.engine import clearance_of
+    from motioncomp.explore.server import start_explorer
+    from motioncomp.scene import Scene, Sphere, load_scene
+
+    port, errors = free_port(), []
+    server, app = start_explorer(tiny_runs, port=port, weights=WEIGHTS, save_dir=tmp_path,
+                                 constraints=ConstraintRequest(Scene((Sphere(FAR, 0.02),)), None, 1.0))
+    try:
+        target = in_the_way(app.engine)
+        with sync_api.sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=list(CHROMIUM_ARGS))
+            try:
+                page = browser.new_page(viewport={"width": 1280, "height": 800})
+                page.on("pageerror", lambda e: errors.append(str(e)))
+                page.goto(f"http://127.0.0.1:{port}")
+                page.get_by_text("clear of the obstacles:").wait_for(timeout=30_000)
+                before = paths_digest(page)
+                app.scene_view.controls[0].position = target
+                app.scene_view.on_gizmo(0, SimpleNamespace(phase="end"))
+                sync_api.expect(page.get_by_text("paths digest:")).not_to_contain_text(before, timeout=60_000)
+                assert app.worker.wait_idle(60)
+                req = app.result.request
+                sync_api.expect(page.get_by_text("clear of the obstacles:")).to_contain_text(f"{req.n}/{req.n}")
+                assert paths_digest(page) == app.result.digest
+                page.get_by_role("button", name="Save scene").click()
+                page.get_by_text("Saved the scene to").wait_for(timeout=30_000)
+            finally:
+                browser.close()
+        free = app.engine.compose(replace(req, constraints=None)).composed.q
+        assert (clearance_of(req.constraints, free) < 0).all() and (app.result.clearance > 0).all()
+        saved = load_scene(tmp_path / "scene.json")
+        assert saved.obstacles[0].center == pytest.approx(target) and saved == req.constraints.scene
+    finally:
+        app.close()
+        server.stop()
+    assert not errors, errors

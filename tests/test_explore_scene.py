@@ -7,8 +7,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from explore_runs import tiny_runs  # noqa: F401 (fixture)
 
+from explore_runs import tiny_runs  # noqa: F401 (fixture)
 from motioncomp.cli.main import main
 from motioncomp.commands.scenes import ConstraintRequest
 from motioncomp.explore.engine import Engine, Request, clearance_of
