@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 import torch
-from stats import DDPM_VAR_BIAS, mean_tolerance, var_tolerance
 
 from motioncomp.constraints import ConstraintExpert, PointCost, constrain, scene_constraints
 from motioncomp.constraints.costs import ClearanceCost, JointLimitCost, ee_positions
@@ -16,6 +15,7 @@ from motioncomp.sampling.samplers import sample
 from motioncomp.scene import Scene, Sphere
 from motioncomp.scene.arm import min_clearance
 from motioncomp.toy.trajectory_prior import GaussianTrajectories
+from stats import DDPM_VAR_BIAS, mean_tolerance, var_tolerance
 
 H = 16
 SAMPLERS = {"ddpm": {}, "ddim": {}, "ula": {"mcmc_steps": 1}, "uhmc": {"mcmc_steps": 1, "leapfrog": 2},
@@ -158,3 +158,10 @@ def test_metropolis_samplers_reach_the_tilted_target_through_the_constraint_ener
     # 4 SE of a sample variance, plus the DDPM-step variance bias (tests/stats.py)
     assert abs(float(x.var()) / var - 1) < var_tolerance(n) + DDPM_VAR_BIAS, float(x.var())
     assert abs(float(drift[:, -1, 0].mean()) - mean) > 0.3
+
+
+def test_a_constrained_energy_composition_offers_the_metropolis_samplers(world):
+    from motioncomp.sampling.registry import SAMPLERS, supported_samplers
+
+    prior, scene, _ = world
+    assert supported_samplers(constrain(prior, scene_constraints(prior, scene), [1.0])) == tuple(SAMPLERS)
