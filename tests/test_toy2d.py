@@ -103,10 +103,9 @@ def test_seeded_runs_are_identical_and_bad_weights_fail():
         toy2d(weights=[(1, -1)], analytic=True, n=10)
 
 
-@pytest.mark.parametrize("sampler", ["uhmc", "smc"])
-def test_every_supported_sampler_reaches_the_blend_means(sampler):
-    n = 600
-    result = toy2d(weights=[(1, 1)], sampler=sampler, analytic=True, n=n, seed=0, progress=False)
+def test_uhmc_on_the_toy_reaches_the_blend_means():
+    n = 600  # independent chains, so the sample's own SE is the estimator's (smc's correlated outputs are not tested here)
+    result = toy2d(weights=[(1, 1)], sampler="uhmc", analytic=True, n=n, seed=0, progress=False)
     # means only (4 SE); the variances of these samplers are measured in BENCHMARKS.md
     assert check_against_exact(result, mean_se=4.0, var_rel=float("inf")) == []
 

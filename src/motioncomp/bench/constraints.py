@@ -2,7 +2,8 @@
 
 1. Time per sample of a policy alone and of the policy times a 4-obstacle scene (plus the table), for ddpm and
    ddim, with the network of a preset (random weights: the cost depends on the architecture only), B-spline
-   x with 12 control points, 64-step trajectories, at the constraint defaults and at other (steps, levels).
+   x with 12 control points, 64-step trajectories, at the constraint defaults and at other (steps, levels), and
+   at the defaults with the self-collision cost added.
    Times interleave the variants and take the median of ``--repeats`` runs.
 2. Torch kinematics vs ``mj_kinematics`` (body positions, rotations), the analytic sphere Jacobian vs autograd,
    and each signed distance vs MuJoCo's ``mj_geomDistance`` between a sphere geom and the obstacle geom.
@@ -52,6 +53,8 @@ def timing(preset: str, n: int, repeats: int) -> list[str]:
     for steps, levels in ((4, 0.3), (2, 0.3), (1, 0.3), (4, 0.15)):
         cons = scene_constraints(policy, SCENE, steps=steps, levels=levels)
         variants[f"+ scene, K={steps}, last {levels:.0%}"] = constrain(policy, cons, [1.0])
+    both = scene_constraints(policy, SCENE, self_collision=True)
+    variants["+ scene + self-collision, K=4, last 30%"] = constrain(policy, both, [1.0])
     rows = []
     for sampler in ("ddpm", "ddim"):
         times = {k: [] for k in variants}
