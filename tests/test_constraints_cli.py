@@ -106,3 +106,29 @@ def test_sample_with_self_collision_records_it(tiny_runs, tmp_path, capsys):  # 
     assert code == 0, cap.err
     c = load_trajectories(out).meta["constraints"]
     assert c["self_collision"] is True and c["scene"]["obstacles"] == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sampler", ["mala", "hmc"])
+def test_metropolis_samplers_sample_an_energy_policy_with_a_scene_and_a_goal(tmp_path_factory, capsys, sampler):
+    from explore_runs import HORIZON
+    from motioncomp.diffusion.train import TrainConfig, train_policy
+    from motioncomp.trajectories import TrajectorySet, save_trajectories
+
+    root = tmp_path_factory.getbasetemp() / "energy_run"
+    if not (root / "run").exists():  # one tiny energy-parameterised run for both samplers
+        s = np.linspace(0.0, 1.0, HORIZON + 1)[None, :, None]
+        q = home_qpos()[None, None] + 0.3 * s * np.array([1.0, 0.5, 0.0, 0.5, 0.0, 0.3, 0.0]) + np.zeros((8, 1, 1))
+        save_trajectories(root / "data", TrajectorySet(q=q, meta={"robot": "fr3", "spec": "sweep", "dt": 0.05}))
+        cfg = TrainConfig(preset="tiny", steps=4, batch_size=4, seed=0, device="cpu", parameterisation="energy",
+                          warmup=1, log_every=2, val_every=4, save_every=4)
+        train_policy(root / "data", root / "run", cfg, progress=False)
+    goal = default_fk().ee(home_qpos()) + np.array([0.0, 0.0, -0.03])
+    out = tmp_path_factory.mktemp(sampler) / "s.npz"
+    code, cap = run_cli(["sample", str(root / "run"), "--out", str(out), "--n", "2", "--no-progress",
+                         "--sampler", sampler, "--steps", "10", f"--{sampler}.mcmc-steps", "1",
+                         "--obstacle", "sphere:0.3,0.4,0.5,0.05", "--goal", ",".join(f"{v:.4f}" for v in goal)], capsys)
+    assert code == 0, cap.err
+    c = load_trajectories(out).meta["constraints"]
+    assert len(c["min_clearance"]) == 2 and len(c["goal_error"]) == 2
+    assert load_trajectories(out).meta["sampler_stats"]["acceptance"] is not None
