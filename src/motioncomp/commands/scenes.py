@@ -75,17 +75,23 @@ def collisions(scene: Scene, q: np.ndarray) -> np.ndarray:
     return out
 
 
+def trajectory_clearance(scene: Scene, q: np.ndarray) -> np.ndarray:
+    """Each trajectory's smallest clearance (m, arm spheres to obstacles, over its states) of q (N, T, 7)."""
+    import torch
+
+    from motioncomp.scene.arm import min_clearance
+
+    return min_clearance(scene, torch.as_tensor(q, dtype=torch.float64)).min(1).values.numpy()
+
+
 def scene_record(request: ConstraintRequest, q: np.ndarray, goal_tolerance: float = 0.01) -> dict:
     """The request plus, per trajectory of q (N, T, 7), ``min_clearance`` (m, between the arm's spheres and the
     obstacles, a lower bound on the meshes'), ``collides`` (MuJoCo contacts at any state) and the goal error."""
-    import torch
-
     from motioncomp.robot.kinematics import default_fk
-    from motioncomp.scene.arm import min_clearance
 
     out = request.to_dict()
     if not request.scene.empty:
-        clear = min_clearance(request.scene, torch.as_tensor(q, dtype=torch.float64)).min(1).values.numpy()
+        clear = trajectory_clearance(request.scene, q)
         hit = collisions(request.scene, q)
         out.update(min_clearance=[round(float(c), 6) for c in clear], collides=[bool(h) for h in hit],
                    collision_rate=float(hit.mean()))

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from motioncomp.commands.scenes import ConstraintRequest, constrained
+from motioncomp.commands.scenes import ConstraintRequest, constrained, trajectory_clearance
 from motioncomp.commands.workflows import sample_composition
 from motioncomp.diffusion.checkpoint import load_policy
 from motioncomp.robot.fr3 import DOF, home_qpos, joint_limits, load_fr3  # noqa: F401 (re-exported for scene/app)
@@ -94,11 +94,7 @@ def executability(ts: TrajectorySet, parents: list[TrajectorySet]) -> dict:
 
 def clearance_of(constraints: ConstraintRequest | None, q: np.ndarray) -> np.ndarray | None:
     """Each trajectory's smallest clearance (m, arm spheres to obstacles) in the constraints' scene, or None."""
-    if constraints is None or constraints.scene.empty:
-        return None
-    from motioncomp.scene.arm import min_clearance
-
-    return min_clearance(constraints.scene, torch.as_tensor(q, dtype=torch.float64)).min(1).values.numpy()
+    return None if constraints is None or constraints.scene.empty else trajectory_clearance(constraints.scene, q)
 
 
 class Engine:
