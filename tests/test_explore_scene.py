@@ -50,6 +50,7 @@ def engine(tiny_runs):  # noqa: F811
     return Engine(tiny_runs)
 
 
+@pytest.mark.slow  # 8.6 s on the loaded 2-core box (a server, three compositions)
 def test_dropping_an_obstacle_into_the_paths_resamples_around_it(engine, tiny_runs, tmp_path):  # noqa: F811
     from motioncomp.explore.server import start_explorer
 
