@@ -5,9 +5,9 @@ import json
 
 import numpy as np
 import pytest
-
 from cli_helpers import run_cli
 from explore_runs import tiny_runs  # noqa: F401  (module fixture)
+
 from motioncomp.robot.fr3 import home_qpos
 from motioncomp.robot.kinematics import default_fk
 from motioncomp.scene import Scene, Sphere, save_scene
@@ -78,3 +78,57 @@ def test_evaluate_reports_the_scene_of_an_input(tiny_runs, tmp_path, capsys):  #
     recorded = load_trajectories(a).meta["constraints"]
     assert ev["scene"]["a"]["min_clearance_m"] == pytest.approx(min(recorded["min_clearance"]), abs=1e-6)
     assert "a: in a scene of 1 obstacle(s), collision rate" in cap.out
+
+
+@pytest.mark.parametrize("command", ["sample", "execute"])
+def test_no_output_may_overwrite_the_scene_file(tiny_runs, tmp_path, capsys, command):  # noqa: F811
+    scene = tmp_path / "cell" / "scene.json"
+    scene.parent.mkdir()
+    save_scene(scene, Scene((Sphere((0.0, 0.6, 0.3), 0.05),)))
+    before = scene.read_bytes()
+    if command == "sample":  # an output directory that holds the scene file
+        args = ["sample", str(tiny_runs[0]), "--out", str(scene.parent), "--n", "1", "--overwrite"]
+        match = f"--out {scene.parent} contains the input --scene {scene}"
+    else:  # the scene file itself as the summary's path
+        trajs = tmp_path / "s.npz"
+        assert run_cli(["sample", str(tiny_runs[0]), "--out", str(trajs), "--n", "1", "--no-progress"], capsys)[0] == 0
+        args = ["execute", str(trajs), "--out", str(tmp_path / "e.npz"), "--json", str(scene), "--overwrite"]
+        match = f"--json {scene} is the input --scene {scene}"
+    code, cap = run_cli([*args, "--scene", str(scene), "--no-progress"], capsys)
+    assert code != 0 and match in cap.err and len(cap.err.strip().splitlines()) == 1, cap.err
+    assert scene.read_bytes() == before and not (tmp_path / "e.npz").exists()
+
+
+def test_sample_with_self_collision_records_it(tiny_runs, tmp_path, capsys):  # noqa: F811
+    out = tmp_path / "s.npz"
+    code, cap = run_cli(["sample", str(tiny_runs[0]), "--out", str(out), "--n", "2", "--no-progress",
+                         "--self-collision"], capsys)
+    assert code == 0, cap.err
+    c = load_trajectories(out).meta["constraints"]
+    assert c["self_collision"] is True and c["scene"]["obstacles"] == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sampler", ["mala", "hmc"])
+def test_metropolis_samplers_sample_an_energy_policy_with_a_scene_and_a_goal(tmp_path_factory, capsys, sampler):
+    from explore_runs import HORIZON
+    from motioncomp.diffusion.train import TrainConfig, train_policy
+    from motioncomp.trajectories import TrajectorySet, save_trajectories
+
+    root = tmp_path_factory.getbasetemp() / "energy_run"
+    if not (root / "run").exists():  # one tiny energy-parameterised run for both samplers
+        s = np.linspace(0.0, 1.0, HORIZON + 1)[None, :, None]
+        q = home_qpos()[None, None] + 0.3 * s * np.array([1.0, 0.5, 0.0, 0.5, 0.0, 0.3, 0.0]) + np.zeros((8, 1, 1))
+        save_trajectories(root / "data", TrajectorySet(q=q, meta={"robot": "fr3", "spec": "sweep", "dt": 0.05}))
+        cfg = TrainConfig(preset="tiny", steps=4, batch_size=4, seed=0, device="cpu", parameterisation="energy",
+                          warmup=1, log_every=2, val_every=4, save_every=4)
+        train_policy(root / "data", root / "run", cfg, progress=False)
+    goal = default_fk().ee(home_qpos()) + np.array([0.0, 0.0, -0.03])
+    out = tmp_path_factory.mktemp(sampler) / "s.npz"
+    code, cap = run_cli(["sample", str(root / "run"), "--out", str(out), "--n", "2", "--no-progress",
+                         "--sampler", sampler, "--steps", "10", f"--{sampler}.mcmc-steps", "1",
+                         "--obstacle", "sphere:0.3,0.4,0.5,0.05", "--goal", ",".join(f"{v:.4f}" for v in goal)], capsys)
+    assert code == 0, cap.err
+    c = load_trajectories(out).meta["constraints"]
+    assert len(c["min_clearance"]) == 2 and len(c["goal_error"]) == 2
+    assert load_trajectories(out).meta["sampler_stats"]["acceptance"] is not None
