@@ -56,16 +56,21 @@ def test_every_sampler_avoids_the_obstacle(world, sampler):
     assert (after > 0).all(), after  # every constrained sample clears it
 
 
-def test_goal_constraint_reaches_the_goal(world):
+@pytest.mark.parametrize("sampler", list(SAMPLERS))
+def test_goal_constraint_reaches_the_goal(world, sampler):
     prior, _, end = world
     goal = end + np.array([0.0, 0.06, 0.0])
-    n, obs = 4, _obs(4)
+    n, obs, opts = 4, _obs(4), SAMPLERS[sampler]
     comp = constrain(prior, scene_constraints(prior, goal=goal, goal_tolerance=0.005), [1.0])
-    x = sample(comp, n, obs=obs, generator=torch.Generator().manual_seed(1))
-    free = sample(prior, n, obs=obs, generator=torch.Generator().manual_seed(1))
+    x = sample(comp, n, obs=obs, sampler=sampler, generator=torch.Generator().manual_seed(1), **opts)
+    free = sample(prior, n, obs=obs, sampler=sampler, generator=torch.Generator().manual_seed(1), **opts)
     err = lambda x: np.linalg.norm(default_fk().ee(_decode(prior, x, obs)[:, -1].numpy()) - goal, axis=1)  # noqa: E731
-    # the prior (spread 0.05 units) pulls back at every level, so the goal is approached, not met exactly
-    assert (err(free) > 0.04).all() and (err(x) < err(free) / 2.5).all(), (err(free), err(x))
+    # the prior (spread 0.05 units) pulls back at every level, so the goal is approached, not met exactly: every
+    # sampler takes the mean end-point error down by at least a third (here it ends at 0.26-0.47 of the prior's,
+    # mala/hmc with one Metropolis step at 0.65-0.70, over seeds 1 and 2), ddpm each sample by 2.5x
+    assert (err(free) > 0.04).all() and err(x).mean() < err(free).mean() * 2 / 3, (err(free), err(x))
+    if sampler == "ddpm":
+        assert (err(x) < err(free) / 2.5).all(), (err(free), err(x))
 
 
 def test_a_constraint_counts_zero_in_the_weight_sum_and_refuses_negative_weights(world):

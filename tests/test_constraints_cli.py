@@ -26,13 +26,19 @@ def test_sample_with_obstacles_records_clearance_and_collisions(tiny_runs, tmp_p
     assert all(isinstance(v, bool) for v in c["collides"]) and 0.0 <= c["collision_rate"] <= 1.0
 
 
-def test_compose_with_a_scene_file_and_a_goal(tiny_runs, tmp_path, capsys):  # noqa: F811
+SAMPLER_FLAGS = {"ddpm": [], "ddim": [], "ula": ["--ula.mcmc-steps", "1"], "uhmc": ["--uhmc.mcmc-steps", "1"],
+                 "smc": ["--smc.particles", "2", "--smc.mcmc-steps", "1"]}
+
+
+@pytest.mark.parametrize("sampler", list(SAMPLER_FLAGS))
+def test_compose_with_a_scene_file_and_a_goal(tiny_runs, tmp_path, capsys, sampler):  # noqa: F811
     scene = tmp_path / "scene.json"
     save_scene(scene, Scene((Sphere((0.3, -0.4, 0.5), 0.05),)))
     goal = default_fk().ee(home_qpos()) + np.array([0.0, 0.0, -0.05])
     out = tmp_path / "c.npz"
     code, cap = run_cli(["compose", *map(str, tiny_runs), "--out", str(out), "--n", "2", "--no-progress",
-                         "--scene", str(scene), "--goal", ",".join(f"{v:.4f}" for v in goal)], capsys)
+                         "--scene", str(scene), "--goal", ",".join(f"{v:.4f}" for v in goal),
+                         "--sampler", sampler, *SAMPLER_FLAGS[sampler]], capsys)
     assert code == 0, cap.err
     c = load_trajectories(out).meta["constraints"]
     assert c["goal"] == pytest.approx(list(goal), abs=1e-4) and len(c["goal_error"]) == 2
