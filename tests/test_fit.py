@@ -5,7 +5,9 @@ import json
 
 import numpy as np
 import pytest
+import torch
 from cli_helpers import run_cli
+from stats import mean_tolerance
 
 from motioncomp.diffusion.train import TrainConfig, train_policy
 from motioncomp.fit.objective import CRNObjective
@@ -14,7 +16,6 @@ from motioncomp.robot.fr3 import home_qpos
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.toy.analytic import GaussianMixtureDenoiser
 from motioncomp.trajectories import TrajectorySet, load_trajectories, save_trajectories
-from stats import mean_tolerance
 
 
 def _points(x):
@@ -146,3 +147,23 @@ def test_bad_input_is_one_line_and_writes_nothing(runs, capsys, tmp_path, case, 
     code, cap = _run(argv, capsys)
     assert code == 2 and message in cap.err and len(cap.err.strip().splitlines()) == 1, cap.err
     assert not out.exists()
+
+
+def test_training_from_scratch_keeps_the_template_sizes_but_not_its_weights(runs, tmp_path):
+    from motioncomp.diffusion.checkpoint import load_policy
+    from motioncomp.fit.fewshot import FinetuneConfig, train_from_scratch
+
+    demos = load_trajectories(runs["demos"])
+    c = FinetuneConfig(steps=4, batch_size=4, lr=1e-3, seed=5)
+    info = train_from_scratch(runs["a"], demos, tmp_path / "s1", c)
+    again = train_from_scratch(runs["a"], demos, tmp_path / "s2", c)
+    template, fresh = load_policy(runs["a"]), load_policy(tmp_path / "s1")
+    assert info["k"] == 4 and info["steps"] == 4 and info["base"] is None and info["loss"] == again["loss"]
+    assert fresh.config["fewshot"]["from_scratch"] is True and fresh.config["step"] == 4
+    assert fresh.signature == template.signature  # same sizes, schedule and representation: they compose
+    ours, theirs = fresh.model.state_dict(), template.model.state_dict()
+    assert ours.keys() == theirs.keys()
+    assert all(not torch.equal(ours[k], theirs[k]) for k in ours if ours[k].dtype.is_floating_point and
+               theirs[k].abs().sum() > 0)
+    second = load_policy(tmp_path / "s2").model.state_dict()
+    assert all(torch.equal(ours[k], second[k]) for k in ours)  # same seed, same network

@@ -78,14 +78,21 @@ def test_results_hold_every_experiment(smoke):
 
 
 @pytest.mark.slow
-def test_fewshot_reports_every_method_per_target_and_the_sweep(smoke):
+def test_fewshot_reports_every_method_per_target_and_k_with_verdicts_against_both_baselines(smoke):
     exp = json.loads((smoke["out"] / "results.json").read_text())["experiments"]["fewshot"]
     rows = exp["tables"][0]["rows"]
-    assert [r[0].split()[0] for r in rows] == [t for t in ("T1", "T2", "T3") for _ in range(5)]
-    assert all(r[2]["protocol"] == "paired" for r in rows)
-    assert [r[0] for r in exp["tables"][1]["rows"]] == [2, 5]
-    fits = exp["data"]["targets"]["T1"]["weights"]
-    assert len(fits["c"]) == 2 and len(fits["d"]) == 3 and abs(sum(fits["d"]) - 1) < 1e-9
+    # T1 runs the k curve (k = 2, 5; a, a', c, d, b, e each); T2, T3 k = 5; T4 (three bases) has no oracle.
+    assert [r[0].split()[0] for r in rows] == ["T1"] * 12 + ["T2"] * 6 + ["T3"] * 6 + ["T4"] * 5
+    assert sorted({r[1] for r in rows if r[0].startswith("T1")}) == [2, 5]
+    assert all(r[3]["low"] <= r[3]["high"] and r[6]["low"] <= r[6]["high"] for r in rows)
+    verdicts = exp["tables"][1]["rows"]
+    assert len(verdicts) == 2 * 4 + 3 * 4 and {r[2] for r in verdicts} == {"c vs a", "c vs a′", "d vs a", "d vs a′"}
+    assert {r[-1] for r in verdicts} <= {"reproduced", "did not reproduce", "inconclusive"}
+    t4 = exp["data"]["targets"]["T4"]["fits"]["k5 d0"]
+    assert len(t4["c"]["weights"]) == 3 and len(t4["d"]["weights"]) == 4 and abs(sum(t4["d"]["weights"]) - 1) < 1e-9
+    assert any("circle-yz" in c["claim"] and c["claim"].startswith("T4") for c in exp["claims"])
+    assert any(c["claim"].startswith("T1, k = 2") and "from scratch" in c["claim"] for c in exp["claims"])
+    assert "results/fewshot/curve_T1.png" in exp["figures"]
     assert (smoke["out"] / "report.md").read_text().count("Few-shot skills") == 1
 
 

@@ -4,8 +4,8 @@ Sections: the fp32 matmul peak (the ceiling for the training ratio), FK and IK, 
 sampling and composition, MMD-FK, the samplers' errors on analytic products
 (:mod:`~motioncomp.bench.products`), and the end-to-end ``reproduce`` timings read from the last
 run's ``results.json`` (not rerun); on that run's policies, cheaper samplers on a blend
-(:mod:`~motioncomp.bench.quality`) and every sampler on the Table I product
-(:mod:`~motioncomp.bench.table1_samplers`). ``quick`` shrinks sizes and repeats for a look in minutes.
+(:mod:`~motioncomp.bench.quality`), every sampler on the Table I product
+(:mod:`~motioncomp.bench.table1_samplers`) and fitting weights to few demonstrations (:mod:`~motioncomp.bench.fit`). ``quick`` shrinks sizes and repeats for a look in minutes.
 """
 
 from __future__ import annotations
@@ -118,6 +118,10 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun
     out["quality"] = _from_run("quality (cheaper samplers vs ddpm-100 on the reproduce run's policies)",
                                bench_sampler_quality, reproduce, log)
     out["table1_samplers"] = _from_run("samplers on the Table I product", bench_table1_samplers, reproduce, log)
+    from motioncomp.bench.fit import bench_fit
+
+    out["fit"] = _from_run("fit (weights to 5 demonstrations, 2 and 3 policies, with and without DSE)", bench_fit,
+                           reproduce, log)
     return out
 
 
@@ -219,6 +223,10 @@ def write_benchmarks(result: dict, out: Path = Path("BENCHMARKS.md"), json_path:
         from motioncomp.bench.table1_samplers import table1_section
 
         lines += ["", table1_section(result["table1_samplers"])]
+    if result.get("fit"):
+        from motioncomp.bench.fit import fit_section
+
+        lines += ["", fit_section(result["fit"])]
     replace_block(out, "\n".join(lines))
     if json_path is not None:
         atomic_write_json(json_path, result)

@@ -1,4 +1,4 @@
-"""The few-shot policy of DSE: a base policy fine-tuned on the k demonstrations.
+"""The few-shot policy of DSE: a base policy fine-tuned on the k demonstrations; and the same DiT from scratch.
 
 Fine-tuning (rather than training from scratch) keeps the base's DiT, schedule and
 representation, so the result composes with the base policies, and starts from a network that
@@ -10,7 +10,8 @@ The loop is the trainer's step (:mod:`motioncomp.diffusion.train`) without its E
 validation: AdamW at a constant learning rate on batches drawn with replacement from the k
 demonstrations, the base's loss weighting, gradient clipping at 1. The run directory it writes
 is a normal policy run (``model.safetensors`` + ``config.json``) whose config records the base
-and the fine-tuning settings under ``fewshot``.
+and the fine-tuning settings under ``fewshot``. :func:`train_from_scratch` runs the same loop on a
+freshly initialised network of the base's sizes: the baseline that knows only the k demonstrations.
 """
 
 from __future__ import annotations
@@ -64,10 +65,32 @@ def finetune_policy(base_run: Path, demos: TrajectorySet, out: Path, config: Fin
     """
     base = ckpt.load_policy(Path(base_run), device)
     _check(base, demos, config)
+    model = copy.deepcopy(base.model)
+    return _train_on_demos(base, model, demos, out, config, {"base": str(Path(base_run).resolve())}, device)
+
+
+def train_from_scratch(template_run: Path, demos: TrajectorySet, out: Path, config: FinetuneConfig,
+                       device: str | torch.device = "cpu") -> dict:
+    """Train the DiT of ``template_run`` from a fresh initialisation on ``demos`` alone; writes a run at ``out``.
+
+    Only the template's sizes, schedule, representation and loss are kept (so the result composes with
+    it), not its weights: the baseline that learns from the k demonstrations and nothing else. The
+    network is initialised from ``config.seed``. Returns the same dict as :func:`finetune_policy`.
+    """
+    template = ckpt.load_policy(Path(template_run), device)
+    _check(template, demos, config)
+    with torch.random.fork_rng(devices=[]):  # nn.init draws from the global RNG
+        torch.manual_seed(config.seed)
+        model = ckpt.build_model(template.config).to(device)
+    return _train_on_demos(template, model, demos, out, config, {"base": None, "from_scratch": True}, device)
+
+
+def _train_on_demos(base, model: torch.nn.Module, demos: TrajectorySet, out: Path, config: FinetuneConfig,
+                    info: dict, device) -> dict:
     rep, schedule, cfg = base.representation, base.schedule, base.config
     x = torch.from_numpy(rep.encode(demos.q)).float().to(device)
     cond = torch.from_numpy(rep.normalise_obs(demos.q0)).float().to(device)
-    model = copy.deepcopy(base.model).train().requires_grad_(True)
+    model = model.train().requires_grad_(True)
     weights = loss_weights(schedule, cfg.get("train", {}).get("loss", DEFAULT_LOSS)).to(device)
     optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=0.0)
     gen = torch.Generator().manual_seed(config.seed)
@@ -84,11 +107,12 @@ def finetune_policy(base_run: Path, demos: TrajectorySet, out: Path, config: Fin
         losses.append(float(loss.detach()))
     seconds = time.perf_counter() - t0
     digest = hashlib.sha256(np.ascontiguousarray(demos.q, dtype=np.float64).tobytes()).hexdigest()
-    info = {"base": str(Path(base_run).resolve()), "k": len(demos), "demos_sha256": digest, **config.to_dict()}
+    info = {**info, "k": len(demos), "demos_sha256": digest, **config.to_dict()}
     dataset = {**cfg.get("dataset", {}), "n": len(demos), "sha256": digest, "meta": dict(demos.meta)}
+    step = config.steps + (0 if info.get("from_scratch") else int(cfg.get("step", 0)))
     Path(out).mkdir(parents=True, exist_ok=True)
     ckpt.save_weights(Path(out), model.eval(), {k: v for k, v in cfg.items() if k not in ("format", "version")}
-                      | {"dataset": dataset, "fewshot": info, "step": int(cfg.get("step", 0)) + config.steps})
+                      | {"dataset": dataset, "fewshot": info, "step": step})
     tail = losses[-max(1, config.steps // 10):]
     return {"run_dir": str(out), "base": info["base"], "k": len(demos), "steps": config.steps, "loss": float(np.mean(tail)),
             "seconds": seconds}

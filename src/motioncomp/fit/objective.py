@@ -30,14 +30,14 @@ class CRNObjective:
 
     ``demo_features`` (k, M, D) are the demonstrations' kernel features (k >= 2); ``obs`` holds the
     conditioning of every sample, (n, obs_dim), or is None for unconditional denoisers (then
-    ``n`` samples are drawn). Each call is recorded in :attr:`trace` as ``{"weights", "mmd_fk"}``
+    ``n`` samples are drawn); ``precision`` is the networks' (``fp32`` or ``bf16``). Each call is recorded in :attr:`trace` as ``{"weights", "mmd_fk"}``
     with the composition's normalised weights.
     """
 
     def __init__(self, denoisers: Sequence, demo_features: np.ndarray, features: Features, *, mode: str,
                  obs: torch.Tensor | None = None, n: int | None = None, sampler: str = "ddpm",
                  steps: int | None = 10, seed: int = 0, gamma: float = DEFAULT_GAMMA,
-                 names: Sequence[str] | None = None):
+                 names: Sequence[str] | None = None, precision: str = "fp32"):
         self.denoisers, self.names = list(denoisers), names
         Composition(self.denoisers, [1.0] * len(self.denoisers), mode, names=names)  # compatibility, mode
         if demo_features.shape[0] < 2:
@@ -47,6 +47,7 @@ class CRNObjective:
             raise MotioncompError(f"the objective needs at least 2 samples per candidate, got {self.n}")
         self.demo_features, self.features, self.obs = np.asarray(demo_features, np.float64), features, obs
         self.mode, self.sampler, self.steps, self.seed, self.gamma = mode, sampler, steps, int(seed), float(gamma)
+        self.precision = precision
         self.Kyy = kernel_gram(self.demo_features, self.demo_features, gamma)
         self.trace: list[dict] = []
 
@@ -59,7 +60,7 @@ class CRNObjective:
         comp = self.composition(weights)
         generator = torch.Generator().manual_seed(self.seed)
         return sample(comp, self.n, obs=self.obs, sampler=self.sampler, steps=self.steps, generator=generator,
-                      event_shape=comp.event_shape)
+                      event_shape=comp.event_shape, precision=self.precision)
 
     def __call__(self, weights: Sequence[float]) -> float:
         """MMD^2 of the composition with ``weights`` to the demonstrations; appended to :attr:`trace`."""

@@ -31,13 +31,15 @@ FIT_FORMAT = "motioncomp-fit/1"
 
 @dataclass(frozen=True)
 class ObjectiveSettings:
-    """The inner loop of a fit: samples per initial state, the (cheap) sampler and its levels, seed, gamma."""
+    """The inner loop of a fit: samples per initial state, the (cheap) sampler and its levels, seed, gamma, and
+    the networks' precision (``fp32`` or ``bf16``)."""
 
     samples_per_state: int = 8
     sampler: str = "ddpm"
     steps: int | None = 10
     seed: int = 0
     gamma: float = DEFAULT_GAMMA
+    precision: str = "fp32"
 
 
 def content_hash(run_dir: Path) -> str:
@@ -80,7 +82,7 @@ def policy_objective(policies: Sequence, demos: TrajectorySet, mode: str, settin
     obs = torch.as_tensor(q0, dtype=torch.float32, device=policies[0].device)
     return CRNObjective(policies, points_to_features(fk_points(demos.q)), features, mode=mode, obs=obs,
                         sampler=settings.sampler, steps=settings.steps, seed=settings.seed, gamma=settings.gamma,
-                        names=names)
+                        names=names, precision=settings.precision)
 
 
 def _check_request(runs: Sequence[Path], mode: str, budget: int) -> None:

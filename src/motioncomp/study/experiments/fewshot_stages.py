@@ -1,11 +1,13 @@
 """The stages of the ``fewshot`` experiment: demonstrations, fits (base and DSE), the oracle grid, samples.
 
-Each target's demonstrations are drawn once at random initial states from the shared start
-distribution (the largest k of the sweep), and every k takes the first k, so the sweep's sets
-are nested. A fit stage fine-tunes the few-shot policy and writes ``fit_base.json`` (method c)
-and ``fit_dse.json`` (d); the oracle stage scores a dense grid of blend weights against the
-ground truth at the held-out initial states with the fit's cheap sampler (what fitting could at
-most reach); sample stages draw (a), (c), (d) and (e) there with the study's sampler.
+Each target's demonstrations are drawn per *draw* (independent seeds) at random initial states
+from the shared start distribution (the largest k of the curve), and every k takes the first k
+of a draw, so one draw's sets are nested. A fit stage fine-tunes the few-shot policy (a, in
+``fewshot/``), trains the same DiT from scratch on the k demos alone (a', in ``scratch/``) and
+writes ``fit_base.json`` (method c) and ``fit_dse.json`` (d); the oracle stage scores a dense grid
+of blend weights against the ground truth at the held-out initial states with the fit's cheap
+sampler (what fitting could at most reach); sample stages draw (a), (a'), (c), (d) and (e) there
+with the study's sampler and precision.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ CODE = ("motioncomp.fit", "motioncomp.sampling", "motioncomp.diffusion", "motion
         "motioncomp.study.experiments.fewshot_stages")
 FIT_FILES = {"c": "fit_base.json", "d": "fit_dse.json"}
 FEWSHOT_DIR = "fewshot"
+SCRATCH_DIR = "scratch"
 ORACLE_FILE = "oracle.json"
 
 
@@ -35,9 +38,16 @@ def _code() -> str:
     return code_hash(*CODE)
 
 
-def demos(study: Study, target: str, k: int) -> str:
-    """``k`` demonstrations of ``target`` at random initial states (seeded by the target's name)."""
-    cfg = {"spec": target, "n": k, "seed": study.seed("fewshot-demos", target), "code": stage_code("data")}
+def _precision(study: Study, cfg: dict) -> dict:
+    if study.precision != "fp32":  # fp32 stages keep the configs they had (as Study.samples does)
+        cfg["precision"] = study.precision
+    return cfg
+
+
+def demos(study: Study, target: str, k: int, draw: int = 0) -> str:
+    """``k`` demonstrations of ``target`` at random initial states (seeded by the target's name and ``draw``)."""
+    seed = study.seed("fewshot-demos", target, *([str(draw)] if draw else []))
+    cfg = {"spec": target, "n": k, "seed": seed, "code": stage_code("data")}
 
     def run(ctx: StageContext) -> dict:
         from motioncomp.data.generate import generate_demonstrations
@@ -46,26 +56,31 @@ def demos(study: Study, target: str, k: int) -> str:
         save_trajectories(ctx.dir / SET_FILE, ts)
         return {"n": len(ts), "seed": cfg["seed"]}
 
-    return study.pipeline.add(Stage(f"fewshot/demos/{layout.slug(target)}", f"few-shot demos {target}", cfg, run))
+    return study.pipeline.add(Stage(f"fewshot/demos/{layout.slug(target)}/d{draw}", f"few-shot demos {target} "
+                                    f"(draw {draw})", cfg, run))
 
 
-def fit(study: Study, target: str, bases: Sequence[str], k: int, sizes: dict, check: bool) -> str:
-    """Fits (c) and (d) of the policies of ``bases`` to the first ``k`` demos; ``check`` re-scores with the study's sampler."""
-    runs, demo_key = [study.policy(b) for b in bases], demos(study, target, sizes["k_max"][target])
+def fit(study: Study, target: str, bases: Sequence[str], k: int, draw: int, sizes: dict, check: bool) -> str:
+    """Fits (c) and (d) of the policies of ``bases`` to the first ``k`` demos of ``draw``, and (a') from scratch;
+    ``check`` re-scores (c)'s optimum with the study's sampler."""
+    runs, demo_key = [study.policy(b) for b in bases], demos(study, target, sizes["k_max"], draw)
     per_state = max(2, -(-sizes["samples"] // k))  # about sizes["samples"] samples per evaluation
-    seed = study.seed("fewshot-fit", target, str(k))
-    cfg = {"target": target, "bases": list(bases), "k": k, "samples_per_state": per_state, "steps": sizes["steps"],
-           "budget": sizes["budget"], "finetune_steps": sizes["finetune_steps"], "seed": seed, "check": check,
-           "check_steps": study.preset.sampling_steps, "code": _code()}
+    seed = study.seed("fewshot-fit", target, str(k), *([str(draw)] if draw else []))
+    cfg = _precision(study, {"target": target, "bases": list(bases), "k": k, "draw": draw,
+                             "samples_per_state": per_state, "steps": sizes["steps"], "budget": sizes["budget"],
+                             "finetune_steps": sizes["finetune_steps"], "scratch": dict(sizes["scratch"]),
+                             "seed": seed, "check": check, "check_steps": study.preset.sampling_steps,
+                             "code": _code()})
 
     def run(ctx: StageContext) -> dict:
-        from motioncomp.fit.fewshot import FinetuneConfig
+        from motioncomp.fit.fewshot import FinetuneConfig, train_from_scratch
         from motioncomp.fit.policies import ObjectiveSettings, fit_runs
         from motioncomp.runtime.files import atomic_write_json
 
         ts = load_set(ctx, demo_key).subset(np.arange(k))
         paths = [ctx.path(r) for r in runs]
-        settings = ObjectiveSettings(samples_per_state=per_state, steps=sizes["steps"], seed=seed)
+        settings = ObjectiveSettings(samples_per_state=per_state, steps=sizes["steps"], seed=seed,
+                                     precision=study.precision)
         out = {}
         for m, dse in (("c", False), ("d", True)):
             doc = fit_runs(paths, ts, "blend", include_fewshot=dse, budget=sizes["budget"], settings=settings,
@@ -74,13 +89,16 @@ def fit(study: Study, target: str, bases: Sequence[str], k: int, sizes: dict, ch
             atomic_write_json(ctx.dir / FIT_FILES[m], doc)
             out[m] = {"weights": doc["weights"], "mmd_fk": doc["mmd_fk"], "evaluations": doc["optimiser"]["evaluations"],
                       "seconds": doc["seconds"], "singles": doc["singles"]}
+        scratch = FinetuneConfig(**sizes["scratch"], seed=seed)
+        out["scratch"] = train_from_scratch(paths[0], ts, ctx.dir / SCRATCH_DIR, scratch, study.device)
+        out["scratch"] |= scratch.to_dict()
         if check:
             out["check"] = sampler_check(paths, ts, settings, out["c"]["weights"][0], study.preset.sampling_steps,
                                          study.device)
         return out
 
-    return study.pipeline.add(Stage(f"fewshot/fit/{layout.slug(target)}/k{k}", f"few-shot fit {target} k={k}", cfg,
-                                    run, deps=(demo_key, *runs)))
+    return study.pipeline.add(Stage(f"fewshot/fit/{layout.slug(target)}/k{k}/d{draw}",
+                                    f"few-shot fit {target} k={k} draw {draw}", cfg, run, deps=(demo_key, *runs)))
 
 
 def sampler_check(runs: Sequence[Path], ts, settings, w: float, steps: int | None, device: str) -> dict:
@@ -103,8 +121,8 @@ def oracle(study: Study, target: str, bases: Sequence[str], sizes: dict) -> str:
     """The best blend weight on a grid, scored by MMD-FK against ``target``'s ground truth at the held-out states."""
     q0, gt, runs = study.initial_states(), study.ground_truth(target, 0), [study.policy(b) for b in bases]
     grid = [float(v) for v in np.linspace(0.0, 1.0, sizes["grid"])]
-    cfg = {"target": target, "bases": list(bases), "grid": grid, "steps": sizes["steps"],
-           "seed": study.seed("fewshot-oracle", target), "n": study.preset.n_eval, "code": _code()}
+    cfg = _precision(study, {"target": target, "bases": list(bases), "grid": grid, "steps": sizes["steps"],
+                             "seed": study.seed("fewshot-oracle", target), "n": study.preset.n_eval, "code": _code()})
 
     def run(ctx: StageContext) -> dict:
         from motioncomp.commands.workflows import compose_policies
@@ -114,7 +132,7 @@ def oracle(study: Study, target: str, bases: Sequence[str], sizes: dict) -> str:
         truth = load_set(ctx, gt).q
         scores = [mmd_fk(compose_policies([ctx.path(r) for r in runs], [w, 1.0 - w], n=cfg["n"],
                                           obs=str(ctx.path(q0) / Q0_FILE), seed=cfg["seed"], steps=cfg["steps"],
-                                          device=study.device).q, truth) for w in grid]
+                                          device=study.device, precision=study.precision).q, truth) for w in grid]
         best = grid[int(np.argmin(scores))]
         doc = {"grid": grid, "mmd_fk": scores, "weight": best}
         atomic_write_json(ctx.dir / ORACLE_FILE, doc)
@@ -125,19 +143,20 @@ def oracle(study: Study, target: str, bases: Sequence[str], sizes: dict) -> str:
 
 
 def method_samples(study: Study, name: str, source: str, method: str, bases: Sequence[str]) -> str:
-    """Samples at the held-out states of method ``method`` (a, c, d from a fit stage; e from an oracle stage)."""
+    """Samples at the held-out states of method ``method`` (a, s = a', c, d from a fit stage; e from an oracle stage)."""
     p, q0, runs = study.preset, study.initial_states(), [study.policy(b) for b in bases]
-    cfg = {"method": method, "n": p.n_eval, "steps": p.sampling_steps, "seed": study.seed("samples", name),
-           "code": stage_code("sample")}
+    cfg = _precision(study, {"method": method, "n": p.n_eval, "steps": p.sampling_steps,
+                             "seed": study.seed("samples", name), "code": stage_code("sample")})
 
     def run(ctx: StageContext) -> dict:
         from motioncomp.commands.workflows import compose_policies
 
         base, src = [ctx.path(r) for r in runs], ctx.path(source)
         common = dict(n=cfg["n"], obs=str(ctx.path(q0) / Q0_FILE), seed=cfg["seed"], steps=cfg["steps"],
-                      device=study.device)
-        if method == "a":
-            ts = compose_policies([src / FEWSHOT_DIR], [1.0], mode="product", **common)
+                      device=study.device, precision=study.precision)
+        if method in ("a", "s"):
+            alone = src / (FEWSHOT_DIR if method == "a" else SCRATCH_DIR)
+            ts = compose_policies([alone], [1.0], mode="product", **common)
         elif method == "e":
             w = read_json(src / ORACLE_FILE)["weight"]
             ts = compose_policies(base, [w, 1.0 - w], **common)
