@@ -344,3 +344,16 @@ def test_load_set_reads_a_run_root_given_as_path_or_str(smoke):
     for root in (smoke["out"], str(smoke["out"])):  # a Path's own .root is "/", not the run
         got = load_set(root, key).q
         assert got.shape == want.shape == (8, *want.shape[1:]) and np.array_equal(got, want)
+
+
+@pytest.mark.slow
+def test_fit_bench_times_two_and_three_policies_with_and_without_dse(smoke):
+    from motioncomp.bench.fit import bench_fit, fit_section
+    from motioncomp.study.layout import RunLayout
+
+    sizes = {"samples": 4, "steps": 2, "budget": 3, "finetune_steps": 2}
+    r = bench_fit(RunLayout(smoke["out"]), log=lambda s: None, k=2, sizes=sizes)
+    assert list(r["rows"]) == ["2 policies", "2 policies + few-shot (DSE)", "3 policies", "3 policies + few-shot (DSE)"]
+    for name, row in r["rows"].items():
+        assert 1 <= row["evaluations"] <= 3 and row["seconds"] > 0 and (row["finetune_s"] > 0) == ("DSE" in name)
+    assert fit_section(r).count("\n| ") == 5  # header and four rows
