@@ -29,6 +29,7 @@ def curve_plot(out_png: Path, curve: dict[str, dict], floor: dict, title: str) -
     ax.axhline(floor["value"], ls=":", color="k", lw=1, label="noise floor")
     ax.set_xscale("log")
     ax.set_xticks(ks, [str(k) for k in ks])
+    ax.minorticks_off()
     ax.set_xlabel("k (demonstrations)")
     ax.set_ylabel("MMD-FK (paired, held out)")
     ax.set_title(title, fontsize=9)
