@@ -132,3 +132,45 @@ def test_constraint_bench_geometry_rows_equal_mujoco():
     assert len(rows) == 7  # positions, rotations, Jacobian, sphere/box/capsule, plane
     errors = [float(re.findall(r"\| ([0-9.e+-]+)(?: m)? \|$", r)[0]) for r in rows]
     assert max(errors) < 1e-9, rows
+
+
+def test_level_configs_put_the_yardstick_first_and_cover_every_sampler_and_count():
+    from motioncomp.bench.levels import level_configs
+
+    configs = level_configs((20, 10), ("ddpm", "ddim"))
+    assert list(configs) == ["ddpm-100", "ddpm-10", "ddpm-20", "ddim-10", "ddim-20"]
+    assert configs["ddim-20"] == ("ddim", 20, {}, "fp32")
+    assert list(level_configs((100, 10), ("ddpm",))) == ["ddpm-100", "ddpm-10"]  # ddpm-100 once
+
+
+def test_composed_levels_floor_scales_with_the_levels_and_the_target_picks_the_fastest_inside():
+    from motioncomp.bench.levels import bench_composed_levels, levels_rows, levels_target
+
+    r = bench_composed_levels(n=3, levels=(2, 4), samplers=("ddim",), repeats=1)
+    c = r["configs"]
+    assert list(c) == ["ddpm-100", "ddim-2", "ddim-4"] and r["rows_per_sample"] == 12
+    assert c["ddpm-100"]["flop_floor_s"] == pytest.approx(50 * c["ddim-2"]["flop_floor_s"])
+    for row in c.values():
+        assert row["floor_ratio"] == pytest.approx(row["median_s"] / row["flop_floor_s"])
+    # made-up quality: ddim-2 falls outside ddpm-100's interval at the second gamma, ddim-4 inside at both
+    inside = {"mmd_spiral_within_ddpm100_ci": True, "mmd_scaled_within_ddpm100_ci": True}
+    outside = {**inside, "mmd_scaled_within_ddpm100_ci": False}
+    quality = {"gammas": {"1": {"rows": {"ddpm-100": inside, "ddim-2": inside, "ddim-4": inside}},
+                          "100": {"rows": {"ddpm-100": inside, "ddim-2": outside, "ddim-4": inside}}}}
+    c.update({"ddpm-100": {**c["ddpm-100"], "median_s": 3.0}, "ddim-2": {**c["ddim-2"], "median_s": 0.1},
+              "ddim-4": {**c["ddim-4"], "median_s": 0.2}})
+    t = levels_target(r, quality, 1.0)
+    assert (t["config"], t["met"], t["miss_s"]) == ("ddim-4", True, 0.0)
+    assert levels_target(r, None, 1.0)["config"] == "ddim-2"  # speed alone
+    missed = levels_target(r, quality, 0.15)
+    assert (missed["config"], missed["met"]) == ("ddim-4", False) and missed["miss_s"] == pytest.approx(0.05)
+    rows = levels_rows(r, t)
+    assert len(rows) == 4 and rows[-1][1].startswith("ddim-4: 0.20 s") and rows[-1][3] == "yes"
+
+
+@pytest.mark.parametrize("levels", [(), (0,), (101,), (10, 2.5)])
+def test_bench_levels_outside_the_schedule_are_a_one_line_error(tmp_path, levels):
+    from motioncomp.commands.checks import check_bench
+
+    with pytest.raises(MotioncompError, match="--levels must be"):
+        check_bench(tmp_path / "B.md", None, False, tmp_path / "run", levels)

@@ -286,6 +286,24 @@ def test_sampler_quality_bench_reads_a_reproduce_run(smoke, tmp_path):
     assert quality_section({"skipped": "no run"}) == "Sampler quality: skipped (no run)."
 
 
+@pytest.mark.slow
+def test_levels_quality_bench_scores_one_set_of_samples_at_each_gamma(smoke):
+    from motioncomp.bench.levels import bench_levels_quality, inside_reference, levels_section
+    from motioncomp.study.layout import RunLayout
+
+    r = bench_levels_quality(RunLayout(smoke["out"]), levels=(4,), samplers=("ddim",), gammas=(1.0, 100.0),
+                             n_boot=20, log=lambda s: None)
+    assert list(r["gammas"]) == ["1", "100"]
+    wide, narrow = (r["gammas"][g]["rows"] for g in ("1", "100"))
+    assert list(wide) == ["ddpm-100", "ddim-4"] and wide["ddim-4"]["evaluations"] == 4
+    assert wide["ddim-4"]["seconds"] == narrow["ddim-4"]["seconds"]  # the same samples, scored twice
+    assert wide["ddim-4"]["mmd_spiral"]["value"] != narrow["ddim-4"]["mmd_spiral"]["value"]
+    # its own value lies in its own interval (see above) at both widths
+    assert inside_reference(r, "ddpm-100")
+    table = [line for line in levels_section(r).splitlines() if line.startswith("| ")]
+    assert "γ=100: to spiral" in table[0] and len(table) == 2 + 2 + 1  # header, rule, 2 configs, the floors
+
+
 
 @pytest.mark.slow
 def test_table1_sampler_bench_reads_a_reproduce_run(smoke, tmp_path):

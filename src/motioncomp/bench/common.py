@@ -12,8 +12,10 @@ from motioncomp.runtime.device import machine_info  # noqa: F401  (bench modules
 from motioncomp.runtime.precision import cpu_capability, native_bf16
 
 
-def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int | Callable[[], object] = 1) -> dict:
-    """Run ``fn`` ``warmup`` times (or call ``warmup`` once), then time ``repeats`` calls.
+def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int | Callable[[], object] = 1,
+                clock: Callable[[], float] = time.perf_counter) -> dict:
+    """Run ``fn`` ``warmup`` times (or call ``warmup`` once), then time ``repeats`` calls on ``clock``
+    (wall time by default; ``time.process_time``: this process's CPU seconds, all its threads together).
 
     Returns ``median_s``, ``min_s``, ``max_s``, ``repeats`` and the individual ``times``.
     """
@@ -24,9 +26,9 @@ def median_time(fn: Callable[[], object], repeats: int = 5, warmup: int | Callab
             fn()
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return {"median_s": statistics.median(times), "min_s": min(times), "max_s": max(times), "repeats": repeats,
             "times": times}
 
@@ -46,9 +48,11 @@ def interleaved_times(fns: dict[str, Callable[[], object]], repeats: int) -> dic
     return times
 
 
-def matmul_peak_gflops(n: int = 1024, repeats: int = 7, device: str | torch.device = "cpu") -> dict:
+def matmul_peak_gflops(n: int = 1024, repeats: int = 7, device: str | torch.device = "cpu",
+                       clock: Callable[[], float] = time.perf_counter) -> dict:
     """Achieved fp32 GFLOP/s of an n x n matmul on ``device``: the ceiling for training ratios; with the CPU
-    capability torch reports (its kernels' instruction set) and whether the device has native bf16."""
+    capability torch reports (its kernels' instruction set) and whether the device has native bf16.
+    ``clock``: as :func:`median_time` (CPU seconds are only meaningful on the CPU)."""
     device = torch.device(device)
     a = torch.randn(n, n, device=device)
     b = torch.randn(n, n, device=device)
@@ -59,7 +63,7 @@ def matmul_peak_gflops(n: int = 1024, repeats: int = 7, device: str | torch.devi
             a @ b
         sync()
 
-    t = median_time(run, repeats=repeats, warmup=2)
+    t = median_time(run, repeats=repeats, warmup=2, clock=clock)
     flops = 4 * 2 * n**3
     return {"gflops": flops / t["median_s"] / 1e9, "n": n, "threads": torch.get_num_threads(),
             "cpu_capability": cpu_capability(), "native_bf16": native_bf16(device), **t}

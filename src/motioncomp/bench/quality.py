@@ -24,6 +24,7 @@ from typing import Protocol
 import numpy as np
 import torch
 
+from motioncomp.metrics.mmd import DEFAULT_GAMMA
 from motioncomp.runtime.errors import MotioncompError
 
 SPIRAL = "reach+x&circle-yz"
@@ -83,11 +84,11 @@ def _inputs(run: StudyRun) -> tuple[list[Path], Path, dict[str, Path]]:
     return policies, run.initial_states(), truths
 
 
-def bench_sampler_quality(run: StudyRun, configs: dict | None = None, seed: int = 0, n_boot: int = 200,
-                          log=print) -> dict:
-    """Rows per sampler configuration (see the module docstring) for the finished study run ``run``."""
+def draw_samples(run: StudyRun, configs: dict, seed: int = 0, log=print) -> tuple[dict, dict[str, dict]]:
+    """The blend's samples at the run's held-out initial states for every sampler configuration of ``configs``
+    (name -> (sampler, steps, options, precision)), beside the run's ground truths: (trajectory sets by name,
+    rows of seconds and ε-evaluations by configuration name)."""
     from motioncomp.diffusion.checkpoint import load_policy
-    from motioncomp.metrics.table import MMDTable
     from motioncomp.sampling.composition import Composition
     from motioncomp.sampling.rollout import to_trajectory_set
     from motioncomp.sampling.samplers import sample
@@ -100,7 +101,7 @@ def bench_sampler_quality(run: StudyRun, configs: dict | None = None, seed: int 
     obs = torch.as_tensor(q0, dtype=torch.float32)
     sets = {name: load_trajectories(path) for name, path in truths.items()}
     rows: dict[str, dict] = {}
-    for name, (sampler, steps, options, precision) in (configs or CONFIGS).items():
+    for name, (sampler, steps, options, precision) in configs.items():
         counter = CountingDenoiser(comp)
         t0 = time.perf_counter()
         x = sample(counter, len(q0), obs=obs, sampler=sampler, steps=steps, precision=precision,
@@ -110,18 +111,34 @@ def bench_sampler_quality(run: StudyRun, configs: dict | None = None, seed: int 
         rows[name] = {"sampler": sampler, "steps": steps, "options": options, "precision": precision,
                       "seconds": seconds, "evaluations": counter.calls}
         log(f"[bench] quality {name}: {seconds:.1f} s, {counter.calls} evaluations")
-    table = MMDTable(sets, n_boot=n_boot, seed=seed)
+    return sets, rows
+
+
+def score_samples(sets: dict, rows: dict[str, dict], gamma: float = DEFAULT_GAMMA, n_boot: int = 200,
+                  seed: int = 0) -> tuple[dict, dict[str, dict]]:
+    """(noise floors, rows with MMD-FK at ``gamma`` to the spiral and the scaled superposition, and whether each
+    lies inside ddpm-100's interval) for the samples of :func:`draw_samples`; ``rows`` is copied, not changed."""
+    from motioncomp.metrics.table import MMDTable
+
+    table = MMDTable(sets, gamma=gamma, n_boot=n_boot, seed=seed)
     floors = {g: table(f"{g}/draw0", f"{g}/draw1") for g in (SPIRAL, SCALED)}
-    for name, row in rows.items():
-        row["mmd_spiral"] = table(name, f"{SPIRAL}/draw0")
-        row["mmd_scaled"] = table(name, f"{SCALED}/draw0")
-    ref = rows.get("ddpm-100")
-    for row in rows.values() if ref is not None else ():
+    out = {name: {**row, "mmd_spiral": table(name, f"{SPIRAL}/draw0"), "mmd_scaled": table(name, f"{SCALED}/draw0")}
+           for name, row in rows.items()}
+    ref = out.get("ddpm-100")
+    for row in out.values() if ref is not None else ():
         for key in ("mmd_spiral", "mmd_scaled"):
             row[f"{key}_within_ddpm100_ci"] = bool(ref[key]["low"] <= row[key]["value"] <= ref[key]["high"])
         row["evaluation_ratio"] = row["evaluations"] / ref["evaluations"]
-    return {"run_dir": str(run.root), "n": int(len(q0)), "seed": seed, "n_boot": n_boot, "floors": floors,
-            "rows": rows}
+    return floors, out
+
+
+def bench_sampler_quality(run: StudyRun, configs: dict | None = None, seed: int = 0, n_boot: int = 200,
+                          log=print) -> dict:
+    """Rows per sampler configuration (see the module docstring) for the finished study run ``run``."""
+    sets, rows = draw_samples(run, configs or CONFIGS, seed, log)
+    floors, rows = score_samples(sets, rows, n_boot=n_boot, seed=seed)
+    return {"run_dir": str(run.root), "n": len(sets[next(iter(rows))].q), "seed": seed, "n_boot": n_boot,
+            "floors": floors, "rows": rows}
 
 
 def quality_section(result: dict) -> str:

@@ -19,6 +19,7 @@ from pathlib import Path
 import torch
 
 from motioncomp.bench.common import interleaved_times, machine_info, matmul_peak_gflops
+from motioncomp.bench.levels import LEVELS
 from motioncomp.bench.markdown import render_rows, replace_block
 from motioncomp.bench.quality import StudyRun
 from motioncomp.diffusion.representation import DEFAULT_KIND, KIND
@@ -26,6 +27,7 @@ from motioncomp.runtime.files import atomic_write_json
 from motioncomp.runtime.precision import resolve_precision
 
 COMPOSED_250_TARGET_S = 8.0
+COMPOSED_LEVELS_TARGET_S = 3.0
 EVAL_RATIO_TARGET = 1.15
 TRAIN_PEAK_TARGET = 0.45
 REPRODUCE_TARGET_S = 20 * 60
@@ -68,14 +70,16 @@ def reproduce_timings(results_file: Path) -> dict | None:
 
 
 def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun | None = None,
-                   results_file: Path | None = None, log=print) -> dict:
+                   results_file: Path | None = None, log=print, levels: tuple[int, ...] = LEVELS) -> dict:
     """Run every benchmark; returns a JSON-able dict (see the module docstring).
 
     ``reproduce`` locates the files of the last ``motioncomp reproduce`` run (the quality section
     reads its policies) and ``results_file`` is that run's ``results.json`` (its stage timings);
-    without them those sections are skipped.
+    without them those sections are skipped. ``levels``: the K of the ddpm-K / ddim-K rows
+    (:mod:`~motioncomp.bench.levels`).
     """
     from motioncomp.bench.data import bench_generate
+    from motioncomp.bench.levels import bench_composed_levels, bench_levels_quality, levels_target
     from motioncomp.bench.metrics import bench_fk, bench_mmd
     from motioncomp.bench.products import CONFIGS, QUICK_CONFIGS, bench_products
     from motioncomp.bench.sampling import bench_eval_cost, bench_sampling
@@ -95,6 +99,7 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun
                                                     peak_gflops=out["peak"]["gflops"])),
         ("composed_250_default", lambda: bench_composed_250(repeats=reps, device=device, kind=DEFAULT_KIND,
                                                             peak_gflops=out["peak"]["gflops"])),
+        ("composed_levels", lambda: bench_composed_levels(levels=levels, repeats=reps, device=device)),
         ("sampling", lambda: bench_sampling(n=50 if quick else 100, device=device, repeats=2 if quick else 3,
                                             experts=(1, 2) if quick else (1, 2, 3))),
         ("products", lambda: bench_products(n=4000 if quick else 20000, seeds=(0,) if quick else (0, 1),
@@ -118,7 +123,16 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun
     out["quality"] = _from_run("quality (cheaper samplers vs ddpm-100 on the reproduce run's policies)",
                                bench_sampler_quality, reproduce, log)
     out["table1_samplers"] = _from_run("samplers on the Table I product", bench_table1_samplers, reproduce, log)
+    out["levels_quality"] = _from_run("fewer levels (ddpm-K, ddim-K vs ddpm-100)",
+                                      lambda run, log: bench_levels_quality(run, levels=levels, log=log), reproduce, log)
+    quality = out["levels_quality"] if "gammas" in out["levels_quality"] else None
+    out["levels_target"] = levels_target(out["composed_levels"], quality, composed_target_s(out["peak"]))
     return out
+
+
+def composed_target_s(peak: dict) -> float:
+    """The target for 250 composed trajectories of 2 policies: 1 s on an AVX-512 CPU, 3 s on any other."""
+    return 1.0 if "AVX512" in str(peak.get("cpu_capability", "")) else COMPOSED_LEVELS_TARGET_S
 
 
 def _from_run(what: str, fn, reproduce: StudyRun | None, log) -> dict:
@@ -166,6 +180,10 @@ def summary_rows(r: dict) -> list[tuple[str, str, str, str]]:
     for key in ("composed_250", "composed_250_default"):
         if key in r:
             rows += _composed_rows(r[key], ok)
+    if "composed_levels" in r:
+        from motioncomp.bench.levels import levels_rows
+
+        rows += levels_rows(r["composed_levels"], r.get("levels_target"))
     tps = r["sampling"]["trajectories_per_s"]
     for key, v in tps.items():
         rows.append((f"sampling {key}", f"{v:.1f} traj/s", "–", "–"))
@@ -219,6 +237,10 @@ def write_benchmarks(result: dict, out: Path = Path("BENCHMARKS.md"), json_path:
         from motioncomp.bench.table1_samplers import table1_section
 
         lines += ["", table1_section(result["table1_samplers"])]
+    if result.get("levels_quality"):
+        from motioncomp.bench.levels import levels_section
+
+        lines += ["", levels_section(result["levels_quality"])]
     replace_block(out, "\n".join(lines))
     if json_path is not None:
         atomic_write_json(json_path, result)

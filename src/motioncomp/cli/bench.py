@@ -14,6 +14,7 @@ def bench(
     threads: int | None = None,
     reproduce_dir: Path = Path("runs/paper"),
     overwrite: bool = False,
+    levels: tuple[int, ...] = (10, 20, 50, 100),
 ) -> None:
     """Measure FK, IK, MMD-FK, training and (composed) sampling speed against the project's targets.
 
@@ -31,11 +32,13 @@ def bench(
         threads: CPU threads for torch (default: OMP_NUM_THREADS if set, else the cores other processes leave free).
         reproduce_dir: Output folder of the last `motioncomp reproduce` run.
         overwrite: Replace an existing file at --json (in OUT only the bench block is ever replaced).
+        levels: The K of the ddpm-K / ddim-K rows: 250 composed trajectories timed against the FLOP floor, and
+            their MMD-FK against ddpm-100's interval on the reproduce run's policies (docs/samplers.md, "Fewer levels").
     """
     from motioncomp.commands.checks import check_bench
     from motioncomp.commands.outputs import hold_outputs
 
-    hold_outputs([("--out", out), ("--json", json)], lambda: check_bench(out, json, overwrite, reproduce_dir))
+    hold_outputs([("--out", out), ("--json", json)], lambda: check_bench(out, json, overwrite, reproduce_dir, levels))
     from motioncomp.bench.markdown import check_block
     from motioncomp.bench.run import run_benchmarks, write_benchmarks
     from motioncomp.runtime.device import resolve_device
@@ -46,7 +49,7 @@ def bench(
     run = RunLayout(reproduce_dir)  # the study knows its folders; bench gets plain paths through it
     with threads_for(threads):
         result = run_benchmarks(quick=quick, device=str(resolve_device(device)), reproduce=run,
-                                results_file=run.results())
+                                results_file=run.results(), levels=levels)
     write_benchmarks(result, out, json)
     print(f"wrote {out}")
 

@@ -152,9 +152,13 @@ def check_fit(out: Path, seed: int, overwrite: bool, fewshot_out: Path | None, r
         check_out(fewshot_out, RUN, overwrite, flag="--fewshot-out")
 
 
-def check_bench(out: Path, json: Path | None, overwrite: bool, reproduce_dir: Path | None = None) -> None:
+def check_bench(out: Path, json: Path | None, overwrite: bool, reproduce_dir: Path | None = None,
+                levels: tuple[int, ...] = (100,), max_levels: int = 100) -> None:
     """``motioncomp bench``: OUT is a Markdown file (new, or one it adds a section to), --json a .json file,
-    neither of them in the --reproduce-dir it reads."""
+    neither of them in the --reproduce-dir it reads; --levels one or more counts in [1, ``max_levels``] (the
+    benchmark policies' T)."""
+    if not levels or any(isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= max_levels for k in levels):
+        raise MotioncompError(f"--levels must be one or more whole numbers in [1, {max_levels}], got {list(levels)}")
     if Path(out).suffix.lower() != ".md":
         raise MotioncompError(f"--out {out}: the benchmarks are Markdown, name the file *.md")
     check_apart([("--reproduce-dir", reproduce_dir)], [("--out", out), ("--json", json)])
