@@ -301,7 +301,7 @@ def test_levels_quality_bench_scores_one_set_of_samples_at_each_gamma(smoke):
     # its own value lies in its own interval (see above) at both widths
     assert inside_reference(r, "ddpm-100")
     table = [line for line in levels_section(r).splitlines() if line.startswith("| ")]
-    assert "γ=100: to spiral" in table[0] and len(table) == 2 + 2 + 1  # header, rule, 2 configs, the floors
+    assert "γ=100: to spiral" in table[0] and len(table) == 1 + 2 + 1  # header, 2 configs, the floors
 
 
 

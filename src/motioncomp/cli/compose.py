@@ -53,7 +53,8 @@ def compose(
         n: Number of trajectories.
         obs: Initial states: home, data:DIR (DIR's held-out demonstrations), or FILE.npy.
         seed: Seed of the noise (and of the q0 subset for data:/FILE obs), as in `motioncomp sample`.
-        steps: Reverse steps (default: all T for ddpm/ula/interpolate-config, 10 for ddim).
+        steps: Reverse steps (default: all T for ddpm/ula/interpolate-config, 10 for ddim). Fewer levels, e.g.
+            --sampler ddpm --steps 10: measured by `motioncomp bench --levels` (docs/samplers.md, "Fewer levels").
         options: The chosen sampler's options, --SAMPLER.OPTION (e.g. --ula.mcmc-steps 4, --smc.particles 8,
             --ddim.eta 0.5); setting another sampler's is an error.
         device: auto, cpu, cuda, mps.

@@ -105,7 +105,7 @@ def sample(
         obs: Initial states: home, data:DIR (DIR's held-out demonstrations), or FILE.npy ((m, 7) or (7,)).
         n: Number of trajectories.
         sampler: A registered sampler: ddpm (ancestral, all T steps by default), ddim (trailing spacing), ula, uhmc, ...
-        steps: Number of reverse steps (default: all T for ddpm, 10 for ddim).
+        steps: Number of reverse steps (default: all T for ddpm, 10 for ddim); fewer levels: docs/samplers.md.
         options: The chosen sampler's options, --SAMPLER.OPTION (e.g. --ddim.eta 0.5, --ula.mcmc-steps 4,
             --uhmc.leapfrog 2); setting another sampler's is an error.
         seed: Seed of the sampler's noise (and of the q0 subset for data:/FILE obs).
