@@ -46,19 +46,24 @@ def test_damaged_markers_are_a_one_line_error_and_the_file_is_left_alone(tmp_pat
     assert path.read_bytes() == before
 
 
+def minimal_result() -> dict:
+    """The smallest bench result that write_benchmarks renders."""
+    return {"date": "2026-01-02T03:04:05", "quick": True, "device": "cpu",
+            "machine": {"processor": "CPU", "cores": 2, "torch": "2.x", "python": "3.11"},
+            "peak": {"gflops": 100.0, "threads": 2}, "fk": {"points_configs_per_s": 3e5},
+            "generate": {"median_s": 2.0}, "mmd": {"mmd_fk_median_s": 0.3},
+            "training_cpu": {"rows": 12, "samples_per_s": 4000.0, "train_gflops": 50.0, "fraction_of_peak": 0.5,
+                             "projected_train_s": 40.0},
+            "eval_cost": {"N2_models_ratio": 0.97, "N3_models_ratio": 0.98},
+            "sampling": {"trajectories_per_s": {"ddpm_N1": 146.0}}, "reproduce": None}
+
+
 def test_write_benchmarks_puts_the_run_in_the_block_and_the_raw_numbers_in_json(tmp_path):
     import json
 
     from motioncomp.bench.run import write_benchmarks
 
-    result = {"date": "2026-01-02T03:04:05", "quick": True, "device": "cpu",
-              "machine": {"processor": "CPU", "cores": 2, "torch": "2.x", "python": "3.11"},
-              "peak": {"gflops": 100.0, "threads": 2}, "fk": {"points_configs_per_s": 3e5},
-              "generate": {"median_s": 2.0}, "mmd": {"mmd_fk_median_s": 0.3},
-              "training_cpu": {"rows": 12, "samples_per_s": 4000.0, "train_gflops": 50.0, "fraction_of_peak": 0.5,
-                               "projected_train_s": 40.0},
-              "eval_cost": {"N2_models_ratio": 0.97, "N3_models_ratio": 0.98},
-              "sampling": {"trajectories_per_s": {"ddpm_N1": 146.0}}, "reproduce": None}
+    result = minimal_result()
     path = tmp_path / "BENCHMARKS.md"
     path.write_text(HAND_TOP + BEGIN + "\nstale\n" + END + HAND_BOTTOM)
     write_benchmarks(result, path, tmp_path / "bench.json")
@@ -143,29 +148,49 @@ def test_level_configs_put_the_yardstick_first_and_cover_every_sampler_and_count
     assert list(level_configs((100, 10), ("ddpm",))) == ["ddpm-100", "ddpm-10"]  # ddpm-100 once
 
 
-def test_composed_levels_floor_scales_with_the_levels_and_the_target_picks_the_fastest_inside():
-    from motioncomp.bench.levels import bench_composed_levels, levels_rows, levels_target
+@pytest.mark.slow
+def test_composed_levels_floor_scales_with_the_levels():
+    from motioncomp.bench.levels import bench_composed_levels
 
-    r = bench_composed_levels(n=3, levels=(2, 4), samplers=("ddim",), repeats=1)
+    r = bench_composed_levels(n=3, levels=(2, 4), samplers=("ddim",), repeats=1, peak_n=128)
     c = r["configs"]
     assert list(c) == ["ddpm-100", "ddim-2", "ddim-4"] and r["rows_per_sample"] == 12
     assert c["ddpm-100"]["flop_floor_s"] == pytest.approx(50 * c["ddim-2"]["flop_floor_s"])
     for row in c.values():
         assert row["floor_ratio"] == pytest.approx(row["median_s"] / row["flop_floor_s"])
-    # made-up quality: ddim-2 falls outside ddpm-100's interval at the second gamma, ddim-4 inside at both
+        assert row["cpu_floor_ratio"] == pytest.approx(row["cpu_median_s"] / row["cpu_flop_floor_s"])
+
+
+def test_the_levels_target_is_the_fastest_configuration_inside_ddpm100s_interval(tmp_path):
+    from motioncomp.bench.levels import levels_rows, levels_target
+    from motioncomp.bench.run import composed_target_s, write_benchmarks
+
+    def row(s: float) -> dict:
+        return {"median_s": 3 * s, "flop_floor_s": s, "floor_ratio": 3.0, "cpu_median_s": s,
+                "cpu_flop_floor_s": s / 2, "cpu_floor_ratio": 2.0}
+
+    speed = {"n": 250, "representation": "bspline", "rows_per_sample": 12, "threads": 1,
+             "configs": {"ddpm-100": row(1.0), "ddim-2": row(0.1 / 3), "ddim-4": row(0.2 / 3)}}
+    # ddim-2 falls outside ddpm-100's interval at the second gamma, ddim-4 lies inside at both
     inside = {"mmd_spiral_within_ddpm100_ci": True, "mmd_scaled_within_ddpm100_ci": True}
     outside = {**inside, "mmd_scaled_within_ddpm100_ci": False}
     quality = {"gammas": {"1": {"rows": {"ddpm-100": inside, "ddim-2": inside, "ddim-4": inside}},
                           "100": {"rows": {"ddpm-100": inside, "ddim-2": outside, "ddim-4": inside}}}}
-    c.update({"ddpm-100": {**c["ddpm-100"], "median_s": 3.0}, "ddim-2": {**c["ddim-2"], "median_s": 0.1},
-              "ddim-4": {**c["ddim-4"], "median_s": 0.2}})
-    t = levels_target(r, quality, 1.0)
-    assert (t["config"], t["met"], t["miss_s"]) == ("ddim-4", True, 0.0)
-    assert levels_target(r, None, 1.0)["config"] == "ddim-2"  # speed alone
-    missed = levels_target(r, quality, 0.15)
+    t = levels_target(speed, quality, 1.0)
+    assert (t["config"], t["met"], t["miss_s"]) == ("ddim-4", True, 0.0) and t["median_s"] == pytest.approx(0.2)
+    assert levels_target(speed, None, 1.0)["config"] == "ddim-2"  # speed alone
+    missed = levels_target(speed, quality, 0.15)
     assert (missed["config"], missed["met"]) == ("ddim-4", False) and missed["miss_s"] == pytest.approx(0.05)
-    rows = levels_rows(r, t)
-    assert len(rows) == 4 and rows[-1][1].startswith("ddim-4: 0.20 s") and rows[-1][3] == "yes"
+    rows = levels_rows(speed, t)
+    assert rows[0][1] == "3.00 s wall = 3.00 x FLOP floor (1.00 s); 1.00 s CPU = 2.00 x (0.50 s)" and rows[0][3] == "**no**"
+    assert len(rows) == 4 and rows[-1][1] == "ddim-4: 0.20 s wall (0.07 s CPU)" and rows[-1][3] == "yes"
+    assert composed_target_s({"cpu_capability": "AVX512"}) == 1.0 and composed_target_s({"cpu_capability": "AVX2"}) == 3.0
+    result = {**minimal_result(), "composed_levels": speed, "levels_target": t, "levels_quality": {"skipped": "no run"}}
+    write_benchmarks(result, tmp_path / "B.md")
+    text = (tmp_path / "B.md").read_text()
+    assert "| 250 composed trajectories, 2 policies: fastest configuration with MMD-FK inside ddpm-100's interval | " \
+           "ddim-4: 0.20 s wall (0.07 s CPU) | < 1 s (wall) | yes |" in text
+    assert "Fewer levels: skipped (no run)." in text
 
 
 @pytest.mark.parametrize("levels", [(), (0,), (101,), (10, 2.5)])

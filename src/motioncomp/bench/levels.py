@@ -43,9 +43,11 @@ def level_configs(levels: Sequence[int] = LEVELS, samplers: Sequence[str] = SAMP
 
 
 def bench_composed_levels(n: int = 250, levels: Sequence[int] = LEVELS, samplers: Sequence[str] = SAMPLERS,
-                          preset: str = "cpu", repeats: int = 3, device: str = "cpu", kind: str = DEFAULT_KIND) -> dict:
+                          preset: str = "cpu", repeats: int = 3, device: str = "cpu", kind: str = DEFAULT_KIND,
+                          peak_n: int = 1024) -> dict:
     """Median seconds of ``n`` trajectories of a 0.5/0.5 blend of 2 random-weight policies for every
-    configuration of :func:`level_configs`, each with its fp32 FLOP floor and time / floor."""
+    configuration of :func:`level_configs`, each with its fp32 FLOP floor (the peak of a ``peak_n`` square
+    matmul) and time / floor."""
     from motioncomp.bench.sampling import random_policies
     from motioncomp.sampling.composition import Composition
     from motioncomp.sampling.samplers import sample
@@ -58,7 +60,7 @@ def bench_composed_levels(n: int = 250, levels: Sequence[int] = LEVELS, samplers
                                          generator=torch.Generator().manual_seed(0))
            for name, (s, k, _, _) in configs.items()}
     clocks = {"wall": time.perf_counter, "cpu": time.process_time}
-    peak = {c: matmul_peak_gflops(device=device, clock=clock)["gflops"] for c, clock in clocks.items()}
+    peak = {c: matmul_peak_gflops(peak_n, device=device, clock=clock)["gflops"] for c, clock in clocks.items()}
     sample(comp, n, obs=obs, sampler="ddim", steps=4, generator=torch.Generator().manual_seed(0))  # warm-up
     wall: dict[str, list[float]] = {name: [] for name in fns}
     cpu: dict[str, list[float]] = {name: [] for name in fns}
@@ -68,7 +70,8 @@ def bench_composed_levels(n: int = 250, levels: Sequence[int] = LEVELS, samplers
             fn()
             wall[name].append(time.perf_counter() - w0)
             cpu[name].append(time.process_time() - c0)
-    peak = {c: max(peak[c], matmul_peak_gflops(device=device, clock=clock)["gflops"]) for c, clock in clocks.items()}
+    peak = {c: max(peak[c], matmul_peak_gflops(peak_n, device=device, clock=clock)["gflops"])
+            for c, clock in clocks.items()}
     per_level = n * 2 * policies[0].model.flops_per_sample()
     rows = {}
     for name, (s, k, _, _) in configs.items():
@@ -104,13 +107,14 @@ def inside_reference(quality: dict, name: str) -> bool:
 def levels_target(speed: dict, quality: dict | None, target_s: float) -> dict:
     """The fastest configuration of ``speed`` (:func:`bench_composed_levels`) under ``target_s`` whose MMD-FK lies
     inside ddpm-100's interval (:func:`inside_reference`; without ``quality``, speed alone), else the fastest one
-    inside the interval with the seconds by which it misses."""
+    inside the interval with the seconds by which it misses; judged on wall seconds, CPU seconds beside them."""
     names = sorted(speed["configs"], key=lambda k: speed["configs"][k]["median_s"])
     inside = [k for k in names if quality is None or k == REFERENCE
               or (k in quality["gammas"][next(iter(quality["gammas"]))]["rows"] and inside_reference(quality, k))]
     best = inside[0]
     seconds = speed["configs"][best]["median_s"]
-    return {"config": best, "median_s": seconds, "target_s": target_s, "met": seconds < target_s,
+    return {"config": best, "median_s": seconds, "cpu_median_s": speed["configs"][best]["cpu_median_s"],
+            "target_s": target_s, "met": seconds < target_s,
             "miss_s": max(seconds - target_s, 0.0), "quality_checked": quality is not None}
 
 
@@ -127,7 +131,8 @@ def levels_rows(speed: dict, target: dict | None) -> list[tuple[str, str, str, s
         how = "MMD-FK inside ddpm-100's interval" if target["quality_checked"] else "MMD-FK not checked (no run)"
         miss = "" if target["met"] else f", misses by {target['miss_s']:.2f} s"
         out.append((f"{speed['n']} composed trajectories, 2 policies: fastest configuration with {how}",
-                    f"{target['config']}: {target['median_s']:.2f} s{miss}", f"< {target['target_s']:g} s",
+                    f"{target['config']}: {target['median_s']:.2f} s wall ({target['cpu_median_s']:.2f} s CPU){miss}",
+                    f"< {target['target_s']:g} s (wall)",
                     "yes" if target["met"] else "**no**"))
     return out
 
