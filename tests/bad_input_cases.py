@@ -171,6 +171,7 @@ CASES = [
     ("bench-json-existing", "bench --quick --out {out}/b.md --json {json}", "--overwrite"),
     ("bench-out-dir", "bench --quick --out {otherdir}", ".md"),
     ("bench-device-bogus", "bench --quick --device mps --out {out}/b.md", "--device", "usage"),
+    ("bench-levels-zero", "bench --quick --levels 0 --out {out}/b.md", "--levels must be"),
     ("unknown-command", "frobnicate", "frobnicate", "usage"),
     # execute
     ("exec-speed-zero", "execute {traj} --out {out}/e.npz --speed 0", "speed"),
