@@ -8,12 +8,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
-import mujoco
 import numpy as np
 
 from motioncomp.runtime.errors import MotioncompError
-from motioncomp.scene import Scene, check_start, parse_goal, scene_from_args, scene_model, scene_to_dict
-from motioncomp.scene.mjmodel import obstacle_contacts, scene_geoms
+from motioncomp.scene import Scene, check_start, parse_goal, scene_from_args, scene_to_dict
 
 
 @dataclass(frozen=True)
@@ -55,20 +53,9 @@ def constrained(prior, policy, request: ConstraintRequest, q0: np.ndarray):
 
 def collisions(scene: Scene, q: np.ndarray) -> np.ndarray:
     """Per trajectory of q (N, T, 7): whether any state's arm (its collision meshes) touches an obstacle."""
-    if scene.empty:
-        return np.zeros(len(q), dtype=bool)
-    model = scene_model(scene, "fr3")
-    data, geoms = mujoco.MjData(model), scene_geoms(model)
-    out = np.zeros(len(q), dtype=bool)
-    for i, path in enumerate(q):
-        for state in path:
-            data.qpos[:7] = state
-            mujoco.mj_kinematics(model, data)
-            mujoco.mj_collision(model, data)
-            if obstacle_contacts(model, data, geoms):
-                out[i] = True
-                break
-    return out
+    from motioncomp.scene.collide import SceneChecker
+
+    return SceneChecker(scene).collides(q)
 
 
 def scene_record(request: ConstraintRequest, q: np.ndarray, goal_tolerance: float = 0.01) -> dict:

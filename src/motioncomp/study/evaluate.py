@@ -41,7 +41,7 @@ def evaluate(ctx: StageContext, module: ModuleType, config: dict, sets: dict[str
              videos: Sequence[str]) -> dict:
     """Run ``module``'s evaluation on the sets of the stages ``sets``; writes ``result.json``, returns the summary."""
     loaded = {name: load_set(ctx, key) for name, key in sets.items()}
-    files = [ctx.summary(v)["file"] for v in videos]
+    files = [f for v in videos if (f := ctx.summary(v)["file"]) is not None]  # None: a video with nothing to show
     numbers = module.measure(ctx, loaded, config)
     if hasattr(module, "pairs"):
         numbers["smoothness"] = smoothness_rows(loaded, module.pairs(config), config["duration_paths"])

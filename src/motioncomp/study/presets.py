@@ -54,6 +54,9 @@ class ReproducePreset:
     figure_paths: int = 40  # paths drawn per panel
     exec_paths: int = 20  # trajectories per set run in physics (executability)
     duration_paths: int | None = None  # trajectories per set timed (toppra) for the duration ratios; None: all
+    obstacle_scenes: int = 20  # path scenes per setting of the obstacle study (docs/obstacles.md)
+    clutter_scenes: int = 10  # clutter scenes per setting of the obstacle study
+    obstacle_draws: int = 16  # raw draws per start: the scene filter, rejection's pool and the task's target
     gen_workers: int = 1  # processes for demonstration generation (output does not depend on it)
     seed: int = 0
 
@@ -66,7 +69,8 @@ PRESETS: dict[str, ReproducePreset] = {
     "smoke": ReproducePreset(
         "smoke", n_demos=16, model_preset="tiny", train_steps=30, n_eval=8, batch_size=16, sampling_steps=20,
         ula={"mcmc_steps": 2}, toy_n=100, n_boot=50, video_samples=1, video_size=(64, 48), video_stride=32,
-        videos_per_experiment=1, figure_paths=8, exec_paths=4, duration_paths=4,
+        videos_per_experiment=1, figure_paths=8, exec_paths=4, duration_paths=4, obstacle_scenes=2, clutter_scenes=2,
+        obstacle_draws=4,
     ),
     "quick": ReproducePreset(
         "quick", n_demos=250, model_preset="cpu", train_steps=QUICK_TRAINING, n_eval=100, sampling_steps=50,
@@ -74,7 +78,8 @@ PRESETS: dict[str, ReproducePreset] = {
     ),
     "paper": ReproducePreset(
         "paper", n_demos=250, model_preset="paper", train_steps=30_000, n_eval=250, toy_n=100, n_boot=500,
-        video_samples=3, video_size=(320, 240), video_stride=1, gen_workers=4, exec_paths=50,
+        video_samples=3, video_size=(320, 240), video_stride=1, gen_workers=4, exec_paths=50, obstacle_scenes=100,
+        clutter_scenes=50,
     ),
 }
 

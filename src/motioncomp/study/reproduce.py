@@ -9,7 +9,8 @@ a run after an interruption, only does what is missing; training resumes where i
 
 Experiments: ``toy2d`` (Fig. 2), ``table1``, ``table2``, ``fig4`` and ``fig5`` (with Table III;
 ``table3`` selects both), ``fewshot`` (weights fitted to a few demonstrations, DSE) and
-``executability`` (smoothness and physics execution of every sampled set). ``only`` runs a
+``executability`` (smoothness and physics execution of every sampled set) and ``obstacles`` (composed skills in
+generated scenes against baselines). ``only`` runs a
 subset; the report then holds every experiment whose results are up to date in the output
 directory.
 """
@@ -25,22 +26,24 @@ from motioncomp.runtime.files import atomic_write_json, read_json
 from motioncomp.runtime.threads import use_threads
 from motioncomp.study import formatting, report, report_html
 from motioncomp.study.cache import STAGE_FILE, Pipeline, Stage, StageContext, source_hash
-from motioncomp.study.experiments import executability, fewshot, modes, table1, table2, toy2d
+from motioncomp.study.experiments import executability, fewshot, modes, obstacles, table1, table2, toy2d
 from motioncomp.study.layout import RESULT_FILE, RESULTS_FILE
 from motioncomp.study.plan import Study
 from motioncomp.study.presets import get_preset
 
-EXPERIMENTS = ("toy2d", "table1", "table2", "fig4", "fig5", "fewshot", "executability")
+EXPERIMENTS = ("toy2d", "table1", "table2", "fig4", "fig5", "fewshot", "executability", "obstacles")
 ALIASES = {"table3": ("fig4", "fig5"), "fig2": ("toy2d",), "all": EXPERIMENTS}
 REPORT_FILES = (RESULTS_FILE, "report.md", "report.html")
 # Each experiment's module (measure, claims, report, figures) and its planner.
 PLANS = {"toy2d": (toy2d, toy2d.plan), "table1": (table1, table1.plan), "table2": (table2, table2.plan),
          "fig4": (modes, lambda s: modes.plan(s, "fig4")), "fig5": (modes, lambda s: modes.plan(s, "fig5")),
-         "fewshot": (fewshot, fewshot.plan), "executability": (executability, executability.plan)}
+         "fewshot": (fewshot, fewshot.plan), "executability": (executability, executability.plan),
+         "obstacles": (obstacles, obstacles.plan)}
 # Stage-key prefixes and how the report's timing table groups them.
 TIMING_GROUPS = (("eval/", "initial states"), ("data/", "generate datasets"), ("policies/", "train policies"),
                  ("gt/", "ground truths"), ("samples/", "sample and compose"), ("toy2d/", "toy2d"),
-                 ("videos/", "videos"), ("results/", "evaluate"), ("fewshot/", "few-shot fits"))
+                 ("videos/", "videos"), ("results/", "evaluate"), ("fewshot/", "few-shot fits"),
+                 ("obstacles/", "obstacle study"))
 
 
 def select_experiments(only: str | None) -> list[str]:

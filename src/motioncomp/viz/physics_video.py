@@ -28,14 +28,14 @@ def stream_labels(length: np.ndarray, dt: float, names: Sequence[str] | None = N
 
 def write_physics_video(path: Path, q: np.ndarray, length: np.ndarray, dt: float, count: int = 4,
                         fps: float = 30.0, width: int = 320, height: int = 240,
-                        max_seconds: float | None = None, labels: Sequence[str] | None = None) -> Path:
+                        max_seconds: float | None = None, labels: Sequence[str] | None = None, scene=None) -> Path:
     """Render the first ``count`` simulated streams ``q`` (N, T, 7) side by side, in real time, to ``path``;
     ``max_seconds`` cuts the video (and every stream) after that many seconds; ``labels`` (one per rendered
-    stream) go into the top left of each tile."""
+    stream) go into the top left of each tile; a ``scene``'s obstacles and table are drawn."""
     if count < 1:
         raise MotioncompError(f"the video needs at least one trajectory, got count={count}")
     q, length = np.asarray(q)[:count], np.asarray(length)[:count]
     if max_seconds is not None:
         length = np.minimum(length, int(max_seconds / dt) + 1)
     return write_video(path, realtime_frames(q, length, dt, fps), fps=fps, width=width, height=height,
-                       labels=None if labels is None else list(labels)[:count])
+                       labels=None if labels is None else list(labels)[:count], scene=scene)

@@ -120,15 +120,18 @@ def _check(q: np.ndarray, labels: Sequence[str] | None) -> np.ndarray:
 
 
 def render_frames(q: np.ndarray, width: int = 320, height: int = 240,
-                  labels: Sequence[str] | None = None) -> np.ndarray:
+                  labels: Sequence[str] | None = None, scene=None) -> np.ndarray:
     """Frames (T, height, K*width, 3) uint8 for K trajectories ``q`` (K, T, 7) tiled side by side.
 
-    ``labels`` (one per trajectory) are drawn into the top left of each tile.
+    ``labels`` (one per trajectory) are drawn into the top left of each tile; a ``scene``
+    (:class:`motioncomp.scene.Scene`) draws its obstacles and table in every tile.
     """
     import mujoco
 
+    from motioncomp.scene.mjmodel import scene_model
+
     q = _check(q, labels)
-    model = load_fr3(SCENE_ENTRY)
+    model = load_fr3(SCENE_ENTRY) if scene is None or scene.empty else scene_model(scene)
     data = mujoco.MjData(model)
     try:
         renderer = mujoco.Renderer(model, height, width, max_geom=10000)
@@ -163,11 +166,12 @@ def render_frames(q: np.ndarray, width: int = 320, height: int = 240,
 
 
 def write_video(path: Path, q: np.ndarray, fps: float = 20.0, width: int = 320, height: int = 240,
-                labels: Sequence[str] | None = None) -> Path:
-    """Render trajectories ``q`` (K, T, 7) to an H.264 MP4 at ``path`` (written atomically), tiles labelled."""
+                labels: Sequence[str] | None = None, scene=None) -> Path:
+    """Render trajectories ``q`` (K, T, 7) to an H.264 MP4 at ``path`` (written atomically), tiles labelled,
+    in ``scene`` when given."""
     import imageio.v2 as iio
 
-    frames = render_frames(q, width=width, height=height, labels=labels)
+    frames = render_frames(q, width=width, height=height, labels=labels, scene=scene)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(path.parent, (path.name,))  # left by a killed writer of this video

@@ -1,0 +1,146 @@
+"""Seeded scenes around a skill's path: obstacles on its median end-effector path, or clutter beside it.
+
+``path_scene``: 1 to 3 obstacles (spheres of radius 3 to 6 cm, axis-aligned boxes of half-extent 2 to 5 cm)
+whose centres lie within ``offset`` of the median end-effector path between 30% and 80% of its arc length,
+plus a table plane below the start. ``clutter_scene``: 4 to 8 such obstacles whose surfaces stay between
+``gap`` and ``gap + 0.12`` m from every point of that path (near it, not on it). Neither checks collisions
+with the arm: the caller keeps the scenes it wants (e.g. where raw samples collide, :class:`SceneChecker`),
+and obstacles touching the arm at the start are redrawn. The median path is the per-state coordinate
+median of the end-effector positions of several draws from the same start.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from motioncomp.scene.collide import SceneChecker
+from motioncomp.scene.shapes import Box, Scene, Sphere
+
+SPHERE_RADIUS = (0.03, 0.06)
+BOX_HALF = (0.02, 0.05)
+PATH_SPAN = (0.3, 0.8)  # fraction of the median path's arc length where path obstacles sit
+END_GAP = 0.05  # an obstacle's surface stays this far from the path's start and end points
+TABLE_BELOW = 0.05  # the table sits this far below the lowest point of the median path (never above z = 0)
+
+
+@dataclass(frozen=True)
+class ScenePlan:
+    """Sizes of the generated scenes: obstacle counts (inclusive), centre offset from the path, clutter gap."""
+
+    path_count: tuple[int, int] = (1, 3)
+    clutter_count: tuple[int, int] = (4, 8)
+    offset: float = 0.02
+    gap: float = 0.08
+    tries: int = 200
+
+
+def median_path(ee: np.ndarray) -> np.ndarray:
+    """The per-state coordinate median (T, 3) of end-effector paths ee (D, T, 3) from one start."""
+    return np.median(np.asarray(ee, dtype=np.float64), axis=0)
+
+
+def arc_point(path: np.ndarray, fraction: float) -> np.ndarray:
+    """The point at ``fraction`` of the arc length of the polyline ``path`` (T, 3)."""
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    target = fraction * s[-1]
+    return np.array([np.interp(target, s, path[:, k]) for k in range(3)])
+
+
+def _shape(rng: np.random.Generator, center: np.ndarray, name: str):
+    if rng.random() < 0.5:
+        return Sphere(tuple(center), float(rng.uniform(*SPHERE_RADIUS)), name=name)
+    return Box(tuple(center), tuple(float(h) for h in rng.uniform(*BOX_HALF, size=3)), name=name)
+
+
+def _size(o) -> float:
+    """The radius of a ball that contains the obstacle."""
+    return o.radius if isinstance(o, Sphere) else float(np.linalg.norm(o.half_extents))
+
+
+def _inner(o) -> float:
+    """The radius of a ball the obstacle contains."""
+    return o.radius if isinstance(o, Sphere) else float(min(o.half_extents))
+
+
+def _table(path: np.ndarray) -> float:
+    return float(min(0.0, path[:, 2].min() - TABLE_BELOW))
+
+
+def _free_at_start(o, q0: np.ndarray) -> bool:
+    """Whether the arm's spheres (which contain its meshes) clear the obstacle at q0 by 1 cm."""
+    import torch
+
+    from motioncomp.scene.arm import min_clearance
+
+    return float(min_clearance(Scene((o,), None), torch.as_tensor(q0, dtype=torch.float64))) > 0.01
+
+
+def _ends_clear(o, path: np.ndarray) -> bool:
+    c = np.asarray(o.center)
+    return all(np.linalg.norm(c - p) - _size(o) >= END_GAP for p in (path[0], path[-1]))
+
+
+def path_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, plan: ScenePlan = ScenePlan()) -> Scene:
+    """Obstacles within ``plan.offset`` of the median path ``path`` (T, 3), none touching the arm at ``q0``."""
+    n, out = int(rng.integers(plan.path_count[0], plan.path_count[1] + 1)), []
+    for _ in range(plan.tries):
+        if len(out) == n:
+            break
+        direction = rng.normal(size=3)
+        centre = arc_point(path, rng.uniform(*PATH_SPAN)) + plan.offset * rng.random() * direction / np.linalg.norm(direction)
+        o = _shape(rng, centre, f"obstacle_{len(out)}")
+        if _ends_clear(o, path) and _free_at_start(o, q0):
+            out.append(o)
+    return Scene(tuple(out), _table(path))
+
+
+def path_distance(path: np.ndarray, point: np.ndarray) -> float:
+    """The distance from ``point`` (3,) to the polyline ``path`` (T, 3)."""
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    s = np.clip(np.einsum("ij,ij->i", point - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12), 0.0, 1.0)
+    return float(np.linalg.norm(a + s[:, None] * ab - point, axis=1).min())
+
+
+def clutter_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, plan: ScenePlan = ScenePlan()) -> Scene:
+    """4 to 8 obstacles beside the median path ``path`` (T, 3): surfaces ``plan.gap`` to ``gap + 0.12`` m from it."""
+    n, out = int(rng.integers(plan.clutter_count[0], plan.clutter_count[1] + 1)), []
+    lo, hi = path.min(0) - 0.2, path.max(0) + 0.2
+    for _ in range(plan.tries):
+        if len(out) == n:
+            break
+        o = _shape(rng, rng.uniform(lo, hi), f"clutter_{len(out)}")
+        d = path_distance(path, np.asarray(o.center))
+        if plan.gap <= d - _size(o) and d - _inner(o) <= plan.gap + 0.12 and _free_at_start(o, q0):
+            out.append(o)
+    return Scene(tuple(out), _table(path))
+
+
+def scene_set(draws: np.ndarray, ee: np.ndarray, family: str, n: int, seed: int,
+              plan: ScenePlan = ScenePlan(), attempts: int = 5) -> tuple[list[int], list[Scene]]:
+    """Up to ``n`` scenes, at most one per start, from raw draws (S, D, T, 7) with end-effector paths ee (S, D, T, 3).
+
+    ``family`` ``path``: a :func:`path_scene` kept when at least half of that start's draws touch it (MuJoCo
+    meshes at the draws' states); ``clutter``: a :func:`clutter_scene` kept when none does. Each start gets up to
+    ``attempts`` scenes; returns the chosen starts' indices and their scenes, in start order.
+    """
+    make = {"path": path_scene, "clutter": clutter_scene}[family]
+    rng = np.random.default_rng(seed)
+    starts, scenes = [], []
+    for i in range(len(draws)):
+        if len(scenes) == n:
+            break
+        path = median_path(ee[i])
+        for _ in range(attempts):
+            s = make(rng, path, draws[i, 0, 0], plan)
+            if not s.obstacles:
+                continue
+            hit = SceneChecker(s).collides(draws[i]).mean()
+            if (hit >= 0.5) if family == "path" else (hit == 0.0):
+                starts.append(i)
+                scenes.append(s)
+                break
+    return starts, scenes

@@ -1,0 +1,130 @@
+"""The obstacle study: composed skills in generated scenes, against rejection, MPD-style guidance and
+trajectory optimisation (methods: :mod:`motioncomp.constraints.methods`, the run: :mod:`motioncomp.study.obstacle_runs`).
+
+Two settings, the reach+x policy alone and the study's spiral (the w = 0.5 blend of reach+x and circle-yz); two
+scene families per setting, ``path`` (1-3 obstacles on the raw skill's median end-effector path, kept where the
+raw draws collide at least half the time) and ``clutter`` (4-8 beside it, kept where no raw draw collides).
+Every method is judged on its first sample per scene. docs/obstacles.md says what each method does and how our
+single-sample measure differs from Motion Planning Diffusion's.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from motioncomp.study.cache import StageContext
+from motioncomp.study.obstacle_runs import SETTINGS
+from motioncomp.study.obstacle_stages import NAME, setting_stage, video_stage
+from motioncomp.study.plan import Evaluation, Study
+from motioncomp.study.stagecode import code_hash
+
+TITLE = "Obstacles: composed skills in cluttered scenes against rejection, guidance and trajectory optimisation"
+OURS = ("ours ula", "ours uhmc", "ours smc")
+TARGETS = {"referee_free": 0.95, "physics_ok": 0.95, "task_success": 0.90, "jerk": 2.0, "duration": 1.25,
+           "seconds": 3.0, "mpd_points": 0.05}
+
+
+def plan(study: Study) -> Evaluation:
+    """One stage per setting (scenes, methods, judgements), two physics videos per setting, the evaluation."""
+    stages = {s: setting_stage(study, s) for s in SETTINGS}
+    videos = [video_stage(study, s, key, k) for s, key in stages.items() for k in range(2)]
+    cfg = {"stages": stages, "n_boot": study.preset.n_boot, "seed": study.seed("mmd", NAME),
+           "targets": TARGETS, "tolerances": {s: SETTINGS[s][2] for s in SETTINGS},
+           "claims_code": code_hash("motioncomp.study.obstacle_claims", "motioncomp.metrics.obstacles")}
+    return Evaluation(cfg, {}, videos, extra=tuple(stages.values()))
+
+
+
+def _method_numbers(j: dict, raw: dict, q: np.ndarray, ref: np.ndarray, config: dict) -> dict:
+    from motioncomp.metrics.bootstrap import mmd_bootstrap
+    from motioncomp.metrics.obstacles import mean_interval, ratio_interval
+
+    nb, seed = config["n_boot"], config["seed"]
+    ok = np.array(j["referee_free"]) & np.array(j["physics_ok"]) & np.array(j["task_success"])
+    out = {k: mean_interval(np.array(j[k], dtype=float), nb, seed) for k in ("referee_free", "physics_ok",
+                                                                             "task_success", "min_clearance")}
+    out["success"] = mean_interval(ok.astype(float), nb, seed)
+    out["jerk_ratio"] = ratio_interval(j["jerk"], raw["jerk"], nb, seed)
+    out["duration_ratio"] = ratio_interval(j["duration"], raw["duration"], nb, seed)
+    for g in (1.0, 100.0):
+        mm = mmd_bootstrap(q, ref, n_boot=nb, seed=seed, gamma=g) if len(q) > 1 else None
+        out[f"mmd_{g:g}"] = None if mm is None else {k: mm[k] for k in ("value", "low", "high")}
+    out.update({k: float(j[k]) for k in ("seconds", "eps_evals", "cost_evals")})
+    by = {}
+    for n, s in zip(j["obstacles"], ok):
+        by.setdefault(int(n), []).append(bool(s))
+    out["success_by_obstacles"] = {str(n): float(np.mean(v)) for n, v in sorted(by.items())}
+    out["n"] = len(ok)
+    return out
+
+
+def measure(ctx: StageContext, sets: dict, config: dict) -> dict:
+    """Per setting, family and method: the intervals over scenes of every measure, and the costs per sample."""
+    from motioncomp.runtime.files import read_json
+
+    out = {}
+    for setting, key in config["stages"].items():
+        judged, q = read_json(ctx.path(key) / "judged.json"), np.load(ctx.path(key) / "q.npz")
+        out[setting] = {fam: {name: _method_numbers(j, per["raw"], q[f"{fam}/{name}"], q[f"{fam}/reference"], config)
+                              for name, j in per.items()} for fam, per in judged.items()}
+    return {"settings": out}
+
+
+def _best(numbers: dict) -> str | None:
+    """The one of ours with the highest single-sample success summed over the settings' path scenes."""
+    score = {m: sum(s["path"][m]["success"]["value"] or 0 for s in numbers["settings"].values() if "path" in s
+                    and m in s["path"]) for m in OURS}
+    return max(score, key=score.get) if any(score.values()) else None
+
+
+def claims(numbers: dict, config: dict) -> list[dict]:
+    """The issue's targets, each computed from the numbers (None where a setting has no scenes)."""
+    from motioncomp.study.obstacle_claims import obstacle_claims
+
+    return obstacle_claims(numbers, config, _best(numbers))
+
+
+COLUMNS = ["setting", "scenes", "method", "n", "referee collision-free", "executed in scene", "task success",
+           "all three", "min clearance [m]", "jerk ratio", "duration ratio", "MMD-FK γ=1", "MMD-FK γ=100",
+           "s / sample", "ε-evals / sample", "cost evals / sample"]
+
+
+def report(numbers: dict, config: dict) -> dict:
+    """One table: every setting, family and method with its intervals over scenes."""
+    rows = []
+    for setting, fams in numbers["settings"].items():
+        for fam, per in fams.items():
+            for name, r in per.items():
+                rows.append([setting, fam, name, r["n"], r["referee_free"], r["physics_ok"], r["task_success"],
+                             r["success"], r["min_clearance"], r["jerk_ratio"], r["duration_ratio"], r["mmd_1"],
+                             r["mmd_100"], r["seconds"], r["eps_evals"], r["cost_evals"]])
+    from motioncomp.study.obstacle_claims import TEXT
+
+    return {"title": TITLE, "text": TEXT, "tables": [{"title": "Obstacle study", "columns": COLUMNS, "rows": rows}]}
+
+
+def figures(ctx: StageContext, sets: dict, numbers: dict, config: dict) -> list[Path]:
+    """Single-sample success (all three) against the number of obstacles, per method, one panel per setting."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    settings = [s for s, f in numbers["settings"].items() if "path" in f]
+    if not settings:
+        return []
+    fig, axes = plt.subplots(1, len(settings), figsize=(5 * len(settings), 3.6), squeeze=False)
+    for ax, s in zip(axes[0], settings):
+        for name, r in numbers["settings"][s]["path"].items():
+            xs = sorted(int(k) for k in r["success_by_obstacles"])
+            ax.plot(xs, [r["success_by_obstacles"][str(x)] for x in xs], "o-", label=name)
+        ax.set(title=f"{s}: path scenes", xlabel="obstacles in the scene", ylabel="single-sample success",
+               ylim=(-0.05, 1.05))
+    axes[0][-1].legend(fontsize=7)
+    fig.tight_layout()
+    out = ctx.dir / "success_vs_obstacles.png"
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return [out]

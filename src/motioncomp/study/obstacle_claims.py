@@ -1,0 +1,110 @@
+"""The obstacle study's claims (the issue's targets, judged from the numbers) and its report text."""
+
+from __future__ import annotations
+
+from motioncomp.study.claims import ci_overlap, claim
+
+TEXT = ("Each method's first sample per scene (single-sample success, the strict measure), judged by an independent "
+        "referee (MuJoCo's collision meshes at every 1 kHz state of the toppra-timed, jerk-limited command stream; "
+        "not the spheres the gradients use), executed in MuJoCo physics in the scene (executable, no obstacle "
+        "contact), and for the task: the final end-effector position within the setting's tolerance (reach 2 cm, "
+        "spiral 3 cm) of the raw skill's median end point from that start. 'All three' is the conjunction. "
+        "Intervals: 95% bootstrap over scenes; ratios are of means against the raw skill at the same scenes; MMD-FK "
+        "against a second raw draw at the same starts (the raw row is the noise floor). Methods: raw (ddpm), "
+        "rejection (first of the draws whose sample states touch no obstacle), mpd (DDIM 15 steps, cost gradient "
+        "on the x0 estimate on the last 25% of levels, 4 inner steps, obstacle weight 10 plus smoothness), ours "
+        "(the constraint expert composed with the skill under ula / uhmc; smc with 4 particles also twists its "
+        "weights with the cost), trajopt (gradient descent on the mpd cost over the raw sample's control points). "
+        "OMPL RRT-Connect is not run yet. MPD counts a scene solved when any of 100 samples is collision-free; our "
+        "measure asks the first sample to be collision-free, executable and on task. Details: docs/obstacles.md.")
+
+
+def _get(numbers: dict, setting: str, fam: str, method: str) -> dict | None:
+    return numbers["settings"].get(setting, {}).get(fam, {}).get(method)
+
+
+def _targets_claim(numbers: dict, t: dict, best: str) -> dict:
+    cells, ok = [], []
+    for s in numbers["settings"]:
+        r = _get(numbers, s, "path", best)
+        if r is None:
+            ok.append(None)
+            continue
+        v = {k: r[k]["value"] for k in ("referee_free", "physics_ok", "task_success")}
+        ok.append(all(x is not None and x >= t[k] for k, x in v.items()))
+        cells.append(f"{s}: " + ", ".join(f"{k} {x:.0%}" if x is not None else f"{k} –" for k, x in v.items()))
+    holds = None if None in ok or not ok else all(ok)
+    return claim(f"the better of ours ({best}) is >= {t['referee_free']:.0%} referee collision-free, "
+                 f">= {t['physics_ok']:.0%} executable in the scene and >= {t['task_success']:.0%} on task, single "
+                 "sample, on both settings", holds, "; ".join(cells) + ".", short="ours: free / executed / task",
+                 paper="MPD: 93% (any of 100 samples collision-free)", ours="; ".join(cells))
+
+
+def _ratio_claim(numbers: dict, t: dict, best: str) -> dict:
+    cells, ok = [], []
+    for s in numbers["settings"]:
+        r = _get(numbers, s, "path", best)
+        raw = _get(numbers, s, "path", "raw")
+        if r is None or raw is None or r["jerk_ratio"]["value"] is None or r["duration_ratio"]["value"] is None:
+            ok.append(None)
+            continue
+        sec = r["seconds"] / max(raw["seconds"], 1e-12)
+        ok.append(r["jerk_ratio"]["value"] <= t["jerk"] and r["duration_ratio"]["value"] <= t["duration"]
+                  and sec <= t["seconds"])
+        cells.append(f"{s}: jerk {r['jerk_ratio']['value']:.2f}, duration {r['duration_ratio']['value']:.2f}, "
+                     f"{sec:.1f}x the raw seconds")
+    return claim(f"ours ({best}): jerk ratio <= {t['jerk']:g}, duration ratio <= {t['duration']:g} and <= "
+                 f"{t['seconds']:g}x the raw skill's seconds per sample", None if None in ok or not ok else all(ok),
+                 "; ".join(cells) + ".", short="ours: smooth and cheap", ours="; ".join(cells))
+
+
+def _per_setting(numbers: dict, fam: str, a: str, b: str, judge) -> tuple[bool | None, list[str]]:
+    """``judge(r_a, r_b) -> (ok, cell)`` on every setting with MMD numbers for both methods; None if one lacks them."""
+    cells, ok = [], []
+    for s in numbers["settings"]:
+        ra, rb = _get(numbers, s, fam, a), _get(numbers, s, fam, b)
+        if ra is None or rb is None or ra["mmd_1"] is None or rb["mmd_1"] is None:
+            ok.append(None)
+            continue
+        good, cell = judge(ra, rb)
+        ok.append(good)
+        cells.append(f"{s}: {cell}")
+    return (None if None in ok or not ok else all(ok)), cells
+
+
+def _mpd_claim(numbers: dict, t: dict, best: str) -> dict:
+    def judge(r, g):
+        gap = r["referee_free"]["value"] - g["referee_free"]["value"]
+        return (gap >= t["mpd_points"] or (gap >= 0 and r["mmd_1"]["high"] < g["mmd_1"]["low"]),
+                f"{100 * gap:+.0f} points collision-free, MMD-FK {r['mmd_1']['value']:.3g} vs {g['mmd_1']['value']:.3g}")
+
+    holds, cells = _per_setting(numbers, "path", best, "mpd", judge)
+    return claim(f"ours ({best}) beats MPD-style guidance by >= {100 * t['mpd_points']:.0f} points on referee "
+                 "collision-free, or equals it with a smaller MMD-FK to the raw skill (intervals apart)",
+                 holds, "; ".join(cells) + ".", short="ours vs MPD guidance", ours="; ".join(cells))
+
+
+def _clutter_claim(numbers: dict, best: str) -> dict:
+    def judge(r, raw):
+        return (ci_overlap(r["mmd_1"], raw["mmd_1"]) and r["referee_free"]["value"] >= raw["referee_free"]["value"],
+                f"MMD-FK {r['mmd_1']['value']:.3g} vs floor {raw['mmd_1']['value']:.3g}, collision-free "
+                f"{r['referee_free']['value']:.0%}")
+
+    holds, cells = _per_setting(numbers, "clutter", best, "raw", judge)
+    return claim(f"on clutter scenes ours ({best}) stays inside the noise floor's MMD-FK interval and collision-free",
+                 holds, "; ".join(cells) + "." if cells else "no clutter scenes.",
+                 short="clutter: the skill unchanged", ours="; ".join(cells))
+
+
+def obstacle_claims(numbers: dict, config: dict, best: str | None) -> list[dict]:
+    """The targets of the obstacle study for the better of our methods ``best`` (None: no scenes at all)."""
+    if best is None:
+        return [claim("the obstacle study has scenes to judge", False, "no path scene was kept in any setting.",
+                      short="obstacle scenes")]
+    t = config["targets"]
+    out = [_targets_claim(numbers, t, best), _ratio_claim(numbers, t, best), _mpd_claim(numbers, t, best),
+           _clutter_claim(numbers, best)]
+    out.append(claim("ours is within 5 points of OMPL RRT-Connect on collision-free and better on jerk, duration "
+                     "and MMD-FK", None, "OMPL RRT-Connect is not implemented in this study yet.",
+                     short="ours vs OMPL", ours="not run"))
+    return out

@@ -1,0 +1,136 @@
+"""One setting of the obstacle study: raw draws, generated scenes, every method's samples, and per-scene judgements.
+
+The raw skill is drawn ``draws`` times from each candidate start (ddpm); scenes come from
+:func:`motioncomp.scene.generate.scene_set`; draw 0 is method (a), draw 1 the reference the MMD-FK compares with
+(so (a) against it is the noise floor), and the median end point of all draws is the task's target. Each
+method's first sample per scene is judged by the referee (:mod:`motioncomp.execution.referee`), in physics in
+the scene (``execute --scene``), for task success, clearance, jerk and time-optimal duration.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import torch
+
+from motioncomp.constraints import methods as m
+from motioncomp.execution.execute import execute_trajectories
+from motioncomp.execution.referee import referee
+from motioncomp.metrics.obstacles import task_success, task_targets
+from motioncomp.metrics.smoothness import trajectory_jerk
+from motioncomp.robot.kinematics import default_fk
+from motioncomp.scene.collide import SceneChecker
+from motioncomp.scene.generate import scene_set
+from motioncomp.scene.shapes import Scene
+
+SETTINGS = {"reach": (("reach+x",), (1.0,), 0.02), "spiral": (("reach+x", "circle-yz"), (0.5, 0.5), 0.03)}
+METHODS = ("raw", "rejection", "mpd", "ours ula", "ours uhmc", "ours smc", "trajopt")
+CLUTTER_METHODS = ("raw", "ours ula", "ours uhmc", "ours smc")
+SMC_OPTIONS = {"particles": 4}
+PHYSICS_CAP_S = 10.0
+
+
+def load_prior(runs: Sequence[Path], weights: Sequence[float]):
+    """The policy (one run) or the blend of the policies in ``runs`` at ``weights``."""
+    from motioncomp.diffusion.checkpoint import load_policy
+    from motioncomp.sampling.composition import Composition
+
+    pols = [load_policy(Path(r)) for r in runs]
+    return pols[0] if len(pols) == 1 else Composition(pols, list(weights), "blend")
+
+
+def raw_draws(prior, q0: np.ndarray, draws: int, seed: int, steps: int | None) -> m.MethodRun:
+    """``draws`` raw samples per start of q0 (S, 7), as q (S, draws, T, 7) in the returned run."""
+    run = m.raw(prior, np.repeat(q0, draws, 0), torch.Generator().manual_seed(seed), steps=steps)
+    run.q = run.q.reshape(len(q0), draws, *run.q.shape[1:])
+    run.x = run.x.reshape(len(q0), draws, *run.x.shape[1:])
+    return run
+
+
+def run_methods(prior, scenes: list[Scene], q0: np.ndarray, draws: m.MethodRun, names: Sequence[str], seed: int,
+                steps: int | None, ula: dict) -> dict[str, m.MethodRun]:
+    """Each named method's samples at the scenes' starts q0 (N, 7); ``draws`` the raw draws at those starts."""
+    gen = lambda k: torch.Generator().manual_seed(seed + k)  # noqa: E731
+    per = draws.seconds / draws.q.shape[1]
+    out = {"raw": m.MethodRun(draws.q[:, 0], per, draws.eps_evals, 0.0, draws.x[:, 0])}
+    for k, name in enumerate(names):
+        if name == "rejection":
+            q, _ = m.rejection(draws.q, scenes)
+            out[name] = m.MethodRun(q, draws.seconds, draws.eps_evals * draws.q.shape[1], 0.0)
+        elif name == "mpd":
+            out[name] = m.mpd_guidance(prior, scenes, q0, gen(k))
+        elif name.startswith("ours "):
+            sampler = name.split()[1]
+            opts = dict(ula) if sampler == "ula" else dict(SMC_OPTIONS) if sampler == "smc" else {}
+            out[name] = m.constrained(prior, scenes, q0, gen(k), sampler, steps, opts)
+        elif name == "trajopt":
+            rep = m.policies_of(prior)[0].representation
+            out[name] = m.trajectory_optimisation(rep, draws.x[:, 0], scenes, q0)
+    return out
+
+
+def judge(q: np.ndarray, scenes: list[Scene], targets: np.ndarray, tolerance: float) -> dict[str, list]:
+    """Per scene: referee collision-free, physics executable without obstacle contact, task success, minimum
+    clearance (m, arm spheres, every state), jerk and duration (the referee's timed stream) of each path of q (N, T, 7)."""
+    from motioncomp.constraints.sceneset import SceneSetCost
+
+    free, execd, duration = [], [], []
+    for path, s in zip(q, scenes):
+        verdict = referee(s, path, checker=SceneChecker(s))
+        free.append(bool(verdict["collision_free"]))
+        duration.append(verdict["duration_s"])
+        rec = execute_trajectories(path[None], scene=s, max_duration_s=PHYSICS_CAP_S).records
+        execd.append(bool(rec["executable"][0]) and not bool(rec["obstacle_collision"][0]))
+    starts = q[:, 0]
+    clear = SceneSetCost(scenes, starts, states=None).distances(torch.as_tensor(q)).flatten(1).min(1).values
+    return {"referee_free": free, "physics_ok": execd,
+            "task_success": task_success(q, targets, tolerance).tolist(), "min_clearance": clear.tolist(),
+            "jerk": trajectory_jerk(q).tolist(), "duration": duration,
+            "obstacles": [len(s.obstacles) for s in scenes]}
+
+
+def ee_paths(q: np.ndarray) -> np.ndarray:
+    """End-effector paths (..., T, 3) of joint trajectories (..., T, 7)."""
+    return default_fk().ee(q)
+
+
+def run_setting(prior, q0: np.ndarray, family: str, n_scenes: int, draws: int, seed: int, steps: int | None,
+                ula: dict, tolerance: float, names: Sequence[str]) -> tuple[list[Scene], np.ndarray, dict, dict]:
+    """Scenes, their start indices into q0, each method's run and per-scene judgements for one family."""
+    d = raw_draws(prior, q0, draws, seed, steps)
+    starts, scenes = scene_set(d.q, ee_paths(d.q), family, n_scenes, seed)
+    idx = np.array(starts, dtype=int)
+    if not scenes:
+        return [], idx, {}, {}
+    sub = m.MethodRun(d.q[idx], d.seconds * len(idx) / len(q0), d.eps_evals, 0.0, d.x[idx])
+    runs = run_methods(prior, scenes, q0[idx], sub, [n for n in names if n != "raw"], seed + 1, steps, ula)
+    targets = task_targets(sub.q)
+    judged = {name: judge(r.q, scenes, targets, tolerance) for name, r in runs.items()}
+    ref = sub.q[:, 1]
+    return scenes, idx, runs, {"judged": judged, "reference": ref, "targets": targets}
+
+
+def save_setting(out: Path, families: dict[str, tuple]) -> dict:
+    """Write each family's scenes (``scenes.json``: starts and scene files), samples (``q.npz``: per method, plus
+    the reference draw) and judgements (``judged.json``: per method, with seconds and evaluations per sample)."""
+    import io
+
+    from motioncomp.runtime.files import atomic_write_bytes, atomic_write_json
+    from motioncomp.scene.files import scene_to_dict
+
+    scenes, arrays, judged = {}, {}, {}
+    for fam, (sc, idx, runs, res) in families.items():
+        scenes[fam] = {"starts": [int(i) for i in idx], "scenes": [scene_to_dict(s) for s in sc]}
+        if not sc:
+            continue
+        arrays.update({f"{fam}/{k}": r.q for k, r in runs.items()} | {f"{fam}/reference": res["reference"]})
+        judged[fam] = {k: {**res["judged"][k], "seconds": r.seconds / len(sc), "eps_evals": r.eps_evals,
+                           "cost_evals": r.cost_evals} for k, r in runs.items()}
+    atomic_write_json(out / "scenes.json", scenes)
+    atomic_write_json(out / "judged.json", judged)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    atomic_write_bytes(out / "q.npz", buf.getvalue())
+    return {fam: len(v["scenes"]) for fam, v in scenes.items()}
