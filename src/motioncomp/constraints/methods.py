@@ -92,11 +92,11 @@ def raw(prior, q0: np.ndarray, generator: torch.Generator, sampler: str = "ddpm"
 
 def constrained(prior, scenes: Sequence[Scene], q0: np.ndarray, generator: torch.Generator, sampler: str,
                 steps: int | None = None, options: dict | None = None, margin: float = 0.02,
-                weight: float = 1.0) -> MethodRun:
-    """Our constraint expert (each row's scene, :class:`SceneSetCost`) composed with ``prior`` under ``sampler``
-    (smc also twists its particle weights with the cost)."""
+                weight: float = 1.0, expert: dict | None = None) -> MethodRun:
+    """Our constraint expert (each row's scene, :class:`SceneSetCost`; ``expert``: its steps, step_size, levels)
+    composed with ``prior`` under ``sampler`` (smc also twists its particle weights with the cost)."""
     return _run(prior, q0, generator, sampler, steps, dict(options or {}),
-                lambda: SceneSetCost(scenes, q0, margin), weight)
+                lambda: SceneSetCost(scenes, q0, margin), weight, expert)
 
 
 class MpdCost:

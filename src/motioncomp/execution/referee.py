@@ -23,15 +23,20 @@ def referee(scene: Scene, path: np.ndarray, limits: JointLimits | None = None, d
     """``collision_free`` (bool; False when the path has no timing), ``states`` checked, ``first_contact_s``
     (seconds into the motion, None when free) and ``duration_s`` (of the timed stream; NaN without a timing)
     of one path (L+1, 7) in ``scene``."""
-    checker = SceneChecker(scene) if checker is None else checker
     try:
         ref, _ = reference(np.asarray(path, dtype=np.float64), limits or fr3_limits(), 1.0, dt)
     except MotioncompError as e:
         return {"collision_free": False, "states": 0, "first_contact_s": None, "duration_s": float("nan"),
                 "untimed": str(e)}
-    k = checker.first_contact(ref.q)
-    return {"collision_free": k is None, "states": len(ref.q), "first_contact_s": None if k is None else k * dt,
-            "duration_s": float(ref.duration)}
+    return referee_stream(scene, ref.q, dt, checker)
+
+
+def referee_stream(scene: Scene, stream: np.ndarray, dt: float = CONTROL_DT, checker: SceneChecker | None = None) -> dict:
+    """:func:`referee` of a command stream (K, 7) already timed at ``dt`` (e.g. ``execute``'s ``q_cmd``)."""
+    checker = SceneChecker(scene) if checker is None else checker
+    k = checker.first_contact(stream)
+    return {"collision_free": k is None, "states": len(stream), "first_contact_s": None if k is None else k * dt,
+            "duration_s": (len(stream) - 1) * dt}
 
 
 def referee_set(scenes: list[Scene], q: np.ndarray, limits: JointLimits | None = None) -> np.ndarray:

@@ -21,7 +21,7 @@ from motioncomp.scene.shapes import Box, Scene, Sphere
 SPHERE_RADIUS = (0.03, 0.06)
 BOX_HALF = (0.02, 0.05)
 PATH_SPAN = (0.3, 0.8)  # fraction of the median path's arc length where path obstacles sit
-END_GAP = 0.05  # an obstacle's surface stays this far from the path's start and end points
+END_GAP = 0.02  # an obstacle's surface stays this far from the path's start and end points
 TABLE_BELOW = 0.05  # the table sits this far below the lowest point of the median path (never above z = 0)
 
 
@@ -70,17 +70,25 @@ def _table(path: np.ndarray) -> float:
 
 
 def _free_at_start(o, q0: np.ndarray) -> bool:
-    """Whether the arm's spheres (which contain its meshes) clear the obstacle at q0 by 1 cm."""
+    """Whether the arm's spheres (which contain its meshes) clear the obstacle at q0."""
     import torch
 
     from motioncomp.scene.arm import min_clearance
 
-    return float(min_clearance(Scene((o,), None), torch.as_tensor(q0, dtype=torch.float64))) > 0.01
+    return float(min_clearance(Scene((o,), None), torch.as_tensor(q0, dtype=torch.float64))) > 0.0
+
+
+def surface_distance(o, point: np.ndarray) -> float:
+    """The distance from ``point`` (3,) to a sphere's or an axis-aligned box's surface (negative inside)."""
+    rel = np.asarray(point) - np.asarray(o.center)
+    if isinstance(o, Sphere):
+        return float(np.linalg.norm(rel) - o.radius)
+    e = np.abs(rel @ o.rotation()) - np.asarray(o.half_extents)
+    return float(np.linalg.norm(np.maximum(e, 0.0)) + min(e.max(), 0.0))
 
 
 def _ends_clear(o, path: np.ndarray) -> bool:
-    c = np.asarray(o.center)
-    return all(np.linalg.norm(c - p) - _size(o) >= END_GAP for p in (path[0], path[-1]))
+    return all(surface_distance(o, p) >= END_GAP for p in (path[0], path[-1]))
 
 
 def path_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, plan: ScenePlan = ScenePlan()) -> Scene:

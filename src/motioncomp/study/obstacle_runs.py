@@ -17,7 +17,7 @@ import torch
 
 from motioncomp.constraints import methods as m
 from motioncomp.execution.execute import execute_trajectories
-from motioncomp.execution.referee import referee
+from motioncomp.execution.referee import referee, referee_stream
 from motioncomp.metrics.obstacles import task_success, task_targets
 from motioncomp.metrics.smoothness import trajectory_jerk
 from motioncomp.robot.kinematics import default_fk
@@ -29,6 +29,7 @@ SETTINGS = {"reach": (("reach+x",), (1.0,), 0.02), "spiral": (("reach+x", "circl
 METHODS = ("raw", "rejection", "mpd", "ours ula", "ours uhmc", "ours smc", "trajopt")
 CLUTTER_METHODS = ("raw", "ours ula", "ours uhmc", "ours smc")
 SMC_OPTIONS = {"particles": 4}
+EXPERT = {"steps": 1}  # one inner gradient step per evaluation: the samplers' own steps iterate (docs/obstacles.md)
 PHYSICS_CAP_S = 10.0
 
 
@@ -64,7 +65,7 @@ def run_methods(prior, scenes: list[Scene], q0: np.ndarray, draws: m.MethodRun, 
         elif name.startswith("ours "):
             sampler = name.split()[1]
             opts = dict(ula) if sampler == "ula" else dict(SMC_OPTIONS) if sampler == "smc" else {}
-            out[name] = m.constrained(prior, scenes, q0, gen(k), sampler, steps, opts)
+            out[name] = m.constrained(prior, scenes, q0, gen(k), sampler, steps, opts, expert=EXPERT)
         elif name == "trajopt":
             rep = m.policies_of(prior)[0].representation
             out[name] = m.trajectory_optimisation(rep, draws.x[:, 0], scenes, q0)
@@ -76,19 +77,22 @@ def judge(q: np.ndarray, scenes: list[Scene], targets: np.ndarray, tolerance: fl
     clearance (m, arm spheres, every state), jerk and duration (the referee's timed stream) of each path of q (N, T, 7)."""
     from motioncomp.constraints.sceneset import SceneSetCost
 
-    free, execd, duration = [], [], []
+    free, execd, duration, reasons = [], [], [], []
     for path, s in zip(q, scenes):
-        verdict = referee(s, path, checker=SceneChecker(s))
+        res = execute_trajectories(path[None], scene=s, max_duration_s=PHYSICS_CAP_S)
+        rec, n = res.records, int(res.length[0])
+        timed = np.isfinite(rec["duration"][0]) and n > 1  # simulated: its command stream is the referee's
+        verdict = referee_stream(s, res.q_cmd[0, :n]) if timed else referee(s, path)
         free.append(bool(verdict["collision_free"]))
-        duration.append(verdict["duration_s"])
-        rec = execute_trajectories(path[None], scene=s, max_duration_s=PHYSICS_CAP_S).records
+        duration.append(float(rec["duration"][0]) if timed else verdict["duration_s"])  # without the settle hold
         execd.append(bool(rec["executable"][0]) and not bool(rec["obstacle_collision"][0]))
+        reasons.append(str(rec["reasons"][0]))
     starts = q[:, 0]
     clear = SceneSetCost(scenes, starts, states=None).distances(torch.as_tensor(q)).flatten(1).min(1).values
     return {"referee_free": free, "physics_ok": execd,
             "task_success": task_success(q, targets, tolerance).tolist(), "min_clearance": clear.tolist(),
             "jerk": trajectory_jerk(q).tolist(), "duration": duration,
-            "obstacles": [len(s.obstacles) for s in scenes]}
+            "obstacles": [len(s.obstacles) for s in scenes], "physics_reasons": reasons}
 
 
 def ee_paths(q: np.ndarray) -> np.ndarray:
@@ -108,6 +112,11 @@ def run_setting(prior, q0: np.ndarray, family: str, n_scenes: int, draws: int, s
     runs = run_methods(prior, scenes, q0[idx], sub, [n for n in names if n != "raw"], seed + 1, steps, ula)
     targets = task_targets(sub.q)
     judged = {name: judge(r.q, scenes, targets, tolerance) for name, r in runs.items()}
+    # Scenes where most of the raw draws' final poses touch an obstacle: the raw end point is not reachable
+    # collision-free there, so task success (judged against it) is out of reach for any collision-free method.
+    blocked = [bool(SceneChecker(s).collides(dq[:, -1:]).mean() >= 0.5) for s, dq in zip(scenes, sub.q)]
+    for j in judged.values():
+        j["end_blocked"] = blocked
     ref = sub.q[:, 1]
     return scenes, idx, runs, {"judged": judged, "reference": ref, "targets": targets}
 

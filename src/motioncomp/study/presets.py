@@ -69,7 +69,7 @@ PRESETS: dict[str, ReproducePreset] = {
     "smoke": ReproducePreset(
         "smoke", n_demos=16, model_preset="tiny", train_steps=30, n_eval=8, batch_size=16, sampling_steps=20,
         ula={"mcmc_steps": 2}, toy_n=100, n_boot=50, video_samples=1, video_size=(64, 48), video_stride=32,
-        videos_per_experiment=1, figure_paths=8, exec_paths=4, duration_paths=4, obstacle_scenes=2, clutter_scenes=2,
+        videos_per_experiment=1, figure_paths=8, exec_paths=4, duration_paths=4, obstacle_scenes=2, clutter_scenes=1,
         obstacle_draws=4,
     ),
     "quick": ReproducePreset(

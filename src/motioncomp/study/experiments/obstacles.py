@@ -46,6 +46,9 @@ def _method_numbers(j: dict, raw: dict, q: np.ndarray, ref: np.ndarray, config: 
     out = {k: mean_interval(np.array(j[k], dtype=float), nb, seed) for k in ("referee_free", "physics_ok",
                                                                              "task_success", "min_clearance")}
     out["success"] = mean_interval(ok.astype(float), nb, seed)
+    reachable = ~np.array(j["end_blocked"], dtype=bool)
+    out["task_success_reachable"] = mean_interval(np.array(j["task_success"], dtype=float)[reachable], nb, seed)
+    out["end_blocked"] = float(np.mean(~reachable))
     out["jerk_ratio"] = ratio_interval(j["jerk"], raw["jerk"], nb, seed)
     out["duration_ratio"] = ratio_interval(j["duration"], raw["duration"], nb, seed)
     for g in (1.0, 100.0):
@@ -87,7 +90,7 @@ def claims(numbers: dict, config: dict) -> list[dict]:
 
 
 COLUMNS = ["setting", "scenes", "method", "n", "referee collision-free", "executed in scene", "task success",
-           "all three", "min clearance [m]", "jerk ratio", "duration ratio", "MMD-FK γ=1", "MMD-FK γ=100",
+           "task success, end reachable", "end blocked", "all three", "min clearance [m]", "jerk ratio", "duration ratio", "MMD-FK γ=1", "MMD-FK γ=100",
            "s / sample", "ε-evals / sample", "cost evals / sample"]
 
 
@@ -98,7 +101,7 @@ def report(numbers: dict, config: dict) -> dict:
         for fam, per in fams.items():
             for name, r in per.items():
                 rows.append([setting, fam, name, r["n"], r["referee_free"], r["physics_ok"], r["task_success"],
-                             r["success"], r["min_clearance"], r["jerk_ratio"], r["duration_ratio"], r["mmd_1"],
+                             r["task_success_reachable"], r["end_blocked"], r["success"], r["min_clearance"], r["jerk_ratio"], r["duration_ratio"], r["mmd_1"],
                              r["mmd_100"], r["seconds"], r["eps_evals"], r["cost_evals"]])
     from motioncomp.study.obstacle_claims import TEXT
 

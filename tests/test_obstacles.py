@@ -1,0 +1,138 @@
+"""The obstacle study's library: scene generation, the per-row scene cost, the referee, the methods, the metrics."""
+
+import numpy as np
+import pytest
+import torch
+
+from motioncomp.constraints import methods as m
+from motioncomp.constraints.costs import ClearanceCost
+from motioncomp.constraints.sceneset import SceneSetCost
+from motioncomp.diffusion.representation import Representation
+from motioncomp.execution.referee import referee
+from motioncomp.metrics.obstacles import mean_interval, ratio_interval, task_success
+from motioncomp.robot.fr3 import home_qpos
+from motioncomp.robot.kinematics import default_fk
+from motioncomp.robot.workspace import random_initial_states
+from motioncomp.scene import Box, Scene, Sphere
+from motioncomp.scene.collide import SceneChecker
+from motioncomp.scene.generate import (BOX_HALF, SPHERE_RADIUS, ScenePlan, arc_point, clutter_scene, path_distance,
+                                       path_scene, surface_distance)
+from motioncomp.toy.trajectory_prior import GaussianTrajectories
+
+H = 16
+
+
+def _line(n=40):
+    return np.linspace([0.3, -0.1, 0.4], [0.3, 0.3, 0.4], n)
+
+
+@pytest.mark.slow
+def test_path_scenes_sit_on_the_path_between_30_and_80_percent_and_repeat_from_the_seed():
+    path, q0 = _line(), home_qpos()
+    for seed in range(3):
+        s = path_scene(np.random.default_rng(seed), path, q0)
+        assert s == path_scene(np.random.default_rng(seed), path, q0)
+        assert 1 <= len(s.obstacles) <= 3 and s.table is not None and s.table <= 0.0
+        lo, hi = arc_point(path, 0.3), arc_point(path, 0.8)
+        for o in s.obstacles:
+            c = np.asarray(o.center)
+            assert path_distance(path, c) <= 0.02 + 1e-9
+            assert lo[1] - 0.02 - 1e-9 <= c[1] <= hi[1] + 0.02 + 1e-9  # the line runs along y
+            if isinstance(o, Sphere):
+                assert SPHERE_RADIUS[0] <= o.radius <= SPHERE_RADIUS[1]
+            else:
+                assert all(BOX_HALF[0] <= h <= BOX_HALF[1] for h in o.half_extents)
+            assert not SceneChecker(Scene((o,))).touching(q0)
+
+
+def test_clutter_stays_beside_the_path():
+    path, plan = _line(), ScenePlan()
+    s = clutter_scene(np.random.default_rng(3), path, home_qpos(), plan)
+    assert 4 <= len(s.obstacles) <= 8
+    for o in s.obstacles:
+        gaps = [surface_distance(o, p) for p in np.linspace(path[0], path[-1], 200)]
+        assert min(gaps) >= plan.gap - 1e-9
+
+
+def test_scene_set_cost_matches_the_single_scene_cost_row_by_row_under_any_row_order():
+    rng = np.random.default_rng(0)
+    q0 = random_initial_states(3, rng)
+    scenes = [Scene((Sphere((0.4, 0.1, 0.4), 0.05), Box((0.3, -0.2, 0.5), (0.03, 0.04, 0.05))), 0.0),
+              Scene((Sphere((0.5, 0.0, 0.3), 0.06),)),
+              Scene((Box((0.3, 0.3, 0.3), (0.05, 0.05, 0.05), quat=(0.9, 0.1, 0.2, 0.3)),), -0.1)]
+    q = torch.as_tensor(q0)[:, None] + 0.03 * torch.randn(3, 12, 7, generator=torch.Generator().manual_seed(0),
+                                                          dtype=torch.float64).cumsum(1)
+    q[:, 0] = torch.as_tensor(q0)
+    perm = torch.tensor([2, 0, 1, 1])
+    got = SceneSetCost(scenes, q0, states=None)(q[perm])
+    want = torch.stack([ClearanceCost(scenes[i], states=None)(q[i:i + 1])[0] for i in perm])
+    torch.testing.assert_close(got, want)
+    assert (want > 0).any()  # some row violates its margin, so the comparison is not between zeros
+
+
+def _sweep():
+    """Joint 1 from -0.6 to 0.6 rad in three states, and a 3 cm ball on the hand's arc at +0.3 rad."""
+    q = np.tile(home_qpos(), (3, 1))
+    q[:, 0] = [-0.6, 0.0, 0.6]
+    mid = home_qpos().copy()
+    mid[0] = 0.3
+    return q, Scene((Sphere(tuple(default_fk().ee(mid)), 0.03),))
+
+
+@pytest.mark.slow
+def test_the_referee_finds_a_contact_between_the_paths_states():
+    path, scene = _sweep()
+    assert not SceneChecker(scene).collides(path[None])[0]  # the three states themselves miss the ball
+    verdict = referee(scene, path)
+    assert not verdict["collision_free"] and verdict["states"] > 100
+    moved = Scene((Sphere(tuple(np.asarray(scene.obstacles[0].center) + [0, 0, 0.25]), 0.03),))
+    assert referee(moved, path)["collision_free"]
+
+
+@pytest.fixture(scope="module")
+def world():
+    rep = Representation.for_robot(kind="bspline:6", horizon=H)
+    q0 = home_qpos()
+    s = np.linspace(0, 1, H + 1)[:, None]
+    q = q0 + s * np.array([0.6, 0.4, 0, 0.4, 0, 0.0, 0])
+    prior = GaussianTrajectories(rep, rep.encode(q[None])[0], 0.05)
+    ee = default_fk().ee(q)
+    return prior, [Scene((Sphere(tuple(ee[H // 2]), 0.04),))] * 2, np.tile(q0, (2, 1))
+
+
+def _clearance(scenes, q):
+    return SceneSetCost(scenes, q[:, 0], states=None).distances(torch.as_tensor(q)).flatten(1).min(1).values
+
+
+def test_every_method_returns_one_path_per_scene_and_the_guided_ones_clear_the_ball(world):
+    prior, scenes, q0 = world
+    raw = m.raw(prior, q0, torch.Generator().manual_seed(0))
+    assert raw.q.shape == (2, H + 1, 7) and raw.cost_evals == 0
+    assert (_clearance(scenes, raw.q) < 0).all()  # the prior goes through the ball
+    for run in (m.constrained(prior, scenes, q0, torch.Generator().manual_seed(0), "ddpm"),
+                m.mpd_guidance(prior, scenes, q0, torch.Generator().manual_seed(0)),
+                m.trajectory_optimisation(prior.representation, raw.x, scenes, q0, iterations=100)):
+        assert run.q.shape == raw.q.shape and run.cost_evals > 0
+        np.testing.assert_allclose(run.q[:, 0], q0)
+        assert (_clearance(scenes, run.q) > _clearance(scenes, raw.q)).all()
+
+
+def test_rejection_takes_the_first_free_draw():
+    path, scene = _sweep()
+    free = path.copy()
+    free[:, 0] = [-0.6, -0.65, -0.7]
+    draws = np.stack([np.stack([path, free, path]), np.stack([path, path, path])])
+    chosen, found = m.rejection(draws, [Scene((Sphere(tuple(default_fk().ee(path[1])), 0.03),))] * 2)
+    np.testing.assert_array_equal(chosen[0], free)
+    assert found.tolist() == [True, False]
+
+
+def test_metrics_intervals_ratios_and_task_success():
+    iv = mean_interval([1.0, 1.0, 0.0, 0.0], n_boot=200, seed=0)
+    assert iv["value"] == 0.5 and 0.0 <= iv["low"] <= 0.5 <= iv["high"] <= 1.0
+    r = ratio_interval([2.0, 4.0, 6.0], [1.0, 2.0, 3.0], n_boot=100)
+    assert r["value"] == pytest.approx(2.0) and r["low"] == pytest.approx(2.0) and r["high"] == pytest.approx(2.0)
+    q = np.tile(home_qpos(), (2, 3, 1))
+    end = default_fk().ee(home_qpos())
+    ok = task_success(q, np.stack([end + [0.019, 0, 0], end + [0.021, 0, 0]]), 0.02)
+    assert ok.tolist() == [True, False]
