@@ -5,9 +5,9 @@ import json
 
 import numpy as np
 import pytest
-
 from cli_helpers import run_cli
 from explore_runs import tiny_runs  # noqa: F401  (module fixture)
+
 from motioncomp.robot.fr3 import home_qpos
 from motioncomp.robot.kinematics import default_fk
 from motioncomp.scene import Scene, Sphere, save_scene
@@ -75,6 +75,8 @@ def test_evaluate_reports_the_scene_of_an_input(tiny_runs, tmp_path, capsys):  #
     assert code == 0, cap.err
     ev = json.loads((tmp_path / "ev.json").read_text())
     assert set(ev["scene"]) == {"a"} and 0.0 <= ev["scene"]["a"]["collision_rate"] <= 1.0
+    # the 1 kHz referee sees every state the sample's own states do, and more
+    assert ev["scene"]["a"]["referee_collision_free"] <= 1.0 - ev["scene"]["a"]["collision_rate"]
     recorded = load_trajectories(a).meta["constraints"]
     assert ev["scene"]["a"]["min_clearance_m"] == pytest.approx(min(recorded["min_clearance"]), abs=1e-6)
     assert "a: in a scene of 1 obstacle(s), collision rate" in cap.out

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 import torch
+from test_constraints import world  # noqa: F401  (module fixture)
 
 from motioncomp.constraints import methods as m
 from motioncomp.constraints.costs import ClearanceCost
 from motioncomp.constraints.sceneset import SceneSetCost
-from motioncomp.diffusion.representation import Representation
 from motioncomp.execution.referee import referee
 from motioncomp.metrics.obstacles import mean_interval, ratio_interval, task_success
 from motioncomp.robot.fr3 import home_qpos
@@ -17,9 +17,8 @@ from motioncomp.scene import Box, Scene, Sphere
 from motioncomp.scene.collide import SceneChecker
 from motioncomp.scene.generate import (BOX_HALF, SPHERE_RADIUS, ScenePlan, arc_point, clutter_scene, path_distance,
                                        path_scene, surface_distance)
-from motioncomp.toy.trajectory_prior import GaussianTrajectories
 
-H = 16
+H = 16  # test_constraints' horizon
 
 
 def _line(n=40):
@@ -90,22 +89,18 @@ def test_the_referee_finds_a_contact_between_the_paths_states():
 
 
 @pytest.fixture(scope="module")
-def world():
-    rep = Representation.for_robot(kind="bspline:6", horizon=H)
-    q0 = home_qpos()
-    s = np.linspace(0, 1, H + 1)[:, None]
-    q = q0 + s * np.array([0.6, 0.4, 0, 0.4, 0, 0.0, 0])
-    prior = GaussianTrajectories(rep, rep.encode(q[None])[0], 0.05)
-    ee = default_fk().ee(q)
-    return prior, [Scene((Sphere(tuple(ee[H // 2]), 0.04),))] * 2, np.tile(q0, (2, 1))
+def two_scenes(world):  # noqa: F811
+    """test_constraints' Gaussian prior through a 4 cm ball, as two scenes from home."""
+    prior, scene, _ = world
+    return prior, [scene] * 2, np.tile(home_qpos(), (2, 1))
 
 
 def _clearance(scenes, q):
     return SceneSetCost(scenes, q[:, 0], states=None).distances(torch.as_tensor(q)).flatten(1).min(1).values
 
 
-def test_every_method_returns_one_path_per_scene_and_the_guided_ones_clear_the_ball(world):
-    prior, scenes, q0 = world
+def test_every_method_returns_one_path_per_scene_and_the_guided_ones_clear_the_ball(two_scenes):
+    prior, scenes, q0 = two_scenes
     raw = m.raw(prior, q0, torch.Generator().manual_seed(0))
     assert raw.q.shape == (2, H + 1, 7) and raw.cost_evals == 0
     assert (_clearance(scenes, raw.q) < 0).all()  # the prior goes through the ball
@@ -136,3 +131,16 @@ def test_metrics_intervals_ratios_and_task_success():
     end = default_fk().ee(home_qpos())
     ok = task_success(q, np.stack([end + [0.019, 0, 0], end + [0.021, 0, 0]]), 0.02)
     assert ok.tolist() == [True, False]
+
+
+def test_rrt_connect_plans_around_the_ball_and_skips_a_goal_inside_an_obstacle():
+    pytest.importorskip("ompl")
+    from motioncomp.constraints.planner import rrt_connect
+
+    path, scene = _sweep()
+    inside = Scene((Sphere(tuple(default_fk().ee(path[-1])), 0.05),))
+    q, _, skipped, failed = rrt_connect([scene, inside], np.stack([path, path]), seconds=1.0)
+    assert skipped.tolist() == [False, True] and not failed[0]
+    np.testing.assert_allclose(q[0, [0, -1]], path[[0, -1]], atol=1e-9)
+    assert not SceneChecker(scene).collides(q[:1])[0]  # every planned state clears the ball (the raw sweep hits it)
+    assert not referee(scene, path)["collision_free"]

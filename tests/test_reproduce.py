@@ -90,6 +90,21 @@ def test_fewshot_reports_every_method_per_target_and_the_sweep(smoke):
 
 
 @pytest.mark.slow
+def test_obstacle_study_saves_its_scenes_and_judges_each_method_per_scene(smoke):
+    from motioncomp.scene import scene_from_dict
+
+    exp = json.loads((smoke["out"] / "results.json").read_text())["experiments"]["obstacles"]
+    for setting, fams in exp["data"]["settings"].items():
+        saved = json.loads((smoke["out"] / "obstacles" / setting / "scenes.json").read_text())
+        for fam, per in fams.items():
+            scenes = [scene_from_dict(d) for d in saved[fam]["scenes"]]  # valid scene files
+            assert len(scenes) == len(saved[fam]["starts"]) and all(r["n"] == len(scenes) for r in per.values())
+            for r in per.values():
+                assert 0 <= r["referee_free"]["low"] <= r["referee_free"]["value"] <= r["referee_free"]["high"] <= 1
+    assert {r[0] for r in exp["tables"][0]["rows"]} == {"reach", "spiral"}
+
+
+@pytest.mark.slow
 def test_report_files_exist(smoke):
     out = smoke["out"]
     md, html = (out / "report.md").read_text(), (out / "report.html").read_text()

@@ -44,6 +44,7 @@ def bench_obstacle_methods(n: int = 16, repeats: int = 3, preset: str = "cpu") -
     gen = lambda: torch.Generator().manual_seed(0)  # noqa: E731
     runs = {
         "raw (ddpm)": lambda: m.raw(policy, q0, gen(), steps=STEPS),
+        "ula, no constraint": lambda: m.raw(policy, q0, gen(), "ula", STEPS, {"mcmc_steps": 4}),
         "mpd (ddim 15, last 25%, 4 inner)": lambda: m.mpd_guidance(policy, scenes, q0, gen()),
         "ours ula": lambda: m.constrained(policy, scenes, q0, gen(), "ula", STEPS, {"mcmc_steps": 4}),
         "ours uhmc": lambda: m.constrained(policy, scenes, q0, gen(), "uhmc", STEPS),

@@ -77,6 +77,7 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun
     """
     from motioncomp.bench.data import bench_generate
     from motioncomp.bench.metrics import bench_fk, bench_mmd
+    from motioncomp.bench.obstacles import bench_obstacle_methods
     from motioncomp.bench.products import CONFIGS, QUICK_CONFIGS, bench_products
     from motioncomp.bench.sampling import bench_eval_cost, bench_sampling
     from motioncomp.bench.training import bench_training
@@ -97,6 +98,7 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun
                                                             peak_gflops=out["peak"]["gflops"])),
         ("sampling", lambda: bench_sampling(n=50 if quick else 100, device=device, repeats=2 if quick else 3,
                                             experts=(1, 2) if quick else (1, 2, 3))),
+        ("obstacle_methods", lambda: bench_obstacle_methods(n=8 if quick else 16, repeats=1 if quick else 3)),
         ("products", lambda: bench_products(n=4000 if quick else 20000, seeds=(0,) if quick else (0, 1),
                                             configs=QUICK_CONFIGS if quick else CONFIGS, log=log)),
     ]
@@ -173,6 +175,10 @@ def summary_rows(r: dict) -> list[tuple[str, str, str, str]]:
         if f"naive_ddpm_N{k}" in tps and f"ddpm_N{k}" in tps:
             rows.append((f"ours / naive loop (diffusers step, eps per expert), ddpm N={k}",
                          f"{tps[f'ddpm_N{k}'] / tps[f'naive_ddpm_N{k}']:.2f}x faster", "–", "–"))
+    for k, v in r.get("obstacle_methods", {}).get("methods", {}).items():
+        rows.append((f"constrained sampling, 4 obstacles: {k}", f"{1e3 * v['s_per_sample']:.0f} ms/sample "
+                     f"({v['vs_raw']:.1f}x raw)", "<= 3x raw (ours)" if k.startswith("ours") else "–",
+                     ok(v["vs_raw"] <= 3.0) if k.startswith("ours") else "–"))
     rep = r.get("reproduce")
     if rep and rep.get("total_s"):
         rows.append((f"reproduce --preset {rep['preset']}", f"{rep['total_s'] / 60:.1f} min", "< 20 min (quick)",

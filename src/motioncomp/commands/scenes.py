@@ -91,8 +91,9 @@ def request_from_meta(meta: dict) -> ConstraintRequest | None:
 
 
 def scene_summary(meta: dict, q: np.ndarray) -> dict | None:
-    """Collision rate, smallest and median minimum clearance (m) and median goal error (m) of the trajectories q
-    (N, T, 7) in the scene their ``meta`` carries, recomputed from q; None when it carries none."""
+    """Collision rate, smallest and median minimum clearance (m), the referee's collision-free fraction (meshes at
+    every 1 kHz state of the timed path, :mod:`motioncomp.execution.referee`) and median goal error (m) of the
+    trajectories q (N, T, 7) in the scene their ``meta`` carries, recomputed from q; None when it carries none."""
     request = request_from_meta(meta)
     if request is None:
         return None
@@ -100,8 +101,11 @@ def scene_summary(meta: dict, q: np.ndarray) -> dict | None:
     out: dict = {"obstacles": len(request.scene.obstacles), "table": request.scene.table}
     if "min_clearance" in rec:
         clear = np.array(rec["min_clearance"])
+        from motioncomp.execution.referee import referee_set
+
+        free = referee_set([request.scene] * len(q), q)
         out.update(collision_rate=rec["collision_rate"], min_clearance_m=float(clear.min()),
-                   median_min_clearance_m=float(np.median(clear)))
+                   median_min_clearance_m=float(np.median(clear)), referee_collision_free=float(free.mean()))
     if "goal_error" in rec:
         out["median_goal_error_m"] = float(np.median(rec["goal_error"]))
     return out
@@ -112,7 +116,8 @@ def format_scene_summary(name: str, s: dict) -> str:
     parts = [f"{name}: in a scene of {s['obstacles']} obstacle(s)" + ("" if s["table"] is None else " and a table")]
     if "collision_rate" in s:
         parts.append(f"collision rate {s['collision_rate']:.1%}, min clearance {100 * s['min_clearance_m']:.1f} cm "
-                     f"(median {100 * s['median_min_clearance_m']:.1f} cm)")
+                     f"(median {100 * s['median_min_clearance_m']:.1f} cm), referee collision-free "
+                     f"{s['referee_collision_free']:.1%} (meshes at 1 kHz)")
     if "median_goal_error_m" in s:
         parts.append(f"median goal error {100 * s['median_goal_error_m']:.1f} cm")
     return ", ".join(parts)

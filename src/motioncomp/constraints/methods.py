@@ -1,6 +1,7 @@
 """Ways to sample a skill in per-start scenes, each one sample per scene: the raw skill, rejection, our constraint
 experts under any sampler (smc twists its weights with the same cost), Motion-Planning-Diffusion-style guidance
-and trajectory optimisation from the raw sample. What each does exactly: docs/obstacles.md.
+and trajectory optimisation from the raw sample (OMPL's planner: :mod:`motioncomp.constraints.planner`). What
+each does exactly: docs/obstacles.md.
 
 Every method returns a :class:`MethodRun`: joint trajectories (N, L+1, 7), the wall seconds, and per sample the
 network ε-evaluations (rows through the policies' networks) and cost evaluations (rows through the cost).
@@ -23,6 +24,7 @@ from motioncomp.scene.collide import SceneChecker
 from motioncomp.scene.shapes import Scene
 
 MPD_STEPS, MPD_LEVELS, MPD_INNER, MPD_OBSTACLE_WEIGHT = 15, 0.25, 4, 10.0
+OURS_EXPERT = {"steps": 1}  # one inner gradient step per evaluation: the samplers' own steps iterate (docs/obstacles.md)
 
 
 @dataclass
@@ -34,6 +36,8 @@ class MethodRun:
     eps_evals: float
     cost_evals: float
     x: np.ndarray | None = None  # the representation's samples (N, rows, 7), where the method has them
+    skipped: np.ndarray | None = None  # (N,) scenes the method did not attempt (a planner whose goal collides)
+    failed: np.ndarray | None = None  # (N,) scenes where it found nothing
 
 
 class Counter:
@@ -92,7 +96,7 @@ def raw(prior, q0: np.ndarray, generator: torch.Generator, sampler: str = "ddpm"
 
 def constrained(prior, scenes: Sequence[Scene], q0: np.ndarray, generator: torch.Generator, sampler: str,
                 steps: int | None = None, options: dict | None = None, margin: float = 0.02,
-                weight: float = 1.0, expert: dict | None = None) -> MethodRun:
+                weight: float = 1.0, expert: dict | None = OURS_EXPERT) -> MethodRun:
     """Our constraint expert (each row's scene, :class:`SceneSetCost`; ``expert``: its steps, step_size, levels)
     composed with ``prior`` under ``sampler`` (smc also twists its particle weights with the cost)."""
     return _run(prior, q0, generator, sampler, steps, dict(options or {}),

@@ -22,6 +22,7 @@ SPHERE_RADIUS = (0.03, 0.06)
 BOX_HALF = (0.02, 0.05)
 PATH_SPAN = (0.3, 0.8)  # fraction of the median path's arc length where path obstacles sit
 END_GAP = 0.02  # an obstacle's surface stays this far from the path's start and end points
+MIN_PATH = 0.05  # m: a start whose median path is shorter gets no scene (the skill barely moves there)
 TABLE_BELOW = 0.05  # the table sits this far below the lowest point of the median path (never above z = 0)
 
 
@@ -133,7 +134,8 @@ def scene_set(draws: np.ndarray, ee: np.ndarray, family: str, n: int, seed: int,
 
     ``family`` ``path``: a :func:`path_scene` kept when at least half of that start's draws touch it (MuJoCo
     meshes at the draws' states); ``clutter``: a :func:`clutter_scene` kept when none does. Each start gets up to
-    ``attempts`` scenes; returns the chosen starts' indices and their scenes, in start order.
+    ``attempts`` scenes (no path scene when its median path is shorter than :data:`MIN_PATH`); returns the chosen starts'
+    indices and their scenes, in start order.
     """
     make = {"path": path_scene, "clutter": clutter_scene}[family]
     rng = np.random.default_rng(seed)
@@ -142,6 +144,8 @@ def scene_set(draws: np.ndarray, ee: np.ndarray, family: str, n: int, seed: int,
         if len(scenes) == n:
             break
         path = median_path(ee[i])
+        if family == "path" and np.linalg.norm(np.diff(path, axis=0), axis=1).sum() < MIN_PATH:
+            continue
         for _ in range(attempts):
             s = make(rng, path, draws[i, 0, 0], plan)
             if not s.obstacles:

@@ -17,7 +17,9 @@ TEXT = ("Each method's first sample per scene (single-sample success, the strict
         "on the x0 estimate on the last 25% of levels, 4 inner steps, obstacle weight 10 plus smoothness), ours "
         "(the constraint expert composed with the skill under ula / uhmc; smc with 4 particles also twists its "
         "weights with the cost), trajopt (gradient descent on the mpd cost over the raw sample's control points). "
-        "OMPL RRT-Connect is not run yet. MPD counts a scene solved when any of 100 samples is collision-free; our "
+        "ompl (RRT-Connect from q0 to the raw sample's final joint state, 1 s, MuJoCo collision checks, OMPL's "
+        "simplification; scenes whose goal state collides are skipped and count in none of its measures; a scene "
+        "with no plan keeps the raw path). MPD counts a scene solved when any of 100 samples is collision-free; our "
         "measure asks the first sample to be collision-free, executable and on task. Details: docs/obstacles.md.")
 
 
@@ -98,15 +100,30 @@ def _clutter_claim(numbers: dict, best: str) -> dict:
                  short="clutter: the skill unchanged", ours="; ".join(cells))
 
 
+def _ompl_claim(numbers: dict, best: str) -> dict:
+    def judge(r, p):
+        gap = r["referee_free"]["value"] - p["referee_free"]["value"]
+        better = [r[k]["value"] is not None and p[k]["value"] is not None and r[k]["value"] < p[k]["value"]
+                  for k in ("jerk_ratio", "duration_ratio", "mmd_1")]
+        cell = (f"{100 * gap:+.0f} points collision-free; jerk ratio {r['jerk_ratio']['value']:.3g} vs "
+                f"{p['jerk_ratio']['value']:.3g}, duration ratio {r['duration_ratio']['value']:.3g} vs "
+                f"{p['duration_ratio']['value']:.3g}, MMD-FK {r['mmd_1']['value']:.3g} vs {p['mmd_1']['value']:.3g}"
+                if all(p[k]["value"] is not None for k in ("jerk_ratio", "duration_ratio")) else f"{100 * gap:+.0f} points")
+        return gap >= -0.05 and all(better), cell
+
+    holds, cells = _per_setting(numbers, "path", best, "ompl", judge)
+    return claim(f"ours ({best}) is within 5 points of OMPL RRT-Connect on referee collision-free and better on "
+                 "jerk ratio, duration ratio and MMD-FK to the raw skill", holds,
+                 "; ".join(cells) + "." if cells else "no OMPL runs.", short="ours vs OMPL", ours="; ".join(cells))
+
+
 def obstacle_claims(numbers: dict, config: dict, best: str | None) -> list[dict]:
     """The targets of the obstacle study for the better of our methods ``best`` (None: no scenes at all)."""
     if best is None:
         return [claim("the obstacle study has scenes to judge", False, "no path scene was kept in any setting.",
-                      short="obstacle scenes")]
+                      short="obstacle scenes", ours="no path scenes")]
     t = config["targets"]
     out = [_targets_claim(numbers, t, best), _ratio_claim(numbers, t, best), _mpd_claim(numbers, t, best),
            _clutter_claim(numbers, best)]
-    out.append(claim("ours is within 5 points of OMPL RRT-Connect on collision-free and better on jerk, duration "
-                     "and MMD-FK", None, "OMPL RRT-Connect is not implemented in this study yet.",
-                     short="ours vs OMPL", ours="not run"))
+    out.append(_ompl_claim(numbers, best))
     return out

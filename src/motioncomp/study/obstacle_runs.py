@@ -26,10 +26,10 @@ from motioncomp.scene.generate import scene_set
 from motioncomp.scene.shapes import Scene
 
 SETTINGS = {"reach": (("reach+x",), (1.0,), 0.02), "spiral": (("reach+x", "circle-yz"), (0.5, 0.5), 0.03)}
-METHODS = ("raw", "rejection", "mpd", "ours ula", "ours uhmc", "ours smc", "trajopt")
+METHODS = ("raw", "rejection", "mpd", "ours ula", "ours uhmc", "ours smc", "trajopt", "ompl")
+OMPL_SECONDS = 1.0  # planning time per scene
 CLUTTER_METHODS = ("raw", "ours ula", "ours uhmc", "ours smc")
 SMC_OPTIONS = {"particles": 4}
-EXPERT = {"steps": 1}  # one inner gradient step per evaluation: the samplers' own steps iterate (docs/obstacles.md)
 PHYSICS_CAP_S = 10.0
 
 
@@ -65,7 +65,12 @@ def run_methods(prior, scenes: list[Scene], q0: np.ndarray, draws: m.MethodRun, 
         elif name.startswith("ours "):
             sampler = name.split()[1]
             opts = dict(ula) if sampler == "ula" else dict(SMC_OPTIONS) if sampler == "smc" else {}
-            out[name] = m.constrained(prior, scenes, q0, gen(k), sampler, steps, opts, expert=EXPERT)
+            out[name] = m.constrained(prior, scenes, q0, gen(k), sampler, steps, opts)
+        elif name == "ompl":
+            from motioncomp.constraints.planner import rrt_connect
+
+            q, seconds, skipped, failed = rrt_connect(scenes, draws.q[:, 0], OMPL_SECONDS, seed)
+            out[name] = m.MethodRun(q, seconds, 0.0, 0.0, skipped=skipped, failed=failed)
         elif name == "trajopt":
             rep = m.policies_of(prior)[0].representation
             out[name] = m.trajectory_optimisation(rep, draws.x[:, 0], scenes, q0)
@@ -112,6 +117,11 @@ def run_setting(prior, q0: np.ndarray, family: str, n_scenes: int, draws: int, s
     runs = run_methods(prior, scenes, q0[idx], sub, [n for n in names if n != "raw"], seed + 1, steps, ula)
     targets = task_targets(sub.q)
     judged = {name: judge(r.q, scenes, targets, tolerance) for name, r in runs.items()}
+    for name, r in runs.items():
+        if r.skipped is not None:  # scenes a method does not attempt count in none of its measures
+            judged[name] = {k: [None if skip else v for v, skip in zip(vals, r.skipped)] if k != "obstacles" else vals
+                            for k, vals in judged[name].items()}
+            judged[name]["planner_failed"] = [bool(f) for f in r.failed]
     # Scenes where most of the raw draws' final poses touch an obstacle: the raw end point is not reachable
     # collision-free there, so task success (judged against it) is out of reach for any collision-free method.
     blocked = [bool(SceneChecker(s).collides(dq[:, -1:]).mean() >= 0.5) for s, dq in zip(scenes, sub.q)]

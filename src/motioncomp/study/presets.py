@@ -54,8 +54,8 @@ class ReproducePreset:
     figure_paths: int = 40  # paths drawn per panel
     exec_paths: int = 20  # trajectories per set run in physics (executability)
     duration_paths: int | None = None  # trajectories per set timed (toppra) for the duration ratios; None: all
-    obstacle_scenes: int = 20  # path scenes per setting of the obstacle study (docs/obstacles.md)
-    clutter_scenes: int = 10  # clutter scenes per setting of the obstacle study
+    obstacle_scenes: int = 8  # path scenes per setting of the obstacle study (its cost: docs/obstacles.md)
+    clutter_scenes: int = 4  # clutter scenes per setting of the obstacle study
     obstacle_draws: int = 16  # raw draws per start: the scene filter, rejection's pool and the task's target
     gen_workers: int = 1  # processes for demonstration generation (output does not depend on it)
     seed: int = 0

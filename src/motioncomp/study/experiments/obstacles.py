@@ -42,13 +42,15 @@ def _method_numbers(j: dict, raw: dict, q: np.ndarray, ref: np.ndarray, config: 
     from motioncomp.metrics.obstacles import mean_interval, ratio_interval
 
     nb, seed = config["n_boot"], config["seed"]
-    ok = np.array(j["referee_free"]) & np.array(j["physics_ok"]) & np.array(j["task_success"])
-    out = {k: mean_interval(np.array(j[k], dtype=float), nb, seed) for k in ("referee_free", "physics_ok",
-                                                                             "task_success", "min_clearance")}
-    out["success"] = mean_interval(ok.astype(float), nb, seed)
-    reachable = ~np.array(j["end_blocked"], dtype=bool)
-    out["task_success_reachable"] = mean_interval(np.array(j["task_success"], dtype=float)[reachable], nb, seed)
-    out["end_blocked"] = float(np.mean(~reachable))
+    f = {k: np.array(j[k], dtype=float) for k in ("referee_free", "physics_ok", "task_success", "min_clearance")}
+    ok = f["referee_free"] * f["physics_ok"] * f["task_success"]  # NaN where the method skipped the scene
+    out = {k: mean_interval(v, nb, seed) for k, v in f.items()}
+    out["success"] = mean_interval(ok, nb, seed)
+    reachable = np.array(j["end_blocked"], dtype=float) == 0.0
+    out["task_success_reachable"] = mean_interval(f["task_success"][reachable], nb, seed)
+    out["end_blocked"] = float(1.0 - reachable.mean())
+    attempted = np.isfinite(ok)
+    q, ref = q[attempted], ref[attempted]
     out["jerk_ratio"] = ratio_interval(j["jerk"], raw["jerk"], nb, seed)
     out["duration_ratio"] = ratio_interval(j["duration"], raw["duration"], nb, seed)
     for g in (1.0, 100.0):
@@ -57,9 +59,10 @@ def _method_numbers(j: dict, raw: dict, q: np.ndarray, ref: np.ndarray, config: 
     out.update({k: float(j[k]) for k in ("seconds", "eps_evals", "cost_evals")})
     by = {}
     for n, s in zip(j["obstacles"], ok):
-        by.setdefault(int(n), []).append(bool(s))
+        if np.isfinite(s):
+            by.setdefault(int(n), []).append(float(s))
     out["success_by_obstacles"] = {str(n): float(np.mean(v)) for n, v in sorted(by.items())}
-    out["n"] = len(ok)
+    out["n"] = int(attempted.sum())
     return out
 
 
