@@ -114,7 +114,8 @@ def _ompl_claim(numbers: dict, best: str) -> dict:
     holds, cells = _per_setting(numbers, "path", best, "ompl", judge)
     return claim(f"ours ({best}) is within 5 points of OMPL RRT-Connect on referee collision-free and better on "
                  "jerk ratio, duration ratio and MMD-FK to the raw skill", holds,
-                 "; ".join(cells) + "." if cells else "no OMPL runs.", short="ours vs OMPL", ours="; ".join(cells))
+                 "; ".join(cells) + "." if cells else "OMPL attempted fewer than 2 scenes of a setting (the raw final "
+                 "state, its goal, collides in the others).", short="ours vs OMPL", ours="; ".join(cells))
 
 
 def obstacle_claims(numbers: dict, config: dict, best: str | None) -> list[dict]:

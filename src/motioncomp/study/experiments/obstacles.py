@@ -79,10 +79,15 @@ def measure(ctx: StageContext, sets: dict, config: dict) -> dict:
 
 
 def _best(numbers: dict) -> str | None:
-    """The one of ours with the highest single-sample success summed over the settings' path scenes."""
-    score = {m: sum(s["path"][m]["success"]["value"] or 0 for s in numbers["settings"].values() if "path" in s
-                    and m in s["path"]) for m in OURS}
-    return max(score, key=score.get) if any(score.values()) else None
+    """The one of ours with the highest single-sample success over the settings' path scenes (ties: the highest
+    sum of the referee, physics and task rates); None when no setting has path scenes."""
+    keys = ("success", "referee_free", "physics_ok", "task_success")
+    score = {m: [sum(s["path"][m][k]["value"] or 0 for s in numbers["settings"].values()
+                     if "path" in s and m in s["path"]) for k in keys] for m in OURS}
+    score = {m: (v[0], sum(v[1:])) for m, v in score.items()}
+    if not any(any(v) for v in score.values()) and not any("path" in s for s in numbers["settings"].values()):
+        return None
+    return max(score, key=score.get)
 
 
 def claims(numbers: dict, config: dict) -> list[dict]:
