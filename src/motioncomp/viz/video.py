@@ -131,7 +131,8 @@ def render_frames(q: np.ndarray, width: int = 320, height: int = 240,
     from motioncomp.scene.mjmodel import scene_model
 
     q = _check(q, labels)
-    model = load_fr3(SCENE_ENTRY) if scene is None or scene.empty else scene_model(scene)
+    arm_model = load_fr3(SCENE_ENTRY)  # the camera frames the arm alone, not the table plane or obstacles
+    model = arm_model if scene is None or scene.empty else scene_model(scene)
     data = mujoco.MjData(model)
     try:
         renderer = mujoco.Renderer(model, height, width, max_geom=10000)
@@ -139,7 +140,7 @@ def render_frames(q: np.ndarray, width: int = 320, height: int = 240,
         gl = os.environ.get("MUJOCO_GL", "unset")
         raise MotioncompError(f"cannot create an offscreen renderer (MUJOCO_GL={gl}): {e}") from None
     K, T, _ = q.shape
-    ee, arm = _kinematics(model, data, q, model.site("attachment_site").id)
+    ee, arm = _kinematics(arm_model, mujoco.MjData(arm_model), q, arm_model.site("attachment_site").id)
     az, el = view_angles(ee)
     lookat, dist = fit_camera(np.concatenate([arm.reshape(-1, 3), ee.reshape(-1, 3)]), az, el,
                               width / height, fovy=float(model.vis.global_.fovy), pad=0.02)
