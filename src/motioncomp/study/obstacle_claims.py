@@ -23,6 +23,13 @@ TEXT = ("Each method's first sample per scene (single-sample success, the strict
         "measure asks the first sample to be collision-free, executable and on task. Details: docs/obstacles.md.")
 
 
+def _verdict(ok: list) -> bool | None:
+    """False if any setting fails, else None if one has no numbers (or none does), else True."""
+    if False in ok:
+        return False
+    return None if None in ok or not ok else True
+
+
 def _get(numbers: dict, setting: str, fam: str, method: str) -> dict | None:
     return numbers["settings"].get(setting, {}).get(fam, {}).get(method)
 
@@ -37,7 +44,7 @@ def _targets_claim(numbers: dict, t: dict, best: str) -> dict:
         v = {k: r[k]["value"] for k in ("referee_free", "physics_ok", "task_success")}
         ok.append(all(x is not None and x >= t[k] for k, x in v.items()))
         cells.append(f"{s}: " + ", ".join(f"{k} {x:.0%}" if x is not None else f"{k} –" for k, x in v.items()))
-    holds = None if None in ok or not ok else all(ok)
+    holds = _verdict(ok)
     return claim(f"the better of ours ({best}) is >= {t['referee_free']:.0%} referee collision-free, "
                  f">= {t['physics_ok']:.0%} executable in the scene and >= {t['task_success']:.0%} on task, single "
                  "sample, on both settings", holds, "; ".join(cells) + ".", short="ours: free / executed / task",
@@ -58,7 +65,7 @@ def _ratio_claim(numbers: dict, t: dict, best: str) -> dict:
         cells.append(f"{s}: jerk {r['jerk_ratio']['value']:.2f}, duration {r['duration_ratio']['value']:.2f}, "
                      f"{sec:.1f}x the raw seconds")
     return claim(f"ours ({best}): jerk ratio <= {t['jerk']:g}, duration ratio <= {t['duration']:g} and <= "
-                 f"{t['seconds']:g}x the raw skill's seconds per sample", None if None in ok or not ok else all(ok),
+                 f"{t['seconds']:g}x the raw skill's seconds per sample", _verdict(ok),
                  "; ".join(cells) + ".", short="ours: smooth and cheap", ours="; ".join(cells))
 
 
@@ -73,7 +80,7 @@ def _per_setting(numbers: dict, fam: str, a: str, b: str, judge) -> tuple[bool |
         good, cell = judge(ra, rb)
         ok.append(good)
         cells.append(f"{s}: {cell}")
-    return (None if None in ok or not ok else all(ok)), cells
+    return _verdict(ok), cells
 
 
 def _mpd_claim(numbers: dict, t: dict, best: str) -> dict:
