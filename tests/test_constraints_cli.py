@@ -81,6 +81,8 @@ def test_evaluate_reports_the_scene_of_an_input(tiny_runs, tmp_path, capsys):  #
     assert code == 0, cap.err
     ev = json.loads((tmp_path / "ev.json").read_text())
     assert set(ev["scene"]) == {"a"} and 0.0 <= ev["scene"]["a"]["collision_rate"] <= 1.0
+    # the 1 kHz referee sees every state the sample's own states do, and more
+    assert ev["scene"]["a"]["referee_collision_free"] <= 1.0 - ev["scene"]["a"]["collision_rate"]
     recorded = load_trajectories(a).meta["constraints"]
     assert ev["scene"]["a"]["min_clearance_m"] == pytest.approx(min(recorded["min_clearance"]), abs=1e-6)
     assert "a: in a scene of 1 obstacle(s), collision rate" in cap.out

@@ -120,15 +120,19 @@ def _check(q: np.ndarray, labels: Sequence[str] | None) -> np.ndarray:
 
 
 def render_frames(q: np.ndarray, width: int = 320, height: int = 240,
-                  labels: Sequence[str] | None = None) -> np.ndarray:
+                  labels: Sequence[str] | None = None, scene=None) -> np.ndarray:
     """Frames (T, height, K*width, 3) uint8 for K trajectories ``q`` (K, T, 7) tiled side by side.
 
-    ``labels`` (one per trajectory) are drawn into the top left of each tile.
+    ``labels`` (one per trajectory) are drawn into the top left of each tile; a ``scene``
+    (:class:`motioncomp.scene.Scene`) draws its obstacles and table in every tile.
     """
     import mujoco
 
+    from motioncomp.scene.mjmodel import scene_model
+
     q = _check(q, labels)
-    model = load_fr3(SCENE_ENTRY)
+    arm_model = load_fr3(SCENE_ENTRY)  # the camera frames the arm alone, not the table plane or obstacles
+    model = arm_model if scene is None or scene.empty else scene_model(scene)
     data = mujoco.MjData(model)
     try:
         renderer = mujoco.Renderer(model, height, width, max_geom=10000)
@@ -136,7 +140,7 @@ def render_frames(q: np.ndarray, width: int = 320, height: int = 240,
         gl = os.environ.get("MUJOCO_GL", "unset")
         raise MotioncompError(f"cannot create an offscreen renderer (MUJOCO_GL={gl}): {e}") from None
     K, T, _ = q.shape
-    ee, arm = _kinematics(model, data, q, model.site("attachment_site").id)
+    ee, arm = _kinematics(arm_model, mujoco.MjData(arm_model), q, arm_model.site("attachment_site").id)
     az, el = view_angles(ee)
     lookat, dist = fit_camera(np.concatenate([arm.reshape(-1, 3), ee.reshape(-1, 3)]), az, el,
                               width / height, fovy=float(model.vis.global_.fovy), pad=0.02)
@@ -163,11 +167,12 @@ def render_frames(q: np.ndarray, width: int = 320, height: int = 240,
 
 
 def write_video(path: Path, q: np.ndarray, fps: float = 20.0, width: int = 320, height: int = 240,
-                labels: Sequence[str] | None = None) -> Path:
-    """Render trajectories ``q`` (K, T, 7) to an H.264 MP4 at ``path`` (written atomically), tiles labelled."""
+                labels: Sequence[str] | None = None, scene=None) -> Path:
+    """Render trajectories ``q`` (K, T, 7) to an H.264 MP4 at ``path`` (written atomically), tiles labelled,
+    in ``scene`` when given."""
     import imageio.v2 as iio
 
-    frames = render_frames(q, width=width, height=height, labels=labels)
+    frames = render_frames(q, width=width, height=height, labels=labels, scene=scene)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(path.parent, (path.name,))  # left by a killed writer of this video
