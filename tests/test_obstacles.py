@@ -44,6 +44,20 @@ def test_path_scenes_sit_on_the_path_between_30_and_80_percent_and_repeat_from_t
             assert not SceneChecker(Scene((o,))).touching(q0)
 
 
+def test_path_scenes_keep_the_skills_end_pose_free_when_asked():
+    """With ``q_end`` every obstacle clears the arm's spheres (which contain its meshes) there as well as at q0."""
+    from motioncomp.scene.arm import min_clearance
+
+    q0 = home_qpos()
+    q = q0 + np.linspace(0, 1, 40)[:, None] * np.array([0.4, 0.0, 0.0, 0.3, 0.0, 0.0, 0.0])
+    path, q_end = default_fk().ee(q), q[-1]  # a 26 cm hand path whose end pose the arm reaches along it
+    free = lambda s, q: all(float(min_clearance(Scene((o,)), torch.as_tensor(q))) > 0 for o in s.obstacles)  # noqa: E731
+    kept = [path_scene(np.random.default_rng(seed), path, q0, q_end=q_end) for seed in range(4)]
+    assert all(free(s, q0) and free(s, q_end) for s in kept)
+    unchecked = [path_scene(np.random.default_rng(seed), path, q0) for seed in range(4)]
+    assert any(not free(s, q_end) for s in unchecked)  # the check removes obstacles that would block q_end
+
+
 def test_clutter_stays_beside_the_path():
     path, plan = _line(), ScenePlan()
     s = clutter_scene(np.random.default_rng(3), path, home_qpos(), plan)

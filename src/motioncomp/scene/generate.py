@@ -92,8 +92,10 @@ def _ends_clear(o, path: np.ndarray) -> bool:
     return all(surface_distance(o, p) >= END_GAP for p in (path[0], path[-1]))
 
 
-def path_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, plan: ScenePlan = ScenePlan()) -> Scene:
-    """Obstacles within ``plan.offset`` of the median path ``path`` (T, 3), none touching the arm at ``q0``."""
+def path_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, plan: ScenePlan = ScenePlan(),
+               q_end: np.ndarray | None = None) -> Scene:
+    """Obstacles within ``plan.offset`` of the median path ``path`` (T, 3), none touching the arm at ``q0`` (nor at
+    ``q_end``, where given: the skill's own end pose stays reachable)."""
     n, out = int(rng.integers(plan.path_count[0], plan.path_count[1] + 1)), []
     for _ in range(plan.tries):
         if len(out) == n:
@@ -101,7 +103,7 @@ def path_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, plan:
         direction = rng.normal(size=3)
         centre = arc_point(path, rng.uniform(*PATH_SPAN)) + plan.offset * rng.random() * direction / np.linalg.norm(direction)
         o = _shape(rng, centre, f"obstacle_{len(out)}")
-        if _ends_clear(o, path) and _free_at_start(o, q0):
+        if _ends_clear(o, path) and _free_at_start(o, q0) and (q_end is None or _free_at_start(o, q_end)):
             out.append(o)
     return Scene(tuple(out), _table(path))
 
@@ -129,11 +131,12 @@ def clutter_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, pl
 
 
 def scene_set(draws: np.ndarray, ee: np.ndarray, family: str, n: int, seed: int,
-              plan: ScenePlan = ScenePlan(), attempts: int = 5) -> tuple[list[int], list[Scene]]:
+              plan: ScenePlan = ScenePlan(), attempts: int = 5, free_end: bool = True) -> tuple[list[int], list[Scene]]:
     """Up to ``n`` scenes, at most one per start, from raw draws (S, D, T, 7) with end-effector paths ee (S, D, T, 3).
 
     ``family`` ``path``: a :func:`path_scene` kept when at least half of that start's draws touch it (MuJoCo
-    meshes at the draws' states); ``clutter``: a :func:`clutter_scene` kept when none does. Each start gets up to
+    meshes at the draws' states), its obstacles clear of the arm at the draws' median end pose when ``free_end``
+    (so the skill's own end stays reachable and task success is possible); ``clutter``: a :func:`clutter_scene` kept when none does. Each start gets up to
     ``attempts`` scenes (no path scene when its median path is shorter than :data:`MIN_PATH`); returns the chosen starts'
     indices and their scenes, in start order.
     """
@@ -147,7 +150,8 @@ def scene_set(draws: np.ndarray, ee: np.ndarray, family: str, n: int, seed: int,
         if family == "path" and np.linalg.norm(np.diff(path, axis=0), axis=1).sum() < MIN_PATH:
             continue
         for _ in range(attempts):
-            s = make(rng, path, draws[i, 0, 0], plan)
+            s = make(rng, path, draws[i, 0, 0], plan, **({"q_end": np.median(draws[i, :, -1], axis=0)}
+                                                         if family == "path" and free_end else {}))
             if not s.obstacles:
                 continue
             hit = SceneChecker(s).collides(draws[i]).mean()
