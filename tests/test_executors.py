@@ -148,7 +148,7 @@ def _kill_when_training(root: Path, key: str, deadline: float) -> int:
         except (OSError, ValueError, KeyError):
             time.sleep(0.2)
             continue
-        time.sleep(1.0)  # inside the training loop
+        time.sleep(0.5)  # inside the training loop
         os.kill(pid, signal.SIGKILL)
         return pid
     raise AssertionError(f"{key} never started")
@@ -202,23 +202,26 @@ def _overlap(root: Path, keys) -> float:
     return max((min(a[1], b[1]) - max(a[0], b[0]) for i, a in enumerate(spans) for b in spans[i + 1:]), default=0.0)
 
 
+STEPS = 1000  # long enough that the kill lands inside circle-yz's training on a quiet machine (150 steps did not)
+
+
 @pytest.mark.slow
 def test_train_many_trains_three_skills_in_parallel_and_resumes(local_ray, tmp_path):
     from motioncomp.study.skills import train_many
 
     specs = ["reach+x", "reach+y", "circle-yz"]
-    p, keys = _skills(tmp_path, specs, 150)
+    p, keys = _skills(tmp_path, specs, STEPS)
     thread, errors = _run_in_thread(p)
     _kill_when_training(tmp_path, keys["circle-yz"], time.time() + 180)
     thread.join(180)
     assert errors and "'train circle-yz': its Ray worker died" in errors[0]
-    result = train_many(specs, tmp_path, preset="smoke", steps=150, device="cpu", executor="ray", progress=False,
+    result = train_many(specs, tmp_path, preset="smoke", steps=STEPS, device="cpu", executor="ray", progress=False,
                         log=lambda s: None)
     assert result["stages"][keys["circle-yz"]] == "ran"
     assert sum(s == "reused" for s in result["stages"].values()) >= 4  # every dataset, and the first policies
     for spec in specs:
         rec = json.loads((tmp_path / keys[spec] / STAGE_FILE).read_text())
-        assert rec["summary"]["step"] == 150 and (tmp_path / keys[spec] / "model.safetensors").is_file()
+        assert rec["summary"]["step"] == STEPS and (tmp_path / keys[spec] / "model.safetensors").is_file()
     # Two CPUs: two stages of the first run (datasets, trainings) ran at the same time for over a second.
     assert _overlap(tmp_path, [*(f"data/{s}" for s in specs), keys["reach+x"], keys["reach+y"]]) > 1.0
 

@@ -382,13 +382,15 @@ def test_load_set_reads_a_run_root_given_as_path_or_str(smoke):
 TIMING_META = ("machine", "machine_info", "timings", "total_s")
 
 
+TIMING_COLUMNS = ("seconds", "s / sample")  # wall-clock columns of the report's tables
+
+
 def _timing_free(obj):
-    """``obj`` (a results.json) without timings and machine: meta's, every "seconds" key and table column."""
+    """``obj`` (a results.json) without timings and machine: meta's, every "seconds" key and timing table column."""
     if isinstance(obj, dict):
-        if "columns" in obj and "rows" in obj and "seconds" in obj["columns"]:
-            i = obj["columns"].index("seconds")
-            obj = {**obj, "columns": obj["columns"][:i] + obj["columns"][i + 1:],
-                   "rows": [r[:i] + r[i + 1:] for r in obj["rows"]]}
+        if "columns" in obj and "rows" in obj and set(TIMING_COLUMNS) & set(obj["columns"]):
+            keep = [i for i, c in enumerate(obj["columns"]) if c not in TIMING_COLUMNS]
+            obj = {**obj, "columns": [obj["columns"][i] for i in keep], "rows": [[r[i] for i in keep] for r in obj["rows"]]}
         return {k: _timing_free(v) for k, v in obj.items() if k != "seconds"}
     return [_timing_free(v) for v in obj] if isinstance(obj, list) else obj
 
