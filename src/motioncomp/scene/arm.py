@@ -59,7 +59,8 @@ def default_arm() -> ArmSpheres:
     return ArmSpheres()
 
 
-def _obstacle_distance(o, p: torch.Tensor, r: torch.Tensor) -> torch.Tensor:
+def obstacle_distance(o, p: torch.Tensor, r) -> torch.Tensor:
+    """Signed distance (...,) from spheres at ``p`` (..., 3) of radii ``r`` to the obstacle ``o`` (negative inside)."""
     t = lambda v: torch.as_tensor(v, dtype=p.dtype, device=p.device)  # noqa: E731
     if isinstance(o, Sphere):
         return distance.sphere_sphere(p, r, t(o.center), o.radius)
@@ -78,7 +79,7 @@ def clearances(scene: Scene, q: torch.Tensor, arm: ArmSpheres | None = None) -> 
     arm = default_arm() if arm is None else arm
     p = arm.centres(q)
     r = arm.radii(p)
-    cols = [_obstacle_distance(o, p, r) for o in scene.obstacles]
+    cols = [obstacle_distance(o, p, r) for o in scene.obstacles]
     if scene.table is not None:
         d = distance.sphere_plane(p, r, scene.table)
         cols.append(torch.where(arm.table_mask.to(p.device), d, torch.full_like(d, float("inf"))))

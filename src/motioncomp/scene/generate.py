@@ -70,22 +70,22 @@ def _table(path: np.ndarray) -> float:
     return float(min(0.0, path[:, 2].min() - TABLE_BELOW))
 
 
-def _free_at_start(o, q0: np.ndarray) -> bool:
-    """Whether the arm's spheres (which contain its meshes) clear the obstacle at q0."""
+def _free_at(o, q: np.ndarray) -> bool:
+    """Whether the arm's spheres (which contain its meshes) clear the obstacle at the joint state q."""
     import torch
 
     from motioncomp.scene.arm import min_clearance
 
-    return float(min_clearance(Scene((o,), None), torch.as_tensor(q0, dtype=torch.float64))) > 0.0
+    return float(min_clearance(Scene((o,), None), torch.as_tensor(q, dtype=torch.float64))) > 0.0
 
 
 def surface_distance(o, point: np.ndarray) -> float:
-    """The distance from ``point`` (3,) to a sphere's or an axis-aligned box's surface (negative inside)."""
-    rel = np.asarray(point) - np.asarray(o.center)
-    if isinstance(o, Sphere):
-        return float(np.linalg.norm(rel) - o.radius)
-    e = np.abs(rel @ o.rotation()) - np.asarray(o.half_extents)
-    return float(np.linalg.norm(np.maximum(e, 0.0)) + min(e.max(), 0.0))
+    """The distance from ``point`` (3,) to the obstacle's surface (negative inside): the arm's own distances at r = 0."""
+    import torch
+
+    from motioncomp.scene.arm import obstacle_distance
+
+    return float(obstacle_distance(o, torch.as_tensor(point, dtype=torch.float64), 0.0))
 
 
 def _ends_clear(o, path: np.ndarray) -> bool:
@@ -103,7 +103,7 @@ def path_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, plan:
         direction = rng.normal(size=3)
         centre = arc_point(path, rng.uniform(*PATH_SPAN)) + plan.offset * rng.random() * direction / np.linalg.norm(direction)
         o = _shape(rng, centre, f"obstacle_{len(out)}")
-        if _ends_clear(o, path) and _free_at_start(o, q0) and (q_end is None or _free_at_start(o, q_end)):
+        if _ends_clear(o, path) and _free_at(o, q0) and (q_end is None or _free_at(o, q_end)):
             out.append(o)
     return Scene(tuple(out), _table(path))
 
@@ -125,7 +125,7 @@ def clutter_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, pl
             break
         o = _shape(rng, rng.uniform(lo, hi), f"clutter_{len(out)}")
         d = path_distance(path, np.asarray(o.center))
-        if plan.gap <= d - _size(o) and d - _inner(o) <= plan.gap + 0.12 and _free_at_start(o, q0):
+        if plan.gap <= d - _size(o) and d - _inner(o) <= plan.gap + 0.12 and _free_at(o, q0):
             out.append(o)
     return Scene(tuple(out), _table(path))
 
@@ -136,11 +136,12 @@ def scene_set(draws: np.ndarray, ee: np.ndarray, family: str, n: int, seed: int,
 
     ``family`` ``path``: a :func:`path_scene` kept when at least half of that start's draws touch it (MuJoCo
     meshes at the draws' states), its obstacles clear of the arm at the draws' median end pose when ``free_end``
-    (so the skill's own end stays reachable and task success is possible); ``clutter``: a :func:`clutter_scene` kept when none does. Each start gets up to
-    ``attempts`` scenes (no path scene when its median path is shorter than :data:`MIN_PATH`); returns the chosen starts'
-    indices and their scenes, in start order.
+    (so the skill's own end stays reachable and task success is possible); ``clutter``: a :func:`clutter_scene`
+    kept when none does. Each start gets up to ``attempts`` scenes (no path scene when its median path is shorter
+    than :data:`MIN_PATH`); returns the chosen starts' indices and their scenes, in start order.
     """
-    make = {"path": path_scene, "clutter": clutter_scene}[family]
+    if family not in ("path", "clutter"):
+        raise KeyError(family)
     rng = np.random.default_rng(seed)
     starts, scenes = [], []
     for i in range(len(draws)):
@@ -150,8 +151,10 @@ def scene_set(draws: np.ndarray, ee: np.ndarray, family: str, n: int, seed: int,
         if family == "path" and np.linalg.norm(np.diff(path, axis=0), axis=1).sum() < MIN_PATH:
             continue
         for _ in range(attempts):
-            s = make(rng, path, draws[i, 0, 0], plan, **({"q_end": np.median(draws[i, :, -1], axis=0)}
-                                                         if family == "path" and free_end else {}))
+            if family == "path":
+                s = path_scene(rng, path, draws[i, 0, 0], plan, np.median(draws[i, :, -1], axis=0) if free_end else None)
+            else:
+                s = clutter_scene(rng, path, draws[i, 0, 0], plan)
             if not s.obstacles:
                 continue
             hit = SceneChecker(s).collides(draws[i]).mean()
