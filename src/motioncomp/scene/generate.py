@@ -80,7 +80,7 @@ def _free_at(o, q: np.ndarray) -> bool:
 
 
 def surface_distance(o, point: np.ndarray) -> float:
-    """The distance from ``point`` (3,) to the obstacle's surface (negative inside): the arm's own distances at r = 0."""
+    """The distance from ``point`` (3,) to the obstacle's surface (negative inside): the arm's distance at r = 0."""
     import torch
 
     from motioncomp.scene.arm import obstacle_distance
@@ -152,7 +152,8 @@ def scene_set(draws: np.ndarray, ee: np.ndarray, family: str, n: int, seed: int,
             continue
         for _ in range(attempts):
             if family == "path":
-                s = path_scene(rng, path, draws[i, 0, 0], plan, np.median(draws[i, :, -1], axis=0) if free_end else None)
+                q_end = np.median(draws[i, :, -1], axis=0) if free_end else None
+                s = path_scene(rng, path, draws[i, 0, 0], plan, q_end)
             else:
                 s = clutter_scene(rng, path, draws[i, 0, 0], plan)
             if not s.obstacles:
