@@ -13,6 +13,8 @@ from motioncomp.metrics.obstacles import mean_interval, ratio_interval, task_suc
 from motioncomp.robot.fr3 import home_qpos
 from motioncomp.robot.kinematics import default_fk
 from motioncomp.robot.workspace import random_initial_states
+from motioncomp.runtime.errors import MotioncompError
+from motioncomp.scene.arm import min_clearance
 from motioncomp.scene import Box, Scene, Sphere
 from motioncomp.scene.collide import SceneChecker
 from motioncomp.scene.generate import (BOX_HALF, SPHERE_RADIUS, ScenePlan, arc_point, clutter_scene, path_distance,
@@ -45,17 +47,18 @@ def test_path_scenes_sit_on_the_path_between_30_and_80_percent_and_repeat_from_t
 
 
 def test_path_scenes_keep_the_skills_end_pose_free_when_asked():
-    """With ``q_end`` every obstacle clears the arm's spheres (which contain its meshes) there as well as at q0."""
+    """With ``q_end`` every obstacle clears the arm's spheres there (what the guidance asks) and its meshes at q0."""
     from motioncomp.scene.arm import min_clearance
 
     q0 = home_qpos()
     q = q0 + np.linspace(0, 1, 40)[:, None] * np.array([0.4, 0.0, 0.0, 0.3, 0.0, 0.0, 0.0])
     path, q_end = default_fk().ee(q), q[-1]  # a 26 cm hand path whose end pose the arm reaches along it
-    free = lambda s, q: all(float(min_clearance(Scene((o,)), torch.as_tensor(q))) > 0 for o in s.obstacles)  # noqa: E731
+    meshes_free = lambda s, q: not SceneChecker(Scene(s.obstacles)).touching(q)  # noqa: E731
+    spheres_free = lambda s, q: float(min_clearance(Scene(s.obstacles), torch.as_tensor(q))) > 0  # noqa: E731
     kept = [path_scene(np.random.default_rng(seed), path, q0, q_end=q_end) for seed in range(4)]
-    assert all(free(s, q0) and free(s, q_end) for s in kept)
+    assert all(meshes_free(s, q0) and spheres_free(s, q_end) for s in kept)
     unchecked = [path_scene(np.random.default_rng(seed), path, q0) for seed in range(4)]
-    assert any(not free(s, q_end) for s in unchecked)  # the check removes obstacles that would block q_end
+    assert any(not spheres_free(s, q_end) for s in unchecked)  # the check removes obstacles that would block q_end
 
 
 def test_clutter_stays_beside_the_path():
@@ -77,10 +80,42 @@ def test_scene_set_cost_matches_the_single_scene_cost_row_by_row_under_any_row_o
                                                           dtype=torch.float64).cumsum(1)
     q[:, 0] = torch.as_tensor(q0)
     perm = torch.tensor([2, 0, 1, 1])
-    got = SceneSetCost(scenes, q0, states=None)(q[perm])
+    cost = SceneSetCost(scenes, q0, states=None)
+    assert bool((cost.demand == cost.margin).all())  # every start clears its margin: the start cap is idle here
+    got = cost(q[perm])
     want = torch.stack([ClearanceCost(scenes[i], states=None)(q[i:i + 1])[0] for i in perm])
     torch.testing.assert_close(got, want)
     assert (want > 0).any()  # some row violates its margin, so the comparison is not between zeros
+
+
+def test_a_sphere_closer_than_the_margin_at_the_start_is_asked_to_come_no_closer():
+    """The scene's ball is 1 cm from the arm's spheres at q0: staying put costs nothing, approaching it does."""
+    q0 = home_qpos()
+    hand = default_fk().ee(q0)
+    ball = Sphere(tuple(hand + [0.0, 0.0, -0.2]), 0.05)
+    near = float(min_clearance(Scene((ball,)), torch.as_tensor(q0)))
+    ball = Sphere(ball.center, ball.radius + near - 0.01)  # grown until its surface is 1 cm from the spheres
+    cost = SceneSetCost([Scene((ball,))], q0[None], states=None)
+    still = torch.as_tensor(np.tile(q0, (1, 5, 1)))
+    assert float(cost.demand.min()) == pytest.approx(0.01, abs=1e-9)
+    assert float(cost(still)[0]) == 0.0
+    assert float(cost.distances(still).min()) < cost.margin  # without the cap this path would cost
+    down = still.clone()
+    down[0, 1:, 3] -= torch.linspace(0.02, 0.1, 4, dtype=torch.float64)  # the elbow lowers the hand to the ball
+    assert float(cost.distances(down).min()) < 0.01 and float(cost(down)[0]) > 0.0
+
+
+def test_the_scene_sets_goal_term_is_the_hinge_of_the_end_point_error_in_cm():
+    q0 = np.tile(home_qpos(), (2, 1))
+    q0[1, 0] += 0.1  # rows are told apart by their start states
+    end = default_fk().ee(q0)
+    goals = np.stack([end[0] + [0.0, 0.0, 0.005], end[1] + [0.04, 0.0, 0.0]])  # 0.5 cm (inside 1 cm) and 4 cm away
+    scenes = [Scene((Sphere((2.0, 2.0, 2.0), 0.01),))] * 2
+    q = torch.as_tensor(np.tile(q0[:, None], (1, 5, 1)))
+    plain, goal = SceneSetCost(scenes, q0, states=None), SceneSetCost(scenes, q0, states=None, goals=goals)
+    torch.testing.assert_close(goal(q) - plain(q), torch.tensor([0.0, (4.0 - 1.0) ** 2], dtype=torch.float64))
+    with pytest.raises(MotioncompError, match="one end-effector point"):
+        SceneSetCost(scenes, q0, goals=goals[:1])
 
 
 def _sweep():

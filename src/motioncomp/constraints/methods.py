@@ -96,16 +96,17 @@ def raw(prior, q0: np.ndarray, generator: torch.Generator, sampler: str = "ddpm"
 
 def constrained(prior, scenes: Sequence[Scene], q0: np.ndarray, generator: torch.Generator, sampler: str,
                 steps: int | None = None, options: dict | None = None, margin: float = 0.02,
-                weight: float = 1.0, expert: dict | None = OURS_EXPERT) -> MethodRun:
-    """Our constraint expert (each row's scene, :class:`SceneSetCost`; ``expert``: its steps, step_size, levels)
-    composed with ``prior`` under ``sampler`` (smc also twists its particle weights with the cost)."""
+                weight: float = 1.0, expert: dict | None = OURS_EXPERT, goals: np.ndarray | None = None) -> MethodRun:
+    """Our constraint expert (each row's scene and, where given, its end-effector goal (N, 3): :class:`SceneSetCost`;
+    ``expert``: its steps, step_size, levels) composed with ``prior`` under ``sampler`` (smc also twists its
+    particle weights with the cost)."""
     return _run(prior, q0, generator, sampler, steps, dict(options or {}),
-                lambda: SceneSetCost(scenes, q0, margin), weight, expert)
+                lambda: SceneSetCost(scenes, q0, margin, goals=goals), weight, expert)
 
 
 class MpdCost:
-    """MPD's weighted sum: ``obstacle_weight`` × the clearance cost plus the smoothness cost (squared second
-    differences of the joint path, centi-radians)."""
+    """MPD's weighted sum: ``obstacle_weight`` × the clearance cost (with its goal term, where the scene set has
+    goals) plus the smoothness cost (squared second differences of the joint path, centi-radians)."""
 
     name = "mpd"
 
@@ -119,12 +120,12 @@ class MpdCost:
 
 
 def mpd_guidance(prior, scenes: Sequence[Scene], q0: np.ndarray, generator: torch.Generator,
-                 margin: float = 0.02) -> MethodRun:
-    """MPD-style guidance: DDIM with 15 steps, the MPD cost's gradient on the x0 estimate on the last 25% of
-    levels, 4 inner steps each (the guided estimate replaces the prior's: weight 1)."""
+                 margin: float = 0.02, goals: np.ndarray | None = None) -> MethodRun:
+    """MPD-style guidance: DDIM with 15 steps, the MPD cost's gradient (with the goals (N, 3), where given) on
+    the x0 estimate on the last 25% of levels, 4 inner steps each (the guided estimate replaces the prior's)."""
     opts = {"steps": MPD_INNER, "levels": MPD_LEVELS, "step_size": DEFAULT_STEP_SIZE / MPD_OBSTACLE_WEIGHT}
     return _run(prior, q0, generator, "ddim", MPD_STEPS, {},
-                lambda: MpdCost(SceneSetCost(scenes, q0, margin)), 1.0, opts)
+                lambda: MpdCost(SceneSetCost(scenes, q0, margin, goals=goals)), 1.0, opts)
 
 
 def rejection(draws: np.ndarray, scenes: Sequence[Scene]) -> tuple[np.ndarray, np.ndarray]:
@@ -140,11 +141,11 @@ def rejection(draws: np.ndarray, scenes: Sequence[Scene]) -> tuple[np.ndarray, n
 
 
 def trajectory_optimisation(representation, x_raw: np.ndarray, scenes: Sequence[Scene], q0: np.ndarray,
-                            iterations: int = 50, margin: float = 0.02) -> MethodRun:
+                            iterations: int = 50, margin: float = 0.02, goals: np.ndarray | None = None) -> MethodRun:
     """Gradient descent without the prior, over the representation's rows (12 control points per joint for the
-    B-spline policies) from the raw sample ``x_raw`` (N, rows, 7), on the MPD cost (clearance × 10 plus
-    smoothness), ``iterations`` steps of the obstacle expert's step size."""
-    cost = MpdCost(SceneSetCost(scenes, q0, margin))
+    B-spline policies) from the raw sample ``x_raw`` (N, rows, 7), on the MPD cost (clearance × 10 with the
+    goals, where given, plus smoothness), ``iterations`` steps of the obstacle expert's step size."""
+    cost = MpdCost(SceneSetCost(scenes, q0, margin, goals=goals))
     t0 = time.perf_counter()
     z = torch.as_tensor(x_raw, dtype=torch.float64).clone()
     obs = torch.as_tensor(q0, dtype=torch.float64)

@@ -13,7 +13,7 @@ from typing import Sequence
 import numpy as np
 import torch
 
-from motioncomp.constraints.costs import CM, hinge2, state_subset
+from motioncomp.constraints.costs import CM, ee_positions, hinge2, state_subset
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.scene.arm import ArmSpheres, default_arm
 from motioncomp.scene.shapes import Box, Scene, Sphere
@@ -29,15 +29,23 @@ def _pad(rows: list[list[np.ndarray]], width: int, fill: np.ndarray) -> np.ndarr
 
 
 class SceneSetCost:
-    """Σ hinge²(margin − distance) over states, arm spheres and the row's own scene (the table included)."""
+    """Σ hinge²(margin − distance) over states, arm spheres and the row's own scene (the table included; the margin
+    capped at each sphere's distance at the row's start, so one already closer at q0 is kept from coming closer); with
+    ``goals`` (N, 3), plus the row's goal term hinge²(‖ee(final state) − goal‖ − goal_tolerance) (cm, as
+    :class:`~motioncomp.constraints.costs.PointCost`)."""
 
     name = "obstacles"
 
     def __init__(self, scenes: Sequence[Scene], starts: np.ndarray, margin: float = 0.02,
-                 arm: ArmSpheres | None = None, states: int | None = 17):
+                 arm: ArmSpheres | None = None, states: int | None = 17, goals: np.ndarray | None = None,
+                 goal_tolerance: float = 0.01):
         starts = np.asarray(starts, dtype=np.float64)
         if len(scenes) != len(starts):
             raise MotioncompError(f"got {len(scenes)} scenes for {len(starts)} start states")
+        if goals is not None and np.shape(goals) != (len(starts), 3):
+            raise MotioncompError(f"goals must be one end-effector point (3,) per start, got shape {np.shape(goals)}")
+        self.goals = None if goals is None else torch.as_tensor(np.asarray(goals, dtype=np.float64))
+        self.goal_tolerance = float(goal_tolerance)
         self.arm, self.margin, self.states = default_arm() if arm is None else arm, float(margin), states
         self.starts = torch.as_tensor(starts)
         sph, box = [], []
@@ -50,6 +58,10 @@ class SceneSetCost:
         self.spheres = torch.as_tensor(_pad(sph, 4, np.array([FAR, FAR, FAR, 0.01])))
         self.boxes = torch.as_tensor(_pad(box, 15, np.concatenate([[FAR] * 3, [0.01] * 3, np.eye(3).ravel()])))
         self.tables = torch.tensor([NO_TABLE if s.table is None else s.table for s in scenes], dtype=torch.float64)
+        # A sphere closer than the margin at q0 (the scenes keep the meshes, not the larger spheres, clear there)
+        # is asked to stay no closer than it starts: a clearance that no trajectory from q0 can reach is not asked.
+        start = self.distances(self.starts[:, None]).squeeze(1) if len(starts) else torch.zeros(0, 1, 1)
+        self.demand = torch.clamp(start, max=self.margin)  # (N, S, K)
 
     def rows(self, q: torch.Tensor) -> torch.Tensor:
         """The scene index (B,) of each trajectory of q (B, T, 7), from its first state."""
@@ -80,4 +92,8 @@ class SceneSetCost:
 
     def __call__(self, q: torch.Tensor) -> torch.Tensor:
         """The cost (B,) of trajectories q (B, T, 7)."""
-        return hinge2(CM * (self.margin - self.distances(q))).flatten(1).sum(1)
+        cost = hinge2(CM * (self.demand.to(q)[self.rows(q)][:, None] - self.distances(q))).flatten(1).sum(1)
+        if self.goals is None:
+            return cost
+        err = torch.linalg.vector_norm(ee_positions(q[:, -1]) - self.goals.to(q)[self.rows(q)], dim=-1)
+        return cost + hinge2(CM * (err - self.goal_tolerance))

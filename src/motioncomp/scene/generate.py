@@ -4,9 +4,9 @@
 whose centres lie within ``offset`` of the median end-effector path between 30% and 80% of its arc length,
 plus a table plane below the start. ``clutter_scene``: 4 to 8 such obstacles whose surfaces stay between
 ``gap`` and ``gap + 0.12`` m from every point of that path (near it, not on it). Neither checks collisions
-with the arm: the caller keeps the scenes it wants (e.g. where raw samples collide, :class:`SceneChecker`),
-and obstacles touching the arm at the start are redrawn. The median path is the per-state coordinate
-median of the end-effector positions of several draws from the same start.
+with the arm along the path: the caller keeps the scenes it wants (e.g. where raw samples collide,
+:class:`SceneChecker`); obstacles touching the arm's MuJoCo meshes at the start are redrawn. The median
+path is the per-state coordinate median of the end-effector positions of several draws from the same start.
 """
 
 from __future__ import annotations
@@ -70,13 +70,16 @@ def _table(path: np.ndarray) -> float:
     return float(min(0.0, path[:, 2].min() - TABLE_BELOW))
 
 
-def _free_at(o, q: np.ndarray) -> bool:
-    """Whether the arm's spheres (which contain its meshes) clear the obstacle at the joint state q."""
-    import torch
+def _free_at(o, q: np.ndarray, spheres: bool = False) -> bool:
+    """Whether the arm's MuJoCo collision meshes (the referee's) clear the obstacle at q; with ``spheres``, whether
+    the larger spheres that the guidance's cost uses (about 2.9 times the meshes' volume) do."""
+    if spheres:
+        import torch
 
-    from motioncomp.scene.arm import min_clearance
+        from motioncomp.scene.arm import min_clearance
 
-    return float(min_clearance(Scene((o,), None), torch.as_tensor(q, dtype=torch.float64))) > 0.0
+        return float(min_clearance(Scene((o,), None), torch.as_tensor(q, dtype=torch.float64))) > 0.0
+    return not SceneChecker(Scene((o,), None)).touching(np.asarray(q, dtype=np.float64))
 
 
 def surface_distance(o, point: np.ndarray) -> float:
@@ -94,8 +97,9 @@ def _ends_clear(o, path: np.ndarray) -> bool:
 
 def path_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, plan: ScenePlan = ScenePlan(),
                q_end: np.ndarray | None = None) -> Scene:
-    """Obstacles within ``plan.offset`` of the median path ``path`` (T, 3), none touching the arm at ``q0`` (nor at
-    ``q_end``, where given: the skill's own end pose stays reachable)."""
+    """Obstacles within ``plan.offset`` of the median path ``path`` (T, 3), none touching the arm's meshes at ``q0``
+    nor, where ``q_end`` is given, its spheres at ``q_end`` (the skill's own end pose stays reachable with the
+    clearance the guidance asks for; at q0 the cost asks no more than the start has)."""
     n, out = int(rng.integers(plan.path_count[0], plan.path_count[1] + 1)), []
     for _ in range(plan.tries):
         if len(out) == n:
@@ -103,7 +107,7 @@ def path_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, plan:
         direction = rng.normal(size=3)
         centre = arc_point(path, rng.uniform(*PATH_SPAN)) + plan.offset * rng.random() * direction / np.linalg.norm(direction)
         o = _shape(rng, centre, f"obstacle_{len(out)}")
-        if _ends_clear(o, path) and _free_at(o, q0) and (q_end is None or _free_at(o, q_end)):
+        if _ends_clear(o, path) and (q_end is None or _free_at(o, q_end, spheres=True)) and _free_at(o, q0):
             out.append(o)
     return Scene(tuple(out), _table(path))
 
@@ -135,7 +139,7 @@ def scene_set(draws: np.ndarray, ee: np.ndarray, family: str, n: int, seed: int,
     """Up to ``n`` scenes, at most one per start, from raw draws (S, D, T, 7) with end-effector paths ee (S, D, T, 3).
 
     ``family`` ``path``: a :func:`path_scene` kept when at least half of that start's draws touch it (MuJoCo
-    meshes at the draws' states), its obstacles clear of the arm at the draws' median end pose when ``free_end``
+    meshes at the draws' states), its obstacles clear of the arm's meshes at the draws' median end pose when ``free_end``
     (so the skill's own end stays reachable and task success is possible); ``clutter``: a :func:`clutter_scene`
     kept when none does. Each start gets up to ``attempts`` scenes (no path scene when its median path is shorter
     than :data:`MIN_PATH`); returns the chosen starts' indices and their scenes, in start order.

@@ -51,21 +51,22 @@ def raw_draws(prior, q0: np.ndarray, draws: int, seed: int, steps: int | None) -
 
 
 def run_methods(prior, scenes: list[Scene], q0: np.ndarray, draws: m.MethodRun, names: Sequence[str], seed: int,
-                steps: int | None, ula: dict) -> dict[str, m.MethodRun]:
-    """Each named method's samples at the scenes' starts q0 (N, 7); ``draws`` the raw draws at those starts."""
+                steps: int | None, ula: dict, goals: np.ndarray | None = None) -> dict[str, m.MethodRun]:
+    """Each named method's samples at the scenes' starts q0 (N, 7); ``draws`` the raw draws at those starts;
+    ``goals`` (N, 3) the end-effector goals the guided methods (mpd, ours, trajopt) add to their cost."""
     gen = lambda k: torch.Generator().manual_seed(seed + k)  # noqa: E731
-    per = draws.seconds / draws.q.shape[1]
-    out = {"raw": m.MethodRun(draws.q[:, 0], per, draws.eps_evals, 0.0, draws.x[:, 0])}
+    timed = m.raw(prior, q0, gen(-1), steps=steps)  # the raw skill's cost at the methods' batch size
+    out = {"raw": m.MethodRun(draws.q[:, 0], timed.seconds, timed.eps_evals, 0.0, draws.x[:, 0])}
     for k, name in enumerate(names):
         if name == "rejection":
             q, _ = m.rejection(draws.q, scenes)
-            out[name] = m.MethodRun(q, draws.seconds, draws.eps_evals * draws.q.shape[1], 0.0)
+            out[name] = m.MethodRun(q, timed.seconds * draws.q.shape[1], timed.eps_evals * draws.q.shape[1], 0.0)
         elif name == "mpd":
-            out[name] = m.mpd_guidance(prior, scenes, q0, gen(k))
+            out[name] = m.mpd_guidance(prior, scenes, q0, gen(k), goals=goals)
         elif name.startswith("ours "):
             sampler = name.split()[1]
             opts = dict(ula) if sampler == "ula" else dict(SMC_OPTIONS) if sampler == "smc" else {}
-            out[name] = m.constrained(prior, scenes, q0, gen(k), sampler, steps, opts)
+            out[name] = m.constrained(prior, scenes, q0, gen(k), sampler, steps, opts, goals=goals)
         elif name == "ompl":
             from motioncomp.constraints.planner import rrt_connect
 
@@ -73,7 +74,7 @@ def run_methods(prior, scenes: list[Scene], q0: np.ndarray, draws: m.MethodRun, 
             out[name] = m.MethodRun(q, seconds, 0.0, 0.0, skipped=skipped, failed=failed)
         elif name == "trajopt":
             rep = m.policies_of(prior)[0].representation
-            out[name] = m.trajectory_optimisation(rep, draws.x[:, 0], scenes, q0)
+            out[name] = m.trajectory_optimisation(rep, draws.x[:, 0], scenes, q0, goals=goals)
     return out
 
 
@@ -106,16 +107,19 @@ def ee_paths(q: np.ndarray) -> np.ndarray:
 
 
 def run_setting(prior, q0: np.ndarray, family: str, n_scenes: int, draws: int, seed: int, steps: int | None,
-                ula: dict, tolerance: float, names: Sequence[str]) -> tuple[list[Scene], np.ndarray, dict, dict]:
-    """Scenes, their start indices into q0, each method's run and per-scene judgements for one family."""
+                ula: dict, tolerance: float, names: Sequence[str],
+                goal: bool = True) -> tuple[list[Scene], np.ndarray, dict, dict]:
+    """Scenes, their start indices into q0, each method's run and per-scene judgements for one family; with
+    ``goal`` the guided methods also pull the hand to the task's target (the draws' median end point)."""
     d = raw_draws(prior, q0, draws, seed, steps)
     starts, scenes = scene_set(d.q, ee_paths(d.q), family, n_scenes, seed)
     idx = np.array(starts, dtype=int)
     if not scenes:
         return [], idx, {}, {}
     sub = m.MethodRun(d.q[idx], d.seconds * len(idx) / len(q0), d.eps_evals, 0.0, d.x[idx])
-    runs = run_methods(prior, scenes, q0[idx], sub, [n for n in names if n != "raw"], seed + 1, steps, ula)
     targets = task_targets(sub.q)
+    runs = run_methods(prior, scenes, q0[idx], sub, [n for n in names if n != "raw"], seed + 1, steps, ula,
+                       targets if goal else None)
     judged = {name: judge(r.q, scenes, targets, tolerance) for name, r in runs.items()}
     for name, r in runs.items():
         if r.skipped is not None:  # scenes a method does not attempt count in none of its measures
