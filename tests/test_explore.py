@@ -242,3 +242,23 @@ def test_path_segments_join_consecutive_points():
     assert seg.shape == (6, 2, 3)
     assert np.array_equal(seg[0], ee[0, :2]) and np.array_equal(seg[3], ee[1, :2])
     assert np.array_equal(seg[:, 1][:-1][[0, 1]], seg[:, 0][1:][[0, 1]])
+
+
+def test_the_screenshot_composes_with_the_scene_it_is_given(tiny_runs, tmp_path, monkeypatch, capsys):  # noqa: F811
+    """``explore --screenshot --obstacle ...`` hands the explorer the same constraints as serving would."""
+    import motioncomp.explore.server as server
+
+    seen = {}
+
+    def fake_start(runs, **kw):
+        seen.update(kw)
+        raise MotioncompError("stopped before the browser")
+
+    monkeypatch.setattr(server, "start_explorer", fake_start)
+    argv = ["explore", *map(str, tiny_runs), "--screenshot", str(tmp_path / "shot.png"),
+            "--obstacle", "sphere:0.5,0,0.3,0.03", "--table", "-0.05"]
+    code, err = _cli(argv, capsys)
+    assert code == 2 and "stopped before the browser" in err
+    scene = seen["constraints"].scene
+    assert [o.radius for o in scene.obstacles] == [0.03] and scene.table == -0.05
+    assert not (tmp_path / "shot.png").exists()

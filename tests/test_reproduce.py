@@ -386,8 +386,11 @@ TIMING_COLUMNS = ("seconds", "s / sample")  # wall-clock columns of the report's
 
 
 def _timing_free(obj):
-    """``obj`` (a results.json) without timings and machine: meta's, every "seconds" key and timing table column."""
+    """``obj`` (a results.json) without timings and machine: meta's, every "seconds" key, timing table column and
+    timed claim."""
     if isinstance(obj, dict):
+        if obj.get("timed"):  # a claim judged on wall-clock seconds
+            return {"timed": True}
         if "columns" in obj and "rows" in obj and set(TIMING_COLUMNS) & set(obj["columns"]):
             keep = [i for i, c in enumerate(obj["columns"]) if c not in TIMING_COLUMNS]
             obj = {**obj, "columns": [obj["columns"][i] for i in keep], "rows": [[r[i] for i in keep] for r in obj["rows"]]}

@@ -105,3 +105,18 @@ def test_view_angles_follow_the_motion():
     np.testing.assert_allclose(lookat[[0, 2]], [0.5, 0.5], atol=1e-6)
     # Seen along +y, the near face (y=0) is 1 m wide at depth dist - 0.5: it just fills the view.
     assert dist - 0.5 == pytest.approx(0.5 / np.tan(np.radians(22.5)), rel=1e-3)
+
+
+def test_a_table_on_the_floor_is_not_drawn_but_one_below_it_is():
+    """Two coplanar planes flicker in a render, so a table within 5 mm of the floor is hidden; physics keeps it."""
+    from motioncomp.scene import Scene, Sphere
+    from motioncomp.scene.mjmodel import TABLE_GEOM, scene_model
+    from motioncomp.viz.video import hide_table_on_floor
+
+    ball = (Sphere((0.5, 0.0, 0.3), 0.03),)
+    for table, visible in ((0.0, False), (-0.002, False), (-0.1, True)):
+        scene = Scene(ball, table)
+        model = hide_table_on_floor(scene_model(scene), scene)
+        g = model.geom(TABLE_GEOM).id
+        assert (model.geom_rgba[g, 3] > 0) == visible
+        assert model.geom_contype[g] == scene_model(scene).geom_contype[g]  # only its colour changes

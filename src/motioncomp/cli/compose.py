@@ -7,6 +7,7 @@ from typing import Annotated, Literal, Optional
 
 import tyro
 
+from motioncomp.cli.constraint_flags import ConstraintFlags
 from motioncomp.runtime.precision_names import PRECISION_CHOICES
 from motioncomp.sampling.registry import COMPOSE_CHOICES, SamplerOptionSet
 
@@ -31,12 +32,7 @@ def compose(
     progress: bool = True,
     overwrite: bool = False,
     backend: Literal["torch", "onnxruntime"] = "torch",
-    scene: Optional[Path] = None,
-    obstacle: Annotated[tuple[str, ...], tyro.conf.UseAppendAction] = (),
-    table: Optional[float] = None,
-    goal: Optional[str] = None,
-    constraint_weight: float = 1.0,
-    self_collision: bool = False,
+    constraints: Annotated[ConstraintFlags, tyro.conf.arg(name="")] = ConstraintFlags(),
 ) -> None:
     """Sample N trajectories from a weighted composition of the policies in RUN_DIR... and save them.
 
@@ -65,31 +61,25 @@ def compose(
         progress: Show a progress bar.
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
         backend: torch, or onnxruntime (CPU, fp32): then each RUN_DIR is an ONNX export (`export RUN --format onnx`).
-        scene: Scene file (docs/scenes.md): sample with its obstacles and table as constraints (docs/constraints.md).
-        obstacle: An obstacle sphere:X,Y,Z,R or box:X,Y,Z,HX,HY,HZ (m, FR3 base frame; repeatable; adds to --scene).
-        table: Height (m) of a table plane the arm must stay above (replaces the scene's).
-        goal: End-effector goal x,y,z (m) for the last state.
-        constraint_weight: Weight (>= 0) of every constraint in the composition (1: the guided x0 estimate itself).
-        self_collision: Also keep non-adjacent links apart (a constraint on the arm's spheres, docs/constraints.md).
+        constraints: --scene, --obstacle, --table, --goal, --constraint-weight, --self-collision (docs/constraints.md).
     """
     from motioncomp.commands.checks import check_sampling
     from motioncomp.commands.outputs import hold_outputs
 
     chosen = options.chosen(sampler)
     hold_outputs([("--out", out)], lambda: check_sampling(out, n, seed, steps, overwrite, runs, device, obs, weights_from,
-                                                          chosen.get("particles"), scene))
-    from motioncomp.commands.scenes import constraint_request
+                                                          chosen.get("particles"), constraints.scene))
     from motioncomp.commands.workflows import compose_to_file, parse_numbers
     from motioncomp.runtime.precision import resolve_precision
     from motioncomp.runtime.threads import threads_for
 
-    constraints = constraint_request(scene, obstacle, table, goal, constraint_weight, self_collision)
+    request = constraints.request()
     with threads_for(threads, progress):
         precision = resolve_precision(precision, device)  # the resolved one goes into the composition's meta
         ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
                              weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed,
                              steps=steps, options=chosen, device=device, progress=progress, precision=precision,
-                             backend=backend, constraints=constraints)
+                             backend=backend, constraints=request)
     print(f"wrote {len(ts)} composed trajectories ({ts.meta['spec']}, {sampler}) to {out}")
 
 

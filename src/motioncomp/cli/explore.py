@@ -45,7 +45,8 @@ def explore(
         out: Default file name in the Save box, relative to --save-dir.
         threads: Torch CPU threads for sampling (one request is small; more threads only help on an idle many-core machine).
         weights: The weight sliders' start, comma-separated, one per run (default: 1 each), e.g. 0.5,0.5.
-        screenshot: Instead of serving, write a PNG of the page in headless Chromium (Playwright) and exit (the README's docs/explore.png).
+        screenshot: Instead of serving, write a PNG of the page in headless Chromium (Playwright) and exit (the README's
+            docs/explore.png); with --scene etc. the page composes with and draws the constraints.
         overwrite: Replace an existing --screenshot PNG.
         save_dir: The only directory Save writes into (an existing one).
         precision: Network precision: auto (bf16 only where it is native and faster, else fp32), fp32 or bf16.
@@ -55,21 +56,22 @@ def explore(
         goal: End-effector goal x,y,z (m) for the last state.
         constraint_weight: Weight (>= 0) of every constraint in the composition.
     """
+    from motioncomp.commands.scenes import constraint_request
     from motioncomp.commands.workflows import parse_numbers
 
     w = None if weights is None else parse_numbers(weights, ",", "--weights")
+    constraints = constraint_request(scene, obstacle, table, goal, constraint_weight)
     if screenshot is not None:
         from motioncomp.commands.outputs import hold_outputs
         from motioncomp.explore.screenshot import check_screenshot, explore_screenshot
 
         hold_outputs([("--screenshot", screenshot)], lambda: check_screenshot(runs, screenshot, w, overwrite))
-        explore_screenshot(runs, screenshot, weights=w, device=device, threads=threads, overwrite=overwrite)
+        explore_screenshot(runs, screenshot, weights=w, device=device, threads=threads, overwrite=overwrite,
+                           constraints=constraints)
         print(f"wrote {screenshot}")
         return
-    from motioncomp.commands.scenes import constraint_request
     from motioncomp.explore.server import serve
 
-    constraints = constraint_request(scene, obstacle, table, goal, constraint_weight)
     serve(runs, host=host, port=port, device=device, out=out, threads=threads, weights=w, save_dir=save_dir,
           precision=precision, constraints=constraints)
 

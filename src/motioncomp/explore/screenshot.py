@@ -101,9 +101,11 @@ def page_png(url: str, settle_s: float = 8.0, latency_moves: int = 0) -> tuple[b
 
 def explore_screenshot(runs: Sequence[Path], out: Path, weights: Sequence[float] | None = None, sample: int = 0,
                        play: bool = True, settle_s: float = 8.0, latency_moves: int = 0, device: str = "cpu",
-                       threads: int | None = 1, overwrite: bool = False) -> dict:
+                       threads: int | None = 1, overwrite: bool = False, constraints=None) -> dict:
     """Start the explorer on ``runs`` on a free local port, set its ``weights``, and write a PNG of the page to ``out``.
 
+    ``constraints`` (a :class:`~motioncomp.commands.scenes.ConstraintRequest`): the scene and goal the page
+    composes with and draws, as ``explore --scene`` serves them.
     ``sample`` is the composed sample the arm plays (``play=False`` keeps it still). With
     ``latency_moves`` the first weight slider is nudged that many times first (:func:`browser_latency`).
     ``threads``: torch's CPU threads for sampling. An existing ``out`` is replaced only with ``overwrite``. Returns ``out``, the per-move latencies
@@ -114,7 +116,7 @@ def explore_screenshot(runs: Sequence[Path], out: Path, weights: Sequence[float]
     check_screenshot(runs, out, weights, overwrite, sample)
     set_threads(threads)
     port = free_port()
-    server, app = start_explorer(list(runs), port=port, device=device, weights=weights)
+    server, app = start_explorer(list(runs), port=port, device=device, weights=weights, constraints=constraints)
     try:
         app.selected.value = sample
         app.playing.value = play

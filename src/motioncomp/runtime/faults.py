@@ -10,7 +10,6 @@ test the handlers; ``!STOP`` pauses the process there (SIGSTOP) until it gets SI
 - ``dataset:between-writes``: a dataset dir's ``episodes.npz`` is in place, ``meta.json`` not yet;
 - ``train:step``: a training step has finished (``train:step@7`` after step 7);
 - ``generate:demo``: the parent has received one demonstration;
-- ``stage:<key>``: a ``reproduce`` stage is about to run;
 - ``claim:<name>``: the output ``<name>`` has just been claimed (:mod:`motioncomp.runtime.claims`);
 - ``atomic-dir:<name>``: a directory output is built beside ``<name>``, not yet renamed into place.
 """

@@ -11,10 +11,12 @@ from __future__ import annotations
 
 
 def claim(text: str, holds: bool | None, evidence: str, *, short: str | None = None,
-          paper: str | float | None = None, ours: str | dict | float | None = None) -> dict:
-    """One entry of an experiment's ``claims`` list (``short`` defaults to ``text``)."""
-    return {"claim": text, "holds": None if holds is None else bool(holds), "evidence": evidence,
-            "short": short or text, "paper": paper, "ours": ours}
+          paper: str | float | None = None, ours: str | dict | float | None = None, timed: bool = False) -> dict:
+    """One entry of an experiment's ``claims`` list (``short`` defaults to ``text``); ``timed``: it is judged on
+    wall-clock seconds, so it depends on the machine and its load (marked ``"timed": true``)."""
+    out = {"claim": text, "holds": None if holds is None else bool(holds), "evidence": evidence,
+           "short": short or text, "paper": paper, "ours": ours}
+    return {**out, "timed": True} if timed else out
 
 
 def fraction_interval(fraction: float, n: int) -> dict:

@@ -14,9 +14,10 @@ TEXT = ("Each method's first sample per scene (single-sample success, the strict
         "Intervals: 95% bootstrap over scenes; ratios are of means against the raw skill at the same scenes; MMD-FK "
         "against a second raw draw at the same starts (the raw row is the noise floor). Methods: raw (ddpm), "
         "rejection (first of the draws whose sample states touch no obstacle), mpd (DDIM 15 steps, cost gradient "
-        "on the x0 estimate on the last 25% of levels, 4 inner steps, obstacle weight 10 plus smoothness), ours "
-        "(the constraint expert composed with the skill under ula / uhmc; smc with 4 particles also twists its "
-        "weights with the cost), trajopt (gradient descent on the mpd cost over the raw sample's control points). "
+        "on the x0 estimate on the last 25% of levels, 4 inner steps, weight 10 on the obstacle and goal terms "
+        "plus smoothness; the goal is the task's target), ours (the constraint expert of the obstacles and the same "
+        "goal, composed with the skill under ula / uhmc; smc with 4 particles also twists its weights with the "
+        "cost), trajopt (gradient descent on the mpd cost over the raw sample's control points). "
         "ompl (RRT-Connect from q0 to the raw sample's final joint state, 1 s, MuJoCo collision checks, OMPL's "
         "simplification; scenes whose goal state collides are skipped and count in none of its measures; a scene "
         "with no plan keeps the raw path). MPD counts a scene solved when any of 100 samples is collision-free; our "
@@ -55,18 +56,28 @@ def _ratio_claim(numbers: dict, t: dict, best: str) -> dict:
     cells, ok = [], []
     for s in numbers["settings"]:
         r = _get(numbers, s, "path", best)
-        raw = _get(numbers, s, "path", "raw")
-        if r is None or raw is None or r["jerk_ratio"]["value"] is None or r["duration_ratio"]["value"] is None:
+        if r is None or r["jerk_ratio"]["value"] is None or r["duration_ratio"]["value"] is None:
+            ok.append(None)
+            continue
+        ok.append(r["jerk_ratio"]["value"] <= t["jerk"] and r["duration_ratio"]["value"] <= t["duration"])
+        cells.append(f"{s}: jerk {r['jerk_ratio']['value']:.2f}, duration {r['duration_ratio']['value']:.2f}")
+    return claim(f"ours ({best}): jerk ratio <= {t['jerk']:g} and duration ratio <= {t['duration']:g} against the "
+                 "raw skill", _verdict(ok), "; ".join(cells) + ".", short="ours: smooth and fast", ours="; ".join(cells))
+
+
+def _seconds_claim(numbers: dict, t: dict, best: str) -> dict:
+    cells, ok = [], []
+    for s in numbers["settings"]:
+        r, raw = _get(numbers, s, "path", best), _get(numbers, s, "path", "raw")
+        if r is None or raw is None:
             ok.append(None)
             continue
         sec = r["seconds"] / max(raw["seconds"], 1e-12)
-        ok.append(r["jerk_ratio"]["value"] <= t["jerk"] and r["duration_ratio"]["value"] <= t["duration"]
-                  and sec <= t["seconds"])
-        cells.append(f"{s}: jerk {r['jerk_ratio']['value']:.2f}, duration {r['duration_ratio']['value']:.2f}, "
-                     f"{sec:.1f}x the raw seconds")
-    return claim(f"ours ({best}): jerk ratio <= {t['jerk']:g}, duration ratio <= {t['duration']:g} and <= "
-                 f"{t['seconds']:g}x the raw skill's seconds per sample", _verdict(ok),
-                 "; ".join(cells) + ".", short="ours: smooth and cheap", ours="; ".join(cells))
+        ok.append(sec <= t["seconds"])
+        cells.append(f"{s}: {sec:.1f}x the raw seconds ({r['seconds']:.3g} s against {raw['seconds']:.3g} s)")
+    return claim(f"ours ({best}) costs <= {t['seconds']:g}x the raw skill's seconds per sample (same batch size; "
+                 "wall clock on this machine)", _verdict(ok), "; ".join(cells) + ".", short="ours: cheap",
+                 ours="; ".join(cells), timed=True)
 
 
 def _per_setting(numbers: dict, fam: str, a: str, b: str, judge) -> tuple[bool | None, list[str]]:
@@ -131,7 +142,5 @@ def obstacle_claims(numbers: dict, config: dict, best: str | None) -> list[dict]
         return [claim("the obstacle study has scenes to judge", False, "no path scene was kept in any setting.",
                       short="obstacle scenes", ours="no path scenes")]
     t = config["targets"]
-    out = [_targets_claim(numbers, t, best), _ratio_claim(numbers, t, best), _mpd_claim(numbers, t, best),
-           _clutter_claim(numbers, best)]
-    out.append(_ompl_claim(numbers, best))
-    return out
+    return [_targets_claim(numbers, t, best), _ratio_claim(numbers, t, best), _seconds_claim(numbers, t, best),
+            _mpd_claim(numbers, t, best), _clutter_claim(numbers, best), _ompl_claim(numbers, best)]

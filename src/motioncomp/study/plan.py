@@ -26,7 +26,7 @@ from motioncomp.runtime.precision import resolve_precision
 from motioncomp.study import layout
 from motioncomp.study.cache import Pipeline, Stage, StageContext
 from motioncomp.study.evaluate import evaluate, evaluation_code
-from motioncomp.study.layout import Q0_FILE, Q0_KEY, SET_FILE, load_set
+from motioncomp.study.layout import Q0_FILE, Q0_KEY, SET_FILE
 from motioncomp.study.presets import ReproducePreset
 from motioncomp.study.stagecode import CODE, stage_code  # noqa: F401 (CODE: re-exported)
 from motioncomp.study.videos import VideoStages

@@ -5,7 +5,7 @@ The results hold one entry per experiment::
     {"title": str, "text": str,                       # a paragraph of context
      "tables": [{"title", "columns": [...], "rows": [[...]], "note": str}],
      "figures": ["fig.png", ...], "videos": ["clip.mp4", ...],   # relative to the report dir
-     "claims": [{"claim", "holds": bool | None, "evidence", "short", "paper", "ours"}]}
+     "claims": [{"claim", "holds": bool | None, "evidence", "short", "paper", "ours", "timed"?}]}
 
 plus top-level ``"meta"`` (preset, seeds, gamma, machine, timings). The renderer knows nothing
 about any single experiment: the scoreboard that opens the report has one row per claim of

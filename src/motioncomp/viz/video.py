@@ -119,6 +119,16 @@ def _check(q: np.ndarray, labels: Sequence[str] | None) -> np.ndarray:
     return q
 
 
+def hide_table_on_floor(model, scene, within: float = 0.005):
+    """``model`` with the scene's table plane made invisible where it lies within ``within`` m of the floor (z = 0):
+    two coplanar planes flicker in the render; the floor already shows where the table is."""
+    from motioncomp.scene.mjmodel import TABLE_GEOM
+
+    if scene.table is not None and abs(scene.table) < within:
+        model.geom_rgba[model.geom(TABLE_GEOM).id, 3] = 0.0
+    return model
+
+
 def render_frames(q: np.ndarray, width: int = 320, height: int = 240,
                   labels: Sequence[str] | None = None, scene=None) -> np.ndarray:
     """Frames (T, height, K*width, 3) uint8 for K trajectories ``q`` (K, T, 7) tiled side by side.
@@ -132,7 +142,7 @@ def render_frames(q: np.ndarray, width: int = 320, height: int = 240,
 
     q = _check(q, labels)
     arm_model = load_fr3(SCENE_ENTRY)  # the camera frames the arm alone, not the table plane or obstacles
-    model = arm_model if scene is None or scene.empty else scene_model(scene)
+    model = arm_model if scene is None or scene.empty else hide_table_on_floor(scene_model(scene), scene)
     data = mujoco.MjData(model)
     try:
         renderer = mujoco.Renderer(model, height, width, max_geom=10000)

@@ -128,11 +128,15 @@ def figures(ctx: StageContext, sets: dict, numbers: dict, config: dict) -> list[
         return []
     fig, axes = plt.subplots(1, len(settings), figsize=(5 * len(settings), 3.6), squeeze=False)
     for ax, s in zip(axes[0], settings):
-        for name, r in numbers["settings"][s]["path"].items():
-            xs = sorted(int(k) for k in r["success_by_obstacles"])
-            ax.plot(xs, [r["success_by_obstacles"][str(x)] for x in xs], "o-", label=name)
+        per = numbers["settings"][s]["path"]
+        counts = sorted({int(k) for r in per.values() for k in r["success_by_obstacles"]})
+        for k, (name, r) in enumerate(per.items()):
+            xs = sorted(int(c) for c in r["success_by_obstacles"])
+            shift = 0.06 * (k - (len(per) - 1) / 2)  # side by side, so methods with equal rates stay visible
+            ax.plot([x + shift for x in xs], [r["success_by_obstacles"][str(x)] for x in xs], "o-", label=name)
+        ax.set_xticks(counts)
         ax.set(title=f"{s}: path scenes", xlabel="obstacles in the scene", ylabel="single-sample success",
-               ylim=(-0.05, 1.05))
+               ylim=(-0.05, 1.05), xlim=(min(counts) - 0.5, max(counts) + 0.5))
     axes[0][-1].legend(fontsize=7)
     fig.tight_layout()
     out = ctx.dir / "success_vs_obstacles.png"
