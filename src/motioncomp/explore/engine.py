@@ -213,12 +213,13 @@ class Engine:
         return args + ["--constraint-weight", repr(float(c.weight))]
 
     def command(self, req: Request, out: Path) -> str:
-        """The exact ``motioncomp compose`` command line that writes this request's samples to ``out``."""
+        """The exact ``motioncomp compose`` command line that writes this request's samples to ``out`` (with the
+        torch threads this process samples with: a CPU's float reductions, so the last bits, depend on them)."""
         argv = ["motioncomp", "compose", *map(str, self.runs), "--out", str(out),
                 "--weights", ",".join(repr(float(w)) for w in req.weights), "--mode", req.mode,
                 "--sampler", req.sampler, "--steps", str(req.steps), "--n", str(req.n), "--seed", str(req.seed),
                 "--obs", self.obs_argument(req, out), "--device", self.device, "--precision", self.precision,
-                *self.constraint_arguments(req, out)]
+                "--threads", str(torch.get_num_threads()), *self.constraint_arguments(req, out)]
         return shlex.join(argv)
 
     def save(self, req: Request, out: Path) -> str:
