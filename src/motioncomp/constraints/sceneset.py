@@ -71,9 +71,10 @@ class SceneSetCost:
             raise MotioncompError("a trajectory starts at none of the scene set's start states")
         return idx
 
-    def distances(self, q: torch.Tensor) -> torch.Tensor:
-        """Signed distances (B, T', S, K) from the arm spheres to each row's obstacles and table (T' states)."""
-        idx = self.rows(q)
+    def distances(self, q: torch.Tensor, idx: torch.Tensor | None = None) -> torch.Tensor:
+        """Signed distances (B, T', S, K) from the arm spheres to each row's obstacles and table (T' states);
+        ``idx``: the rows' scene indices, where the caller already has them (:meth:`rows`)."""
+        idx = self.rows(q) if idx is None else idx
         sub = state_subset(q.shape[1], self.states)
         p = self.arm.centres(q if sub is None else q[:, sub.to(q.device)])  # (B, T, S, 3)
         r = self.arm.radii(p)
@@ -92,8 +93,9 @@ class SceneSetCost:
 
     def __call__(self, q: torch.Tensor) -> torch.Tensor:
         """The cost (B,) of trajectories q (B, T, 7)."""
-        cost = hinge2(CM * (self.demand.to(q)[self.rows(q)][:, None] - self.distances(q))).flatten(1).sum(1)
+        idx = self.rows(q)
+        cost = hinge2(CM * (self.demand.to(q)[idx][:, None] - self.distances(q, idx))).flatten(1).sum(1)
         if self.goals is None:
             return cost
-        err = torch.linalg.vector_norm(ee_positions(q[:, -1]) - self.goals.to(q)[self.rows(q)], dim=-1)
+        err = torch.linalg.vector_norm(ee_positions(q[:, -1]) - self.goals.to(q)[idx], dim=-1)
         return cost + hinge2(CM * (err - self.goal_tolerance))

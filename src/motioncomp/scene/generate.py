@@ -139,7 +139,7 @@ def scene_set(draws: np.ndarray, ee: np.ndarray, family: str, n: int, seed: int,
     """Up to ``n`` scenes, at most one per start, from raw draws (S, D, T, 7) with end-effector paths ee (S, D, T, 3).
 
     ``family`` ``path``: a :func:`path_scene` kept when at least half of that start's draws touch it (MuJoCo
-    meshes at the draws' states), its obstacles clear of the arm's meshes at the draws' median end pose when ``free_end``
+    meshes at the draws' states), its obstacles clear of the arm's spheres at the draws' median end pose when ``free_end``
     (so the skill's own end stays reachable and task success is possible); ``clutter``: a :func:`clutter_scene`
     kept when none does. Each start gets up to ``attempts`` scenes (no path scene when its median path is shorter
     than :data:`MIN_PATH`); returns the chosen starts' indices and their scenes, in start order.
