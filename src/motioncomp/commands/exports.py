@@ -10,6 +10,7 @@ and why); without ``skip_infeasible`` any such trajectory is a one-line error an
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 from typing import Literal
 
@@ -23,6 +24,8 @@ from motioncomp.runtime.errors import MotioncompError
 ExportFormat = Literal["lerobot", "csv", "npz", "ros2", "onnx"]
 TIMED_SUFFIX = {"csv": ".csv", "npz": ".npz", "ros2": ".mcap"}
 TOLERANCE = 1e-9  # relative slack on a limit, for float rounding only
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+STREAM_ARRAYS = {f"{k}.npy" for k in ("trajectory", "step", "t", "position", "velocity", "acceleration", "header")}
 
 
 def command_stream(path: np.ndarray, limits: JointLimits, speed: float, dt: float) -> TimedTrajectory:
@@ -95,9 +98,38 @@ def check_timed_out(out: Path, fmt: str, overwrite: bool) -> Path:
             raise MotioncompError(f"--out {out} is inside an existing {kind} ({parent}); choose another --out")
     if out.is_dir():
         raise MotioncompError(f"--out {out} is an existing directory; a {fmt} export is a {suffix} file")
+    if (out.exists() or out.is_symlink()) and not is_timed_export(out, fmt):
+        raise MotioncompError(f"--out {out} exists and is not a motioncomp {fmt} export; not replacing it, "
+                              "even with --overwrite")
     if out.exists() and not overwrite:
         raise MotioncompError(f"--out {out} already exists (pass --overwrite to replace it)")
     return out
+
+
+def is_timed_export(path: Path, fmt: str) -> bool:
+    """Whether ``path`` is a regular file that a ``fmt`` export of this package wrote, by its marker: the CSV's
+    first comment line, the .npz's stream arrays and header, the bag's MCAP magic and metadata topic. A symlink is
+    judged by what it points at (the export replaces the link, never its target)."""
+    from motioncomp.export.ros2 import METADATA_TOPIC
+    from motioncomp.export.streams import CSV_MARK
+
+    path = Path(path)
+    if not path.is_file():
+        return False
+    if fmt == "npz":
+        try:
+            with zipfile.ZipFile(path) as z:
+                return STREAM_ARRAYS <= set(z.namelist())
+        except (zipfile.BadZipFile, OSError):
+            return False
+    try:
+        with open(path, "rb") as f:
+            head = f.read(1 << 16)
+    except OSError:
+        return False
+    if fmt == "csv":
+        return head.startswith(CSV_MARK.encode())
+    return head.startswith(MCAP_MAGIC) and METADATA_TOPIC.encode() in head
 
 
 def export_timed(source: Path, out: Path, fmt: str, *, speed: float = 1.0, topic: str | None = None,
@@ -111,6 +143,7 @@ def export_timed(source: Path, out: Path, fmt: str, *, speed: float = 1.0, topic
     out = check_timed_out(out, fmt, overwrite)
     if topic is not None and fmt != "ros2":
         raise MotioncompError("--topic applies to --format ros2 only")
+    topic = ros2.check_topic(ros2.DEFAULT_TOPIC if topic is None else topic)  # '' is no topic, not the default
     ts = load_trajectories(source)
     limits = fr3_limits()
     timed, skipped = time_set(ts.q, speed, CONTROL_DT, limits)
@@ -124,7 +157,7 @@ def export_timed(source: Path, out: Path, fmt: str, *, speed: float = 1.0, topic
             "skipped": {str(i): why for i, why in skipped.items()}}
     header = streams.stream_header(limits, CONTROL_DT, meta)
     if fmt == "ros2":
-        ros2.write_ros2_bag(out, timed, joint_names(), topic or ros2.DEFAULT_TOPIC, header)
+        ros2.write_ros2_bag(out, timed, joint_names(), topic, header)
     else:
         (streams.write_stream_csv if fmt == "csv" else streams.write_stream_npz)(out, timed, header)
     note = f"; not written: {skipped_line(skipped, len(ts))}" if skipped else ""

@@ -19,6 +19,7 @@ from typing import Callable, Iterator, Sequence
 
 from motioncomp.runtime.claims import claim
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import resolved
 
 # Output kinds and how to recognise an existing one.
 DATASET, TRAJECTORIES, RUN = "dataset directory", "trajectory file", "run directory"
@@ -102,8 +103,8 @@ def check_apart(inputs: Named, outputs: Named) -> None:
 
     Paths are compared resolved (symlinks followed), so another spelling of a path is the same path.
     """
-    given_in = [(flag, Path(p), Path(p).resolve()) for flag, p in inputs if p is not None]
-    given_out = [(flag, Path(p), Path(p).resolve()) for flag, p in outputs if p is not None]
+    given_in = [(flag, Path(p), resolved(p, flag)) for flag, p in inputs if p is not None]
+    given_out = [(flag, Path(p), resolved(p, flag)) for flag, p in outputs if p is not None]
     for i, (flag, path, real) in enumerate(given_out):
         for in_flag, in_path, in_real in given_in:
             if how := _relation(real, in_real):

@@ -10,6 +10,7 @@ from motioncomp.runtime.resources import check_memory
 
 CONFIG_FILE = "config.json"
 FORMAT = "motioncomp-policy/1"
+CONFIG_LIMIT = 4 << 20  # bytes: a config is a few kB
 
 
 def read_config(run_dir: Path) -> dict:
@@ -17,7 +18,7 @@ def read_config(run_dir: Path) -> dict:
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise MotioncompError(f"no run directory at {run_dir}")
-    config = read_json(run_dir / CONFIG_FILE)
+    config = read_json(run_dir / CONFIG_FILE, CONFIG_LIMIT, "run config")
     if not isinstance(config, dict) or config.get("format") != FORMAT:
         raise MotioncompError(f"{run_dir / CONFIG_FILE} is not a motioncomp policy config (format {FORMAT})")
     for key in ("model", "schedule", "representation"):

@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
-from motioncomp.export.layout import is_lerobot_dir
+from motioncomp.export.layout import INFO_PATH
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.trajectories.readers import TrajectoryReader
 
@@ -41,4 +41,9 @@ def _read_lerobot(path: Path) -> "TrajectorySet":
     return read_lerobot(Path(path))
 
 
-LEROBOT_READER = TrajectoryReader("lerobot", lambda path: is_lerobot_dir(Path(path)), _read_lerobot)
+def _has_info(path: Path) -> bool:
+    """A directory with ``meta/info.json`` is read as LeRobot, so a broken info.json is reported as such."""
+    return Path(path).is_dir() and (Path(path) / INFO_PATH).is_file()
+
+
+LEROBOT_READER = TrajectoryReader("lerobot", _has_info, _read_lerobot)

@@ -20,6 +20,7 @@ DATA_PATH = DATA_DIR + "/" + CHUNK_FILE_PATTERN + ".parquet"
 EPISODES_PATH = EPISODES_DIR + "/" + CHUNK_FILE_PATTERN + ".parquet"
 # Not part of LeRobot's layout (its loader ignores it): the trajectory set's own metadata, for the round trip.
 MOTIONCOMP_META_PATH = "meta/motioncomp.json"
+INFO_LIMIT = 16 << 20  # bytes read at most of info.json or motioncomp.json (ours are a few kB)
 # Columns of the episodes table that LeRobot ignores, for the round trip.
 LABEL_COLUMN = "motioncomp/label"
 PARAMS_COLUMN = "motioncomp/params"

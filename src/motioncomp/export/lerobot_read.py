@@ -7,6 +7,8 @@ An export of this package also brings back the labels, parameters and metadata i
 
 from __future__ import annotations
 
+import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -89,9 +91,12 @@ def read_lerobot(path: Path) -> TrajectorySet:
     from motioncomp.robot.kinematics import default_fk
 
     root = Path(path)
-    if not layout.is_lerobot_dir(root):
-        raise MotioncompError(f"{root} is not a LeRobot dataset (no readable {layout.INFO_PATH})")
-    info = read_json(root / layout.INFO_PATH)
+    if not (root / layout.INFO_PATH).is_file():
+        raise MotioncompError(f"{root} is not a LeRobot dataset (no {layout.INFO_PATH})")
+    info = read_json(root / layout.INFO_PATH, layout.INFO_LIMIT, "LeRobot info.json")
+    if not (isinstance(info, dict) and "codebase_version" in info and isinstance(info.get("features"), dict)):
+        raise MotioncompError(f"LeRobot dataset {root}: {layout.INFO_PATH} must be an object with "
+                              "'codebase_version' and a 'features' object")
     version = str(info.get("codebase_version"))
     if not version.startswith("v3."):
         raise MotioncompError(f"{root}: LeRobot codebase {version} is not supported (v3.x only)")
@@ -103,11 +108,15 @@ def read_lerobot(path: Path) -> TrajectorySet:
     label, params = _episode_extras(root, len(q))
     meta_path = root / layout.MOTIONCOMP_META_PATH
     if meta_path.is_file():
-        meta = read_json(meta_path)
+        meta = read_json(meta_path, layout.INFO_LIMIT, "LeRobot motioncomp.json")
     else:
         label = task.astype(np.int64)
         fps = info.get("fps")
-        dt = 1.0 / fps if isinstance(fps, (int, float)) and fps > 0 else None
+        numeric = isinstance(fps, (int, float)) and not isinstance(fps, bool)  # JSON true is Python's 1
+        if fps is not None and not (numeric and math.isfinite(fps) and fps > 0):
+            raise MotioncompError(f"LeRobot dataset {root}: {layout.INFO_PATH} 'fps' must be a positive number, "
+                                  f"got {json.dumps(fps)}")
+        dt = None if fps is None else 1.0 / fps
         names = _task_texts(root)
         if names and label.max() >= len(names):
             raise MotioncompError(f"LeRobot dataset {root}: task_index {label.max()} is not in "

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import uuid
 from pathlib import Path
@@ -46,6 +47,26 @@ def _typestore():
 def _duration(store, seconds: float):
     ns = int(round(seconds * 1e9))
     return store.types["builtin_interfaces/msg/Duration"](sec=ns // 10**9, nanosec=ns % 10**9)
+
+
+_TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def check_topic(topic: str) -> str:
+    """``topic`` if it is a fully qualified ROS 2 topic name (rcl's rules: starts with '/', tokens of ASCII letters,
+    digits and '_' that do not start with a digit, no '//', no trailing '/'), else a one-line error."""
+    if not isinstance(topic, str) or not topic.startswith("/") or topic == "/" or topic.endswith("/"):
+        why = "it must start with '/' and name a topic after it"
+    elif "//" in topic:
+        why = "it holds an empty token ('//')"
+    else:
+        bad = next((t for t in topic[1:].split("/") if not _TOKEN.fullmatch(t)), None)
+        if bad is None:
+            return topic
+        why = (f"token {bad!r} starts with a digit" if bad[:1].isdigit() else
+               f"token {bad!r} holds characters other than ASCII letters, digits and '_'")
+    raise MotioncompError(f"--topic {topic!r} is not a valid ROS 2 topic name: {why} "
+                          "(like /arm/joint_trajectory)")
 
 
 def trajectory_message(store, timed: TimedTrajectory, joint_names: Sequence[str]):
@@ -81,8 +102,7 @@ def _write(bag_dir: Path, streams: Sequence[tuple[int, TimedTrajectory]], joint_
 def write_ros2_bag(path: Path, streams: Sequence[tuple[int, TimedTrajectory]], joint_names: Sequence[str],
                    topic: str = DEFAULT_TOPIC, metadata: dict | None = None) -> Path:
     """Write ``streams`` ((index, timed trajectory) pairs) as one MCAP file at ``path``, atomically."""
-    if not topic.startswith("/") or any(c.isspace() for c in topic):
-        raise MotioncompError(f"--topic must be an absolute ROS 2 topic name like /arm/joint_trajectory, got '{topic}'")
+    check_topic(topic)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     work = path.parent / f".{path.name}.{uuid.uuid4().hex[:12]}.tmp"

@@ -25,6 +25,7 @@ from motioncomp.robot.timing import TimedTrajectory
 from motioncomp.runtime.files import atomic_save_npz, atomic_write_text, json_default
 
 UNITS = {"t": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2"}
+CSV_MARK = "# motioncomp joint command stream"  # the CSV's first line starts so: export --overwrite replaces only these
 
 
 def column_names(dof: int) -> list[str]:
@@ -43,7 +44,7 @@ def stream_header(limits: JointLimits, dt: float, meta: dict) -> dict:
 
 def header_lines(header: dict) -> list[str]:
     """The CSV's comment lines: one ``# key: value`` per header entry, values as compact JSON."""
-    lines = ["# motioncomp joint command stream (one row per control period, each trajectory from rest to rest)"]
+    lines = [f"{CSV_MARK} (one row per control period, each trajectory from rest to rest)"]
     for key, value in header.items():
         lines.append(f"# {key}: {json.dumps(value, default=json_default)}")
     return lines

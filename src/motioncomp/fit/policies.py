@@ -27,6 +27,7 @@ from motioncomp.sampling.composition import MODES
 from motioncomp.trajectories import TrajectorySet, load_trajectories
 
 FIT_FORMAT = "motioncomp-fit/1"
+FIT_LIMIT = 16 << 20  # bytes read at most of a FIT.json (ours are a few kB)
 
 
 @dataclass(frozen=True)
@@ -174,7 +175,7 @@ def weights_from_fit(path: Path, runs: Sequence[Path], weights: Sequence[float] 
     ``runs`` must list the FIT's policies in its order with equal content hashes; ``weights`` must be
     None (the FIT gives them) and ``mode`` must be the FIT's.
     """
-    doc = check_fit_document(read_json(Path(path)), Path(path))
+    doc = check_fit_document(read_json(Path(path), FIT_LIMIT, "FIT.json"), Path(path))
     if weights is not None:
         raise MotioncompError("give --weights or --weights-from, not both")
     fitted = doc["policies"]

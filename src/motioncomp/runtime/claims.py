@@ -22,11 +22,12 @@ from typing import Iterator
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.faults import fault_point
+from motioncomp.runtime.files import resolved
 
 
 def lock_path(path: Path) -> Path:
     """The lock file that claims ``path``: ``.NAME.lock`` beside the resolved path (symlinks followed)."""
-    path = Path(path).resolve()
+    path = resolved(path, "cannot claim")
     if not path.name:
         raise MotioncompError(f"cannot claim {path}: it has no name")
     return path.parent / f".{path.name}.lock"

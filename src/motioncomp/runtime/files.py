@@ -11,6 +11,8 @@ import json
 import os
 import re
 import shutil
+import stat
+import sys
 import tempfile
 import uuid
 from pathlib import Path
@@ -129,14 +131,77 @@ def json_default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def read_json(path: Path) -> dict:
-    """Read a JSON object, raising a one-line :class:`MotioncompError` if missing or corrupt."""
+MIB = 1 << 20
+JSON_LIMIT = 64 * MIB  # read_json's default: far above any JSON file motioncomp writes
+
+
+def _file_kind(mode: int) -> str:
+    """What a non-regular file is, for a message."""
+    for test, name in ((stat.S_ISDIR, "directory"), (stat.S_ISCHR, "character device"), (stat.S_ISBLK, "block device"),
+                       (stat.S_ISFIFO, "FIFO"), (stat.S_ISSOCK, "socket")):
+        if test(mode):
+            return name
+    return "special file"
+
+
+def read_bytes_limited(path: Path, limit: int, what: str = "file") -> bytes:
+    """The bytes of the regular file ``path``, refused with a one-line error naming ``what`` when it is missing,
+    unreadable, a symlink loop, not a regular file (a device such as /dev/zero, a FIFO, a directory) or larger than
+    ``limit`` bytes; at most ``limit + 1`` bytes are ever read, so a file that grows while read is refused too."""
     path = Path(path)
-    if not path.is_file():
-        raise MotioncompError(f"file not found: {path}")
     try:
-        return json.loads(path.read_text())
+        st = os.stat(path)
+        if not stat.S_ISREG(st.st_mode):
+            raise MotioncompError(f"{what} {path} is a {_file_kind(st.st_mode)}, not a regular file")
+        if st.st_size > limit:
+            raise MotioncompError(f"{what} {path} is {st.st_size / MIB:.1f} MiB, over the {limit / MIB:g} MiB "
+                                  f"limit for a {what}")
+        with open(path, "rb") as f:
+            data = f.read(limit + 1)
+    except FileNotFoundError:
+        raise MotioncompError(f"{what} not found: {path}") from None
     except PermissionError:
         raise MotioncompError(f"cannot read {path}: permission denied") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise MotioncompError(f"corrupt JSON file {path}: {e}") from None
+    except OSError as e:  # a symlink loop (ELOOP), a name too long, an I/O error
+        raise MotioncompError(f"cannot read {what} {path}: {e.strerror or e}") from None
+    if len(data) > limit:
+        raise MotioncompError(f"{what} {path} is over the {limit / MIB:g} MiB limit for a {what}")
+    return data
+
+
+def read_text_limited(path: Path, limit: int, what: str = "file") -> str:
+    """:func:`read_bytes_limited` decoded as UTF-8 (a leading BOM dropped), with a one-line error for other bytes."""
+    data = read_bytes_limited(path, limit, what)
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise MotioncompError(f"{what} {path} is not UTF-8 text (byte {e.start}: {data[e.start:e.start + 1]!r})"
+                              ) from None
+
+
+def parse_json(text: str, what: str) -> Any:
+    """``json.loads(text)`` with one-line errors ``"{what}: reason"``: invalid JSON, nesting too deep for the
+    parser (a RecursionError) and integers too long to convert (Python's int digit limit)."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise MotioncompError(f"{what}: {e.msg} (line {e.lineno}, column {e.colno})") from None
+    except RecursionError:
+        raise MotioncompError(f"{what}: nested too deeply to read") from None
+    except ValueError:  # int() past sys.get_int_max_str_digits()
+        raise MotioncompError(f"{what}: a number with too many digits ({sys.get_int_max_str_digits()} at most)") from None
+
+
+def read_json(path: Path, limit: int = JSON_LIMIT, what: str = "file") -> Any:
+    """Read a JSON document, at most ``limit`` bytes, raising a one-line :class:`MotioncompError` if missing, not a
+    regular file, too large or corrupt (:func:`read_text_limited`, :func:`parse_json`)."""
+    path = Path(path)
+    return parse_json(read_text_limited(path, limit, what), f"corrupt JSON file {path}")
+
+
+def resolved(path: Path, flag: str = "path") -> Path:
+    """``path`` resolved (symlinks followed), with a one-line error for a symlink loop instead of a RuntimeError."""
+    try:
+        return Path(path).resolve()
+    except (RuntimeError, OSError) as e:
+        raise MotioncompError(f"{flag} {path}: cannot resolve it ({e})") from None

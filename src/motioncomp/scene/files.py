@@ -11,17 +11,17 @@ Every obstacle may carry a ``name``; ``quat`` is optional (identity); ``table`` 
 
 from __future__ import annotations
 
-import json
 from dataclasses import fields
 from pathlib import Path
 
 from motioncomp.runtime.errors import MotioncompError
-from motioncomp.runtime.files import atomic_write_json
-from motioncomp.scene.shapes import SHAPES, Obstacle, Scene
+from motioncomp.runtime.files import MIB, atomic_write_json, parse_json, read_text_limited
+from motioncomp.scene.shapes import SHAPES, Obstacle, Scene, number
 
 FORMAT = "motioncomp-scene"
 VERSION = 1
 TOP_KEYS = ("format", "version", "obstacles", "table")
+SCENE_LIMIT = 16 * MIB  # bytes: 500 obstacles take about 60 kB
 
 
 def _keys(cls) -> tuple[str, ...]:
@@ -62,7 +62,7 @@ def scene_from_dict(d: dict, where: str = "scene") -> Scene:
         raise MotioncompError(f"{where}: unknown key(s) {', '.join(map(repr, extra))} (valid: {', '.join(TOP_KEYS)})")
     if d.get("format") != FORMAT:
         raise MotioncompError(f"{where}: 'format' must be {FORMAT!r}, got {d.get('format')!r}")
-    if d.get("version") != VERSION:
+    if type(d.get("version")) is not int or d["version"] != VERSION:  # true == 1 in Python
         raise MotioncompError(f"{where}: unsupported scene version {d.get('version')!r} (this motioncomp reads {VERSION})")
     obstacles = d.get("obstacles", [])
     if not isinstance(obstacles, list):
@@ -72,10 +72,7 @@ def scene_from_dict(d: dict, where: str = "scene") -> Scene:
     if table is not None:
         if not isinstance(table, dict) or set(table) != {"height"}:
             raise MotioncompError(f"{where}: 'table' must be {{\"height\": z}} or null, got {table!r}")
-        try:
-            table = float(table["height"])
-        except (TypeError, ValueError):
-            raise MotioncompError(f"{where}: table height must be a number, got {table['height']!r}") from None
+        table = number(table["height"], f"{where}: table height")
     try:
         return Scene(obs, table)
     except MotioncompError as e:
@@ -102,14 +99,7 @@ def scene_to_dict(scene: Scene) -> dict:
 def load_scene(path: str | Path) -> Scene:
     """Read and validate a scene file (one-line errors for a missing file, bad JSON, bad content)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise MotioncompError(f"cannot read scene file {path}: {e.strerror or e}") from None
-    try:
-        d = json.loads(text, parse_constant=lambda c: float("nan"))
-    except json.JSONDecodeError as e:
-        raise MotioncompError(f"scene file {path} is not valid JSON: {e.msg} at line {e.lineno}") from None
+    d = parse_json(read_text_limited(path, SCENE_LIMIT, "scene file"), f"scene file {path} is not valid JSON")
     return scene_from_dict(d, f"scene file {path}")
 
 

@@ -16,11 +16,24 @@ from motioncomp.runtime.errors import MotioncompError
 Vec3 = tuple[float, float, float]
 
 
+def number(value, what: str) -> float:
+    """``value`` (a number or a numeric string) as a float; a boolean (JSON ``true`` is Python's 1) or anything else
+    is a one-line error naming ``what``."""
+    if isinstance(value, (bool, np.bool_)):
+        raise MotioncompError(f"{what} must be a number, got {str(bool(value)).lower()}")
+    try:
+        return float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise MotioncompError(f"{what} must be a number, got {value!r}") from None
+
+
 def vec(value, what: str, n: int = 3) -> tuple[float, ...]:
     """``value`` as ``n`` finite floats, or a one-line error naming ``what``."""
     try:
+        if isinstance(value, (str, bytes, dict)) or any(isinstance(v, (bool, np.bool_)) for v in value):
+            raise ValueError  # a string's characters, a dict's keys, JSON true (Python's 1) are no numbers
         out = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise MotioncompError(f"{what} must be {n} numbers, got {value!r}") from None
     if len(out) != n:
         raise MotioncompError(f"{what} must be {n} numbers, got {len(out)}")
@@ -31,10 +44,7 @@ def vec(value, what: str, n: int = 3) -> tuple[float, ...]:
 
 def positive(value, what: str) -> float:
     """``value`` as a finite float > 0, or a one-line error naming ``what``."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise MotioncompError(f"{what} must be a number, got {value!r}") from None
+    v = number(value, what)
     if not (math.isfinite(v) and v > 0):
         raise MotioncompError(f"{what} must be a finite positive number (metres), got {value!r}")
     return v
@@ -120,7 +130,7 @@ class Scene:
             if not isinstance(o, (Sphere, Box, Capsule)):
                 raise MotioncompError(f"a scene obstacle must be a sphere, box or capsule, got {type(o).__name__}")
         if self.table is not None:
-            t = float(self.table)
+            t = number(self.table, "table height")
             if not math.isfinite(t):
                 raise MotioncompError(f"table height must be finite, got {self.table!r}")
             object.__setattr__(self, "table", t)

@@ -17,13 +17,15 @@ import numpy as np
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.faults import fault_point
-from motioncomp.runtime.files import atomic_save_npz, atomic_write_json, json_default, read_json, remove_stale_temporaries
+from motioncomp.runtime.files import (atomic_save_npz, atomic_write_json, json_default, parse_json, read_json,
+                                      remove_stale_temporaries)
 from motioncomp.trajectories.checks import check_meta, check_set, real_array
 from motioncomp.trajectories.readers import read_registered
 from motioncomp.trajectories.trajectory_set import TrajectorySet
 
 EPISODES_FILE = "episodes.npz"
 META_FILE = "meta.json"
+META_LIMIT = 64 << 20  # bytes read at most of a meta.json (ours are a few kB)
 
 
 def save_trajectories(path: Path, traj: TrajectorySet) -> None:
@@ -62,7 +64,7 @@ def _read_npz(npz_path: Path) -> dict:
                 raise MotioncompError(f"{npz_path} has no 'q' array (keys: {sorted(files)})")
             out = {k: np.asarray(z[k]) for k in ("q", "ee", "label", "params") if k in files}
             if "meta" in files:
-                out["meta"] = json.loads(str(z["meta"]))
+                out["meta"] = parse_json(str(z["meta"]), f"corrupt trajectory file {npz_path}: its 'meta'")
             return out
     except PermissionError:
         raise MotioncompError(f"cannot read trajectory file {npz_path}: permission denied") from None
@@ -95,7 +97,7 @@ def load_trajectories(path: Path) -> TrajectorySet:
     z = _read_npz(npz_path)
     meta = check_meta(z.get("meta"), npz_path) if "meta" in z else None
     if path.is_dir() and (path / META_FILE).exists():
-        stored = check_meta(read_json(path / META_FILE), path / META_FILE)
+        stored = check_meta(read_json(path / META_FILE, META_LIMIT, "dataset meta.json"), path / META_FILE)
         if meta is not None and stored != meta:
             raise MotioncompError(f"{path}: {META_FILE} does not match the metadata inside {EPISODES_FILE} "
                                   "(an interrupted write?); write the dataset again")
