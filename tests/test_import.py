@@ -107,7 +107,9 @@ def test_out_of_limit_episodes_are_rejected_and_counted(tmp_path, capsys):
     code, cap = run_cli(["import", str(tmp_path / "d.npz"), "--out", str(tmp_path / "ok")], capsys)
     assert code == 0 and "wrote 2 of 3 episodes" in cap.out and "1 rejected" in cap.out
     meta = load_trajectories(tmp_path / "ok").meta["import"]
-    assert meta["rejected_episodes"] == [1] and meta["kept_episodes"] == [0, 2]
+    assert meta["rejected"] == ["episode 1"] and meta["kept"] == ["episode 0", "episode 2"]
+    assert "rejected episode 1: joint 1 = 2.7437 rad at t = 0.500 s is above" not in cap.out  # the first frame outside
+    assert "rejected episode 1: joint 1 = 2.7637 rad at t = 0.600 s is above the FR3's 2.7437; 5 of 11" in cap.out
 
 
 def test_bad_input_one_line_errors_nothing_written(tmp_path, capsys):

@@ -1,26 +1,26 @@
 """Import demonstrations recorded elsewhere as a motioncomp dataset that train, plot, evaluate and fit take.
 
 Episodes (:mod:`motioncomp.export.demo_readers`) are checked (FR3 dof, finite values, finite and
-strictly increasing times, at least two frames: one-line errors naming the episode), resampled to
-L+1 states (:func:`resample`) and checked against the FR3's joint limits; an episode that leaves
-them is rejected and counted (``meta["import"]``), the rest are written, atomically, with
-``motioncomp.trajectories.save_trajectories``.
+strictly increasing times, at least two frames: one-line errors naming the episode), optionally cut
+into motions at rest, trimmed and checked against the FR3's joint limits
+(:mod:`motioncomp.export.import_steps`: a piece that leaves them is rejected and counted, with its
+first violation, in ``meta["import"]``), resampled to L+1 states (:func:`resample`), and written,
+atomically, with ``motioncomp.trajectories.save_trajectories``.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from motioncomp.export.demo_readers import Episode, detect_format, read_episodes
+from motioncomp.export.import_steps import ImportOptions
 from motioncomp.robot.fr3 import DOF, ROBOT_NAME
-from motioncomp.robot.limits import fr3_limits
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.trajectories import TrajectorySet, save_trajectories
 
-Resample = Literal["time", "arc"]
 UNIFORM_TOLERANCE = 1e-6  # relative to the duration: float32 timestamps of evenly timed frames
 
 
@@ -38,10 +38,11 @@ def check_episode(index: int, t: np.ndarray, q: np.ndarray) -> None:
         raise MotioncompError(f"episode {index}: times are not strictly increasing ({t[k]:g} s then {t[k + 1]:g} s "
                               f"at frames {k} and {k + 1})")
     if not np.isfinite(q).all():
-        raise MotioncompError(f"episode {index}: joint positions contain NaN or infinite values")
+        k, j = np.argwhere(~np.isfinite(q))[0]
+        raise MotioncompError(f"episode {index}: joint {j + 1} is {q[k, j]} at frame {k} (t = {t[k]:g} s)")
 
 
-def resample(t: np.ndarray, q: np.ndarray, horizon: int, how: Resample = "time") -> np.ndarray:
+def resample(t: np.ndarray, q: np.ndarray, horizon: int, how: str = "time") -> np.ndarray:
     """``q`` (K, dof) at L+1 = ``horizon`` + 1 points, by linear interpolation between frames.
 
     ``time``: points equally spaced in time from the first to the last frame. ``arc``: equally
@@ -78,40 +79,41 @@ def _horizon(episodes: Sequence[Episode], horizon: int | None) -> int:
     return frames.pop() - 1
 
 
-def demonstrations(source: Path, fmt: str | None = None, state_key: str | None = None, horizon: int | None = None,
-                   how: Resample = "time") -> TrajectorySet:
-    """The episodes of ``source`` as a trajectory set of L+1 states each (``horizon`` L: default, the episodes' own).
+def demonstrations(source: Path, opts: ImportOptions | None = None) -> TrajectorySet:
+    """The episodes of ``source`` as a trajectory set of L+1 states each (``opts.horizon`` L: default, the
+    episodes' own), split, trimmed and limit-checked as ``opts`` says (:mod:`motioncomp.export.import_steps`).
 
     ``meta`` records the source, dt (the median episode duration / L), and under ``import`` the
-    format, resampling and the episodes rejected for leaving the joint limits.
+    format, columns and units, resampling, the counts (episodes, segments, trimmed frames, rejected)
+    and ``notes``: what the import did, one line each, as the command prints them.
     """
-    fmt = fmt or detect_format(source)
-    episodes, described = read_episodes(Path(source), fmt, state_key)
+    from motioncomp.export.import_steps import select_pieces
+
+    opts = opts or ImportOptions()
+    fmt = opts.fmt or detect_format(source)
+    episodes, described = read_episodes(Path(source), fmt, opts.state_key, **opts.table_options())
     if not episodes:
         raise MotioncompError(f"{source} holds no episodes")
     for i, (t, q) in enumerate(episodes):
         check_episode(i, t, q)
-    L = _horizon(episodes, horizon)
-    limits = fr3_limits()
-    kept, rejected = [], []
-    for i, (t, q) in enumerate(episodes):
-        path = resample(t, q, L, how)
-        (kept if limits.margin(path).min() >= 0 else rejected).append((i, path, t[-1] - t[0]))
-    if not kept:
-        raise MotioncompError(f"all {len(episodes)} episodes leave the FR3's joint limits; nothing written")
-    meta = {"robot": {"name": ROBOT_NAME, "dof": DOF}, "dt": float(np.median([d for *_, d in kept])) / L,
-            "L": L, "n": len(kept), "spec": f"import({Path(source).name})", "source": str(Path(source).resolve()),
-            "import": {**described, "resample": how, "episodes": len(episodes), "kept_episodes": [i for i, *_ in kept],
-                       "rejected_outside_joint_limits": len(rejected), "rejected_episodes": [i for i, *_ in rejected]}}
-    return TrajectorySet.from_joints(np.stack([p for _, p, _ in kept]), meta=meta)
+    sel = select_pieces(episodes, opts)
+    L = _horizon([(p.t, p.q) for p in sel.kept], opts.horizon)
+    paths = np.stack([resample(p.t, p.q, L, opts.how) for p in sel.kept])
+    durations = [p.t[-1] - p.t[0] for p in sel.kept]
+    meta = {"robot": {"name": ROBOT_NAME, "dof": DOF}, "dt": float(np.median(durations)) / L,
+            "L": L, "n": len(sel.kept), "spec": f"import({Path(source).name})", "source": str(Path(source).resolve()),
+            "import": {**described, "resample": opts.how, "episodes": len(episodes), "robot": opts.robot,
+                       "margin_rad": opts.margin, "kept": [p.name for p in sel.kept], **sel.counts,
+                       "notes": sel.notes}}
+    return TrajectorySet.from_joints(paths, meta=meta)
 
 
-def import_demonstrations(source: Path, out: Path, *, fmt: str | None = None, state_key: str | None = None,
-                          horizon: int | None = None, how: Resample = "time", overwrite: bool = False) -> TrajectorySet:
+def import_demonstrations(source: Path, out: Path, opts: ImportOptions | None = None, *,
+                          overwrite: bool = False) -> TrajectorySet:
     """:func:`demonstrations`, written at ``out`` (a dataset dir, or a .npz) atomically; the set is returned."""
     from motioncomp.export.atomic_dir import write_dir_atomically
 
-    ts = demonstrations(source, fmt, state_key, horizon, how)
+    ts = demonstrations(source, opts)
     out = Path(out)
     if out.suffix == ".npz":
         save_trajectories(out, ts)  # an atomic file write

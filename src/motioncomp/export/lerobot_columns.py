@@ -85,3 +85,14 @@ def check_totals(info: dict, episodes: int, frames: int, root: Path) -> None:
         stored = info.get(key)
         if stored is not None and (isinstance(stored, bool) or stored != actual):
             raise MotioncompError(f"{root}: info.json {key}={stored!r} contradicts the data ({actual})")
+
+
+def scalar_column(table: pa.Table, name: str, root: Path) -> np.ndarray:
+    """Column ``name`` as float64 (rows,): numbers, none null."""
+    col = table.column(name).combine_chunks()
+    if not _is_number(col.type):
+        raise MotioncompError(f"LeRobot dataset {root}: '{name}' must hold numbers, got {col.type}")
+    if col.null_count:
+        row = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
+        raise MotioncompError(f"LeRobot dataset {root}: '{name}' row {row} is null")
+    return np.asarray(col.to_numpy(zero_copy_only=False), dtype=np.float64)
