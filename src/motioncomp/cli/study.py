@@ -158,9 +158,10 @@ def train_many(
         train_cpus: CPUs and torch threads per training task on Ray without a GPU.
         progress: Show progress bars inside the stages.
     """
-    from motioncomp.commands.outputs import STUDY, check_out, hold_outputs
+    from motioncomp.commands.outputs import hold_outputs
+    from motioncomp.study.skills import check_train_many
 
-    hold_outputs([("--out", out)], lambda: check_out(out, STUDY, reuse=True))  # a stage cache, as reproduce's
+    hold_outputs([("--out", out)], lambda: check_train_many(specs, out))  # a stage cache, as reproduce's
     from motioncomp.study.skills import train_many as run
 
     result = run(specs, out, preset, steps, device, executor, address, ray_cpus, train_cpus, progress)

@@ -15,7 +15,7 @@ from motioncomp.runtime.resources import (bootstrap_bytes, check_memory, demonst
                                           trajectory_bytes)
 from motioncomp.commands.outputs import (EXECUTION, RUN, TOY2D, VIDEO, check_apart, check_out, output_kind,
                                          trajectory_kind)
-from motioncomp.runtime.values import check_finite, check_positive, check_seed, check_threads
+from motioncomp.runtime.values import check_finite, check_positive, check_seed, check_threads, warn
 
 FLOAT32_MAX = 3.4028234663852886e38
 
@@ -105,7 +105,7 @@ def check_sampling(out: Path, n: int, seed: int, steps: int | None, overwrite: b
                    scene: Path | None = None) -> None:
     """``motioncomp sample`` and ``compose``: OUT (apart from every input, the --scene file too), --n, --seed, --steps, --device,
     --smc.particles, each run's config.json, the memory it would take and --obs."""
-    from motioncomp.diffusion.run_config import read_config  # json only: a bad run fails before torch loads
+    from motioncomp.diffusion.run_config import interrupted_note, read_config  # json only: no torch
 
     check_apart([*(("RUN_DIR", r) for r in runs), ("--obs", obs_input(obs)), ("--weights-from", weights_from),
                  ("--scene", scene)], [("--out", out)])
@@ -116,6 +116,9 @@ def check_sampling(out: Path, n: int, seed: int, steps: int | None, overwrite: b
     check_device_name(device)
     check_positive(particles, "--smc.particles", allow_none=True)
     configs = [read_config(run) for run in runs]
+    for run, config in zip(runs, configs):
+        if (note := interrupted_note(config, run)) is not None:
+            warn(note)
     if configs:
         what = f"sampling --n {n}" + (f" --smc.particles {particles}" if particles else "")
         check_memory(sampling_bytes(n, configs[0]["model"], len(configs), particles or 1), what,
@@ -160,6 +163,9 @@ def check_bench(out: Path, json: Path | None, overwrite: bool, reproduce_dir: Pa
     benchmark policies' T)."""
     if not levels or any(isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= max_levels for k in levels):
         raise MotioncompError(f"--levels must be one or more whole numbers in [1, {max_levels}], got {list(levels)}")
+    if len(set(levels)) != len(levels):
+        twice = sorted({k for k in levels if list(levels).count(k) > 1})
+        raise MotioncompError(f"--levels names {', '.join(map(str, twice))} more than once: give each level count once")
     if Path(out).suffix.lower() != ".md":
         raise MotioncompError(f"--out {out}: the benchmarks are Markdown, name the file *.md")
     check_apart([("--reproduce-dir", reproduce_dir)], [("--out", out), ("--json", json)])

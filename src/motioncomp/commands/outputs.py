@@ -65,12 +65,14 @@ def trajectory_kind(path: Path, flag: str = "--out") -> str:
     return DATASET
 
 
-def check_out(path: Path, kind: str, overwrite: bool = False, flag: str = "--out", reuse: bool = False) -> Path:
+def check_out(path: Path, kind: str, overwrite: bool = False, flag: str = "--out", reuse: bool = False,
+              name: str | None = None) -> Path:
     """Check that ``path`` may receive an output of ``kind``; one-line errors say what is in the way.
 
     Nothing there, or an empty directory for a directory kind: fine. One of ``kind`` already there:
     fine with ``overwrite`` (or ``reuse``, for outputs that are updated in place), else an error
-    asking for ``--overwrite``. Anything else, or a file where a parent directory should be: error.
+    asking for ``--overwrite``. Anything else, or a file where a parent directory should be: error. ``name``
+    calls the output so in the messages where ``kind`` would not (train-many's stage cache is a STUDY kind).
     """
     path = Path(path)
     for parent in path.parents:
@@ -83,8 +85,8 @@ def check_out(path: Path, kind: str, overwrite: bool = False, flag: str = "--out
     if existing == kind:
         if overwrite or reuse:
             return path
-        raise MotioncompError(f"{flag} {path} is an existing {kind}: pass --overwrite to replace it")
-    raise MotioncompError(f"{flag} {path} is an existing {existing}; the {kind} is never written over it, "
+        raise MotioncompError(f"{flag} {path} is an existing {name or kind}: pass --overwrite to replace it")
+    raise MotioncompError(f"{flag} {path} is an existing {existing}; the {name or kind} is never written over it, "
                           f"choose another {flag}")
 
 

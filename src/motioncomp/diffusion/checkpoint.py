@@ -29,7 +29,8 @@ from motioncomp import __version__
 from motioncomp.diffusion.eps_model import LEGACY_PARAMETERISATION, EpsModel
 from motioncomp.diffusion.policy import Policy
 from motioncomp.diffusion.representation import Representation
-from motioncomp.diffusion.run_config import CONFIG_FILE, FORMAT, check_config, read_config  # noqa: F401 (re-exported)
+from motioncomp.diffusion.run_config import (CONFIG_FILE, DIVERGED_FILE, FORMAT, check_config,  # noqa: F401
+                                             read_config)  # re-exported
 from motioncomp.diffusion.schedule import Schedule, ScheduleConfig
 from motioncomp.model.dit import DiT1D, DiTConfig
 from motioncomp.runtime.errors import MotioncompError

@@ -11,6 +11,7 @@ from motioncomp.runtime.resources import check_memory
 CONFIG_FILE = "config.json"
 FORMAT = "motioncomp-policy/1"
 CONFIG_LIMIT = 4 << 20  # bytes: a config is a few kB
+DIVERGED_FILE = "diverged.json"  # written by a training that diverged: its run is never sampled
 
 
 def read_config(run_dir: Path) -> dict:
@@ -19,6 +20,9 @@ def read_config(run_dir: Path) -> dict:
     if not run_dir.is_dir():
         raise MotioncompError(f"no run directory at {run_dir}")
     config = read_json(run_dir / CONFIG_FILE, CONFIG_LIMIT, "run config")
+    if (run_dir / DIVERGED_FILE).exists():
+        raise MotioncompError(f"{run_dir}: {diverged_reason(run_dir)}; its weights are not used (train it again "
+                              "with a lower --lr and --overwrite)")
     if not isinstance(config, dict) or config.get("format") != FORMAT:
         raise MotioncompError(f"{run_dir / CONFIG_FILE} is not a motioncomp policy config (format {FORMAT})")
     for key in ("model", "schedule", "representation"):
@@ -26,6 +30,26 @@ def read_config(run_dir: Path) -> dict:
             raise MotioncompError(f"{run_dir / CONFIG_FILE} lacks '{key}' (or it is not an object)")
     check_config(config, run_dir / CONFIG_FILE)
     return config
+
+
+def diverged_reason(run_dir: Path) -> str:
+    """The message a diverged training of ``run_dir`` recorded in its ``diverged.json``."""
+    try:
+        record = read_json(Path(run_dir) / DIVERGED_FILE, CONFIG_LIMIT, "divergence record")
+        return str(record["reason"]) if isinstance(record, dict) and "reason" in record else "training diverged"
+    except MotioncompError:
+        return "training diverged (its divergence record is unreadable)"
+
+
+def interrupted_note(config: dict, run_dir: Path) -> str | None:
+    """'run R stopped at step S of N ...' when the run's training ended before its ``--steps`` (interrupted), else
+    None (a finished run, or a config without the training's steps)."""
+    step, train = config.get("step"), config.get("train")
+    steps = train.get("steps") if isinstance(train, dict) else None
+    if type(step) is int and type(steps) is int and step < steps:
+        return (f"{run_dir}: its training was interrupted at step {step} of {steps}; sampling these weights "
+                "(train --resume finishes it)")
+    return None
 
 
 def _field(config: dict, path: str):

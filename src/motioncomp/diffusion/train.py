@@ -38,7 +38,7 @@ from motioncomp.robot.fr3 import DOF, ROBOT_NAME
 from motioncomp.runtime.device import resolve_device
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.faults import fault_point
-from motioncomp.runtime.files import atomic_write_text, remove_stale_temporaries
+from motioncomp.runtime.files import atomic_write_json, atomic_write_text, remove_stale_temporaries
 from motioncomp.runtime.interrupts import deferred
 from motioncomp.trajectories import load_trajectories
 
@@ -148,7 +148,10 @@ class _Trainer:
         """The log record of the finished window (mean loss, lr, elapsed, validation loss when due)."""
         loss = (self.window / self.window_n).item()
         if not math.isfinite(loss):
-            raise MotioncompError(f"training diverged at step {self.step}: loss {loss} (try a lower --lr)")
+            reason = f"training diverged at step {self.step}: loss {loss}"
+            if self.main:  # the run keeps its last weights, but sample and compose refuse it with this reason
+                atomic_write_json(self.out / ckpt.DIVERGED_FILE, {"reason": reason, "step": self.step})
+            raise MotioncompError(f"{reason} (try a lower --lr)")
         self.window.zero_()
         self.window_n = 0
         rec = {"step": self.step, "loss": loss, "lr": lr, "elapsed_s": round(time.perf_counter() - t0, 3)}
@@ -158,7 +161,7 @@ class _Trainer:
         return rec
 
 
-RUN_FILES = (ckpt.WEIGHTS_FILE, ckpt.CONFIG_FILE, ckpt.STATE_FILE, ckpt.LOG_FILE)
+RUN_FILES = (ckpt.WEIGHTS_FILE, ckpt.CONFIG_FILE, ckpt.STATE_FILE, ckpt.LOG_FILE, ckpt.DIVERGED_FILE)
 
 
 def train_policy(data: Path, out: Path, config: TrainConfig = TrainConfig(), *, resume: bool = False,

@@ -41,6 +41,8 @@ def probe_address(address: str, timeout: float = PROBE_TIMEOUT_S) -> None:
     host, sep, port = hostport.rpartition(":")
     if not sep or not port.isdigit():
         raise MotioncompError(f"--address must be host:port (or auto), got '{address}'")
+    if not 0 < int(port) <= 65535:
+        raise MotioncompError(f"--address {address}: port {int(port)} is not a TCP port (1 to 65535)")
     try:
         socket.create_connection((host, int(port)), timeout=timeout).close()
     except OSError as e:

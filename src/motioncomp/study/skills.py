@@ -68,13 +68,25 @@ def _is_dataset(path: Path) -> bool:
 def skill_sources(specs: list[str]) -> dict[str, Path]:
     """The specs that are dataset directories, by skill name (the directory's name); one-line errors for clashes."""
     sources: dict[str, Path] = {}
+    primitives = {spec for spec in specs if not _is_dataset(Path(spec))}
     for spec in specs:
         path = Path(spec)
         if _is_dataset(path):
-            if path.name in sources or path.name in specs:
+            real = path.resolve()  # the same directory given twice (data_a, ./data_a) is one skill
+            if sources.get(path.name, real) != real or path.name in primitives:
                 raise MotioncompError(f"two skills would be called '{path.name}': rename one dataset directory")
-            sources[path.name] = path.resolve()
+            sources[path.name] = real
     return sources
+
+
+def check_train_many(specs: list[str], out: Path) -> None:
+    """``motioncomp train-many``: OUT is new, empty or an earlier library (its stage cache), and apart from every
+    dataset directory among ``specs``; the specs parse and their skill names do not clash."""
+    from motioncomp.commands.outputs import STUDY, check_apart, check_out
+
+    check_apart([("SPEC", Path(spec)) for spec in specs if _is_dataset(Path(spec))], [("--out", out)])
+    check_out(out, STUDY, reuse=True, name="train-many library")
+    _check_args(specs, None)
 
 
 def plan_skills(pipeline: Pipeline, specs: list[str], preset: str, device: str,
