@@ -52,13 +52,14 @@ def check_constraint_weights(weights: Sequence[float], n: int) -> list[float]:
     return w
 
 
-def constrain(prior, constraints: Sequence[ConstraintExpert], weights: Sequence[float] = (1.0,)):
+def constrain(prior, constraints: Sequence[ConstraintExpert], weights: Sequence[float] = (1.0,), pin=None):
     """The product of ``prior`` (a policy or a composition) with the constraint experts at ``weights``
-    (one for all, or one each); the prior itself when there are no constraints."""
-    if not constraints:
+    (one for all, or one each), its end held by ``pin`` (an :class:`~motioncomp.sampling.pin.EndPin`, or None);
+    the prior itself when there are neither constraints nor a pin."""
+    if not constraints and pin is None:
         return prior
-    w = check_constraint_weights(weights, len(constraints))
+    w = check_constraint_weights(weights, len(constraints)) if constraints else []
     if isinstance(prior, Composition):  # flat, so the first expert is still the prior's first (a policy)
-        return Composition([*prior.denoisers, *constraints], [*prior.weights, *w], mode="product")
+        return Composition([*prior.denoisers, *constraints], [*prior.weights, *w], mode="product", pin=pin)
     names = ["prior"] + [c.name for c in constraints]
-    return Composition([prior, *constraints], [1.0, *w], mode="product", names=names)
+    return Composition([prior, *constraints], [1.0, *w], mode="product", names=names, pin=pin)

@@ -19,6 +19,10 @@ potential that ``smc`` twists its particle weights with.
 the policies' energies, so their accept/reject tests the composed density p_t(x)·exp(−λ C) at each guided
 level (exactly the tilted product p_0·exp(−λ C) at the last). The measurements behind the defaults:
 docs/constraints.md.
+
+With an end ``pin`` (set by the composition that holds the expert, :mod:`motioncomp.sampling.pin`) the pinned
+rows of x̂0 are the goal's before and after every gradient step, so ε_c is zero there and the guidance moves
+only the free rows.
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ class ConstraintExpert:
 
     weight_sum = 0.0
     positive_weight_sum = 0.0
+    pin = None  # an EndPin, set by the Composition that holds this expert
 
     def __init__(self, cost: Cost, like, *, steps: int = DEFAULT_STEPS, step_size: float = DEFAULT_STEP_SIZE,
                  levels: float = DEFAULT_LEVELS, name: str | None = None):
@@ -73,7 +78,10 @@ class ConstraintExpert:
         x0 = x0 / math.sqrt(a)
         if self.clip_range is not None:
             x0 = x0.clamp(-self.clip_range, self.clip_range)
-        return clamp_to(x0, None if self.x0_bounds is None else self.x0_bounds(obs))
+        return self._pinned(clamp_to(x0, None if self.x0_bounds is None else self.x0_bounds(obs)))
+
+    def _pinned(self, x0: torch.Tensor) -> torch.Tensor:
+        return x0 if self.pin is None else self.pin.apply(x0)
 
     def trajectory_cost(self, x0: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
         """C(decode(x0)) per sample (B,), in float64 (differentiable when x0 requires grad)."""
@@ -81,13 +89,14 @@ class ConstraintExpert:
         return self.cost(q)
 
     def guided_x0(self, x0: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
-        """x0 after ``steps`` gradient steps on the cost (float64), computed with autograd even under inference mode."""
+        """x0 after ``steps`` gradient steps on the cost (float64; the pinned rows held at the pin's goal after each),
+        computed with autograd even under inference mode."""
         with torch.inference_mode(False), torch.enable_grad():
             z, q0 = x0.detach().clone().double(), obs.detach().clone().double()
             for _ in range(self.steps):
                 z.requires_grad_(True)
                 (g,) = torch.autograd.grad(self.trajectory_cost(z, q0).sum(), z)
-                z = (z - self.step_size * g).detach()
+                z = self._pinned((z - self.step_size * g).detach())
         return z
 
     def eps_given(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor, prior_eps) -> torch.Tensor:
@@ -96,9 +105,9 @@ class ConstraintExpert:
         if level is None:
             return torch.zeros_like(x)
         a = alpha_bar(self.schedule, level)
-        x0 = self._x0(x, level, obs, prior_eps)
+        x0 = self._pinned(self._x0(x, level, obs, prior_eps).double())  # pinned in float64, as guided_x0's steps
         moved = self.guided_x0(x0, obs)
-        return ((math.sqrt(a) / math.sqrt(1.0 - a)) * (x0.double() - moved)).to(x.dtype)
+        return ((math.sqrt(a) / math.sqrt(1.0 - a)) * (x0 - moved)).to(x.dtype)
 
     def eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
         """ε_c with x̂0 = x_t/√ᾱ_t (the expert alone, without a prior)."""

@@ -19,6 +19,9 @@ Guides: a leaf with ``eps_given(x, t, obs, prior_eps)`` (a constraint, :mod:`mot
 evaluated after all the others, given their weighted ε sum (the prior's), since its ε acts on the prior's x0
 estimate; it counts 0 in ``weight_sum`` when it says so (it carries no noise). Its ``log_potential`` gives
 the potential that ``smc`` twists the particle weights with (:meth:`Composition.log_potential`).
+
+Pin: a composition may carry an end ``pin`` (:mod:`motioncomp.sampling.pin`), which every sampler applies and
+which its guides apply to their x0 estimates (``pin`` attribute).
 """
 
 from __future__ import annotations
@@ -60,7 +63,7 @@ class Composition:
     """A weighted sum of the ε of several compatible denoisers (see the module docstring)."""
 
     def __init__(self, denoisers: Sequence, weights: Sequence[float], mode: Literal["blend", "product"] = "blend",
-                 *, names: Sequence[str] | None = None, batching: Batching = "auto"):
+                 *, names: Sequence[str] | None = None, batching: Batching = "auto", pin=None):
         denoisers = list(denoisers)
         check_compatible(denoisers, names)
         self.mode = mode
@@ -85,6 +88,9 @@ class Composition:
             if w < 0:
                 raise MotioncompError(f"constraint {getattr(d, 'name', type(d).__name__)} has weight {w:g}: a constraint "
                                       "takes a weight >= 0 (a negated constraint is an attractor)")
+        self.pin = pin
+        for d, _ in self.guides:
+            d.pin = pin
         self.groups: list[ExpertGroup] = group_experts([self.leaves[i] for i in prior],
                                                        [self.leaf_weights[i] for i in prior], batching)
 

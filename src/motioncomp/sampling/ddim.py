@@ -30,6 +30,8 @@ def ddim(denoiser, x_T: torch.Tensor, *, obs=None, generator: torch.Generator, s
         eps = ctx.eps(x, level.t)
         x0 = ctx.x0(x, eps, level.t, final=level.final)
         a_t, a_p = alpha_bar(ctx.schedule, level.t), alpha_bar(ctx.schedule, level.prev)
+        if ctx.pin is not None:  # x_t stays consistent with the pinned x0 (motioncomp.sampling.pin)
+            eps = ctx.pin.eps_for(x, x0, eps, a_t)
         std = eta * math.sqrt((1.0 - a_p) / (1.0 - a_t) * (1.0 - a_t / a_p))
         x = math.sqrt(a_p) * x0 + math.sqrt(max(1.0 - a_p - std**2, 0.0)) * eps
         return x + std * noise(x.shape) if std > 0 else x

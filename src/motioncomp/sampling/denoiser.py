@@ -25,7 +25,9 @@ Optional attributes (read only through :func:`denoiser_info`, which fills in the
   The last step of every sampler divides the composed ε by it (when it is positive) before taking
   the x0 estimate: in directions where every expert's data has no spread (the noise directions of
   smooth trajectories), each expert's ε is the noise itself and the weighted sum counts it
-  ``weight_sum`` times (docs/samplers.md, "the last step of a composition").
+  ``weight_sum`` times (docs/samplers.md, "the last step of a composition");
+- ``pin: EndPin | None`` (default None): the last rows fixed to per-sample goals at every level
+  (:mod:`motioncomp.sampling.pin`).
 
 Optional group evaluation (read only through :func:`batch_support`): a denoiser may offer
 
@@ -90,6 +92,7 @@ class DenoiserInfo:
     device: torch.device | str | None = None
     positive_weight_sum: float = 1.0
     weight_sum: float = 1.0
+    pin: object | None = None
 
 
 def denoiser_info(d) -> DenoiserInfo:
@@ -103,6 +106,7 @@ def denoiser_info(d) -> DenoiserInfo:
         device=getattr(d, "device", None),
         positive_weight_sum=float(getattr(d, "positive_weight_sum", 1.0)),
         weight_sum=float(getattr(d, "weight_sum", 1.0)),
+        pin=getattr(d, "pin", None),
     )
 
 

@@ -38,7 +38,10 @@ TARGET_ACCEPTANCE = 0.6
 
 
 def require_energy(denoiser, sampler: str) -> None:
-    """One-line error unless every expert of ``denoiser`` is energy-parameterised."""
+    """One-line error unless every expert of ``denoiser`` is energy-parameterised, or when its end is pinned."""
+    if getattr(denoiser, "pin", None) is not None:
+        raise MotioncompError(f"{sampler} cannot pin the end (its accept/reject test would need the pinned rows "
+                              "out of its proposals); use ddpm, ddim, ula, uhmc or smc, or --end free")
     for leaf in getattr(denoiser, "leaves", [denoiser]):
         if (kind := energy_kind(leaf)) != "energy":
             raise MotioncompError(f"{sampler} needs energy-parameterised denoisers (train with --parameterisation "

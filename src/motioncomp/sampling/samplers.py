@@ -47,6 +47,7 @@ def sample(denoiser, n: int, *, obs: torch.Tensor | None, sampler: str = "ddpm",
     come from ``generator`` (CPU). ``precision`` is the network's: ``fp32`` (default) or ``bf16``
     (autocast; see ``StepContext``). ``stats``, when given, is filled by samplers that record statistics
     (``Sampler.records_stats``: ε-evaluations per sample, acceptance rates, ESS traces) and left alone by the others.
+    A denoiser with an end ``pin`` (:mod:`motioncomp.sampling.pin`) returns samples whose last rows are its goals.
     """
     check_generator_and_n(n)
     check_precision(precision)
@@ -63,5 +64,6 @@ def sample(denoiser, n: int, *, obs: torch.Tensor | None, sampler: str = "ddpm",
     x_T = NoiseSource(generator, dev)((n, *_event_shape(denoiser, event_shape)))
     x = run(denoiser, x_T, obs=obs, generator=generator, steps=steps, progress=progress, precision=precision,
             **options)
-    bounds = denoiser_info(denoiser).x0_bounds
-    return x if bounds is None or obs is None else clamp_to(x, bounds(obs))
+    info = denoiser_info(denoiser)
+    x = x if info.x0_bounds is None or obs is None else clamp_to(x, info.x0_bounds(obs))
+    return x if info.pin is None else info.pin.apply(x)

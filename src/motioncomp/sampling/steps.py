@@ -80,6 +80,7 @@ class StepContext:
         info = denoiser_info(denoiser)
         self.clip = None if info.clip_range is None else float(info.clip_range)
         self.bounds = None if info.x0_bounds is None or obs is None else info.x0_bounds(obs)
+        self.pin = info.pin  # an EndPin (motioncomp.sampling.pin) or None
         # The last step's ε is divided by the composition's weight sum (see denoiser.py); None: unchanged.
         self.final_scale = None if info.weight_sum <= 0 or info.weight_sum == 1.0 else 1.0 / info.weight_sum
         self._t_cache: dict[int, torch.Tensor] = {}
@@ -115,8 +116,14 @@ class StepContext:
         return self.project(x0 if self.clip is None else x0.clamp(-self.clip, self.clip))
 
     def project(self, x: torch.Tensor) -> torch.Tensor:
-        """``x`` clamped elementwise into the denoiser's ``x0_bounds`` (unchanged when it has none)."""
-        return clamp_to(x, self.bounds)
+        """``x`` clamped elementwise into the denoiser's ``x0_bounds`` (unchanged when it has none), its pinned rows
+        set to the pin's goal (:mod:`motioncomp.sampling.pin`) when it has one."""
+        x = clamp_to(x, self.bounds)
+        return x if self.pin is None else self.pin.apply(x)
+
+    def hold(self, new: torch.Tensor, old: torch.Tensor) -> torch.Tensor:
+        """An MCMC move's ``new`` x_t with the pinned rows kept from ``old`` (``new`` itself without a pin)."""
+        return new if self.pin is None else self.pin.hold(new, old)
 
     def record(self, label: str, *tensors: torch.Tensor) -> None:
         """Check that ``tensors`` are finite after step ``label``: at once on the CPU; on an accelerator the

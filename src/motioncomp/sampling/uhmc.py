@@ -46,7 +46,7 @@ def underdamped_moves(ctx: StepContext, x: torch.Tensor, eps: torch.Tensor | Non
         v = damping * v + refresh * noise(x.shape)
         for _ in range(leapfrog):
             v = v - (0.5 * h * s) * eps
-            x = x + h * v
+            x = ctx.hold(x + h * v, x)
             eps = ctx.eps(x, t)
             v = v - (0.5 * h * s) * eps
     return x, eps

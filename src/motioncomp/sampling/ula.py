@@ -71,7 +71,7 @@ def langevin_steps(ctx: StepContext, x: torch.Tensor, t: int, k: int, eta: float
     inv_sigma = 1.0 / math.sqrt(1.0 - alpha_bar(ctx.schedule, t))
     kick = math.sqrt(2.0 * eta)
     for _ in range(k):
-        x = x - (eta * inv_sigma) * ctx.eps(x, t) + kick * noise(x.shape)
+        x = ctx.hold(x - (eta * inv_sigma) * ctx.eps(x, t) + kick * noise(x.shape), x)
     return x
 
 
