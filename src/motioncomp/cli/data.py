@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated, Optional
 
 import tyro
 
@@ -65,6 +66,9 @@ def plot(
     title: str | None = None,
     max_paths: int | None = None,
     overwrite: bool = False,
+    scene: Optional[Path] = None,
+    obstacle: Annotated[tuple[str, ...], tyro.conf.UseAppendAction] = (),
+    table: Optional[float] = None,
 ) -> None:
     """Plot the end-effector paths of a trajectory set: 3-D view plus xy, xz and yz projections.
 
@@ -74,11 +78,16 @@ def plot(
         title: Figure title (default: the set's spec).
         max_paths: Draw at most this many paths (>= 1).
         overwrite: Replace an existing PNG at OUT.
+        scene: Scene file (docs/scenes.md): its obstacles and table are drawn, in place of the scene the set records.
+        obstacle: An obstacle sphere:X,Y,Z,R or box:X,Y,Z,HX,HY,HZ (m, FR3 base frame; repeatable; adds to --scene).
+        table: Height (m) of a table plane (replaces the scene's).
     """
     from motioncomp.commands.checks import check_plot
     from motioncomp.commands.outputs import hold_outputs
+    from motioncomp.commands.scene_flags import flags_scene
 
-    hold_outputs([("--out", out)], lambda: check_plot(out, max_paths, overwrite, path))
+    hold_outputs([("--out", out)], lambda: check_plot(out, max_paths, overwrite, path, scene))
+    drawn = flags_scene(scene, obstacle, table)
     from motioncomp.commands.workflows import warn_limits
     from motioncomp.trajectories import load_trajectories
 
@@ -86,7 +95,7 @@ def plot(
     warn_limits(ts, path)
     from motioncomp.viz.paths import plot_paths
 
-    plot_paths(ts, out, title=title, max_paths=max_paths)
+    plot_paths(ts, out, title=title, max_paths=max_paths, scene=drawn)
     print(f"wrote {out}")
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Optional
 
 import tyro
 
@@ -22,6 +22,8 @@ def execute(
     overwrite: bool = False,
     progress: bool = True,
     scene: Path | None = None,
+    obstacle: Annotated[tuple[str, ...], tyro.conf.UseAppendAction] = (),
+    table: Optional[float] = None,
 ) -> None:
     """Time-parameterise each trajectory under the FR3's limits and run it in MuJoCo physics at 1 kHz.
 
@@ -43,16 +45,21 @@ def execute(
         progress: Show a progress bar.
         scene: Scene file (docs/scenes.md): its obstacles and table are in the physics; contacts with them are
             obstacle_collision.
+        obstacle: An obstacle sphere:X,Y,Z,R or box:X,Y,Z,HX,HY,HZ (m, FR3 base frame; repeatable; adds to --scene).
+        table: Height (m) of a table plane (replaces the scene's).
     """
     from motioncomp.commands.checks import check_execute
     from motioncomp.commands.outputs import hold_outputs
 
     hold_outputs([("--out", out), ("--json", json), ("--video", video)],
                  lambda: check_execute(input, out, json, video, overwrite, video_count, scene))
+    from motioncomp.commands.scene_flags import flags_scene
+
+    physics_scene = flags_scene(scene, obstacle, table)
     from motioncomp.execution import execute_file, format_summary, load_result
 
     summary = execute_file(input, out, speed=speed, json_path=json, settle_s=settle, limit_jerk=limit_jerk,
-                           overwrite=overwrite, progress=progress, scene_file=scene)
+                           overwrite=overwrite, progress=progress, scene=physics_scene)
     print(f"wrote {out}: {format_summary(summary)}")
     if video is not None:
         from motioncomp.viz.physics_video import stream_labels, write_physics_video

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Optional
 
 import tyro
 
@@ -21,6 +21,9 @@ def evaluate(
     duration_paths: int = 20,
     json: Path | None = None,
     overwrite: bool = False,
+    scene: Optional[Path] = None,
+    obstacle: Annotated[tuple[str, ...], tyro.conf.UseAppendAction] = (),
+    table: Optional[float] = None,
 ) -> None:
     """Compare two trajectory sets (dataset dirs or .npz files): MMD-FK, smoothness, limits, end points.
 
@@ -46,16 +49,21 @@ def evaluate(
         duration_paths: Time the first N paths of each set (about 40 ms of CPU each); 0 skips durations.
         json: Also write the result to this JSON file.
         overwrite: Replace an existing JSON file at --json.
+        scene: Scene file (docs/scenes.md): both sets' collision rate and clearances are measured in it, in place of the scene the set records.
+        obstacle: An obstacle sphere:X,Y,Z,R or box:X,Y,Z,HX,HY,HZ (m, FR3 base frame; repeatable; adds to --scene).
+        table: Height (m) of a table plane (replaces the scene's).
     """
     from motioncomp.commands.checks import check_evaluate
     from motioncomp.commands.outputs import hold_outputs
+    from motioncomp.commands.scene_flags import evaluate_in_scene, flags_scene
 
-    hold_outputs([("--json", json)], lambda: check_evaluate(json, bootstrap, seed, level, gamma, overwrite, (a, b)))
-    from motioncomp.commands.workflows import evaluate_files
+    hold_outputs([("--json", json)],
+                 lambda: check_evaluate(json, bootstrap, seed, level, gamma, overwrite, (a, b), scene))
+    judged = flags_scene(scene, obstacle, table)
     from motioncomp.metrics.evaluate import format_evaluation
 
-    result = evaluate_files(a, b, json=json, gamma=gamma, bootstrap=bootstrap, seed=seed, level=level,
-                            sharp_gamma=sharp_gamma, duration_paths=duration_paths)
+    result = evaluate_in_scene(a, b, judged, json=json, gamma=gamma, bootstrap=bootstrap, seed=seed, level=level,
+                               sharp_gamma=sharp_gamma, duration_paths=duration_paths)
     print(format_evaluation(result))
     if "scene" in result:
         from motioncomp.commands.scenes import format_scene_summary

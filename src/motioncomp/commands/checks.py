@@ -42,22 +42,25 @@ def check_generate(out: Path, n: int | None, seed: int, dt: float, horizon: int,
         check_memory(demonstrations_bytes(n, horizon, workers), f"--n {n} --horizon {horizon}")
 
 
-def check_plot(out: Path, max_paths: int | None, overwrite: bool, path: Path | None = None) -> None:
-    """``motioncomp plot``: OUT is a .png that may be written (apart from the input PATH), --max-paths >= 1."""
+def check_plot(out: Path, max_paths: int | None, overwrite: bool, path: Path | None = None,
+               scene: Path | None = None) -> None:
+    """``motioncomp plot``: OUT is a .png that may be written (apart from the input PATH and the --scene file),
+    --max-paths >= 1."""
     if Path(out).suffix.lower() != ".png":
         raise MotioncompError(f"--out {out}: the figure is a PNG, name it *.png")
-    check_apart([("PATH", path)], [("--out", out)])
+    check_apart([("PATH", path), ("--scene", scene)], [("--out", out)])
     check_out(out, "PNG figure", overwrite)
     check_positive(max_paths, "--max-paths", allow_none=True)
 
 
 def check_evaluate(json: Path | None, bootstrap: int, seed: int, level: float, gamma: float,
-                   overwrite: bool, inputs: tuple[Path, ...] = ()) -> None:
-    """``motioncomp evaluate``: --json (apart from the inputs A and B), --bootstrap, --seed, --level, --gamma."""
+                   overwrite: bool, inputs: tuple[Path, ...] = (), scene: Path | None = None) -> None:
+    """``motioncomp evaluate``: --json (apart from the inputs A and B and the --scene file), --bootstrap, --seed,
+    --level, --gamma."""
     if json is not None:
         if Path(json).suffix.lower() != ".json":
             raise MotioncompError(f"--json {json}: name the result file *.json")
-        check_apart([(name, p) for name, p in zip("AB", inputs)], [("--json", json)])
+        check_apart([*((name, p) for name, p in zip("AB", inputs)), ("--scene", scene)], [("--json", json)])
         check_out(json, "JSON file", overwrite, flag="--json")
     check_positive(bootstrap, "--bootstrap", minimum=0)
     check_seed(seed)

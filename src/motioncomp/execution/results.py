@@ -12,7 +12,7 @@ from motioncomp.execution.execute import SCALARS, ExecutionResult, execute_traje
 from motioncomp.execution.simulate import SETTLE_S
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.files import atomic_save_npz, atomic_write_json
-from motioncomp.scene import check_start, load_scene, scene_to_dict
+from motioncomp.scene import Scene, check_start, load_scene, scene_to_dict
 from motioncomp.trajectories import load_trajectories
 
 
@@ -43,17 +43,19 @@ def load_result(path: Path) -> ExecutionResult:
 
 def execute_file(input: Path, out: Path, speed: float = 1.0, json_path: Path | None = None,
                  settle_s: float = SETTLE_S, limit_jerk: bool = True, overwrite: bool = False,
-                 progress: bool = False, scene_file: Path | None = None) -> dict:
+                 progress: bool = False, scene_file: Path | None = None, scene: Scene | None = None) -> dict:
     """Execute every trajectory of the set at ``input`` in physics; write records to ``out`` (.npz) and
     the summary to ``json_path``; return the summary. Refuses an existing ``out`` unless ``overwrite``.
-    ``scene_file``: run in that scene (docs/scenes.md); refused when an obstacle touches a start state."""
+    ``scene_file``: run in that scene (docs/scenes.md), or in ``scene`` when given; refused when an obstacle touches
+    a start state."""
     out = Path(out)
     if out.suffix != ".npz":
         raise MotioncompError(f"--out must be a .npz file, got {out}")
     for target in (out, json_path):
         if target is not None and Path(target).exists() and not overwrite:
             raise MotioncompError(f"{target} exists; pass --overwrite to replace it")
-    scene = None if scene_file is None else load_scene(scene_file)
+    if scene is None and scene_file is not None:
+        scene = load_scene(scene_file)
     ts = load_trajectories(input)
     if scene is not None:
         check_start(scene, ts.q[:, 0])

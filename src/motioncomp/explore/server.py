@@ -48,10 +48,18 @@ def check_weights(runs: Sequence[Path], weights: Sequence[float] | None) -> None
         raise MotioncompError(f"--weights must lie in [{lo:g}, {hi:g}] (the sliders' range), got {bad[0]:g}")
 
 
-def check_save_dir(save_dir: Path) -> Path:
-    """``--save-dir`` must be an existing directory (Save writes only under it)."""
+def check_save_dir(save_dir: Path, out: Path | None = None) -> Path:
+    """``--save-dir`` must be an existing directory (Save writes only under it), and ``--out``, the Save box's
+    default name, one that Save accepts (a *.npz name relative to it, not leaving it)."""
+    from motioncomp.explore.saving import save_target
+
     if not Path(save_dir).is_dir():
         raise MotioncompError(f"--save-dir {save_dir} is not an existing directory")
+    if out is not None:
+        try:
+            save_target(save_dir, str(out))
+        except MotioncompError as e:
+            raise MotioncompError(f"--out {out}: {str(e).removeprefix('save: ')} (--save-dir {save_dir})") from None
     return Path(save_dir)
 
 
@@ -104,7 +112,7 @@ def serve(runs: list[Path], host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, 
     from motioncomp.explore.origins import warning_for_host
 
     check_weights(runs, weights)
-    check_save_dir(save_dir)
+    check_save_dir(save_dir, out)
     if (warning := warning_for_host(host)) is not None:
         print(f"motioncomp explore: warning: {warning}", file=sys.stderr)
     set_threads(threads)

@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.files import atomic_write_bytes
+from motioncomp.scene.shapes import Scene
 from motioncomp.trajectories import TrajectorySet
 from motioncomp.viz.obstacles import draw_scene, scene_of
 
@@ -45,10 +46,10 @@ def _colours(labels: np.ndarray | None, n: int) -> tuple[list, np.ndarray]:
 
 def draw_paths(
     axes: Sequence, ts: TrajectorySet, limits: np.ndarray | None = None, max_paths: int | None = None,
-    linewidth: float = 0.8, alpha: float = 0.6,
+    linewidth: float = 0.8, alpha: float = 0.6, scene: Scene | None = None,
 ) -> None:
     """Draw ``ts``'s paths into ``axes`` = (3-D axes, xy, xz, yz), coloured by label, starts marked, and the
-    obstacles of the scene its meta records."""
+    obstacles of ``scene``, by default the scene its meta records."""
     paths = ts.ee_paths()
     labels = ts.label
     if max_paths is not None and len(paths) > max_paths:
@@ -58,7 +59,7 @@ def draw_paths(
     colours, idx = _colours(labels, len(paths))
     names = ts.meta.get("label_names") or []
     ax3d, *ax2d = axes
-    scene = scene_of(ts.meta)
+    scene = scene_of(ts.meta) if scene is None else scene
     if scene is not None:
         draw_scene(axes, scene, limits)
     for p, c in zip(paths, idx):
@@ -92,9 +93,10 @@ def draw_paths(
 
 def plot_paths(
     sets: TrajectorySet | Sequence[TrajectorySet], out_png: Path, title: str | None = None,
-    names: Sequence[str] | None = None, max_paths: int | None = None, dpi: int = 110,
+    names: Sequence[str] | None = None, max_paths: int | None = None, dpi: int = 110, scene: Scene | None = None,
 ) -> Path:
-    """Plot one row (3-D + xy, xz, yz) per trajectory set on shared limits; write ``out_png`` atomically."""
+    """Plot one row (3-D + xy, xz, yz) per trajectory set on shared limits; write ``out_png`` atomically.
+    ``scene``: the obstacles and table drawn in every row, in place of those each set records."""
     sets = [sets] if isinstance(sets, TrajectorySet) else list(sets)
     if not sets:
         raise MotioncompError("plot_paths needs at least one trajectory set")
@@ -111,7 +113,7 @@ def plot_paths(
     for row, ts in enumerate(sets):
         axes = [fig.add_subplot(grid[row, 0], projection="3d")]
         axes += [fig.add_subplot(grid[row, k]) for k in (1, 2, 3)]
-        draw_paths(axes, ts, limits, max_paths)
+        draw_paths(axes, ts, limits, max_paths, scene=scene)
         row_name = names[row] if names is not None else ts.meta.get("spec")
         if row_name:
             axes[0].set_title(f"{row_name} (n={len(ts)})", fontsize=10)
