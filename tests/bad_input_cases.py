@@ -1,5 +1,6 @@
 """The bad-input cases of tests/test_bad_input.py: one row per case, every subcommand."""
 
+from bad_input_import import IMPORT_CASES
 from bad_input_outputs import OUTPUT_CASES
 
 # (id, arguments, needle[, "usage"])
@@ -316,3 +317,4 @@ CASES += [
     ("export-fps-subnormal", "export {data} --format lerobot --out {out}/l --fps 1e-320", "--fps"),
     ("export-fps-overflow", "export {data} --format lerobot --out {out}/l --fps 1e308", "--fps"),
 ]
+CASES += IMPORT_CASES  # recordings for import: CSV text and columns, .npz arrays, LeRobot datasets

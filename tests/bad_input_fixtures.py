@@ -150,8 +150,10 @@ def build(root: Path) -> dict[str, Path]:
     f["md"].write_text("# notes\n")
     f |= _output_fixtures(root, f)
     from bad_input_fixtures_more import build_more
+    from bad_input_import import build_import
 
-    return f | build_more(root, f)
+    f |= build_more(root, f)
+    return f | build_import(root / "import", f)
 
 
 def snapshot(root: Path) -> dict[str, str]:

@@ -182,8 +182,8 @@ def detect_format(source: Path) -> str:
             return "lerobot"
         if any(p.name.endswith((".csv", ".csv.gz")) for p in source.iterdir()):
             return "csv"
-        raise MotioncompError(f"{source} is a directory but neither a LeRobot dataset (no {layout.INFO_PATH}) nor a "
-                              "folder of .csv recordings; pass --format")
+        raise MotioncompError(f"{source} is a directory but not a LeRobot dataset (no {layout.INFO_PATH}) and holds "
+                              "no .csv recordings; pass --format")
     name = source.name.lower()
     if name.endswith((".csv", ".csv.gz", ".tsv", ".txt")):
         return "csv"

@@ -116,7 +116,8 @@ def select_pieces(episodes: list[tuple[np.ndarray, np.ndarray]], opts: ImportOpt
             sel.notes.append(f"rejected {p.name}: {why}")
     if not sel.kept:
         hint = "" if opts.trim else "; --trim drops leading and trailing frames outside"
-        raise MotioncompError(f"all {len(pieces)} episodes leave the FR3's joint limits ({rejected[0][0]}: "
+        which = "the only episode leaves" if len(pieces) == 1 else f"all {len(pieces)} episodes leave"
+        raise MotioncompError(f"{which} the FR3's joint limits ({rejected[0][0]}: "
                               f"{rejected[0][1]}){hint}; nothing written")
     sel.counts.update(rejected_outside_joint_limits=len(rejected), rejected=[n for n, _ in rejected])
     return sel

@@ -97,10 +97,10 @@ def choose_columns(table: Table, time: str | None = None, joints: str | None = N
     if len(chosen) != DOF:
         raise MotioncompError(f"{table.path}: --joint-columns '{joints}' selects {len(chosen)} columns "
                               f"({', '.join(chosen) or 'none'}); the FR3 has {DOF} joints")
+    _unique(table, [time, *([episode] if episode else []), *chosen])
     if taken & set(chosen) or len(set(chosen)) != DOF:
         raise MotioncompError(f"{table.path}: the joint columns {', '.join(chosen)} repeat a column or overlap "
                               f"the time/episode column")
-    _unique(table, [time, *([episode] if episode else []), *chosen])
     return Columns(time, episode, chosen)
 
 

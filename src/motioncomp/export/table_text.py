@@ -67,10 +67,10 @@ def _split(line: str, delimiter: str) -> list[str]:
 
 
 def sniff_delimiter(header: str, samples: list[str]) -> str:
-    """The delimiter that splits ``header`` and the first data lines into the same number (> 1) of fields."""
-    for d, name in DELIMITERS.items():
+    """The delimiter that splits ``header`` and one of the first data lines into the same number (> 1) of fields."""
+    for d in DELIMITERS:
         width = len(_split(header, d))
-        if width > 1 and all(len(_split(s, d)) == width for s in samples):
+        if width > 1 and any(len(_split(s, d)) == width for s in samples):
             return d
     if len(header.split()) > 1:
         return "whitespace"
