@@ -6,7 +6,7 @@ import torch
 from torch.utils.flop_counter import FlopCounterMode
 
 from motioncomp.diffusion.representation import DEFAULT_CLIP, DEFAULT_SCALE, Representation
-from motioncomp.diffusion.schedule import Schedule
+from motioncomp.diffusion.schedule import BETA_SCHEDULES, Schedule, ScheduleConfig
 from motioncomp.model.dit import DiT1D, DiTConfig, sincos_1d
 from motioncomp.model.presets import MODEL_PRESETS, get_model_preset
 from motioncomp.runtime.errors import MotioncompError
@@ -147,12 +147,23 @@ def test_representation_round_trip_and_fixed_normalisation():
         Representation.from_dict({"kind": "delta_q"})
 
 
-def test_schedule_matches_diffusers():
+@pytest.mark.parametrize("beta_schedule", BETA_SCHEDULES)
+@pytest.mark.parametrize("T", [2, 10, 100, 1000])
+def test_schedule_is_diffusers_bit_for_bit(beta_schedule, T):
+    """The schedule computes β and ᾱ itself (no diffusers import); they must be diffusers' float32 tensors exactly."""
     from diffusers import DDPMScheduler
 
+    config = ScheduleConfig(num_train_timesteps=T, beta_schedule=beta_schedule, beta_start=1e-4, beta_end=0.02)
+    s = Schedule(config)
+    ref = DDPMScheduler(num_train_timesteps=T, beta_schedule=beta_schedule, beta_start=1e-4, beta_end=0.02)
+    assert torch.equal(s.betas, ref.betas.double())
+    assert torch.equal(s.alphas, 1.0 - ref.betas.double())
+    assert torch.equal(s.alphas_cumprod, ref.alphas_cumprod.double())
+    assert isinstance(s.diffusers_scheduler(), DDPMScheduler)
+
+
+def test_the_default_cosine_schedule_ends_near_pure_noise():
     s = Schedule()
-    ref = DDPMScheduler(num_train_timesteps=100, beta_schedule="squaredcos_cap_v2")
-    np.testing.assert_allclose(s.alphas_cumprod.numpy(), ref.alphas_cumprod.double().numpy(), rtol=1e-6)
     # the pitfall the representation's clip range answers
     assert s.alphas_cumprod[-1] < 1e-6 and s.betas[-1] > 0.99
 

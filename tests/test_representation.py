@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from motioncomp.diffusion.bases import bspline_basis, clamped_knots, sine_basis
+from motioncomp.diffusion.bases import DEGREE, bspline_basis, clamped_knots, design_matrix, sine_basis
 from motioncomp.diffusion.representation import DEFAULT_COEFFS, Representation, parse_kind
 from motioncomp.robot.fr3 import home_qpos, joint_limits
 from motioncomp.runtime.errors import MotioncompError
@@ -39,6 +39,20 @@ def _pinned_weight(horizon, k):
     from scipy.interpolate import BSpline
 
     return BSpline.design_matrix(np.arange(horizon + 1) / horizon, clamped_knots(k + 1), 3).toarray()[:, 0]
+
+
+def test_the_design_matrix_is_scipys_bit_for_bit():
+    """bases computes the B-spline itself (no scipy.interpolate import); it must be scipy's matrix exactly."""
+    from scipy.interpolate import BSpline
+
+    for horizon in (3, 16, 24, 63, 64, 100, 128):
+        s = np.arange(horizon + 1) / horizon
+        for k in range(DEGREE, min(horizon, 40) + 1):
+            knots = clamped_knots(k + 1)
+            assert np.array_equal(design_matrix(s, knots), BSpline.design_matrix(s, knots, DEGREE).toarray()), (horizon, k)
+    s = np.random.default_rng(0).uniform(0, 1, 500)  # off the grid too, knots uneven
+    knots = np.concatenate([np.zeros(4), np.sort(np.random.default_rng(1).uniform(0, 1, 9)), np.ones(4)])
+    assert np.array_equal(design_matrix(s, knots), BSpline.design_matrix(s, knots, DEGREE).toarray())
 
 
 def test_sine_basis_vanishes_at_the_start_only():

@@ -36,12 +36,34 @@ def clamped_knots(n_ctrl: int, degree: int = DEGREE) -> np.ndarray:
     return np.concatenate([np.zeros(degree + 1), interior, np.ones(degree + 1)])
 
 
+def design_matrix(s: np.ndarray, knots: np.ndarray, degree: int = DEGREE) -> np.ndarray:
+    """Dense B-spline design matrix (len(s), n_ctrl) at points s in [knots[0], knots[-1]].
+
+    De Boor's recursion in the order of operations of ``scipy.interpolate.BSpline.design_matrix``, so the two are
+    equal bit for bit (tests/test_representation.py); scipy.interpolate's import alone takes about a second.
+    """
+    n = len(knots) - degree - 1
+    ell = np.clip(np.searchsorted(knots, s, side="right") - 1, degree, n - 1)  # knots[ell] <= s < knots[ell + 1]
+    h = np.zeros((len(s), degree + 1))
+    h[:, 0] = 1.0
+    for j in range(1, degree + 1):
+        hh = h[:, :j].copy()
+        h[:, 0] = 0.0
+        for m in range(1, j + 1):
+            xb, xa = knots[ell + m], knots[ell + m - j]
+            same = xb == xa
+            w = np.where(same, 0.0, hh[:, m - 1] / np.where(same, 1.0, xb - xa))
+            h[:, m - 1] += np.where(same, 0.0, w * (xb - s))
+            h[:, m] = np.where(same, 0.0, w * (s - xa))
+    out = np.zeros((len(s), n))
+    out[np.arange(len(s))[:, None], ell[:, None] - degree + np.arange(degree + 1)[None]] = h
+    return out
+
+
 @lru_cache(maxsize=32)
 def _bspline(horizon: int, k: int) -> np.ndarray:
-    from scipy.interpolate import BSpline
-
     s = np.arange(horizon + 1) / horizon
-    full = BSpline.design_matrix(s, clamped_knots(k + 1), DEGREE).toarray()  # (L+1, k+1)
+    full = design_matrix(s, clamped_knots(k + 1), DEGREE)  # (L+1, k+1)
     full[0] = 0.0  # exactly: the clamped spline starts at the (pinned) first control point
     return full[:, 1:]
 

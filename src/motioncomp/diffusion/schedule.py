@@ -1,16 +1,20 @@
-"""The variance-preserving noise schedule, built by ``diffusers`` and exposed as plain tensors.
+"""The variance-preserving noise schedule, computed as ``diffusers`` computes it and exposed as plain tensors.
 
 Forward process: x_t = sqrt(ᾱ_t) x0 + sqrt(1 - ᾱ_t) ε, for t = 0 … T-1 (diffusers' indexing:
 t = 0 is the least noisy level). Conversions between the ε-prediction, the x0 estimate and the
 score ∇ log p_t(x) = -ε / sqrt(1 - ᾱ_t) live here, so every sampler uses the same formulas.
+
+β_t and ᾱ_t are diffusers' ``DDPMScheduler`` formulas, in its float32 and order of operations, so
+they equal its tensors bit for bit (tests/test_model.py); diffusers itself, whose import pulls in
+``torch._dynamo`` (seconds), is imported only by :meth:`Schedule.diffusers_scheduler`.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import torch
-from diffusers import DDPMScheduler
 
 from motioncomp.runtime.errors import MotioncompError
 
@@ -39,6 +43,21 @@ class ScheduleConfig:
             raise MotioncompError(f"invalid schedule config {d}: {e}") from None
 
 
+def _cosine_alpha_bar(t: float) -> float:
+    return math.cos((t + 0.008) / 1.008 * math.pi / 2) ** 2
+
+
+def diffusers_betas(config: ScheduleConfig) -> torch.Tensor:
+    """β_0 … β_{T-1} in float32, as ``DDPMScheduler(**config)`` computes them (``betas_for_alpha_bar`` for the cosine)."""
+    T = config.num_train_timesteps
+    if config.beta_schedule == "linear":
+        return torch.linspace(config.beta_start, config.beta_end, T, dtype=torch.float32)
+    if config.beta_schedule == "scaled_linear":
+        return torch.linspace(config.beta_start**0.5, config.beta_end**0.5, T, dtype=torch.float32) ** 2
+    betas = [min(1 - _cosine_alpha_bar((i + 1) / T) / _cosine_alpha_bar(i / T), 0.999) for i in range(T)]
+    return torch.tensor(betas, dtype=torch.float32)
+
+
 class Schedule:
     """ᾱ_t, β_t and the ε ↔ x0 ↔ score conversions for one :class:`ScheduleConfig`."""
 
@@ -48,18 +67,22 @@ class Schedule:
         if config.num_train_timesteps < 2:
             raise MotioncompError(f"num_train_timesteps must be >= 2, got {config.num_train_timesteps}")
         self.config = config
-        sched = self.diffusers_scheduler()
-        self.betas: torch.Tensor = sched.betas.to(torch.float64)
+        betas32 = diffusers_betas(config)
+        self.betas: torch.Tensor = betas32.to(torch.float64)
         self.alphas: torch.Tensor = 1.0 - self.betas
-        self.alphas_cumprod: torch.Tensor = sched.alphas_cumprod.to(torch.float64)
+        self.alphas_cumprod: torch.Tensor = torch.cumprod(1.0 - betas32, dim=0).to(torch.float64)
 
     @property
     def T(self) -> int:
         """Number of diffusion steps."""
         return self.config.num_train_timesteps
 
-    def diffusers_scheduler(self, cls: type = DDPMScheduler, **overrides) -> DDPMScheduler:
-        """A fresh diffusers scheduler (``DDPMScheduler``, ``DDIMScheduler``, ...) on this schedule."""
+    def diffusers_scheduler(self, cls: type | None = None, **overrides) -> object:
+        """A fresh diffusers scheduler (``cls``: ``DDPMScheduler`` by default, ``DDIMScheduler``, ...) on this schedule."""
+        if cls is None:
+            from diffusers import DDPMScheduler
+
+            cls = DDPMScheduler
         c = self.config
         kwargs = dict(
             num_train_timesteps=c.num_train_timesteps,

@@ -7,19 +7,22 @@ fp32 and under bf16 autocast, timed once per process and device) finds bf16 at l
 :data:`MIN_SPEEDUP` times faster; to ``fp32`` otherwise. Without native support torch emulates
 bf16 with conversions around fp32 kernels, several times slower, so an explicit ``bf16`` there
 is honoured but warned about with the measured ratio.
+
+Importing this module imports neither torch nor the probe: both wait for the first call that needs them.
 """
 
 from __future__ import annotations
 
 import functools
 import time
+from typing import TYPE_CHECKING
 
-import torch
-
-from motioncomp.runtime.device import resolve_device
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.precision_names import PRECISION_CHOICES
 from motioncomp.runtime.values import warn
+
+if TYPE_CHECKING:
+    import torch
 
 NATIVE_CPU_FLAGS = ("avx512_bf16", "amx_bf16", "bf16")  # x86 flags; "bf16" is ARM's (Features)
 MIN_SPEEDUP = 1.2  # bf16 must beat fp32 clearly: a near-tie could flip between runs and change samples
@@ -29,6 +32,8 @@ BENCH_REPEATS = 3
 
 def cpu_capability() -> str:
     """The vector instruction set torch's CPU kernels use here (``torch.backends.cpu.get_cpu_capability()``)."""
+    import torch
+
     try:
         return str(torch.backends.cpu.get_cpu_capability())
     except (AttributeError, RuntimeError):
@@ -51,6 +56,8 @@ def cpu_flags(path: str = "/proc/cpuinfo") -> set[str]:
 def native_bf16(device: torch.device) -> bool:
     """True when ``device`` computes bfloat16 natively (CPU flags, or ``torch.cuda.is_bf16_supported``)."""
     if device.type == "cuda":
+        import torch
+
         return bool(torch.cuda.is_available() and torch.cuda.is_bf16_supported())
     if device.type == "cpu":
         return any(flag in cpu_flags() for flag in NATIVE_CPU_FLAGS)
@@ -63,6 +70,8 @@ def bf16_slowdown(device: str) -> float:
 
     Best of :data:`BENCH_REPEATS` interleaved timings each; measured once per process and device.
     """
+    import torch
+
     dev = torch.device(device)
     n, d_in, d_out = BENCH_SHAPE
     generator = torch.Generator().manual_seed(0)
@@ -95,6 +104,8 @@ def resolve_precision(precision: str, device: str | torch.device = "cpu") -> str
         raise MotioncompError(f"unknown precision '{precision}' (valid: {', '.join(PRECISION_CHOICES)})")
     if precision == "fp32":
         return "fp32"
+    from motioncomp.runtime.device import resolve_device
+
     dev = resolve_device(str(device))
     key = str(dev) if dev.type != "cuda" or dev.index is not None else "cuda:0"
     native = native_bf16(dev)

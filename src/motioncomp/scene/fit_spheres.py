@@ -17,8 +17,6 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from scipy.cluster.vq import kmeans2
-from scipy.spatial import Delaunay
 
 from motioncomp.robot.fr3 import load_fr3
 from motioncomp.runtime.files import atomic_write_json
@@ -55,6 +53,8 @@ def mesh_volume(verts: np.ndarray, faces: np.ndarray) -> float:
 
 def hull_points(verts: np.ndarray, spacing: float = GRID_M) -> np.ndarray:
     """The vertices plus the points of a ``spacing`` grid inside their convex hull (what MuJoCo collides with)."""
+    from scipy.spatial import Delaunay  # here, not at the top: scene.arm reads DATA on every command's path
+
     lo, hi = verts.min(0), verts.max(0)
     axes = [np.arange(a + spacing / 2, b, spacing) for a, b in zip(lo, hi)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
@@ -64,6 +64,8 @@ def hull_points(verts: np.ndarray, spacing: float = GRID_M) -> np.ndarray:
 
 def fit_link(verts: np.ndarray, k: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """``k`` spheres (centres (k, 3), radii (k,)) that contain every vertex (see the module docstring)."""
+    from scipy.cluster.vq import kmeans2
+
     _, label = kmeans2(verts, k, minit="++", seed=np.random.default_rng(seed))
     centres, radii = np.zeros((k, 3)), np.zeros(k)
     for _ in range(ITERATIONS):
