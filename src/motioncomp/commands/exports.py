@@ -17,13 +17,12 @@ from typing import Literal
 import numpy as np
 
 from motioncomp.commands.outputs import DATASET, RUN, STUDY, TOY2D, output_kind
-from motioncomp.robot.limits import JointLimits, fr3_limits
+from motioncomp.robot.limits import LIMIT_TOLERANCE, JointLimits, fr3_limits
 from motioncomp.robot.timing import TimedTrajectory
 from motioncomp.runtime.errors import MotioncompError
 
 ExportFormat = Literal["lerobot", "csv", "npz", "ros2", "onnx"]
 TIMED_SUFFIX = {"csv": ".csv", "npz": ".npz", "ros2": ".mcap"}
-TOLERANCE = 1e-9  # relative slack on a limit, for float rounding only
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 STREAM_ARRAYS = {f"{k}.npy" for k in ("trajectory", "step", "t", "position", "velocity", "acceleration", "header")}
 
@@ -51,7 +50,7 @@ def limit_violation(s: TimedTrajectory, limits: JointLimits, dt: float) -> str |
               ("jerk", np.abs(np.diff(s.qdd, axis=0)) / dt, limits.jerk, "rad/s^3"))
     for name, value, limit, unit in checks:
         ratio = value / limit
-        if ratio.max() > 1 + TOLERANCE:
+        if ratio.max() > 1 + LIMIT_TOLERANCE:
             joint = int(np.unravel_index(ratio.argmax(), ratio.shape)[1])
             return f"{name} {value.max():.4g} {unit} over joint {joint + 1}'s limit {limit[joint]:.4g}"
     return None

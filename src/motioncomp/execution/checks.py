@@ -8,7 +8,7 @@ import numpy as np
 from motioncomp.execution.reference import stream_jerk
 from motioncomp.execution.rollout import Rollout
 from motioncomp.robot.kinematics import default_fk
-from motioncomp.robot.limits import JointLimits
+from motioncomp.robot.limits import LIMIT_TOLERANCE, JointLimits
 
 TRACKING_TOLERANCE_M = 5e-3  # largest end-effector tracking error of an executable motion
 WORLD_BODY = 0  # the floor (and anything else fixed in the scene) belongs to the world body
@@ -85,7 +85,7 @@ def failures(rec: dict, jerk_limit: float) -> list[str]:
         reasons.append("obstacle_collision: contact with an obstacle of the scene")
     if rec["saturation"] > 0:
         reasons.append(f"torque_saturation: {rec['saturation']:.1%} of steps, peak {rec['torque_ratio']:.2f}x limit")
-    if rec["peak_jerk"] > jerk_limit * (1 + 1e-9):
+    if rec["peak_jerk"] > jerk_limit * (1 + LIMIT_TOLERANCE):
         reasons.append(f"jerk: peak {rec['peak_jerk']:.0f} rad/s^3 over {jerk_limit:.0f}")
     if not rec["track_max"] < TRACKING_TOLERANCE_M:
         reasons.append(f"tracking: {rec['track_max'] * 1e3:.2f} mm over {TRACKING_TOLERANCE_M * 1e3:.0f} mm")

@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from motioncomp.robot.limits import JointLimits
+from motioncomp.robot.limits import LIMIT_TOLERANCE, JointLimits
 from motioncomp.robot.timing import TimedTrajectory, time_optimal
 from motioncomp.runtime.errors import MotioncompError
+
+RETIMINGS = 4  # slower timings tried when a stream overshoots the limits between toppra's grid points
+RETIME_SLACK = 1e-4  # each retiming aims this far (relative) below the limits
 
 
 def jerk_window(qdd: np.ndarray, jerk: np.ndarray, dt: float) -> int:
@@ -43,21 +46,39 @@ def jerk_limited(traj: TimedTrajectory, jerk: np.ndarray, dt: float) -> TimedTra
     return TimedTrajectory(np.arange(len(q)) * dt, q, qd, qdd)
 
 
+def overshoot(s: TimedTrajectory, limits: JointLimits, dt: float) -> tuple[float, float]:
+    """The stream's peak velocity and acceleration over ``limits`` (ratios; <= 1 within them), each the larger of
+    the stream's own values and its finite differences every ``dt``."""
+    v = max((np.abs(np.diff(s.q, axis=0)) / dt / limits.velocity).max(initial=0.0),
+            (np.abs(s.qd) / limits.velocity).max(initial=0.0))
+    a = max((np.abs(np.diff(s.qd, axis=0)) / dt / limits.acceleration).max(initial=0.0),
+            (np.abs(s.qdd) / limits.acceleration).max(initial=0.0))
+    return float(v), float(a)
+
+
 def reference(path: np.ndarray, limits: JointLimits, speed: float = 1.0, dt: float = 1e-3,
               limit_jerk: bool = True, max_duration: float | None = None) -> tuple[TimedTrajectory, float]:
     """The command stream for ``path`` (L+1, dof) at ``speed`` × the limits, and toppra's own peak jerk.
 
     Time-optimal under ``limits.scaled(speed)`` (velocity × s, acceleration × s²), then, with
-    ``limit_jerk``, jerk-limited to the scaled jerk limit (× s³). The second value is the peak
-    jerk [rad/s³] of the timing before the jerk limiting, for the record. ``max_duration`` is
-    :func:`~motioncomp.robot.timing.time_optimal`'s.
+    ``limit_jerk``, jerk-limited to the scaled jerk limit (× s³). toppra keeps the limits at its grid points
+    only, so a stream that still overshoots them between (by parts per million, or more on a zigzag) is timed
+    again a little slower, up to :data:`RETIMINGS` times, until it keeps them within ``LIMIT_TOLERANCE``. The
+    second value is the peak jerk [rad/s³] of the timing before the jerk limiting, for the record.
+    ``max_duration`` is :func:`~motioncomp.robot.timing.time_optimal`'s.
     """
     if not (np.isfinite(dt) and dt > 0):
         raise MotioncompError(f"the control period must be positive, got {dt}")
-    scaled = limits.scaled(speed)
-    timed = time_optimal(path, scaled, dt=dt, max_duration=max_duration)
-    raw = float(stream_jerk(timed.qdd, dt).max())
-    return (jerk_limited(timed, scaled.jerk, dt) if limit_jerk else timed), raw
+    scaled, factor = limits.scaled(speed), 1.0
+    for _ in range(RETIMINGS + 1):
+        timed = time_optimal(path, limits.scaled(speed * factor), dt=dt, max_duration=max_duration)
+        stream = jerk_limited(timed, scaled.jerk, dt) if limit_jerk else timed
+        v, a = overshoot(stream, scaled, dt)
+        worst = max(v, np.sqrt(a))  # the speed factor that brings both back: velocity ∝ s, acceleration ∝ s²
+        if worst <= 1 + LIMIT_TOLERANCE:
+            break
+        factor *= (1 - RETIME_SLACK) / worst
+    return stream, float(stream_jerk(timed.qdd, dt).max())
 
 
 def stream_jerk(qdd: np.ndarray, dt: float) -> np.ndarray:

@@ -14,6 +14,9 @@ import numpy as np
 
 from motioncomp.runtime.errors import MotioncompError
 
+# Relative slack on a velocity, acceleration or jerk limit, for float rounding only; the one tolerance of
+# execute's checks, export's and the retiming of motioncomp.execution.reference.
+LIMIT_TOLERANCE = 1e-9
 SOURCE = "Franka FR3 datasheet / libfranka robot limits (velocity, acceleration, jerk, torque); menagerie MJCF (position)"
 
 

@@ -8,6 +8,7 @@ limits; the result is sampled at a fixed control period for execution.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +17,8 @@ from motioncomp.robot.limits import JointLimits
 from motioncomp.runtime.errors import MotioncompError
 
 GRID_POINTS = 1000  # toppra's grid on s; limits hold only at grid points, so a coarse grid overshoots between them
+# (knots, grid points) tried in order when toppra's LP fails on uniform knots and GRID_POINTS (see _knots)
+RETRIES = (("uniform", 2 * GRID_POINTS), ("chord", GRID_POINTS), ("chord", 2 * GRID_POINTS))
 
 
 @dataclass(frozen=True)
@@ -68,21 +71,44 @@ def _check_path(path: np.ndarray, limits: JointLimits) -> np.ndarray:
     return path
 
 
+def _quiet_toppra() -> None:
+    """Keep toppra's log (a warning per failed LP step, repeated per handler) off the terminal: a failure becomes
+    this module's one-line error instead."""
+    logger = logging.getLogger("toppra")
+    logger.setLevel(logging.CRITICAL)
+    logger.propagate = False
+    if not logger.handlers:
+        logger.addHandler(logging.NullHandler())
+
+
+def _knots(path: np.ndarray, kind: str) -> tuple[np.ndarray, np.ndarray]:
+    """The spline's path parameter at each waypoint and the waypoints: ``uniform`` on [0, 1], or ``chord``, the
+    cumulative joint-space distance (repeated waypoints dropped), which keeps toppra's LP well conditioned where the
+    path rests, steps or barely moves (there a uniform parameter's tiny or zero path speed defeats it)."""
+    if kind == "uniform":
+        return np.linspace(0.0, 1.0, len(path)), path
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    keep = np.concatenate([[True], seg > 1e-9 * seg.sum()])
+    return np.concatenate([[0.0], np.cumsum(seg[keep[1:]])]), path[keep]
+
+
 def _toppra(path: np.ndarray, limits: JointLimits, grid_points: int):
+    """toppra's timing of ``path``: on ``grid_points`` with uniform knots (:func:`_knots`), and where its LP fails
+    numerically there (it does on some paths that other settings time), with each of :data:`RETRIES`."""
     import toppra
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
-    toppra.setup_logging("WARNING")
-    spline = toppra.SplineInterpolator(np.linspace(0.0, 1.0, len(path)), path)
+    _quiet_toppra()
     constraints = [constraint.JointVelocityConstraint(limits.velocity),
                    constraint.JointAccelerationConstraint(limits.acceleration)]
-    instance = algo.TOPPRA(constraints, spline, parametrizer="ParametrizeConstAccel",
-                           gridpt_min_nb_points=grid_points)
-    traj = instance.compute_trajectory()
-    if traj is None:
-        raise MotioncompError("toppra found no feasible timing for the path under the given limits")
-    return traj
+    for kind, n in dict.fromkeys((("uniform", grid_points), *RETRIES)):
+        spline = toppra.SplineInterpolator(*_knots(path, kind))
+        instance = algo.TOPPRA(constraints, spline, parametrizer="ParametrizeConstAccel", gridpt_min_nb_points=n)
+        traj = instance.compute_trajectory()
+        if traj is not None:
+            return traj
+    raise MotioncompError("toppra found no feasible timing for the path under the given limits")
 
 
 def time_optimal(path: np.ndarray, limits: JointLimits, dt: float = 1e-3,
