@@ -97,6 +97,11 @@ def build_import(root: Path, f: dict[str, Path]) -> dict[str, Path]:
     for name, text in _texts().items():
         out[name] = root / f"{name}.csv"
         (out[name].write_bytes if isinstance(text, bytes) else out[name].write_text)(text)
+    t = np.linspace(0, 1, 11)
+    out["ee_far"] = root / "ee_far.csv"  # 2.5 m in front of the base: out of the FR3's reach
+    out["ee_far"].write_text("t,x,y,z\n" + "\n".join(f"{v!r},2.5,0.0,0.5" for v in t.tolist()) + "\n")
+    out["ee_bad_quat"] = root / "ee_bad_quat.npz"
+    np.savez(out["ee_bad_quat"], ee=np.tile([0.5, 0.0, 0.5], (11, 1)), quat=np.ones((11, 4)), t=t)
     out["csv_gz_corrupt"] = root / "csv_gz_corrupt.csv.gz"
     out["csv_gz_corrupt"].write_bytes(gzip.compress(_csv(_rows()).encode())[:40])
     (root / "no_csv_dir").mkdir()
@@ -146,6 +151,10 @@ IMPORT_CASES = [(f"import-{name.replace('_', '-')}", _I.format(src=f"{{{name}}}"
     ("npz_is_npy", "", "it looks like a .npy array"),
     ("npz_pk_garbage", "", "cannot read"),
     ("npz_strings", " --units deg", "--units applies to CSV recordings only"),
+    ("ee_far", " --ee", "the first pose is out of reach"),
+    ("ee_bad_quat", " --ee", "not unit quaternions"),
+    ("ee_far", " --ee --ee-tolerance -1", "--ee-tolerance must be a positive number"),
+    ("ee_far", " --ee --ee-columns x,y,w", "no column 'w'"),
     ("lr_state_null", "", "'observation.state' row 2 is null"),
     ("lr_state_five", "", "row 3 has 5 values, expected 7"),
     ("lr_state_str", "", "must hold lists"),

@@ -28,6 +28,11 @@ def import_(
     trim: bool = False,
     margin: float = 0.0,
     robot: Literal["fr3", "panda"] = "fr3",
+    ee: bool = False,
+    ee_columns: Optional[str] = None,
+    ee_tolerance: float = 0.01,
+    q0: Optional[Path] = None,
+    seed: int = 0,
     overwrite: bool = False,
 ) -> None:
     """Import joint-state demonstrations as a dataset that train, plot, evaluate and fit take.
@@ -60,6 +65,13 @@ def import_(
         trim: Drop leading and trailing frames outside the FR3's joint limits.
         margin: Keep this distance to every joint limit [rad].
         robot: The recorded arm: fr3, or panda (its joint ranges differ; the differences are printed).
+        ee: SOURCE holds end-effector positions [m] (x, y, z; optional quaternion qw, qx, qy, qz) over time
+            (CSV, or .npz with ee and optional quat), turned into FR3 joints by generate's DLS IK.
+        ee_columns: With --ee: the 3 position (and 4 quaternion w,x,y,z) columns, comma-separated.
+        ee_tolerance: With --ee: episodes tracked worse than this anywhere are rejected [m].
+        q0: With --ee: initial joint states (.npy (n, 7) or a trajectory set), one per episode or one for all
+            (default: the home pose, then seeded random draws around it).
+        seed: With --ee: seed of the random initial states.
         overwrite: Replace an existing dataset at OUT.
     """
     from motioncomp.commands.checks import check_import
@@ -67,20 +79,23 @@ def import_(
 
     hold_outputs([("--out", out)], lambda: check_import(source, out, overwrite))
     from motioncomp.export.demos import import_demonstrations
+    from motioncomp.export.ee_tracking import EEOptions
     from motioncomp.export.import_steps import ImportOptions
     from motioncomp.export.segment import SplitOptions
 
     split = SplitOptions(rest_speed, min_pause, min_duration, min_travel) if split_at_rest else None
+    task = EEOptions(ee_columns, ee_tolerance, q0, seed) if ee else None
     opts = ImportOptions(format, state_key, horizon, resample, time_column, joint_columns, episode_column,
-                         time_unit, units, split, trim, margin, robot)
+                         time_unit, units, split, trim, margin, robot, task)
     ts = import_demonstrations(source, out, opts, overwrite=overwrite)
     info = ts.meta["import"]
     for note in info["notes"]:
         print(note)
     pieces = f"{info['segments']} motions from {info['episodes']} recording{'s' * (info['episodes'] != 1)}" if "segments" in info else \
         f"{info['episodes']} episodes"
+    ik = f"; {info['rejected_ik']} of {info['ee_episodes']} rejected by the IK" if ee else ""
     print(f"wrote {len(ts)} of {pieces} (L={ts.horizon}, resampled by {resample}) to {out}; "
-          f"{info['rejected_outside_joint_limits']} rejected for leaving the FR3's joint limits")
+          f"{info['rejected_outside_joint_limits']} rejected for leaving the FR3's joint limits{ik}")
 
 
 COMMANDS = {"import": import_}

@@ -93,7 +93,7 @@ def read_lerobot_episodes(root: Path, state_key: str) -> tuple[list[Episode], di
     return episodes, {"format": "lerobot", "state_key": state_key, "robot_type": info.get("robot_type"), "fps": fps}
 
 
-def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
+def npz_arrays(path: Path) -> dict[str, np.ndarray]:
     """The arrays of the .npz at ``path``; one-line errors for anything that is not a zip of plain arrays."""
     if not path.is_file():
         raise MotioncompError(f"{path} is not an .npz file ({'a directory' if path.is_dir() else 'not a regular file'})")
@@ -112,16 +112,17 @@ def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
         raise MotioncompError(f"cannot read {path} as an .npz archive: {reason}") from None
 
 
-def _real(a: np.ndarray, what: str) -> np.ndarray:
+def real_values(a: np.ndarray, what: str) -> np.ndarray:
+    """``a`` as float64 when it holds real numbers; one-line error for strings, complex or structured arrays."""
     if a.dtype.kind == "V":
         raise MotioncompError(f"{what} must hold real numbers, not a structured dtype ({a.dtype})")
     return real_array(a, what)
 
 
-def _npz_times(path: Path, arrays: dict, shape: tuple[int, int]) -> np.ndarray:
+def npz_times(path: Path, arrays: dict, shape: tuple[int, int]) -> np.ndarray:
     """(N, K) times of an .npz: its ``t``, else ``dt`` (an array or this package's ``meta`` JSON), else indices."""
     if "t" in arrays:
-        t = _real(arrays["t"], f"{path}: 't'")
+        t = real_values(arrays["t"], f"{path}: 't'")
         if t.shape not in (shape, shape[1:]):
             raise MotioncompError(f"{path}: 't' has shape {t.shape}; expected ({shape[1]},) or {shape}")
         return np.broadcast_to(t, shape)
@@ -135,7 +136,7 @@ def _npz_times(path: Path, arrays: dict, shape: tuple[int, int]) -> np.ndarray:
         return np.broadcast_to(np.arange(shape[1], dtype=np.float64), shape)
     if isinstance(dt, bool) or not isinstance(dt, (int, float, np.ndarray)):
         raise MotioncompError(f"{path}: 'dt' must be one positive number of seconds, got {dt!r}")
-    dt = _real(np.asarray(dt), f"{path}: 'dt'")
+    dt = real_values(np.asarray(dt), f"{path}: 'dt'")
     if dt.shape != () or not (np.isfinite(dt) and dt > 0):
         raise MotioncompError(f"{path}: 'dt' must be one positive number of seconds, got {np.asarray(dt).tolist()!r}")
     return np.broadcast_to(np.arange(shape[1]) * float(dt), shape)
@@ -143,14 +144,14 @@ def _npz_times(path: Path, arrays: dict, shape: tuple[int, int]) -> np.ndarray:
 
 def read_npz_episodes(path: Path, state_key: str) -> tuple[list[Episode], dict]:
     """The episodes of an .npz of joint trajectories (see the module docstring)."""
-    arrays = _npz_arrays(path)
+    arrays = npz_arrays(path)
     if state_key not in arrays:
         raise _missing_key(state_key, path, arrays)
-    q = _real(arrays[state_key], f"{path}: '{state_key}'")
+    q = real_values(arrays[state_key], f"{path}: '{state_key}'")
     q = q[None] if q.ndim == 2 else q
     if q.ndim != 3:
         raise MotioncompError(f"{path}: '{state_key}' must have shape (N, K, dof) or (K, dof), got {q.shape}")
-    t = _npz_times(path, arrays, q.shape[:2])
+    t = npz_times(path, arrays, q.shape[:2])
     return [(t[i], q[i]) for i in range(len(q))], {"format": "npz", "state_key": state_key}
 
 

@@ -79,6 +79,24 @@ def _horizon(episodes: Sequence[Episode], horizon: int | None) -> int:
     return frames.pop() - 1
 
 
+def _read(source: Path, opts: ImportOptions) -> tuple[list[Episode], dict, list[str], dict]:
+    """The joint episodes of ``source``, what was read, and (for ``--ee``) the IK's notes and counts."""
+    fmt = opts.fmt or detect_format(source)
+    if opts.ee is None:
+        episodes, described = read_episodes(source, fmt, opts.state_key, **opts.table_options())
+        notes, counts = [], {}
+    else:
+        from motioncomp.export.ee_readers import read_ee_episodes
+        from motioncomp.export.ee_tracking import track_episodes
+
+        ee, described = read_ee_episodes(source, fmt, opts.state_key, opts.table_options(), opts.ee.columns)
+        episodes, notes, counts = track_episodes(ee, opts.ee) if ee else ([], [], {})
+        described = {**described, "ee_tolerance_m": opts.ee.tolerance}
+    if not episodes:
+        raise MotioncompError(f"{source} holds no episodes")
+    return episodes, described, notes, counts
+
+
 def demonstrations(source: Path, opts: ImportOptions | None = None) -> TrajectorySet:
     """The episodes of ``source`` as a trajectory set of L+1 states each (``opts.horizon`` L: default, the
     episodes' own), split, trimmed and limit-checked as ``opts`` says (:mod:`motioncomp.export.import_steps`).
@@ -90,13 +108,11 @@ def demonstrations(source: Path, opts: ImportOptions | None = None) -> Trajector
     from motioncomp.export.import_steps import select_pieces
 
     opts = opts or ImportOptions()
-    fmt = opts.fmt or detect_format(source)
-    episodes, described = read_episodes(Path(source), fmt, opts.state_key, **opts.table_options())
-    if not episodes:
-        raise MotioncompError(f"{source} holds no episodes")
+    episodes, described, notes, counts = _read(Path(source), opts)
     for i, (t, q) in enumerate(episodes):
         check_episode(i, t, q)
     sel = select_pieces(episodes, opts)
+    sel.notes[:0], sel.counts = notes, {**counts, **sel.counts}
     L = _horizon([(p.t, p.q) for p in sel.kept], opts.horizon)
     paths = np.stack([resample(p.t, p.q, L, opts.how) for p in sel.kept])
     durations = [p.t[-1] - p.t[0] for p in sel.kept]

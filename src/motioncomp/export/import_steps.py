@@ -13,6 +13,7 @@ from typing import Literal
 
 import numpy as np
 
+from motioncomp.export.ee_tracking import EEOptions
 from motioncomp.export.recording import AngleUnit, TimeUnit
 from motioncomp.export.recording_limits import (Range, first_violation, fr3_range, limit_differences,
                                                panda_only_frames, trim_outside)
@@ -25,7 +26,8 @@ Robot = Literal["fr3", "panda"]
 
 @dataclass(frozen=True)
 class ImportOptions:
-    """Every choice of an import: source format and columns, units, splitting, trimming, limits, resampling."""
+    """Every choice of an import: source format and columns, units, splitting, trimming, limits, resampling,
+    and for a task-space recording (``ee``) how the IK turns it into joints."""
 
     fmt: str | None = None
     state_key: str | None = None
@@ -40,6 +42,7 @@ class ImportOptions:
     trim: bool = False
     margin: float = 0.0
     robot: Robot = "fr3"
+    ee: EEOptions | None = None  # a task-space recording, turned into joints by the IK
 
     def table_options(self) -> dict:
         """The options a CSV reader takes."""

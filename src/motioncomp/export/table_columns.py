@@ -70,9 +70,8 @@ def _default_joints(table: Table, taken: set[str]) -> list[str]:
                           "pass --joint-columns")
 
 
-def choose_columns(table: Table, time: str | None = None, joints: str | None = None,
-                   episode: str | None = None) -> Columns:
-    """The time, episode and joint columns of ``table``: the given names or pattern, else the defaults."""
+def time_and_episode(table: Table, time: str | None = None, episode: str | None = None) -> tuple[str, str | None]:
+    """The time column and the episode column (None: the file is one recording) of ``table``: given or found."""
     header = table.header
     lower = {h.lower(): h for h in reversed(header)}
     for flag, name in (("--time-column", time), ("--episode-column", episode)):
@@ -82,7 +81,14 @@ def choose_columns(table: Table, time: str | None = None, joints: str | None = N
     if time is None:
         raise MotioncompError(f"{table.path}: no time column (looked for {', '.join(TIME_NAMES[:4])}; it has: "
                               f"{', '.join(header)}); pass --time-column")
-    episode = episode or next((lower[n] for n in EPISODE_NAMES if n in lower), None)
+    return time, episode or next((lower[n] for n in EPISODE_NAMES if n in lower), None)
+
+
+def choose_columns(table: Table, time: str | None = None, joints: str | None = None,
+                   episode: str | None = None) -> Columns:
+    """The time, episode and joint columns of ``table``: the given names or pattern, else the defaults."""
+    header = table.header
+    time, episode = time_and_episode(table, time, episode)
     taken = {time, episode} - {None}
     if joints is None:
         chosen = _default_joints(table, taken)

@@ -155,14 +155,18 @@ class DiffIK:
     def track(self, q0: np.ndarray, positions: np.ndarray, rotation: np.ndarray | None = None) -> TrackResult:
         """Follow end-effector ``positions`` (L, 3), one per control step after ``q0``.
 
-        The orientation target is ``rotation`` (3, 3), by default the orientation at ``q0``; the
-        posture task pulls towards ``q0``. Returns the joint trajectory (L+1, 7) and its errors.
+        The orientation target is ``rotation`` (3, 3), by default the orientation at ``q0``, or one
+        per position (L, 3, 3); the posture task pulls towards ``q0``. Returns the joint trajectory
+        (L+1, 7) and its errors.
         """
         q0 = np.asarray(q0, dtype=np.float64)
         positions = np.asarray(positions, dtype=np.float64)
         p0, r0 = self.pose(q0)
         rot = r0 if rotation is None else np.asarray(rotation, dtype=np.float64)
-        so3 = mink.SO3.from_matrix(rot)
+        each = rot.ndim == 3  # one orientation per position
+        if each and rot.shape != (len(positions), 3, 3):
+            raise ValueError(f"rotation must have shape (3, 3) or ({len(positions)}, 3, 3), got {rot.shape}")
+        so3 = None if each else mink.SO3.from_matrix(rot)
         self.posture_task.set_target(q0)
         n = len(positions) + 1
         q = np.empty((n, DOF))
@@ -173,12 +177,17 @@ class DiffIK:
         cfg = self.config
         bound = self.v_max * cfg.dt
         for k in range(1, n):
-            target = mink.SE3.from_rotation_and_translation(so3, targets[k])
+            goal = mink.SO3.from_matrix(rot[k - 1]) if each else so3
+            target = mink.SE3.from_rotation_and_translation(goal, targets[k])
             self._step(target, cfg.substeps, bound, robust=True)
             q[k] = self.configuration.q[:DOF]
             ee[k], rots[k] = self._ee()
         perr = np.linalg.norm(ee - targets, axis=1)
-        oerr = _angle_between(rots, rot)
+        if each:
+            goals = np.concatenate([r0[None], rot])
+            oerr = np.arccos(np.clip((np.einsum("nij,nij->n", rots, goals) - 1.0) / 2.0, -1.0, 1.0))
+        else:
+            oerr = _angle_between(rots, rot)
         return TrackResult(q, ee, perr, oerr, self._within(q))
 
     def solve(
