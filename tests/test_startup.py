@@ -69,3 +69,37 @@ def test_a_whole_sample_and_compose_run_imports_no_diffusers_dynamo_or_scipy_int
         "        assert not e.code, e.code")
     assert (out / "s.npz").exists() and (out / "c.npz").exists()
     assert loaded == {"heavy": [], "torch": True}
+
+
+def _bytes(model) -> bytes:
+    import mujoco
+
+    buffer = np.empty(mujoco.mj_sizeModel(model), dtype=np.uint8)
+    mujoco.mj_saveModel(model, None, buffer)
+    return buffer.tobytes()
+
+
+def test_the_compiled_fr3_is_cached_as_the_same_model_and_a_damaged_cache_is_replaced(tmp_path, monkeypatch):
+    from motioncomp.robot import fr3
+
+    monkeypatch.setenv("MOTIONCOMP_CACHE_DIR", str(tmp_path))
+    compiled = fr3._load(fr3.MODEL_ENTRY)  # straight from the XML
+    first = fr3._model(fr3.MODEL_ENTRY)  # compiles and writes the cache
+    (path,) = tmp_path.glob("*.mjb")
+    assert path == fr3._compiled_path(fr3.MODEL_ENTRY) and path.read_bytes() == _bytes(compiled)
+    cached = fr3._model(fr3.MODEL_ENTRY)  # read back
+    assert _bytes(first) == _bytes(cached) == _bytes(compiled)
+    assert np.array_equal(cached.key(fr3.HOME_KEY).qpos, compiled.key(fr3.HOME_KEY).qpos)
+    path.write_bytes(b"not a model")
+    assert _bytes(fr3._model(fr3.MODEL_ENTRY)) == _bytes(compiled) and path.read_bytes() == _bytes(compiled)
+    assert fr3._compiled_path(fr3.SCENE_ENTRY) != path  # the key names the entry
+
+
+def test_the_model_cache_can_be_switched_off(tmp_path, monkeypatch):
+    from motioncomp.robot import fr3
+
+    monkeypatch.setenv("MOTIONCOMP_CACHE_DIR", "off")
+    assert fr3.cache_dir() is None and fr3._compiled_path(fr3.MODEL_ENTRY) is None
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.delenv("MOTIONCOMP_CACHE_DIR")
+    assert fr3.cache_dir() == tmp_path / "motioncomp"

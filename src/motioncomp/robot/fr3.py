@@ -2,17 +2,25 @@
 
 The model is never copied into this project: ``mujoco_menagerie`` finds it, downloading it once
 when online, or under ``MENAGERIE_ROOT`` offline (``MENAGERIE_ROOT=../shared/menagerie``).
+
+Compiling the XML (its meshes, their convex hulls) takes about a second, so :func:`load_fr3` keeps the
+compiled model as a MuJoCo binary (``.mjb``, the same model bit for bit) in :func:`cache_dir`, keyed on
+the MuJoCo version, the entry and the bytes of every file the entry reads; later processes load that
+in a fraction of the time. ``MOTIONCOMP_CACHE_DIR=off`` compiles every time.
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
 import os
+from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import atomic_write_bytes
 
 ROBOT_NAME = "franka_fr3"
 MODEL_ENTRY = "fr3"  # the bare arm, for kinematics and IK
@@ -27,6 +35,8 @@ def _load(entry: str, what: str = "model"):
 
     try:
         robot = mujoco_menagerie.get(ROBOT_NAME)
+        if what == "files":  # the paths the entry reads (its XML, includes and meshes)
+            return robot.files(entry)
         return robot.spec(entry) if what == "spec" else robot.model(entry)
     except Exception as e:  # MenagerieError, DownloadError, network errors, ...
         root = os.environ.get("MENAGERIE_ROOT")
@@ -37,10 +47,55 @@ def _load(entry: str, what: str = "model"):
         ) from None
 
 
+def cache_dir() -> Path | None:
+    """Where compiled models are kept: ``MOTIONCOMP_CACHE_DIR``, else ``$XDG_CACHE_HOME/motioncomp`` or
+    ``~/.cache/motioncomp``; None when ``MOTIONCOMP_CACHE_DIR`` is ``off``."""
+    named = os.environ.get("MOTIONCOMP_CACHE_DIR")
+    if named == "off":
+        return None
+    if named:
+        return Path(named)
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "motioncomp"
+
+
+def _compiled_path(entry: str) -> Path | None:
+    """The cache file of ``entry``'s compiled model (None without a cache, or when a source cannot be read)."""
+    root = cache_dir()
+    if root is None:
+        return None
+    digest = hashlib.sha256(f"{mujoco.__version__}\0{entry}".encode())
+    try:
+        for name in sorted(str(f) for f in _load(entry, "files")):
+            digest.update(f"\0{os.path.basename(name)}\0".encode())
+            digest.update(Path(name).read_bytes())
+    except OSError:
+        return None
+    return root / f"{ROBOT_NAME}-{entry}-{digest.hexdigest()[:20]}.mjb"
+
+
+def _model(entry: str) -> mujoco.MjModel:
+    """``entry`` compiled, through the binary cache when there is one (a cache that cannot be written is skipped)."""
+    path = _compiled_path(entry)
+    if path is not None and path.is_file():
+        try:
+            return mujoco.MjModel.from_binary_path(str(path))
+        except Exception:  # a damaged cache file: compile and replace it
+            pass
+    model = _load(entry)
+    if path is not None:
+        buffer = np.empty(mujoco.mj_sizeModel(model), dtype=np.uint8)
+        mujoco.mj_saveModel(model, None, buffer)
+        try:
+            atomic_write_bytes(path, buffer.tobytes())
+        except OSError:  # a read-only or full cache: the compiled model is as good
+            pass
+    return model
+
+
 @functools.lru_cache(maxsize=None)
 def load_fr3(entry: str = MODEL_ENTRY) -> mujoco.MjModel:
     """The FR3 ``MjModel`` (cached; treat as read-only). ``entry`` is ``"fr3"`` or ``"scene"``."""
-    return _load(entry)
+    return _model(entry)
 
 
 def fr3_spec(entry: str = SCENE_ENTRY) -> mujoco.MjSpec:
