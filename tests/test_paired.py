@@ -66,15 +66,38 @@ def _entry(value, spread, n=400, seed=0):
 
 
 @pytest.mark.parametrize("method,baseline,word", [
-    ((0.02, 0.002), (0.10, 0.005), "reproduced"),  # 80% lower, intervals far apart
+    ((0.02, 0.002), (0.10, 0.005), "reproduced"),  # 80% lower, the reduction's interval far above 30%
     ((0.09, 0.002), (0.10, 0.002), "did not reproduce"),  # 10% lower, the reduction's interval well below 30%
-    ((0.05, 0.04), (0.10, 0.04), "inconclusive"),  # 50% lower, but the intervals overlap
+    ((0.05, 0.04), (0.10, 0.04), "inconclusive"),  # 50% lower, but unpaired noise: the interval contains 30%
 ])
-def test_verdicts_follow_the_reduction_and_the_intervals(method, baseline, word):
+def test_verdicts_follow_the_reductions_interval(method, baseline, word):
     floor = _entry(0.0, 0.0)
     v = verdict(_entry(*method, seed=1), _entry(*baseline, seed=2), floor)
     assert v["verdict"] == word, v
     assert v["reduction"]["value"] == pytest.approx(1 - method[0] / baseline[0])
+
+
+def _shared(ratio, own, n=400):
+    """A method at ``ratio`` times the baseline in every replicate (the states' noise shared), plus its own noise."""
+    rng = np.random.default_rng(4)
+    base = 0.10 + 0.03 * rng.standard_normal(n)
+    method = ratio * base + own * rng.standard_normal(n)
+    return {"value": ratio * 0.10, "replicates": method}, {"value": 0.10, "replicates": base}
+
+
+@pytest.mark.parametrize("ratio,own,word", [
+    (0.5, 0.002, "reproduced"),  # T3 k = 5, (d) vs (a'): 50% [39%, 59%]; the two own intervals overlap widely
+    (0.7, 0.002, "inconclusive"),  # a reduction of 30%: its interval contains the threshold
+    (0.6, 0.02, "inconclusive"),  # 40%, but the method's own noise widens the interval below 30%
+    (0.9, 0.002, "did not reproduce"),  # 10%, the whole interval below 30%
+])
+def test_a_paired_reduction_decides_though_the_two_own_intervals_overlap(ratio, own, word):
+    method, baseline = _shared(ratio, own)
+    v = verdict(method, baseline, _entry(0.0, 0.0))
+    assert v["verdict"] == word, v
+    r, em, eb = v["reduction"], v["method_excess"], v["baseline_excess"]
+    assert em["high"] > eb["low"]  # the unpaired view: the excess intervals overlap in every case
+    assert (r["low"] > 0.3) == (word == "reproduced") and (r["high"] < 0.3) == (word == "did not reproduce")
 
 
 def test_the_verdict_measures_excess_over_the_floor():

@@ -82,8 +82,8 @@ def report(numbers: dict, config: dict) -> dict:
             {"title": "Verdicts: (c), (d) against (a), (a′)", "columns": [
                 "target", "k", "method vs baseline", "method above floor", "baseline above floor",
                 "reduction [95% CI]", "verdict"],
-             "rows": verdicts, "note": "reproduced: reduction > 30% and intervals apart; did not reproduce: the "
-                                       "reduction's interval below 30%; inconclusive otherwise."},
+             "rows": verdicts, "note": "reproduced: the reduction's paired interval above 30%; did not reproduce: "
+                                       "below 30%; inconclusive: it contains 30%."},
             {"title": "Cost of fitting", "columns": ["target", "cell", "method", "evaluations", "seconds",
                                                      "MMD-FK to demos"],
              "rows": cost, "note": "(d) includes scoring each base alone and fine-tuning the few-shot policy."},

@@ -5,10 +5,13 @@ MMD-FK than the few-shot policy alone. Judged on the sharp MMD-FK (gamma = 100) 
 excess over the noise floor (MMD-FK minus the floor's, so a method at the floor has reduction
 1), draw-averaged, with paired bootstrap replicates over the held-out states:
 
-- ``reproduced``: the reduction ``1 - excess(method) / excess(baseline)`` exceeds 30% and the two
-  excess intervals lie apart (the method's below);
-- ``did not reproduce``: the reduction's own interval lies below 30%;
-- ``inconclusive``: otherwise (the intervals overlap).
+- ``reproduced``: the paired interval of the reduction ``1 - excess(method) / excess(baseline)`` lies
+  above 30% (its lower bound exceeds it), the baseline's excess being positive;
+- ``did not reproduce``: that interval lies below 30% (its upper bound is under it);
+- ``inconclusive``: otherwise (the interval contains 30%).
+
+The replicates of both methods come from the same resample of the held-out states, so the reduction's
+interval is paired; the two methods' own excess intervals are not, and are reported, not used.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from motioncomp.metrics.paired import interval
-from motioncomp.study.claims import ci_less, claim
+from motioncomp.study.claims import claim
 from motioncomp.study.formatting import show
 
 THRESHOLD = 0.3
@@ -31,7 +34,7 @@ def verdict(method: dict, baseline: dict, floor: dict) -> dict:
         reps = 1.0 - (method["replicates"] - floor["replicates"]) / (baseline["replicates"] - floor["replicates"])
     value = 1.0 - em["value"] / eb["value"] if eb["value"] > 0 else float("nan")
     red = interval(value, reps) if np.isfinite(reps).any() else {"value": value, "low": np.nan, "high": np.nan}
-    if np.isfinite(value) and value > THRESHOLD and ci_less(em, eb) is True:
+    if np.isfinite(value) and np.isfinite(red["low"]) and red["low"] > THRESHOLD:
         word = "reproduced"
     elif np.isfinite(red["high"]) and red["high"] < THRESHOLD:
         word = "did not reproduce"
