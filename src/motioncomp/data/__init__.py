@@ -1,1 +1,1 @@
-"""motioncomp.data"""
+"""Demonstrations: motion primitives and their spec grammar, generation through differential IK, quality, the split."""
