@@ -61,7 +61,7 @@ def minimal_result() -> dict:
 def test_write_benchmarks_puts_the_run_in_the_block_and_the_raw_numbers_in_json(tmp_path):
     import json
 
-    from motioncomp.bench.run import write_benchmarks
+    from motioncomp.bench.summary import write_benchmarks
 
     result = minimal_result()
     path = tmp_path / "BENCHMARKS.md"
@@ -114,7 +114,7 @@ def test_training_flops_count_the_rows_the_network_sees():
 
 
 def test_sampling_benches_build_policies_in_the_representation_asked_for():
-    from motioncomp.bench.run import _composed_rows
+    from motioncomp.bench.summary import _composed_rows
     from motioncomp.bench.sampling import random_policies
     from motioncomp.diffusion.representation import DEFAULT_COEFFS
 
@@ -163,7 +163,8 @@ def test_composed_levels_floor_scales_with_the_levels():
 
 def test_the_levels_target_is_the_fastest_configuration_inside_ddpm100s_interval(tmp_path):
     from motioncomp.bench.levels import levels_rows, levels_target
-    from motioncomp.bench.run import composed_target_s, write_benchmarks
+    from motioncomp.bench.run import composed_target_s
+    from motioncomp.bench.summary import write_benchmarks
 
     def row(s: float) -> dict:
         return {"median_s": 3 * s, "flop_floor_s": s, "floor_ratio": 3.0, "cpu_median_s": s,

@@ -40,7 +40,8 @@ def bench(
 
     hold_outputs([("--out", out), ("--json", json)], lambda: check_bench(out, json, overwrite, reproduce_dir, levels))
     from motioncomp.bench.markdown import check_block
-    from motioncomp.bench.run import run_benchmarks, write_benchmarks
+    from motioncomp.bench.run import run_benchmarks
+    from motioncomp.bench.summary import write_benchmarks
     from motioncomp.runtime.device import resolve_device
     from motioncomp.runtime.threads import threads_for
     from motioncomp.study.layout import RunLayout
