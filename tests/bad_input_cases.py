@@ -2,6 +2,7 @@
 
 from bad_input_import import IMPORT_CASES
 from bad_input_outputs import OUTPUT_CASES
+from bad_input_reliability import RELIABILITY_CASES
 
 # (id, arguments, needle[, "usage"])
 CASES = [
@@ -318,3 +319,4 @@ CASES += [
     ("export-fps-overflow", "export {data} --format lerobot --out {out}/l --fps 1e308", "--fps"),
 ]
 CASES += IMPORT_CASES  # recordings for import: CSV text and columns, .npz arrays, LeRobot datasets
+CASES += RELIABILITY_CASES  # issue 36: file readers' limits, booleans, exports over other files, topics, scene flags

@@ -151,8 +151,10 @@ def build(root: Path) -> dict[str, Path]:
     f |= _output_fixtures(root, f)
     from bad_input_fixtures_more import build_more
     from bad_input_import import build_import
+    from bad_input_reliability import build_reliability
 
     f |= build_more(root, f)
+    f |= build_reliability(root, f)
     return f | build_import(root / "import", f)
 
 
