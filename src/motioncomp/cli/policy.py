@@ -32,6 +32,7 @@ def train(
     representation: str = DEFAULT_KIND,
     resume: bool = False,
     progress: bool = True,
+    tensorboard: bool = True,
     overwrite: bool = False,
 ) -> None:
     """Train a diffusion policy on DATA_DIR (a dataset dir or trajectory .npz) into the run dir OUT.
@@ -54,6 +55,8 @@ def train(
             the representation of checkpoints made before bspline). Policies compose only within one.
         resume: Continue the run in OUT from its last save (SIGTERM and Ctrl-C save the current step).
         progress: Show a progress bar.
+        tensorboard: Write the training curves (loss, validation loss, lr, gradient norm, samples/s) as
+            TensorBoard event files in OUT/tensorboard (tensorboard --logdir OUT).
         overwrite: Start OUT again if it already holds a run (its checkpoint and log are deleted).
     """
     from motioncomp.commands.checks import check_train
@@ -67,7 +70,8 @@ def train(
     config = TrainConfig(preset=preset, steps=steps, batch_size=batch_size, lr=lr, seed=seed, device=device,
                          threads=threads, parameterisation=parameterisation, representation=representation)
     with threads_for(threads, progress):
-        summary = train_policy(data_dir, out, config, resume=resume, progress=progress, overwrite=overwrite)
+        summary = train_policy(data_dir, out, config, resume=resume, progress=progress, overwrite=overwrite,
+                               tensorboard=tensorboard)
     if summary.get("already_done"):
         print(f"{summary['run_dir']} is already at step {summary['step']}: nothing to train")
         return

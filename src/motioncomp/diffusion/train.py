@@ -31,6 +31,7 @@ from motioncomp.diffusion.losses import loss_weights, validation_loss, weighted_
 from motioncomp.diffusion.representation import Representation
 from motioncomp.diffusion.schedule import Schedule
 from motioncomp.diffusion.train_config import TrainConfig, lr_at
+from motioncomp.diffusion.train_curves import Curves
 from motioncomp.diffusion.train_data import check_dataset, check_resume, dataset_info, truncate_log
 from motioncomp.diffusion.train_presets import get_train_preset
 from motioncomp.model.dit import DiT1D
@@ -68,12 +69,10 @@ class _Data:
         self.model_config = preset.model.model_config(rep.rows(ts.horizon), DOF)
         self.run_config = {
             "preset": c.preset, "model": self.model_config.to_dict(), "parameterisation": c.parameterisation,
-            "schedule": c.schedule.to_dict(),
-            "representation": rep.to_dict(), "horizon": ts.horizon, "dof": DOF,
+            "schedule": c.schedule.to_dict(), "representation": rep.to_dict(), "horizon": ts.horizon, "dof": DOF,
             "robot": ts.meta.get("robot", ROBOT_NAME),
             "dataset": dataset_info(ts, data, c, len(train_idx), len(val_idx)),
-            "train": c.to_dict(), "package_version": __version__,
-        }
+            "train": c.to_dict(), "package_version": __version__}
 
 
 class _Trainer:
@@ -132,7 +131,7 @@ class _Trainer:
         loss = weighted_mse(self.model(d.schedule.add_noise(x0, noise, t), t, d.c_train[idx]), noise, d.weights[t])
         self.optimizer.zero_grad(set_to_none=True)
         self.acc.backward(loss)
-        self.acc.clip_grad_norm_(self.model.parameters(), c.grad_clip)
+        self.grad_norm = self.acc.clip_grad_norm_(self.model.parameters(), c.grad_clip)  # before clipping
         lr = lr_at(self.step, c)
         for group in self.optimizer.param_groups:
             group["lr"] = lr
@@ -165,11 +164,11 @@ RUN_FILES = (ckpt.WEIGHTS_FILE, ckpt.CONFIG_FILE, ckpt.STATE_FILE, ckpt.LOG_FILE
 
 
 def train_policy(data: Path, out: Path, config: TrainConfig = TrainConfig(), *, resume: bool = False,
-                 progress: bool = True, overwrite: bool = False) -> dict:
+                 progress: bool = True, overwrite: bool = False, tensorboard: bool = True) -> dict:
     """Train (or with ``resume`` continue) a policy on the trajectory set ``data``; writes the run dir ``out``.
 
-    ``overwrite`` deletes a run already in ``out`` and starts again. Resuming a run that is past
-    ``config.steps`` is an error; one exactly at it returns at once with ``already_done``.
+    ``overwrite`` deletes a run already in ``out`` and starts again; ``tensorboard``: curves (``train_curves``).
+    Resuming a run past ``config.steps`` is an error; one exactly at it returns at once with ``already_done``.
     Returns a summary: run_dir, step, loss (last logged window), val_loss, seconds, samples_per_s.
     """
     c = config.resolved()
@@ -180,12 +179,12 @@ def train_policy(data: Path, out: Path, config: TrainConfig = TrainConfig(), *, 
     if c.threads is not None:
         torch.set_num_threads(c.threads)
     try:
-        return _train(c, Path(data), Path(out), resume, progress)
+        return _train(c, Path(data), Path(out), resume, progress, tensorboard)
     finally:
         torch.set_num_threads(threads)
 
 
-def _train(c: TrainConfig, data: Path, out: Path, resume: bool, progress: bool) -> dict:
+def _train(c: TrainConfig, data: Path, out: Path, resume: bool, progress: bool, tensorboard: bool) -> dict:
     from accelerate import Accelerator
 
     accelerator = Accelerator(cpu=resolve_device(c.device).type == "cpu")
@@ -209,7 +208,8 @@ def _train(c: TrainConfig, data: Path, out: Path, resume: bool, progress: bool) 
             atomic_write_text(out / ckpt.LOG_FILE, "")
             tr.save()  # step 0: the run dir is valid (and resumable) from the start
     t0, start_step = time.perf_counter(), tr.step
-    summary.update(_loop(tr, c, out, progress, t0))
+    curves = Curves(out, tensorboard and tr.main, resume, tr.step, c.batch_size * accelerator.num_processes)
+    summary.update(_loop(tr, c, out, progress, t0, curves))
     accelerator.wait_for_everyone()
     seconds = time.perf_counter() - t0
     done = tr.step - start_step
@@ -217,7 +217,7 @@ def _train(c: TrainConfig, data: Path, out: Path, resume: bool, progress: bool) 
                       "samples_per_s": done * c.batch_size * accelerator.num_processes / seconds if done else 0.0}
 
 
-def _loop(tr: _Trainer, c: TrainConfig, out: Path, progress: bool, t0: float) -> dict:
+def _loop(tr: _Trainer, c: TrainConfig, out: Path, progress: bool, t0: float, curves: Curves) -> dict:
     """Train to ``c.steps``, logging and saving; a signal saves the current step, then interrupts."""
     log = open(out / ckpt.LOG_FILE, "a") if tr.main else None
     bar = tqdm(total=c.steps, initial=tr.step, desc=f"train {out.name}", disable=not (progress and tr.main), unit="step")
@@ -234,6 +234,7 @@ def _loop(tr: _Trainer, c: TrainConfig, out: Path, progress: bool, t0: float) ->
                     if log:
                         log.write(json.dumps(rec) + "\n")
                         log.flush()
+                        curves.add(rec, float(tr.grad_norm))
                     bar.set_postfix(loss=f"{last_loss:.4f}", val=f"{val_loss:.4f}")
                 if tr.step % c.save_every == 0 or tr.step == c.steps:
                     tr.save()
@@ -243,6 +244,7 @@ def _loop(tr: _Trainer, c: TrainConfig, out: Path, progress: bool, t0: float) ->
                     pending.raise_now(f"saved {out} at step {tr.step}; --resume continues")
     finally:
         bar.close()
+        curves.close()
         if log:
             log.close()
     return {"loss": last_loss, "val_loss": val_loss}
