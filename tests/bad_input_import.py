@@ -163,3 +163,5 @@ IMPORT_CASES = [(f"import-{name.replace('_', '-')}", _I.format(src=f"{{{name}}}"
 )]
 IMPORT_CASES = [(f"{c[0]}-{k}" if [d[0] for d in IMPORT_CASES].count(c[0]) > 1 else c[0], *c[1:])
                 for k, c in enumerate(IMPORT_CASES)]
+IMPORT_CASES += [("import-dev-zero-csv", "import /dev/zero --format csv --out {out}/d", "is a character device"),
+                 ("import-dev-zero-npz", "import /dev/zero --format npz --out {out}/d", "not a regular file")]

@@ -13,11 +13,13 @@ from __future__ import annotations
 
 import csv
 import gzip
+import io
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.runtime.files import read_bytes_limited
 
 MAX_BYTES = 1 << 30  # a recording larger than 1 GiB is not read into memory
 DELIMITERS = {"\t": "tab", ";": "semicolon", ",": "comma"}  # tried in this order; then whitespace
@@ -36,20 +38,18 @@ class Table:
 
 
 def read_text(path: Path) -> str:
-    """The text of ``path`` (gunzipped for ``.gz``), UTF-8 with or without a BOM; one-line errors otherwise."""
+    """The text of ``path`` (gunzipped for ``.gz``), UTF-8 with or without a BOM; one-line errors otherwise
+    (a missing or non-regular file, over :data:`MAX_BYTES` even once gunzipped, binary bytes, not UTF-8)."""
     path = Path(path)
-    if not path.is_file():
-        raise MotioncompError(f"{path} is not a regular file")
-    if path.stat().st_size > MAX_BYTES:
-        raise MotioncompError(f"{path} is larger than {MAX_BYTES >> 20} MiB; split the recording")
-    try:
-        data = path.read_bytes()
-        if path.suffix == ".gz":
-            data = gzip.decompress(data)
-    except PermissionError:
-        raise MotioncompError(f"cannot read {path}: permission denied") from None
-    except (OSError, EOFError, zlib.error) as e:
-        raise MotioncompError(f"cannot read {path}: not a valid gzip file ({e})") from None
+    data = read_bytes_limited(path, MAX_BYTES, "recording")
+    if path.suffix == ".gz":
+        try:
+            with gzip.GzipFile(fileobj=io.BytesIO(data)) as f:
+                data = f.read(MAX_BYTES + 1)
+        except (OSError, EOFError, zlib.error) as e:
+            raise MotioncompError(f"cannot read {path}: not a valid gzip file ({e})") from None
+        if len(data) > MAX_BYTES:
+            raise MotioncompError(f"{path} is over {MAX_BYTES >> 20} MiB once gunzipped; split the recording")
     if b"\x00" in data[:65536]:
         raise MotioncompError(f"{path} holds binary data (a NUL byte), not a text recording")
     try:
