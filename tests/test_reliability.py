@@ -184,6 +184,22 @@ def test_paths_at_the_limits_are_timed_not_refused(monkeypatch, capfd):
     assert "acceleration" in time_set(zig[None], 1.0, 1e-3, limits)[1][0]
 
 
+@pytest.mark.slow
+def test_generated_reaches_export_at_speed_1(tmp_path, monkeypatch, capsys):
+    """Generated reach+x demonstrations (default horizon) overshot joint 4's velocity limit by parts per million
+    before the retiming ("velocity 2.62 rad/s over joint 4's limit 2.62"); now they export at speed 1."""
+    from motioncomp.commands.exports import time_set
+    from motioncomp.data.generate import generate_demonstrations
+    from motioncomp.trajectories import save_trajectories
+
+    ts = generate_demonstrations("reach+x", 3, seed=0, progress=False)
+    save_trajectories(tmp_path / "reach", ts)
+    code, cap = run_cli(["export", str(tmp_path / "reach"), "--format", "csv", "--out", str(tmp_path / "r.csv")], capsys)
+    assert code == 0 and "wrote 3 timed trajectories" in cap.out and cap.err == "", cap.err
+    monkeypatch.setattr(importlib.import_module("motioncomp.execution.reference"), "RETIMINGS", 0)
+    assert "over joint 4's limit" in time_set(ts.q)[1][0]
+
+
 def test_train_many_takes_bare_dataset_names(small, tmp_path, monkeypatch):
     from motioncomp.study.skills import check_train_many, skill_sources
 
