@@ -78,7 +78,7 @@ def plot(
         title: Figure title (default: the set's spec).
         max_paths: Draw at most this many paths (>= 1).
         overwrite: Replace an existing PNG at OUT.
-        scene: Scene file (docs/scenes.md): its obstacles and table are drawn, in place of the scene the set records.
+        scene: Scene file (docs/scenes.md) whose obstacles and table are drawn (replaces the set's own).
         obstacle: An obstacle sphere:X,Y,Z,R or box:X,Y,Z,HX,HY,HZ (m, FR3 base frame; repeatable; adds to --scene).
         table: Height (m) of a table plane (replaces the scene's).
     """

@@ -49,27 +49,19 @@ def evaluate(
         duration_paths: Time the first N paths of each set (about 40 ms of CPU each); 0 skips durations.
         json: Also write the result to this JSON file.
         overwrite: Replace an existing JSON file at --json.
-        scene: Scene file (docs/scenes.md): both sets' collision rate and clearances are measured in it, in place of the scene the set records.
+        scene: Scene file (docs/scenes.md) to measure both sets' collisions and clearances in (replaces a set's own).
         obstacle: An obstacle sphere:X,Y,Z,R or box:X,Y,Z,HX,HY,HZ (m, FR3 base frame; repeatable; adds to --scene).
         table: Height (m) of a table plane (replaces the scene's).
     """
     from motioncomp.commands.checks import check_evaluate
     from motioncomp.commands.outputs import hold_outputs
-    from motioncomp.commands.scene_flags import evaluate_in_scene, flags_scene
+    from motioncomp.commands.scene_flags import evaluate_in_scene, flags_scene, format_result
 
     hold_outputs([("--json", json)],
                  lambda: check_evaluate(json, bootstrap, seed, level, gamma, overwrite, (a, b), scene))
-    judged = flags_scene(scene, obstacle, table)
-    from motioncomp.metrics.evaluate import format_evaluation
-
-    result = evaluate_in_scene(a, b, judged, json=json, gamma=gamma, bootstrap=bootstrap, seed=seed, level=level,
-                               sharp_gamma=sharp_gamma, duration_paths=duration_paths)
-    print(format_evaluation(result))
-    if "scene" in result:
-        from motioncomp.commands.scenes import format_scene_summary
-
-        for name, s in result["scene"].items():
-            print(format_scene_summary(name, s))
+    result = evaluate_in_scene(a, b, flags_scene(scene, obstacle, table), json=json, gamma=gamma, bootstrap=bootstrap,
+                               seed=seed, level=level, sharp_gamma=sharp_gamma, duration_paths=duration_paths)
+    print(format_result(result))
 
 
 COMMANDS = {"evaluate": evaluate}

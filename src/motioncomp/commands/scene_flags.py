@@ -41,3 +41,13 @@ def evaluate_in_scene(a: Path, b: Path, scene: Scene | None = None, *, json: Pat
     if json is not None:
         write_evaluation(json, result)
     return result
+
+
+def format_result(result: dict) -> str:
+    """``evaluate``'s terminal output: :func:`motioncomp.metrics.evaluate.format_evaluation` and a line per set of
+    its scene summary (:func:`motioncomp.commands.scenes.format_scene_summary`)."""
+    from motioncomp.commands.scenes import format_scene_summary
+    from motioncomp.metrics.evaluate import format_evaluation
+
+    scenes = [format_scene_summary(name, s) for name, s in result.get("scene", {}).items()]
+    return "\n".join([format_evaluation(result), *scenes])

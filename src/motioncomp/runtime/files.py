@@ -189,7 +189,8 @@ def parse_json(text: str, what: str) -> Any:
     except RecursionError:
         raise MotioncompError(f"{what}: nested too deeply to read") from None
     except ValueError:  # int() past sys.get_int_max_str_digits()
-        raise MotioncompError(f"{what}: a number with too many digits ({sys.get_int_max_str_digits()} at most)") from None
+        digits = sys.get_int_max_str_digits()
+        raise MotioncompError(f"{what}: a number with too many digits ({digits} at most)") from None
 
 
 def read_json(path: Path, limit: int = JSON_LIMIT, what: str = "file") -> Any:
