@@ -165,3 +165,5 @@ IMPORT_CASES = [(f"{c[0]}-{k}" if [d[0] for d in IMPORT_CASES].count(c[0]) > 1 e
                 for k, c in enumerate(IMPORT_CASES)]
 IMPORT_CASES += [("import-dev-zero-csv", "import /dev/zero --format csv --out {out}/d", "is a character device"),
                  ("import-dev-zero-npz", "import /dev/zero --format npz --out {out}/d", "not a regular file")]
+IMPORT_CASES += [("import-split-flag-alone", "import {csv_text} --min-pause 0.2 --out {out}/d", "apply with --split-at-rest"),
+                 ("import-ee-flag-alone", "import {csv_text} --ee-tolerance 0.1 --out {out}/d", "apply with --ee only")]

@@ -80,19 +80,21 @@ def import_(
     hold_outputs([("--out", out)], lambda: check_import(source, out, overwrite))
     from motioncomp.export.demos import import_demonstrations
     from motioncomp.export.ee_tracking import EEOptions
-    from motioncomp.export.import_steps import ImportOptions
+    from motioncomp.export.import_steps import ImportOptions, check_flags
     from motioncomp.export.segment import SplitOptions
 
-    split = SplitOptions(rest_speed, min_pause, min_duration, min_travel) if split_at_rest else None
-    task = EEOptions(ee_columns, ee_tolerance, q0, seed) if ee else None
+    split, task = SplitOptions(rest_speed, min_pause, min_duration, min_travel), EEOptions(ee_columns, ee_tolerance,
+                                                                                          q0, seed)
+    check_flags(split_at_rest, split, ee, task)
+    split, task = split if split_at_rest else None, task if ee else None
     opts = ImportOptions(format, state_key, horizon, resample, time_column, joint_columns, episode_column,
                          time_unit, units, split, trim, margin, robot, task)
     ts = import_demonstrations(source, out, opts, overwrite=overwrite)
     info = ts.meta["import"]
     for note in info["notes"]:
         print(note)
-    pieces = f"{info['segments']} motions from {info['episodes']} recording{'s' * (info['episodes'] != 1)}" if "segments" in info else \
-        f"{info['episodes']} episodes"
+    n = info["episodes"]
+    pieces = f"{info['segments']} motions from {n} recording{'s' * (n != 1)}" if "segments" in info else f"{n} episodes"
     ik = f"; {info['rejected_ik']} of {info['ee_episodes']} rejected by the IK" if ee else ""
     print(f"wrote {len(ts)} of {pieces} (L={ts.horizon}, resampled by {resample}) to {out}; "
           f"{info['rejected_outside_joint_limits']} rejected for leaving the FR3's joint limits{ik}")

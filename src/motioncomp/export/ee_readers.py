@@ -101,5 +101,8 @@ def read_ee_episodes(source: Path, fmt: str, state_key: str | None, table_option
         return csv_ee_episodes(Path(source), table_options.get("time_column"), ee_cols,
                                table_options.get("episode_column"), table_options.get("time_unit"))
     if fmt == "npz":
+        given = sorted(k for k, v in table_options.items() if v not in (None, "rad"))
+        if given:
+            raise MotioncompError(f"--{given[0].replace('_', '-')} applies to CSV recordings only")
         return npz_ee_episodes(Path(source), state_key)
     raise MotioncompError(f"--ee reads CSV or .npz end-effector recordings, not {fmt}")

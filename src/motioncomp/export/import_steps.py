@@ -124,3 +124,11 @@ def select_pieces(episodes: list[tuple[np.ndarray, np.ndarray]], opts: ImportOpt
                               f"{rejected[0][1]}){hint}; nothing written")
     sel.counts.update(rejected_outside_joint_limits=len(rejected), rejected=[n for n, _ in rejected])
     return sel
+
+
+def check_flags(split_at_rest: bool, split: SplitOptions, ee: bool, task: EEOptions) -> None:
+    """One-line error for splitting or IK settings given without ``--split-at-rest`` or ``--ee``."""
+    if not split_at_rest and split != SplitOptions():
+        raise MotioncompError("--rest-speed, --min-pause, --min-duration and --min-travel apply with --split-at-rest only")
+    if not ee and task != EEOptions():
+        raise MotioncompError("--ee-columns, --ee-tolerance, --q0 and --seed apply with --ee only")
