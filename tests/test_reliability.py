@@ -81,6 +81,30 @@ def test_every_reader_gives_random_bytes_and_random_json_a_one_line_error(small,
             _one_line_error(call)
 
 
+@pytest.mark.slow
+def test_lerobot_info_json_fuzzed_key_by_key_gives_one_line_errors(small, tmp_path):
+    """The LeRobot reader behind plot/evaluate/train: random documents as info.json, and every key of a good one
+    (and of its state feature) set to values of the wrong kind, with and without motioncomp.json."""
+    from motioncomp.export.lerobot import write_lerobot
+    from motioncomp.trajectories import load_trajectories
+
+    write_lerobot(load_trajectories(small / "data"), tmp_path / "lr")
+    shutil.copytree(tmp_path / "lr", tmp_path / "bare")
+    (tmp_path / "bare" / "meta" / "motioncomp.json").unlink()
+    info = json.loads((tmp_path / "lr" / "meta" / "info.json").read_text())
+    wrong = [None, True, -1, float("inf"), "x", [], {}, [[7]], {"shape": "7"}]
+    docs = [json.dumps({**info, key: v}) for key in info for v in wrong]
+    docs += [json.dumps({**info, "features": {**info["features"], "observation.state": {
+        **info["features"]["observation.state"], key: v}}}) for key in info["features"]["observation.state"] for v in wrong]
+    for doc in docs + [d.decode("latin-1") for d in _random_documents(1, 10)]:
+        for root in (tmp_path / "lr", tmp_path / "bare"):
+            (root / "meta" / "info.json").write_text(doc)
+            try:
+                load_trajectories(root)  # some edits are harmless (a task count, the robot type)
+            except MotioncompError as e:
+                assert "\n" not in str(e)
+
+
 def test_read_bytes_limited_refuses_what_is_not_a_small_regular_file(tmp_path):
     (tmp_path / "ok.txt").write_bytes(b"abc")
     assert read_bytes_limited(tmp_path / "ok.txt", 3, "note") == b"abc"
