@@ -193,3 +193,33 @@ def test_rrt_connect_plans_around_the_ball_and_skips_a_goal_inside_an_obstacle()
     np.testing.assert_allclose(q[0, [0, -1]], path[[0, -1]], atol=1e-9)
     assert not SceneChecker(scene).collides(q[:1])[0]  # every planned state clears the ball (the raw sweep hits it)
     assert not referee(scene, path)["collision_free"]
+
+
+def test_the_probe_checker_agrees_with_a_compiled_scene_on_random_obstacles_and_states():
+    """One model, moved and resized probes: the same verdicts as a model compiled per obstacle (boxes turned too)."""
+    from motioncomp.scene.collide import ProbeChecker
+
+    probe, rng = ProbeChecker(), np.random.default_rng(3)
+    verdicts = []
+    for i in range(40):
+        c = tuple(rng.uniform([0.2, -0.3, 0.2], [0.7, 0.3, 0.8]))
+        quat = tuple(rng.normal(size=4))
+        o = Sphere(c, float(rng.uniform(0.03, 0.08))) if i % 2 else Box(c, tuple(rng.uniform(0.02, 0.06, 3)), quat)
+        state = home_qpos() + rng.normal(0.0, 0.3, 7)
+        verdicts.append((probe.touching(o, state), bool(SceneChecker(Scene((o,))).touching(state))))
+    assert all(a == b for a, b in verdicts)
+    assert 3 <= sum(b for _, b in verdicts) <= 37  # both verdicts occur
+
+
+def test_pinned_methods_end_at_the_joint_goal(two_scenes):
+    prior, scenes, q0 = two_scenes
+    raw = m.raw(prior, q0, torch.Generator().manual_seed(0))
+    q_goal = raw.q[:, -1] + 0.01
+    gen = lambda: torch.Generator().manual_seed(1)  # noqa: E731
+    for run in (m.constrained(prior, scenes, q0, gen(), "ddpm", q_goal=q_goal),
+                m.mpd_guidance(prior, scenes, q0, gen(), q_goal=q_goal),
+                m.repair(prior, raw.x, scenes, q0, gen(), q_goal=q_goal),
+                m.trajectory_optimisation(prior.representation, raw.x, scenes, q0, iterations=100, q_goal=q_goal)):
+        np.testing.assert_allclose(run.q[:, -1], q_goal, atol=1e-5)
+        np.testing.assert_allclose(run.q[:, 0], q0)
+        assert (_clearance(scenes, run.q) > _clearance(scenes, raw.q)).all()

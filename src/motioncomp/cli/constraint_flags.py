@@ -1,4 +1,4 @@
-"""The constraint flags that ``sample`` and ``compose`` share: --scene, --obstacle, --table, --goal, ...
+"""The constraint flags that ``sample`` and ``compose`` share: --scene, --obstacle, --table, --goal, --end, ...
 
 One frozen dataclass, mounted in each command without a prefix (``tyro.conf.arg(name="")``), so the flags,
 their help and their defaults are written once; :meth:`ConstraintFlags.request` turns them into the
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Literal, Optional
 
 import tyro
 
@@ -25,7 +25,13 @@ class ConstraintFlags:
     table: Optional[float] = None
     """Height (m) of a table plane the arm must stay above (replaces the scene's)."""
     goal: Optional[str] = None
-    """End-effector goal x,y,z (m) for the last state."""
+    """End-effector goal for the last state: x,y,z (m), x,y,z,roll,pitch,yaw (rad) or x,y,z,qw,qx,qy,qz, in the
+    FR3 base frame. Solved by IK near where the skill would end and pinned (see --end)."""
+    end: Literal["auto", "keep", "free"] = "auto"
+    """Where samples end. keep: each keeps the end of the unconstrained skill from its start (a ddim-10 raw pass),
+    moved off an obstacle by IK only where it touches one, and pinned there while the guidance avoids the
+    obstacles; with --goal, the IK goal is pinned instead. free: nothing pinned (a --goal only guides). auto
+    (default): keep when a scene or goal is given."""
     constraint_weight: float = 1.0
     """Weight (>= 0) of every constraint in the composition (1: the guided x0 estimate itself)."""
     self_collision: bool = False
@@ -36,4 +42,4 @@ class ConstraintFlags:
         from motioncomp.commands.scenes import constraint_request
 
         return constraint_request(self.scene, self.obstacle, self.table, self.goal, self.constraint_weight,
-                                  self.self_collision)
+                                  self.self_collision, self.end)

@@ -1,5 +1,6 @@
-"""Constraints from the command line (``--scene``, ``--obstacle``, ``--table``, ``--goal``, ``--constraint-weight``)
-and what a constrained sample records: the scene, each sample's minimum clearance and whether it collides."""
+"""Constraints from the command line (``--scene``, ``--obstacle``, ``--table``, ``--goal``, ``--end``,
+``--constraint-weight``) and what a constrained sample records: the scene, each sample's minimum clearance,
+whether it collides, where its end was pinned and how far it ends from the goal."""
 
 from __future__ import annotations
 
@@ -11,48 +12,86 @@ from typing import Sequence
 import numpy as np
 
 from motioncomp.runtime.errors import MotioncompError
-from motioncomp.scene import Scene, check_start, parse_goal, scene_from_args, scene_to_dict
+from motioncomp.runtime.values import warn
+from motioncomp.scene import Scene, check_start, scene_from_args, scene_to_dict
 
 
 @dataclass(frozen=True)
 class ConstraintRequest:
-    """A scene (obstacles and table; may be empty), an end-effector goal (3,) or None, their weight (>= 0), and
-    whether the self-collision of non-adjacent links is a constraint too."""
+    """A scene (obstacles and table; may be empty), an end-effector goal (3,) or None with an optional rotation
+    (9 numbers, row-major), their weight (>= 0), whether the self-collision of non-adjacent links is a constraint
+    too, and where samples end (``end``: auto, keep or free; :mod:`motioncomp.constraints.ends`)."""
 
     scene: Scene
     goal: tuple[float, float, float] | None
     weight: float
     self_collision: bool = False
+    end: str = "auto"
+    goal_rotation: tuple[float, ...] | None = None
 
     def to_dict(self) -> dict:
         """What the output's metadata records of the request."""
         return {"scene": scene_to_dict(self.scene), "goal": None if self.goal is None else list(self.goal),
-                "constraint_weight": self.weight, "self_collision": self.self_collision}
+                "goal_rotation": None if self.goal_rotation is None else list(self.goal_rotation),
+                "constraint_weight": self.weight, "self_collision": self.self_collision, "end": self.end}
+
+    def pose(self):
+        """The goal as a :class:`~motioncomp.constraints.goals.GoalPose`, or None."""
+        from motioncomp.constraints.goals import GoalPose
+
+        if self.goal is None:
+            return None
+        rot = None if self.goal_rotation is None else np.reshape(self.goal_rotation, (3, 3))
+        return GoalPose(np.asarray(self.goal, dtype=np.float64), rot)
 
 
 def constraint_request(scene_file: Path | None = None, obstacles: Sequence[str] = (), table: float | None = None,
-                       goal: str | None = None, weight: float = 1.0, self_collision: bool = False
-                       ) -> ConstraintRequest | None:
-    """The checked request of the CLI's constraint flags (one-line errors), or None when none was given."""
+                       goal: str | None = None, weight: float = 1.0, self_collision: bool = False,
+                       end: str = "auto") -> ConstraintRequest | None:
+    """The checked request of the CLI's constraint flags (one-line errors), or None when none was given.
+
+    ``goal``: ``x,y,z``, ``x,y,z,roll,pitch,yaw`` or ``x,y,z,qw,qx,qy,qz`` (m, rad; base frame); refused below the
+    floor or the table and inside an obstacle."""
+    from motioncomp.constraints.ends import END_MODES
+    from motioncomp.constraints.goals import check_goal_point, goal_pose
+
     if not (isinstance(weight, (int, float)) and math.isfinite(weight) and weight >= 0):
         raise MotioncompError(f"--constraint-weight must be finite and >= 0, got {weight} "
                               "(a negated constraint is an attractor)")
+    if end not in END_MODES:
+        raise MotioncompError(f"unknown --end '{end}' (valid: {', '.join(END_MODES)})")
     scene = scene_from_args(scene_file, obstacles, table)
-    target = None if goal is None else tuple(float(v) for v in parse_goal(goal))
-    if scene.empty and target is None and not self_collision:
+    pose = None if goal is None else goal_pose(_goal_numbers(goal))
+    if pose is not None:
+        check_goal_point(scene, pose.position)
+    if scene.empty and pose is None and not self_collision:
         return None
-    return ConstraintRequest(scene, target, float(weight), bool(self_collision))
+    return ConstraintRequest(scene, None if pose is None else tuple(float(v) for v in pose.position), float(weight),
+                             bool(self_collision), end,
+                             None if pose is None or pose.rotation is None else tuple(pose.rotation.ravel().tolist()))
 
 
-def constrained(prior, policy, request: ConstraintRequest, q0: np.ndarray):
-    """``prior`` (a policy or a composition of ``policy``'s family) times the request's constraint experts,
-    after refusing a scene that already touches the arm at a start state q0 (N, 7)."""
+def _goal_numbers(goal: str) -> list[float]:
+    try:
+        return [float(v) for v in goal.split(",")]
+    except ValueError:
+        raise MotioncompError(f"--goal must be comma-separated numbers (x,y,z[,...]), got '{goal}'") from None
+
+
+def constrained(prior, policy, request: ConstraintRequest, q0: np.ndarray, seed: int = 0, sampler: str = "ddpm"):
+    """``prior`` (a policy or a composition of ``policy``'s family) times the request's constraint experts, with its
+    end pinned as ``request.end`` says for ``sampler`` (:func:`motioncomp.constraints.ends.plan_end`, raw pass
+    seeded by ``seed``),
+    after refusing a scene that already touches the arm at a start state q0 (N, 7). Returns the denoiser and
+    what the output records of the end."""
     from motioncomp.constraints import constrain, scene_constraints
+    from motioncomp.constraints.ends import plan_end
 
     check_start(request.scene, q0)
-    experts = scene_constraints(policy, None if request.scene.empty else request.scene, request.goal,
-                                self_collision=request.self_collision)
-    return constrain(prior, experts, [request.weight])
+    pin, end = plan_end(prior, policy.representation, q0, request.scene, request.pose(), request.end, seed, sampler)
+    experts = scene_constraints(policy, None if request.scene.empty else request.scene,
+                                request.goal if pin is None else None, self_collision=request.self_collision)
+    return constrain(prior, experts, [request.weight], pin=pin), end
 
 
 def collisions(scene: Scene, q: np.ndarray) -> np.ndarray:
@@ -88,6 +127,21 @@ def scene_record(request: ConstraintRequest, q: np.ndarray, goal_tolerance: floa
     return out
 
 
+def constrained_record(request: ConstraintRequest, q: np.ndarray, end: dict) -> dict:
+    """:func:`scene_record` of freshly sampled q (N, T, 7) plus the ``end`` it was pinned to, warning on stderr when
+    samples end farther from the goal than its tolerance (with the numbers)."""
+    rec = scene_record(request, q) | {"end_pin": end}
+    if "goal_error" in rec:
+        err, tol = np.asarray(rec["goal_error"]), rec["goal_tolerance"]
+        if (far := err > tol).any():
+            warn(f"{int(far.sum())} of {len(err)} samples end more than {100 * tol:.0f} cm from the goal "
+                 f"(median {100 * float(np.median(err)):.1f} cm, worst {100 * float(err.max()):.1f} cm)")
+    if end.get("left_free"):
+        warn(f"{end['left_free']} of {len(q)} samples' own ends touch an obstacle and no clear IK solution was found "
+             "for them: their ends were left free")
+    return rec
+
+
 def request_from_meta(meta: dict) -> ConstraintRequest | None:
     """The request a trajectory set's ``meta["constraints"]`` records (the scene re-validated), or None."""
     from motioncomp.scene import scene_from_dict
@@ -96,9 +150,11 @@ def request_from_meta(meta: dict) -> ConstraintRequest | None:
     if not isinstance(c, dict) or "scene" not in c:
         return None
     goal = c.get("goal")
+    rot = c.get("goal_rotation")
     return ConstraintRequest(scene_from_dict(c["scene"], "the input's constraints.scene"),
                              None if goal is None else tuple(float(v) for v in goal), float(c.get("constraint_weight", 1.0)),
-                             bool(c.get("self_collision", False)))
+                             bool(c.get("self_collision", False)), str(c.get("end", "free")),
+                             None if rot is None else tuple(float(v) for v in rot))
 
 
 def scene_summary(meta: dict, q: np.ndarray) -> dict | None:

@@ -97,7 +97,7 @@ def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100,
     at ``out``; ``constraints``: sample the policy times them and record the scene (:mod:`motioncomp.commands.scenes`)."""
     from motioncomp.commands.backends import backend_device, load_expert
     from motioncomp.sampling.obs import resolve_obs
-    from motioncomp.commands.scenes import constrained, scene_record
+    from motioncomp.commands.scenes import constrained, constrained_record
     from motioncomp.sampling.rollout import sample_policy
 
     _check_steps(n, steps)
@@ -105,12 +105,12 @@ def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100,
     policy = load_expert(run_dir, backend_device(device, backend, precision), backend)
     check_memory(sampling_bytes(n, policy.config["model"]), f"sampling --n {n}", "sample in smaller batches")
     q0 = resolve_obs(obs, n, seed, dof=policy.representation.dof)
-    den = None if constraints is None else constrained(policy, policy, constraints, q0)
+    den, end = (None, None) if constraints is None else constrained(policy, policy, constraints, q0, seed, sampler)
     ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, options=options, progress=progress,
                        precision=precision, meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs}
                        | ({"backend": backend} if backend != "torch" else {}), denoiser=den)
     if constraints is not None:
-        ts.meta["constraints"] = scene_record(constraints, ts.q)
+        ts.meta["constraints"] = constrained_record(constraints, ts.q, end)
     record_limits(ts, "samples")
     save_trajectories(Path(out), ts)
     return Path(out)
@@ -195,12 +195,12 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
     if constraints is None:
         return sample_composition(comp, q0, generator, meta, sampler=sampler, steps=steps, options=options,
                                   device=dev, progress=progress, precision=precision)
-    from motioncomp.commands.scenes import constrained, scene_record
+    from motioncomp.commands.scenes import constrained, constrained_record
 
-    full = constrained(comp, comp.denoisers[0], constraints, q0)
+    full, end = constrained(comp, comp.denoisers[0], constraints, q0, seed, sampler)
     ts = sample_composition(full, q0, generator, meta, sampler=sampler, steps=steps, options=options,
                             device=dev, progress=progress, precision=precision)
-    ts.meta["constraints"] = scene_record(constraints, ts.q)
+    ts.meta["constraints"] = constrained_record(constraints, ts.q, end)
     return ts
 
 

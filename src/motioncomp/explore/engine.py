@@ -180,7 +180,7 @@ class Engine:
         comp = self.check(req)
         q0 = self.initial_states(req.start, req.n, req.seed)
         if req.constraints is not None:  # as compose_policies does: the policies' composition times the constraints
-            comp = constrained(comp, comp.denoisers[0], req.constraints, q0)
+            comp, _ = constrained(comp, comp.denoisers[0], req.constraints, q0, req.seed, req.sampler)
         composed = self._sample(comp, req, q0)
         parents = self.parents(req, q0)
         return Result(req, composed, parents, time.perf_counter() - start, paths_digest(composed),

@@ -22,13 +22,15 @@ from motioncomp.sampling.options import (DdimOptions, DdpmOptions, HmcOptions, M
 class Sampler:
     """A registered sampler: ``module.function`` runs it; ``options`` is the dataclass of the keyword options it
     takes beyond ``steps``; ``records_stats``: the function takes ``stats: dict`` and fills it (ε-evaluations per
-    sample, acceptance rates, ESS traces); ``needs_energy``: every expert must have an energy."""
+    sample, acceptance rates, ESS traces); ``needs_energy``: every expert must have an energy; ``pins``: it can
+    hold an end pin."""
 
     module: str
     function_name: str
     options: type[SamplerOptions] = DdpmOptions
     records_stats: bool = False
     needs_energy: bool = False
+    pins: bool = True  # can hold an end pin (motioncomp.sampling.pin)
 
     def function(self) -> Callable:
         """The sampler's function (imports its module)."""
@@ -49,8 +51,10 @@ SAMPLERS: dict[str, Sampler] = {
     "ula": Sampler("motioncomp.sampling.ula", "ula", UlaOptions),
     "uhmc": Sampler("motioncomp.sampling.uhmc", "uhmc", UhmcOptions, records_stats=True),
     "smc": Sampler("motioncomp.sampling.smc", "smc", SmcOptions, records_stats=True),
-    "mala": Sampler("motioncomp.sampling.metropolis", "mala", MalaOptions, records_stats=True, needs_energy=True),
-    "hmc": Sampler("motioncomp.sampling.metropolis", "hmc", HmcOptions, records_stats=True, needs_energy=True),
+    "mala": Sampler("motioncomp.sampling.metropolis", "mala", MalaOptions, records_stats=True, needs_energy=True,
+                   pins=False),
+    "hmc": Sampler("motioncomp.sampling.metropolis", "hmc", HmcOptions, records_stats=True, needs_energy=True,
+                  pins=False),
 }
 
 # What `motioncomp compose --sampler` takes: every sampler plus the joint-space baseline (sampling/baselines.py).

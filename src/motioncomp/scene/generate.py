@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motioncomp.scene.collide import SceneChecker
+from motioncomp.scene.collide import SceneChecker, probe
 from motioncomp.scene.shapes import Box, Scene, Sphere
 
 SPHERE_RADIUS = (0.03, 0.06)
@@ -79,7 +79,7 @@ def _free_at(o, q: np.ndarray, spheres: bool = False) -> bool:
         from motioncomp.scene.arm import min_clearance
 
         return float(min_clearance(Scene((o,), None), torch.as_tensor(q, dtype=torch.float64))) > 0.0
-    return not SceneChecker(Scene((o,), None)).touching(np.asarray(q, dtype=np.float64))
+    return not probe().touching(o, np.asarray(q, dtype=np.float64))
 
 
 def surface_distance(o, point: np.ndarray) -> float:
