@@ -208,6 +208,31 @@ def test_paths_at_the_limits_are_timed_not_refused(monkeypatch, capfd):
     assert "acceleration" in time_set(zig[None], 1.0, 1e-3, limits)[1][0]
 
 
+def test_a_path_toppra_cannot_time_is_tried_once_more_slower(monkeypatch):
+    """Where toppra's LP fails at the asked speed, reference() asks once more 1% slower before giving up."""
+    from motioncomp.robot.fr3 import home_qpos
+    from motioncomp.robot.limits import fr3_limits
+
+    ref = importlib.import_module("motioncomp.execution.reference")
+    real, speeds = ref.time_optimal, []
+
+    def flaky(path, limits, **kw):
+        speeds.append(float(limits.velocity[0] / fr3_limits().velocity[0]))
+        if len(speeds) == 1 or fails_always:
+            raise MotioncompError("toppra found no feasible timing for the path under the given limits")
+        return real(path, limits, **kw)
+
+    monkeypatch.setattr(ref, "time_optimal", flaky)
+    path = home_qpos() + np.linspace(0, 0.3, 17)[:, None]
+    fails_always = False
+    stream, _ = ref.reference(path, fr3_limits(), 1.0)
+    assert speeds == pytest.approx([1.0, 0.99]) and stream.duration > 0
+    fails_always, speeds[:] = True, []
+    with pytest.raises(MotioncompError, match="toppra found no feasible timing"):
+        ref.reference(path, fr3_limits(), 1.0)
+    assert speeds == pytest.approx([1.0, 0.99])
+
+
 @pytest.mark.slow
 def test_generated_reaches_export_at_speed_1(tmp_path, monkeypatch, capsys):
     """Generated reach+x demonstrations (default horizon) overshot joint 4's velocity limit by parts per million

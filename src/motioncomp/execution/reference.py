@@ -14,11 +14,12 @@ from __future__ import annotations
 import numpy as np
 
 from motioncomp.robot.limits import LIMIT_TOLERANCE, JointLimits
-from motioncomp.robot.timing import TimedTrajectory, time_optimal
+from motioncomp.robot.timing import TimedTrajectory, TimingTooLong, time_optimal
 from motioncomp.runtime.errors import MotioncompError
 
 RETIMINGS = 4  # slower timings tried when a stream overshoots the limits between toppra's grid points
 RETIME_SLACK = 1e-4  # each retiming aims this far (relative) below the limits
+FAILURE_SLOWDOWN = 0.01  # where toppra finds no timing, it is asked once more at a speed this much lower
 
 
 def jerk_window(qdd: np.ndarray, jerk: np.ndarray, dt: float) -> int:
@@ -56,6 +57,21 @@ def overshoot(s: TimedTrajectory, limits: JointLimits, dt: float) -> tuple[float
     return float(v), float(a)
 
 
+def _time_optimal_or_slower(path: np.ndarray, limits: JointLimits, speed: float, dt: float,
+                            max_duration: float | None) -> TimedTrajectory:
+    """:func:`time_optimal` under ``limits.scaled(speed)``; where toppra finds no timing (its LP failed on every
+    grid and knot choice), once more at a speed :data:`FAILURE_SLOWDOWN` lower before the path is called untimeable."""
+    try:
+        return time_optimal(path, limits.scaled(speed), dt=dt, max_duration=max_duration)
+    except TimingTooLong:
+        raise
+    except MotioncompError as first:
+        try:
+            return time_optimal(path, limits.scaled(speed * (1 - FAILURE_SLOWDOWN)), dt=dt, max_duration=max_duration)
+        except MotioncompError:
+            raise first from None
+
+
 def reference(path: np.ndarray, limits: JointLimits, speed: float = 1.0, dt: float = 1e-3,
               limit_jerk: bool = True, max_duration: float | None = None) -> tuple[TimedTrajectory, float]:
     """The command stream for ``path`` (L+1, dof) at ``speed`` × the limits, and toppra's own peak jerk.
@@ -63,7 +79,8 @@ def reference(path: np.ndarray, limits: JointLimits, speed: float = 1.0, dt: flo
     Time-optimal under ``limits.scaled(speed)`` (velocity × s, acceleration × s²), then, with
     ``limit_jerk``, jerk-limited to the scaled jerk limit (× s³). toppra keeps the limits at its grid points
     only, so a stream that still overshoots them between (by parts per million, or more on a zigzag) is timed
-    again a little slower, up to :data:`RETIMINGS` times, until it keeps them within ``LIMIT_TOLERANCE``. The
+    again a little slower, up to :data:`RETIMINGS` times, until it keeps them within ``LIMIT_TOLERANCE``; a path
+    toppra cannot time is tried once more a little slower (:func:`_time_optimal_or_slower`). The
     second value is the peak jerk [rad/s³] of the timing before the jerk limiting, for the record.
     ``max_duration`` is :func:`~motioncomp.robot.timing.time_optimal`'s.
     """
@@ -71,7 +88,7 @@ def reference(path: np.ndarray, limits: JointLimits, speed: float = 1.0, dt: flo
         raise MotioncompError(f"the control period must be positive, got {dt}")
     scaled, factor = limits.scaled(speed), 1.0
     for _ in range(RETIMINGS + 1):
-        timed = time_optimal(path, limits.scaled(speed * factor), dt=dt, max_duration=max_duration)
+        timed = _time_optimal_or_slower(path, limits, speed * factor, dt, max_duration)
         stream = jerk_limited(timed, scaled.jerk, dt) if limit_jerk else timed
         v, a = overshoot(stream, scaled, dt)
         worst = max(v, np.sqrt(a))  # the speed factor that brings both back: velocity ∝ s, acceleration ∝ s²
