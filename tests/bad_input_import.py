@@ -56,6 +56,7 @@ def _npzs(root: Path) -> dict[str, Path]:
         "npz_t_strings": dict(q=q, t=np.array(["a"] * 6)), "npz_dt_vector": dict(q=q, dt=np.array([0.1, 0.1])),
         "npz_dt_zero": dict(q=q, dt=np.array(0.0)), "npz_dt_string": dict(q=q, dt=np.array("0.1")),
         "npz_meta_dt_text": dict(q=q[None], meta=np.array(json.dumps({"dt": "fast"}))),
+        "npz_degrees": dict(q=np.degrees(q), dt=np.array(0.1)),
     }
     f = {}
     for name, a in arrays.items():
@@ -148,6 +149,7 @@ IMPORT_CASES = [(f"import-{name.replace('_', '-')}", _I.format(src=f"{{{name}}}"
     ("npz_dt_zero", "", "'dt' must be one positive number"),
     ("npz_dt_string", "", "'dt' must hold real numbers"),
     ("npz_meta_dt_text", "", "'dt' must be one positive number"),
+    ("npz_degrees", "", "joint 4 reaches -134.989, beyond 2π rad: the angles look like degrees; convert them"),
     ("npz_is_npy", "", "it looks like a .npy array"),
     ("npz_pk_garbage", "", "cannot read"),
     ("npz_strings", " --units deg", "--units applies to CSV recordings only"),

@@ -17,6 +17,7 @@ import numpy as np
 
 from motioncomp.export.demo_readers import Episode, detect_format, read_episodes
 from motioncomp.export.import_steps import ImportOptions
+from motioncomp.export.recording import check_radians
 from motioncomp.robot.fr3 import DOF, ROBOT_NAME
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.trajectories import TrajectorySet, save_trajectories
@@ -40,6 +41,7 @@ def check_episode(index: int, t: np.ndarray, q: np.ndarray) -> None:
     if not np.isfinite(q).all():
         k, j = np.argwhere(~np.isfinite(q))[0]
         raise MotioncompError(f"episode {index}: joint {j + 1} is {q[k, j]} at frame {k} (t = {t[k]:g} s)")
+    check_radians(q, [str(j + 1) for j in range(DOF)], f"episode {index}", "convert them to radians")
 
 
 def resample(t: np.ndarray, q: np.ndarray, horizon: int, how: str = "time") -> np.ndarray:
@@ -94,6 +96,8 @@ def _read(source: Path, opts: ImportOptions) -> tuple[list[Episode], dict, list[
         described = {**described, "ee_tolerance_m": opts.ee.tolerance}
     if not episodes:
         raise MotioncompError(f"{source} holds no episodes")
+    if opts.robot == "fr3" and all(c.startswith("panda_") for c in described.get("joint_columns") or ["-"]):
+        notes.append("the joint columns are a Panda's: --robot panda names how its joint ranges differ from the FR3's")
     return episodes, described, notes, counts
 
 

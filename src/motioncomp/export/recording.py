@@ -38,13 +38,13 @@ def detect_time_unit(name: str, t: np.ndarray) -> tuple[str, str]:
     return unit, f"median spacing {spacing:g}"
 
 
-def check_radians(q: np.ndarray, joints: list[str], where: str) -> None:
+def check_radians(q: np.ndarray, joints: list[str], where: str, hint: str = "pass --units deg") -> None:
     """One-line error when a joint angle given as radians exceeds 2π in magnitude: degrees, most likely."""
     finite = np.where(np.isfinite(q), np.abs(q), 0.0)
     if finite.size and finite.max() > 2 * np.pi:
         r, j = np.unravel_index(int(np.argmax(finite)), finite.shape)
-        raise MotioncompError(f"{where}: joint '{joints[j]}' reaches {q[r, j]:g}, beyond 2π rad: the angles look "
-                              "like degrees; pass --units deg")
+        raise MotioncompError(f"{where}: joint {joints[j]} reaches {q[r, j]:g}, beyond 2π rad: the angles look "
+                              f"like degrees; {hint}")
 
 
 def _episode_ids(table: Table, column: str) -> tuple[np.ndarray, list[float]]:
@@ -67,7 +67,7 @@ def table_episodes(table: Table, *, time_column: str | None = None, joint_column
     if units == "deg":
         q = np.deg2rad(q)
     else:
-        check_radians(q, cols.joints, str(table.path))
+        check_radians(q, [f"'{c}'" for c in cols.joints], str(table.path))
     if cols.episode is None:
         split = [(t, q)]
     else:

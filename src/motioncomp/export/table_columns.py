@@ -113,6 +113,10 @@ def choose_columns(table: Table, time: str | None = None, joints: str | None = N
 def numbers(table: Table, names: list[str]) -> np.ndarray:
     """The columns ``names`` of ``table`` as float64 (rows, len(names)); text is a one-line error naming it."""
     index = [table.header.index(n) for n in names]
+    try:  # fast: numpy parses the strings; the loop below finds the cell it could not
+        return np.array([[row[i] for i in index] for row in table.rows], dtype=str).astype(np.float64)
+    except ValueError:
+        pass
     out = np.empty((len(table.rows), len(index)))
     for r, row in enumerate(table.rows):
         for c, i in enumerate(index):
