@@ -207,8 +207,8 @@ def _train(c: TrainConfig, data: Path, out: Path, resume: bool, progress: bool, 
         if not resume:
             atomic_write_text(out / ckpt.LOG_FILE, "")
             tr.save()  # step 0: the run dir is valid (and resumable) from the start
-    t0, start_step = time.perf_counter(), tr.step
     curves = Curves(out, tensorboard and tr.main, resume, tr.step, c.batch_size * accelerator.num_processes)
+    t0, start_step = time.perf_counter(), tr.step  # after the event writer's start, which is not training time
     summary.update(_loop(tr, c, out, progress, t0, curves))
     accelerator.wait_for_everyone()
     seconds = time.perf_counter() - t0
