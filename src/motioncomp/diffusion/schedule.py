@@ -54,6 +54,8 @@ def diffusers_betas(config: ScheduleConfig) -> torch.Tensor:
         return torch.linspace(config.beta_start, config.beta_end, T, dtype=torch.float32)
     if config.beta_schedule == "scaled_linear":
         return torch.linspace(config.beta_start**0.5, config.beta_end**0.5, T, dtype=torch.float32) ** 2
+    if config.beta_schedule != "squaredcos_cap_v2":
+        raise MotioncompError(f"unknown beta schedule '{config.beta_schedule}' (valid: {', '.join(BETA_SCHEDULES)})")
     betas = [min(1 - _cosine_alpha_bar((i + 1) / T) / _cosine_alpha_bar(i / T), 0.999) for i in range(T)]
     return torch.tensor(betas, dtype=torch.float32)
 
