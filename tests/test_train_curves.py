@@ -51,3 +51,18 @@ def test_no_tensorboard_writes_none_and_a_fresh_start_drops_old_curves(data, tmp
     train_policy(data, tmp_path / "two", config(4), progress=False)
     train_policy(data, tmp_path / "two", config(2), progress=False, overwrite=True)
     assert [s for s, _ in read_curves(tmp_path / "two")["loss/train"]] == [2]  # the first run's 2, 4 are gone
+
+
+def test_the_loss_curves_figure_has_a_panel_per_run(data, tmp_path):
+    from PIL import Image
+
+    from motioncomp.runtime.errors import MotioncompError
+    from motioncomp.viz.curves import plot_loss_curves
+
+    for name in ("a", "b"):
+        train_policy(data, tmp_path / name, config(4), progress=False, tensorboard=False)
+    png = plot_loss_curves({"reach a": tmp_path / "a", "reach b": tmp_path / "b"}, tmp_path / "curves.png")
+    assert Image.open(png).size == (520, 200)  # two 2.6 x 2.0 in panels at 100 dpi
+    with pytest.raises(MotioncompError, match="has no training log"):
+        plot_loss_curves({"none": tmp_path}, tmp_path / "x.png")
+    assert not (tmp_path / "x.png").exists()
