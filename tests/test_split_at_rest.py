@@ -4,7 +4,6 @@ Panda recording of tests/fixtures/panda_pick_place imported in one command, spli
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from cli_helpers import run_cli
 from motioncomp.export.segment import SplitOptions, pauses, split_at_rest
@@ -51,7 +50,6 @@ def test_an_all_rest_recording_and_bad_thresholds_are_one_line_errors(tmp_path, 
     assert code == 2 and "--min-pause must be a positive number" in cap.err
 
 
-@pytest.mark.slow
 def test_the_real_panda_recording_imports_in_one_command_splits_trains_and_samples(tmp_path, capsys):
     data = tmp_path / "panda"
     code, cap = run_cli(["import", str(FIXTURE), "--out", str(data), "--split-at-rest", "--trim", "--robot", "panda",
