@@ -80,18 +80,22 @@ def _bytes(model) -> bytes:
 
 
 def test_the_compiled_fr3_is_cached_as_the_same_model_and_a_damaged_cache_is_replaced(tmp_path, monkeypatch):
+    import mujoco
+
     from motioncomp.robot import fr3
 
-    monkeypatch.setenv("MOTIONCOMP_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("MOTIONCOMP_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs a damaged file's warning to ./MUJOCO_LOG.TXT unless we catch it
     compiled = fr3._load(fr3.MODEL_ENTRY)  # straight from the XML
     first = fr3._model(fr3.MODEL_ENTRY)  # compiles and writes the cache
-    (path,) = tmp_path.glob("*.mjb")
+    (path,) = (tmp_path / "cache").glob("*.mjb")
     assert path == fr3._compiled_path(fr3.MODEL_ENTRY) and path.read_bytes() == _bytes(compiled)
     cached = fr3._model(fr3.MODEL_ENTRY)  # read back
     assert _bytes(first) == _bytes(cached) == _bytes(compiled)
     assert np.array_equal(cached.key(fr3.HOME_KEY).qpos, compiled.key(fr3.HOME_KEY).qpos)
     path.write_bytes(b"not a model")
     assert _bytes(fr3._model(fr3.MODEL_ENTRY)) == _bytes(compiled) and path.read_bytes() == _bytes(compiled)
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists() and mujoco.get_mju_user_warning() is None
     assert fr3._compiled_path(fr3.SCENE_ENTRY) != path  # the key names the entry
 
 

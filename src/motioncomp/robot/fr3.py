@@ -77,10 +77,14 @@ def _model(entry: str) -> mujoco.MjModel:
     """``entry`` compiled, through the binary cache when there is one (a cache that cannot be written is skipped)."""
     path = _compiled_path(entry)
     if path is not None and path.is_file():
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(lambda message: None)  # a damaged file: no MUJOCO_LOG.TXT in the caller's folder
         try:
             return mujoco.MjModel.from_binary_path(str(path))
         except Exception:  # a damaged cache file: compile and replace it
             pass
+        finally:
+            mujoco.set_mju_user_warning(previous)
     model = _load(entry)
     if path is not None:
         buffer = np.empty(mujoco.mj_sizeModel(model), dtype=np.uint8)
