@@ -7,7 +7,7 @@ import pytest
 
 from motioncomp.diffusion.train import TrainConfig, train_policy
 from motioncomp.robot.fr3 import home_qpos
-from motioncomp.trajectories import TrajectorySet, save_trajectories
+from motioncomp.trajectories import TrajectorySet, load_trajectories, save_trajectories
 
 HORIZON = 16
 
@@ -33,3 +33,16 @@ def train_tiny_pair(root: Path) -> list[Path]:
 def tiny_runs(tmp_path_factory) -> list[Path]:
     """Module fixture: the two tiny runs of :func:`train_tiny_pair`."""
     return train_tiny_pair(tmp_path_factory.mktemp("explore_runs"))
+
+
+def run_printed_command(argv: list[str], out: Path, capsys) -> TrajectorySet:
+    """Run a printed ``motioncomp compose ...`` argv (split) in-process with ``--out`` replaced by ``out``; the set it wrote."""
+    from motioncomp.cli.main import main
+
+    argv = list(argv)
+    argv[argv.index("--out") + 1] = str(out)
+    try:
+        main(argv[1:])
+    except SystemExit as e:
+        assert e.code in (0, None), capsys.readouterr().err
+    return load_trajectories(out)

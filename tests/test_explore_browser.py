@@ -1,4 +1,5 @@
-"""``motioncomp explore`` in a real headless Chromium: load the page, drag a weight slider, see the paths change.
+"""``motioncomp explore`` in a real headless Chromium: load the page, drag a weight slider, see the paths change,
+add a goal (its green marker drawn, "on task n/n" in the status).
 
 Skipped when Chromium or Playwright's Python package is missing (``.ci/run`` installs both).
 Playwright drives the system Chromium through ``executable_path``; no browser is downloaded.
@@ -73,6 +74,15 @@ def _drag_first_weight(page, fraction: float) -> None:
     page.mouse.up()
 
 
+def _green(png: bytes) -> int:
+    """Pixels of the goal marker's green (its ball and its gizmo's y arrow), far greener than the faded parents."""
+    import imageio.v3 as iio
+
+    img = iio.imread(png)[:, :, :3].astype(int)
+    img = img[:, : int(img.shape[1] * 0.7)]  # left of the control panel
+    return int(((img[..., 1] - img[..., 0] > 80) & (img[..., 1] - img[..., 2] > 60)).sum())
+
+
 def _non_white(png: bytes) -> float:
     import imageio.v3 as iio
 
@@ -130,6 +140,11 @@ def test_dragging_a_weight_slider_redraws_the_paths_without_console_errors(explo
             page.wait_for_timeout(2500)  # let the software renderer draw the meshes
             png = page.screenshot(path=str(tmp_path / "explore.png"))
             assert _non_white(png) > 0.01, "the 3-D view looks empty"
+            page.get_by_role("button", name="add goal").click()  # at the samples' median end: all end on it
+            sync_api.expect(page.get_by_text("on task")).to_contain_text("on task 16/16", timeout=60_000)
+            page.wait_for_timeout(1500)
+            goal = page.screenshot(path=str(tmp_path / "goal.png"))
+            assert _green(goal) > _green(png) + 100, ("no goal marker drawn", _green(goal), _green(png))
         finally:
             browser.close()
     assert not errors, errors

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from explore_runs import tiny_runs  # noqa: F401 (fixture)
+from explore_runs import run_printed_command, tiny_runs  # noqa: F401 (fixture)
 from motioncomp.cli.main import main
 from motioncomp.commands.scenes import ConstraintRequest
 from motioncomp.explore.engine import Engine, Request, clearance_of
@@ -95,12 +95,7 @@ def test_saved_samples_and_their_command_carry_the_scene(engine, tmp_path, capsy
     assert np.array_equal(load_trajectories(tmp_path / "saved.npz").q, shown.composed.q)
     argv = shlex.split(cmd)
     assert argv[argv.index("--scene") + 1] == str(tmp_path / "saved_scene.json")
-    argv[argv.index("--out") + 1] = str(tmp_path / "again.npz")
-    try:
-        main(argv[1:])
-    except SystemExit as e:
-        assert e.code in (0, None), capsys.readouterr().err
-    again = load_trajectories(tmp_path / "again.npz")
+    again = run_printed_command(argv, tmp_path / "again.npz", capsys)
     assert np.array_equal(again.q, shown.composed.q) and again.meta["constraints"]["min_clearance"]
 
 

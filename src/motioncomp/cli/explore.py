@@ -34,7 +34,8 @@ def explore(
     (never outside it, an existing file only with "overwrite existing" ticked) and prints the exact
     `motioncomp compose` command that reproduces them. With --scene (or --obstacle, --table, --goal) the samples
     are composed with the constraints; each obstacle has a gizmo to drag (releasing it resamples) and a size, and
-    "Save scene" writes the scene file under --save-dir.
+    "Save scene" writes the scene file under --save-dir. The goal (--goal, or the "add goal" button) is a green
+    marker with a gizmo: releasing it re-solves the IK goal and resamples; the status counts the samples on task.
 
     Args:
         runs: One or more run directories written by `motioncomp train`.
@@ -53,7 +54,8 @@ def explore(
         scene: Scene file (docs/scenes.md): compose with its obstacles and table as constraints (docs/constraints.md).
         obstacle: An obstacle sphere:X,Y,Z,R or box:X,Y,Z,HX,HY,HZ (m, FR3 base frame; repeatable; adds to --scene).
         table: Height (m) of a table plane the arm must stay above (replaces the scene's).
-        goal: End-effector goal x,y,z (m) for the last state.
+        goal: End-effector goal x,y,z (m), x,y,z,roll,pitch,yaw (rad) or x,y,z,qw,qx,qy,qz: solved by IK and
+            pinned (as compose's --goal); its marker can be dragged.
         constraint_weight: Weight (>= 0) of every constraint in the composition.
     """
     from motioncomp.commands.scenes import constraint_request

@@ -5,7 +5,9 @@ computes only the newest, and its result redraws the paths and the status line (
 digest of the drawn paths, so a test can see them change). A playback thread moves the arm
 along the selected composed sample in real time. With constraints (``explore --scene``), the scene's
 obstacles can be dragged and resized (:mod:`motioncomp.explore.obstacles`): each release resamples with
-the constraint experts at the new place, and "Save scene" writes the scene as it stands.
+the constraint experts at the new place, and "Save scene" writes the scene as it stands. The goal marker
+(:mod:`motioncomp.explore.goal`; ``explore --goal`` or "add goal") is dragged the same way: its release re-solves
+the IK goal and resamples; a refused goal shows its error and the marker goes back.
 """
 
 from __future__ import annotations
@@ -17,21 +19,21 @@ from pathlib import Path
 
 import numpy as np
 
+from motioncomp.commands.scenes import ConstraintRequest
 from motioncomp.explore.engine import START_KINDS, Engine, Request, Result, Start, home_qpos, joint_limits, load_fr3
+from motioncomp.explore.goal import GoalView, goal_numbers_of, median_end, placed_goal
 from motioncomp.explore.obstacles import SceneView
 from motioncomp.explore.saving import save_request, save_scene_file
 from motioncomp.explore.scene import PARENT_COLORS, RobotView, draw_paths, faded
+from motioncomp.explore.status import refused_text, status_text
 from motioncomp.explore.worker import LatestWorker
+from motioncomp.scene import Scene
 
 DEFAULT_STEPS = 10  # respaced ddpm levels: a fraction of T, fast enough for a live slider
 DEFAULT_N = 16
 WEIGHT_RANGE = (-1.0, 2.0)  # the weight sliders' range
 FPS = 30.0
 END_PAUSE_S = 0.7  # the arm rests at the end of a sample before replaying it
-
-
-def _num(x: float | None) -> str:
-    return "–" if x is None or x != x else f"{x:.3g}"
 
 
 class ExplorerApp:
@@ -63,7 +65,9 @@ class ExplorerApp:
         self.server.initial_camera.position = (1.1, -0.5, 0.78)
         self.server.initial_camera.look_at = (0.4, 0.0, 0.42)
         if self.constraints is not None:
-            self.scene_view = SceneView(self.server, self.constraints.scene, self.submit, self.constraints.goal)
+            self.scene_view = SceneView(self.server, self.constraints.scene, self.submit)
+        self.goal_view = GoalView(self.server, None if self.constraints is None else goal_numbers_of(self.constraints),
+                                  self.move_goal, self.add_goal)
 
     def _build_controls(self, out: Path) -> None:
         gui, e = self.server.gui, self.engine
@@ -120,14 +124,50 @@ class ExplorerApp:
         constraints = self.constraints
         if self.scene_view is not None:
             constraints = replace(constraints, scene=self.scene_view.scene())
+        numbers = None if constraints is None or constraints.goal is None else self.goal_view.numbers
         return Request(weights=tuple(round(float(w.value), 6) for w in self.weights), mode=self.mode.value,
                        sampler=self.sampler.value, steps=int(round(self.steps.value)), n=int(self.n.value),
-                       seed=int(self.seed.value), start=start, constraints=constraints)
+                       seed=int(self.seed.value), start=start, constraints=constraints, goal_numbers=numbers)
 
     def submit(self) -> int:
         """Queue the controls' current request (replacing any not yet started)."""
         self._show_start_controls()
         return self.worker.submit(self.request())
+
+    def scene(self) -> Scene:
+        """The scene as the gizmos have it now (empty without constraints)."""
+        if self.scene_view is not None:
+            return self.scene_view.scene()
+        return Scene() if self.constraints is None else self.constraints.scene
+
+    def move_goal(self, position) -> bool:
+        """Put the goal at ``position`` (x,y,z; its orientation kept) and resample. A goal below the floor or the
+        table, inside an obstacle or out of reach is refused: its error in the status, the marker back, the
+        samples shown kept. Returns whether the goal moved."""
+        numbers = self.goal_view.moved_to(position)
+        base = self.constraints or ConstraintRequest(Scene(), None, 1.0)
+        try:
+            constraints = placed_goal(base, numbers, self.scene())
+        except Exception as e:  # a one-line MotioncompError; shown, the server keeps running
+            self._refuse(str(e), self.goal_view.numbers if base.goal is not None else None)
+            return False
+        self.constraints = constraints
+        self.goal_view.place(numbers)
+        self.submit()
+        return True
+
+    def add_goal(self) -> bool:
+        """The "add goal" button: a goal at the shown samples' median end point (nothing before the first result)."""
+        return self.result is not None and self.move_goal(median_end(self.result.composed.ee))
+
+    def _refuse(self, error: str, numbers) -> None:
+        """Show ``error`` over the shown samples and put the goal marker at ``numbers`` (None: no goal)."""
+        self.error = error.splitlines()[0] if error else "refused"
+        self.status.content = refused_text(self.error, self.result)
+        if numbers is None:
+            self.goal_view.clear()
+        else:
+            self.goal_view.place(numbers)
 
     def _show(self, seq: int, req: Request, result: Result) -> None:
         self.result, self.error = result, None
@@ -135,19 +175,18 @@ class ExplorerApp:
         if self.selected.value > req.n - 1:
             self.selected.value = 0
         self._redraw()
-        x = result.executability
-        self.status.content = (
-            f"**{req.n} samples** in {result.seconds:.2f} s · paths digest: `{result.digest}`  \n"
-            f"inside the FR3's joint limits: {x['inside_limits']}/{x['n']} · jerk ×{_num(x['jerk_ratio'])} "
-            f"the policies' alone · time-optimal duration of sample 0: {_num(x['duration_s'])} s "
-            f"(policies alone: {', '.join(_num(d) for d in x['parent_durations_s'])} s)"
-            + ("" if result.clearance is None else
-               f"  \nclear of the obstacles: {int((result.clearance > 0).sum())}/{req.n} · smallest clearance "
-               f"{100 * float(result.clearance.min()):.1f} cm"))
+        self.status.content = status_text(result)
 
     def _fail(self, seq: int, req: Request, error: BaseException) -> None:
-        self.error = str(error).splitlines()[0] if str(error) else type(error).__name__
-        self.status.content = f"**error:** {self.error}"
+        """A request failed (e.g. its goal is out of reach): the error over the shown samples, and the goal back at
+        theirs unless the marker has moved on since."""
+        shown = None if self.result is None else self.result.request
+        numbers = self.goal_view.numbers
+        if shown is not None and req.goal_numbers != shown.goal_numbers and numbers == req.goal_numbers:
+            numbers, goal = shown.goal_numbers, shown.constraints
+            self.constraints = replace(self.constraints, goal=None if goal is None else goal.goal,
+                                       goal_rotation=None if goal is None else goal.goal_rotation)
+        self._refuse(str(error) or type(error).__name__, numbers)
 
     def _redraw(self) -> None:
         r = self.result

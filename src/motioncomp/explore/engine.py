@@ -9,7 +9,6 @@ call ``motioncomp compose`` makes, with the policies kept loaded, so the command
 
 from __future__ import annotations
 
-import hashlib
 import io
 import shlex
 import time
@@ -19,9 +18,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from motioncomp.commands.scenes import ConstraintRequest, constrained, trajectory_clearance
+from motioncomp.commands.scenes import ConstraintRequest, constrained
 from motioncomp.commands.workflows import sample_composition
 from motioncomp.diffusion.checkpoint import load_policy
+from motioncomp.explore.checks import (  # noqa: F401 (paths_digest, clearance_of re-exported)
+    clearance_of, executability, goal_error_of, paths_digest)
+from motioncomp.explore.goal import goal_arguments
 from motioncomp.robot.fr3 import DOF, home_qpos, joint_limits, load_fr3  # noqa: F401 (re-exported for scene/app)
 from motioncomp.runtime.device import resolve_device
 from motioncomp.runtime.errors import MotioncompError
@@ -48,7 +50,9 @@ class Start:
 @dataclass(frozen=True)
 class Request:
     """One composition to sample: weights (one per policy), mode, sampler, steps, n, seed, start and the
-    constraints (a scene and goal, :class:`~motioncomp.commands.scenes.ConstraintRequest`) it is composed with."""
+    constraints (a scene and goal, :class:`~motioncomp.commands.scenes.ConstraintRequest`) it is composed with;
+    ``goal_numbers``: the ``--goal`` numbers its goal was parsed from (None: the goal's x,y,z), which the command
+    prints."""
 
     weights: tuple[float, ...]
     mode: str = "blend"
@@ -58,12 +62,14 @@ class Request:
     seed: int = 0
     start: Start = field(default_factory=Start)
     constraints: ConstraintRequest | None = None
+    goal_numbers: tuple[float, ...] | None = None
 
 
 @dataclass
 class Result:
     """Composed samples for a request, each policy's own samples (same q0 and noise), timing and checks;
-    ``clearance``: each composed sample's smallest clearance (m) to the request's obstacles, when it has any."""
+    ``clearance``: each composed sample's smallest clearance (m) to the request's obstacles, when it has any;
+    ``goal_error``: how far (m) each composed sample's hand ends from the request's goal, when it has one."""
 
     request: Request
     composed: TrajectorySet
@@ -72,29 +78,7 @@ class Result:
     digest: str
     executability: dict
     clearance: np.ndarray | None = None
-
-
-def paths_digest(ts: TrajectorySet) -> str:
-    """A short hash of the end-effector paths (what is drawn): equal paths give equal digests."""
-    return hashlib.sha256(np.ascontiguousarray(ts.ee, dtype=np.float64).tobytes()).hexdigest()[:12]
-
-
-def executability(ts: TrajectorySet, parents: list[TrajectorySet]) -> dict:
-    """Samples inside the FR3's joint limits, mean jerk against the parents' (each policy alone), and the
-    time-optimal duration (toppra, FR3 limits) of the first sample and of the first parent samples."""
-    from motioncomp.metrics import joint_limit_violations, time_optimal_durations, trajectory_jerk
-
-    jerk = float(trajectory_jerk(ts.q).mean())
-    parent_jerk = float(np.mean([trajectory_jerk(p.q).mean() for p in parents]))
-    return {"n": int(len(ts)), "inside_limits": int(len(ts) - joint_limit_violations(ts.q)["outside"]),
-            "jerk_ratio": jerk / parent_jerk if parent_jerk > 0 else None,
-            "duration_s": float(time_optimal_durations(ts.q, max_paths=1)[0]),
-            "parent_durations_s": [float(time_optimal_durations(p.q, max_paths=1)[0]) for p in parents]}
-
-
-def clearance_of(constraints: ConstraintRequest | None, q: np.ndarray) -> np.ndarray | None:
-    """Each trajectory's smallest clearance (m, arm spheres to obstacles) in the constraints' scene, or None."""
-    return None if constraints is None or constraints.scene.empty else trajectory_clearance(constraints.scene, q)
+    goal_error: np.ndarray | None = None
 
 
 class Engine:
@@ -184,7 +168,8 @@ class Engine:
         composed = self._sample(comp, req, q0)
         parents = self.parents(req, q0)
         return Result(req, composed, parents, time.perf_counter() - start, paths_digest(composed),
-                      executability(composed, parents), clearance_of(req.constraints, composed.q))
+                      executability(composed, parents), clearance_of(req.constraints, composed.q),
+                      goal_error_of(req.constraints, composed.ee))
 
     def obs_argument(self, req: Request, out: Path) -> str:
         """The ``--obs`` value that reproduces the request's q0: home, data:DIR, or a q0 file saved beside ``out``."""
@@ -202,15 +187,14 @@ class Engine:
         return Path(out).with_name(Path(out).stem + "_scene.json")
 
     def constraint_arguments(self, req: Request, out: Path) -> list[str]:
-        """The ``--scene``, ``--goal`` and ``--constraint-weight`` arguments of the request's constraints."""
+        """The ``--scene``, ``--goal``, ``--end``, ``--self-collision`` and ``--constraint-weight`` arguments of the
+        request's constraints."""
         c = req.constraints
         if c is None:
             return []
         scene = self.scene_file(req, out)
         args = [] if scene is None else ["--scene", str(scene)]
-        if c.goal is not None:
-            args += ["--goal", ",".join(repr(float(v)) for v in c.goal)]
-        return args + ["--constraint-weight", repr(float(c.weight))]
+        return args + goal_arguments(c, req.goal_numbers) + ["--constraint-weight", repr(float(c.weight))]
 
     def command(self, req: Request, out: Path) -> str:
         """The exact ``motioncomp compose`` command line that writes this request's samples to ``out`` (with the

@@ -1,4 +1,4 @@
-"""The scene's obstacles in the explorer: shapes under transform gizmos, a size control each, the table and goal.
+"""The scene's obstacles in the explorer: shapes under transform gizmos, a size control each, and the table.
 
 Each obstacle is drawn under its own transform control (viser's ``add_transform_controls``) placed at the
 obstacle's pose (:func:`pose_of`: a box's centre and orientation, a capsule's midpoint with local z along its
@@ -18,7 +18,6 @@ from motioncomp.scene.shapes import Box, Capsule, Obstacle, Scene, Sphere
 
 OBSTACLE_COLOR = (217, 77, 51)
 TABLE_COLOR = (150, 150, 150)
-GOAL_COLOR = (20, 160, 60)
 SIZE_RANGE = (0.005, 0.5)  # m: the size numbers' range
 TABLE_SIDE = 1.6  # m: the drawn table square (the plane itself is unbounded)
 
@@ -84,9 +83,9 @@ def draw_shape(server, name: str, o: Obstacle) -> None:
 
 
 class SceneView:
-    """A scene's obstacles as draggable, resizable shapes, plus its table and an optional goal marker."""
+    """A scene's obstacles as draggable, resizable shapes, plus its table (the goal: :mod:`motioncomp.explore.goal`)."""
 
-    def __init__(self, server, scene: Scene, on_change: Callable[[], None], goal=None, root: str = "/scene"):
+    def __init__(self, server, scene: Scene, on_change: Callable[[], None], root: str = "/scene"):
         self.server, self.root, self.on_change = server, root, on_change
         self.obstacles, self.table = list(scene.obstacles), scene.table
         self.names = scene.names()
@@ -107,8 +106,6 @@ class SceneView:
         if self.table is not None:
             server.scene.add_box(f"{root}/table", color=TABLE_COLOR, dimensions=(TABLE_SIDE, TABLE_SIDE, 0.002),
                                  position=(0.3, 0.0, self.table - 0.001), opacity=0.5, cast_shadow=False)
-        if goal is not None:
-            server.scene.add_icosphere(f"{root}/goal", radius=0.012, color=GOAL_COLOR, position=tuple(goal))
 
     def scene(self) -> Scene:
         """The scene as the gizmos and size numbers have it now."""
