@@ -64,7 +64,8 @@ def video_stage(study, setting: str, key: str, k: int) -> str:
         res = execute_trajectories(paths, scene=scene, max_duration_s=10.0)
         w, h = p.video_size
         write_physics_video(ctx.dir / file, res.q_sim, res.length, res.dt, count=len(paths), width=w, height=h,
-                            max_seconds=10.0, labels=stream_labels(res.length, res.dt, names), scene=scene)
+                            max_seconds=10.0, labels=stream_labels(res.length, res.dt, names), scene=scene,
+                            collided=res.records["obstacle_collision"])  # held at first contact, marked
         return {"file": ctx.rel(ctx.dir / file), "tiles": names}
 
     return study.pipeline.add(Stage(f"videos/{NAME}/{setting}-{k}", f"physics video {NAME} {setting} scene {k}",

@@ -64,8 +64,13 @@ def add_ball(scene, centre: np.ndarray, radius: float, rgba: np.ndarray) -> None
         g.pos[:] = centre
 
 
-def label_overlay(text: str, width: int, height: int) -> np.ndarray:
-    """An RGBA overlay (height, width, 4) float in [0, 1]: ``text`` in white on a dark box at the top left."""
+LABEL_FILL = (20, 24, 31, 190)  # the tile labels' dark box
+
+
+def label_overlay(text: str, width: int, height: int, fill: tuple[int, int, int, int] = LABEL_FILL,
+                  bottom: bool = False) -> np.ndarray:
+    """An RGBA overlay (height, width, 4) float in [0, 1]: ``text`` in white on a box of ``fill`` at the top left
+    (the bottom left with ``bottom``)."""
     from PIL import Image, ImageDraw, ImageFont
 
     size = max(9, height // 16)
@@ -74,12 +79,14 @@ def label_overlay(text: str, width: int, height: int) -> np.ndarray:
     draw = ImageDraw.Draw(img)
     box = draw.textbbox((0, 0), text, font=font)
     m = max(2, size // 3)
-    draw.rectangle((0, 0, min(width, box[2] + 2 * m), box[3] + 2 * m), fill=(20, 24, 31, 190))
-    draw.text((m, m), text, font=font, fill=(255, 255, 255, 255))
+    top = height - box[3] - 2 * m if bottom else 0
+    draw.rectangle((0, top, min(width, box[2] + 2 * m), top + box[3] + 2 * m), fill=fill)
+    draw.text((m, top + m), text, font=font, fill=(255, 255, 255, 255))
     return np.asarray(img, dtype=np.float32) / 255.0
 
 
-def _composite(frame: np.ndarray, overlay: np.ndarray) -> np.ndarray:
+def composite(frame: np.ndarray, overlay: np.ndarray) -> np.ndarray:
+    """``frame`` (H, W, 3) uint8 under the RGBA ``overlay`` (H, W, 4) float in [0, 1]."""
     a = overlay[..., 3:]
     return (frame * (1 - a) + 255.0 * overlay[..., :3] * a).round().astype(np.uint8)
 
@@ -170,7 +177,7 @@ def render_frames(q: np.ndarray, width: int = 320, height: int = 240,
                 add_path(renderer.scene, ee[k, : i + 1], r, TRACE_RGBA)
                 add_ball(renderer.scene, ee[k, i], 2.2 * r, TIP_RGBA)
                 img = renderer.render()
-                frames[i, :, k * width : (k + 1) * width] = _composite(img, overlays[k]) if overlays else img
+                frames[i, :, k * width : (k + 1) * width] = composite(img, overlays[k]) if overlays else img
     finally:
         renderer.close()
     return frames
@@ -180,9 +187,13 @@ def write_video(path: Path, q: np.ndarray, fps: float = 20.0, width: int = 320, 
                 labels: Sequence[str] | None = None, scene=None) -> Path:
     """Render trajectories ``q`` (K, T, 7) to an H.264 MP4 at ``path`` (written atomically), tiles labelled,
     in ``scene`` when given."""
+    return write_frames(path, render_frames(q, width=width, height=height, labels=labels, scene=scene), fps)
+
+
+def write_frames(path: Path, frames: np.ndarray, fps: float) -> Path:
+    """Frames (T, H, W, 3) uint8 as an H.264 MP4 at ``path``, written atomically (a temporary file renamed)."""
     import imageio.v2 as iio
 
-    frames = render_frames(q, width=width, height=height, labels=labels, scene=scene)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(path.parent, (path.name,))  # left by a killed writer of this video
