@@ -195,20 +195,26 @@ def test_rrt_connect_plans_around_the_ball_and_skips_a_goal_inside_an_obstacle()
     assert not referee(scene, path)["collision_free"]
 
 
-def test_the_probe_checker_agrees_with_a_compiled_scene_on_random_obstacles_and_states():
-    """One model, moved and resized probes: the same verdicts as a model compiled per obstacle (boxes turned too)."""
+def test_the_probe_checker_agrees_with_a_compiled_scene_on_random_scenes_and_states():
+    """One model, moved and resized probes: the same verdicts as a model compiled per scene (1-11 spheres and turned
+    boxes, a table or none), and for single obstacles."""
     from motioncomp.scene.collide import ProbeChecker
 
     probe, rng = ProbeChecker(), np.random.default_rng(3)
     verdicts = []
-    for i in range(40):
-        c = tuple(rng.uniform([0.2, -0.3, 0.2], [0.7, 0.3, 0.8]))
-        quat = tuple(rng.normal(size=4))
-        o = Sphere(c, float(rng.uniform(0.03, 0.08))) if i % 2 else Box(c, tuple(rng.uniform(0.02, 0.06, 3)), quat)
-        state = home_qpos() + rng.normal(0.0, 0.3, 7)
-        verdicts.append((probe.touching(o, state), bool(SceneChecker(Scene((o,))).touching(state))))
+    for i in range(24):
+        obstacles = []
+        for _ in range(int(rng.integers(1, 12))):
+            c = tuple(rng.uniform([0.2, -0.3, 0.2], [0.7, 0.3, 0.8]))
+            obstacles.append(Sphere(c, float(rng.uniform(0.03, 0.08))) if rng.random() < 0.5
+                             else Box(c, tuple(rng.uniform(0.02, 0.06, 3)), tuple(rng.normal(size=4))))
+        scene = Scene(tuple(obstacles), float(rng.uniform(-0.1, 0.3)) if i % 2 else None)
+        q = home_qpos() + rng.normal(0.0, 0.3, (3, 4, 7))
+        verdicts += list(zip(probe.collides(scene, q), SceneChecker(scene).collides(q)))
+        state = q[0, 0]
+        verdicts.append((probe.touching(obstacles[0], state), bool(SceneChecker(Scene(obstacles[:1])).touching(state))))
     assert all(a == b for a, b in verdicts)
-    assert 3 <= sum(b for _, b in verdicts) <= 37  # both verdicts occur
+    assert 5 <= sum(b for _, b in verdicts) <= len(verdicts) - 5  # both verdicts occur
 
 
 def test_pinned_methods_end_at_the_joint_goal(two_scenes):
@@ -223,3 +229,32 @@ def test_pinned_methods_end_at_the_joint_goal(two_scenes):
         np.testing.assert_allclose(run.q[:, -1], q_goal, atol=1e-5)
         np.testing.assert_allclose(run.q[:, 0], q0)
         assert (_clearance(scenes, run.q) > _clearance(scenes, raw.q)).all()
+
+
+@pytest.mark.parametrize("family", ["shelf", "wall", "field"])
+def test_the_recognisable_families_keep_their_shapes_and_the_paths_ends(family):
+    """A board across the path (shelf: 60-80% of its arc, 1.5-2.5 cm thick; wall: 40-60%, 1-2 cm), or 5-15 balls over
+    its box grown by 15 cm; start and end points 2 cm clear, the same scene from the same seed, the table below."""
+    from motioncomp.scene.families import FAMILIES, FIELD_MARGIN
+
+    path, q0 = _line(), home_qpos()
+    for seed in range(3):
+        s = FAMILIES[family](np.random.default_rng(seed), path, q0)
+        assert s == FAMILIES[family](np.random.default_rng(seed), path, q0)
+        assert s.obstacles and s.table is not None and s.table <= 0.0
+        for o in s.obstacles:
+            assert min(surface_distance(o, path[0]), surface_distance(o, path[-1])) >= 0.02
+        if family == "field":
+            assert 5 <= len(s.obstacles) <= 15
+            lo, hi = path.min(0) - FIELD_MARGIN, path.max(0) + FIELD_MARGIN
+            assert all(np.all(np.asarray(o.center) >= lo) and np.all(np.asarray(o.center) <= hi) for o in s.obstacles)
+            continue
+        (board,) = s.obstacles
+        thick = 2 * min(board.half_extents)
+        assert (0.015 <= thick <= 0.025) if family == "shelf" else (0.01 <= thick <= 0.02)
+        span = (0.6, 0.8) if family == "shelf" else (0.4, 0.6)
+        lo, hi = arc_point(path, span[0]), arc_point(path, span[1])
+        y = board.center[1]  # the line runs along +y
+        assert lo[1] - 1e-9 <= y <= hi[1] + 1e-9
+        # the board's thin side lies along the path: its local x axis is the path's direction
+        assert abs(abs(board.rotation()[:, 0] @ np.array([0.0, 1.0, 0.0])) - 1.0) < 1e-9

@@ -2,8 +2,8 @@
 
 At level t the composition hands the expert the prior's ε (the weighted sum of the other experts'), from
 which x̂0 = (x_t − σ_t ε̂)/√ᾱ_t (clipped and clamped into the joint box like the samplers'). The expert takes
-``steps`` gradient steps x ← x − η ∇C(decode(x)) from x̂0 (the cost is differentiated through the
-representation's decode, so B-spline policies work) and returns
+``steps`` gradient steps x ← x − η ∇C(decode(x)) from x̂0, each element's step capped at ``max_step`` where one is
+given (the cost is differentiated through the representation's decode, so B-spline policies work) and returns
 
     ε_c = (√ᾱ_t / σ_t) (x̂0 − x̂0_K),
 
@@ -50,7 +50,7 @@ class ConstraintExpert:
     pin = None  # an EndPin, set by the Composition that holds this expert
 
     def __init__(self, cost: Cost, like, *, steps: int = DEFAULT_STEPS, step_size: float = DEFAULT_STEP_SIZE,
-                 levels: float = DEFAULT_LEVELS, name: str | None = None):
+                 levels: float = DEFAULT_LEVELS, name: str | None = None, max_step: float | None = None):
         rep = getattr(like, "representation", None)
         if rep is None:
             raise MotioncompError(f"a constraint needs a policy with a representation, got {type(like).__name__}")
@@ -60,11 +60,14 @@ class ConstraintExpert:
             raise MotioncompError(f"constraint step_size must be a positive number, got {step_size!r}")
         if not 0.0 < levels <= 1.0:
             raise MotioncompError(f"constraint levels must be a fraction in (0, 1], got {levels!r}")
+        if max_step is not None and not (math.isfinite(max_step) and max_step > 0):
+            raise MotioncompError(f"constraint max_step must be a positive number, got {max_step!r}")
         info = denoiser_info(like)
         self.cost, self.representation = cost, rep
         self.schedule, self.clip_range, self.event_shape = info.schedule, info.clip_range, info.event_shape
         self.x0_bounds, self.device = info.x0_bounds, info.device
         self.steps, self.step_size, self.levels = steps, float(step_size), float(levels)
+        self.max_step = None if max_step is None else float(max_step)
         self.name = name or getattr(cost, "name", type(cost).__name__)
         self.t_max = levels * self.schedule.T
 
@@ -96,7 +99,10 @@ class ConstraintExpert:
             for _ in range(self.steps):
                 z.requires_grad_(True)
                 (g,) = torch.autograd.grad(self.trajectory_cost(z, q0).sum(), z)
-                z = self._pinned((z - self.step_size * g).detach())
+                move = self.step_size * g
+                if self.max_step is not None:  # a capped step cannot throw the sample away (MPD caps its steps too)
+                    move = move.clamp(-self.max_step, self.max_step)
+                z = self._pinned((z - move).detach())
         return z
 
     def eps_given(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor, prior_eps) -> torch.Tensor:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motioncomp.scene.collide import SceneChecker, probe
+from motioncomp.scene.collide import probe
 from motioncomp.scene.shapes import Box, Scene, Sphere
 
 SPHERE_RADIUS = (0.03, 0.06)
@@ -66,11 +66,12 @@ def _inner(o) -> float:
     return o.radius if isinstance(o, Sphere) else float(min(o.half_extents))
 
 
-def _table(path: np.ndarray) -> float:
+def table_below(path: np.ndarray) -> float:
+    """The table height of a scene around ``path`` (T, 3): :data:`TABLE_BELOW` under its lowest point, never above 0."""
     return float(min(0.0, path[:, 2].min() - TABLE_BELOW))
 
 
-def _free_at(o, q: np.ndarray, spheres: bool = False) -> bool:
+def free_at(o, q: np.ndarray, spheres: bool = False) -> bool:
     """Whether the arm's MuJoCo collision meshes (the referee's) clear the obstacle at q; with ``spheres``, whether
     the larger spheres that the guidance's cost uses (about 2.9 times the meshes' volume) do."""
     if spheres:
@@ -91,7 +92,8 @@ def surface_distance(o, point: np.ndarray) -> float:
     return float(obstacle_distance(o, torch.as_tensor(point, dtype=torch.float64), 0.0))
 
 
-def _ends_clear(o, path: np.ndarray) -> bool:
+def ends_clear(o, path: np.ndarray) -> bool:
+    """Whether the obstacle's surface stays :data:`END_GAP` from the path's start and end points."""
     return all(surface_distance(o, p) >= END_GAP for p in (path[0], path[-1]))
 
 
@@ -107,9 +109,9 @@ def path_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, plan:
         direction = rng.normal(size=3)
         centre = arc_point(path, rng.uniform(*PATH_SPAN)) + plan.offset * rng.random() * direction / np.linalg.norm(direction)
         o = _shape(rng, centre, f"obstacle_{len(out)}")
-        if _ends_clear(o, path) and (q_end is None or _free_at(o, q_end, spheres=True)) and _free_at(o, q0):
+        if ends_clear(o, path) and (q_end is None or free_at(o, q_end, spheres=True)) and free_at(o, q0):
             out.append(o)
-    return Scene(tuple(out), _table(path))
+    return Scene(tuple(out), table_below(path))
 
 
 def path_distance(path: np.ndarray, point: np.ndarray) -> float:
@@ -129,42 +131,6 @@ def clutter_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, pl
             break
         o = _shape(rng, rng.uniform(lo, hi), f"clutter_{len(out)}")
         d = path_distance(path, np.asarray(o.center))
-        if plan.gap <= d - _size(o) and d - _inner(o) <= plan.gap + 0.12 and _free_at(o, q0):
+        if plan.gap <= d - _size(o) and d - _inner(o) <= plan.gap + 0.12 and free_at(o, q0):
             out.append(o)
-    return Scene(tuple(out), _table(path))
-
-
-def scene_set(draws: np.ndarray, ee: np.ndarray, family: str, n: int, seed: int,
-              plan: ScenePlan = ScenePlan(), attempts: int = 5, free_end: bool = True) -> tuple[list[int], list[Scene]]:
-    """Up to ``n`` scenes, at most one per start, from raw draws (S, D, T, 7) with end-effector paths ee (S, D, T, 3).
-
-    ``family`` ``path``: a :func:`path_scene` kept when at least half of that start's draws touch it (MuJoCo
-    meshes at the draws' states), its obstacles clear of the arm's spheres at the draws' median end pose when ``free_end``
-    (so the skill's own end stays reachable and task success is possible); ``clutter``: a :func:`clutter_scene`
-    kept when none does. Each start gets up to ``attempts`` scenes (no path scene when its median path is shorter
-    than :data:`MIN_PATH`); returns the chosen starts' indices and their scenes, in start order.
-    """
-    if family not in ("path", "clutter"):
-        raise KeyError(family)
-    rng = np.random.default_rng(seed)
-    starts, scenes = [], []
-    for i in range(len(draws)):
-        if len(scenes) == n:
-            break
-        path = median_path(ee[i])
-        if family == "path" and np.linalg.norm(np.diff(path, axis=0), axis=1).sum() < MIN_PATH:
-            continue
-        for _ in range(attempts):
-            if family == "path":
-                q_end = np.median(draws[i, :, -1], axis=0) if free_end else None
-                s = path_scene(rng, path, draws[i, 0, 0], plan, q_end)
-            else:
-                s = clutter_scene(rng, path, draws[i, 0, 0], plan)
-            if not s.obstacles:
-                continue
-            hit = SceneChecker(s).collides(draws[i]).mean()
-            if (hit >= 0.5) if family == "path" else (hit == 0.0):
-                starts.append(i)
-                scenes.append(s)
-                break
-    return starts, scenes
+    return Scene(tuple(out), table_below(path))
