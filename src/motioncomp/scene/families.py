@@ -50,24 +50,27 @@ def _accept(o, path: np.ndarray, q0: np.ndarray, q_end: np.ndarray | None) -> bo
     return ends_clear(o, path) and (q_end is None or free_at(o, q_end, spheres=True)) and free_at(o, q0)
 
 
-def shelf_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, q_end: np.ndarray | None = None,
-                tries: int = 50) -> Scene:
-    """A table and a board in front of the goal (see the module docstring); no obstacle when none fits."""
+def _board_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, q_end: np.ndarray | None, tries: int,
+                 name: str, span: tuple[float, float], *sizes: tuple[float, float]) -> Scene:
+    """A table and one :func:`board` (``sizes``: its thickness, width and height ranges) that passes the family's
+    rules, or the table alone when none does in ``tries`` draws."""
     for _ in range(tries):
-        o = board(rng, path, SHELF_SPAN, (0.015, 0.025), (0.08, 0.16), (0.06, 0.12), "shelf")
+        o = board(rng, path, span, *sizes, name)
         if _accept(o, path, q0, q_end):
             return Scene((o,), table_below(path))
     return Scene((), table_below(path))
+
+
+def shelf_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, q_end: np.ndarray | None = None,
+                tries: int = 50) -> Scene:
+    """A table and a board in front of the goal (see the module docstring); no obstacle when none fits."""
+    return _board_scene(rng, path, q0, q_end, tries, "shelf", SHELF_SPAN, (0.015, 0.025), (0.08, 0.16), (0.06, 0.12))
 
 
 def wall_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, q_end: np.ndarray | None = None,
                tries: int = 50) -> Scene:
     """A thin board across the middle of the path (see the module docstring); no obstacle when none fits."""
-    for _ in range(tries):
-        o = board(rng, path, WALL_SPAN, (0.01, 0.02), (0.06, 0.12), (0.06, 0.12), "wall")
-        if _accept(o, path, q0, q_end):
-            return Scene((o,), table_below(path))
-    return Scene((), table_below(path))
+    return _board_scene(rng, path, q0, q_end, tries, "wall", WALL_SPAN, (0.01, 0.02), (0.06, 0.12), (0.06, 0.12))
 
 
 def field_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, q_end: np.ndarray | None = None,
