@@ -90,12 +90,17 @@ def test_the_compiled_fr3_is_cached_as_the_same_model_and_a_damaged_cache_is_rep
     first = fr3._model(fr3.MODEL_ENTRY)  # compiles and writes the cache
     (path,) = (tmp_path / "cache").glob("*.mjb")
     assert path == fr3._compiled_path(fr3.MODEL_ENTRY) and path.read_bytes() == _bytes(compiled)
-    cached = fr3._model(fr3.MODEL_ENTRY)  # read back
+    written = path.stat().st_mtime_ns
+    cached = fr3._model(fr3.MODEL_ENTRY)  # read back, not compiled and rewritten
+    assert path.stat().st_mtime_ns == written
     assert _bytes(first) == _bytes(cached) == _bytes(compiled)
     assert np.array_equal(cached.key(fr3.HOME_KEY).qpos, compiled.key(fr3.HOME_KEY).qpos)
+    stale = path.with_name(f"{fr3.ROBOT_NAME}-{fr3.MODEL_ENTRY}-0123456789abcdef0123.mjb")
+    stale.write_bytes(b"another MuJoCo's compilation")
     path.write_bytes(b"not a model")
     assert _bytes(fr3._model(fr3.MODEL_ENTRY)) == _bytes(compiled) and path.read_bytes() == _bytes(compiled)
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists() and mujoco.get_mju_user_warning() is None
+    assert not stale.exists()  # a rewrite removes the entry's other compilations
     assert fr3._compiled_path(fr3.SCENE_ENTRY) != path  # the key names the entry
 
 

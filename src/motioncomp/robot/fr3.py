@@ -91,6 +91,9 @@ def _model(entry: str) -> mujoco.MjModel:
         mujoco.mj_saveModel(model, None, buffer)
         try:
             atomic_write_bytes(path, buffer.tobytes())
+            for old in path.parent.glob(f"{ROBOT_NAME}-{entry}-*.mjb"):  # other versions' or sources' compilations
+                if old != path:
+                    old.unlink(missing_ok=True)
         except OSError:  # a read-only or full cache: the compiled model is as good
             pass
     return model
