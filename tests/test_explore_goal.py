@@ -12,7 +12,7 @@ from explore_runs import run_printed_command, tiny_runs  # noqa: F401 (fixture)
 from motioncomp.commands.scenes import ConstraintRequest
 from motioncomp.explore.checks import GOAL_TOLERANCE_M, goal_error_of, on_task
 from motioncomp.explore.engine import Engine, Request
-from motioncomp.explore.goal import goal_arguments, goal_numbers_of, median_end, placed_goal
+from motioncomp.explore.goal import goal_arguments, goal_numbers_of, median_end, placed_goal, with_goal_numbers
 from motioncomp.explore.screenshot import free_port
 from motioncomp.robot.fr3 import home_qpos
 from motioncomp.robot.kinematics import default_fk
@@ -26,8 +26,10 @@ TARGET = tuple(float(v) for v in default_fk().ee(home_qpos()) + np.array([0.0, 0
 def test_goal_numbers_round_trip_and_refusals_are_one_line():
     c = placed_goal(ConstraintRequest(Scene(), None, 1.0), (0.4, 0.1, 0.5, 0.0, 0.0, np.pi / 2))
     assert c.goal == (0.4, 0.1, 0.5) and np.allclose(np.reshape(c.goal_rotation, (3, 3)) @ [1, 0, 0], [0, 1, 0])
-    again = placed_goal(c, goal_numbers_of(c))  # the quaternion it prints gives the same rotation
+    again, numbers = with_goal_numbers(c)  # the quaternion it prints gives the same rotation ...
     np.testing.assert_allclose(again.goal_rotation, c.goal_rotation, atol=1e-12)
+    assert placed_goal(c, numbers) == again and numbers == goal_numbers_of(c)  # ... and parses to it exactly
+    assert with_goal_numbers(None) == (None, None)
     assert goal_arguments(placed_goal(c, (-0.1, 0.2, 0.3)), (-0.1, 0.2, 0.3)) == ["--goal=-0.1,0.2,0.3"]
     ball = ConstraintRequest(Scene((Sphere((0.45, 0.0, 0.5), 0.05),)), None, 1.0, end="keep", self_collision=True)
     assert goal_arguments(ball) == ["--end", "keep", "--self-collision"]
@@ -41,7 +43,7 @@ def test_goal_numbers_round_trip_and_refusals_are_one_line():
     assert err.tolist() == [1.0, 0.0, pytest.approx(np.hypot(5, 1))] and on_task(err) == 1 and on_task(None) is None
 
 
-@pytest.mark.slow  # about 10 s on the loaded 2-core box (a server and five compositions with IK goals)
+@pytest.mark.slow  # about 5 s on the loaded 2-core box (a server and five compositions with IK goals)
 def test_dragging_the_goal_marker_resolves_the_goal_and_refused_goals_keep_the_samples(tiny_runs, tmp_path):  # noqa: F811
     from motioncomp.explore.server import start_explorer
 
@@ -87,3 +89,20 @@ def test_the_saved_command_reproduces_samples_pinned_to_the_goal(tiny_runs, tmp_
     again = run_printed_command(argv, tmp_path / "again.npz", capsys)
     assert np.array_equal(again.q, shown.composed.q)
     assert again.meta["constraints"]["goal_tolerance"] == GOAL_TOLERANCE_M  # "on task" means what compose records
+
+
+def test_explore_goal_places_the_marker_at_start(tiny_runs, tmp_path):  # noqa: F811
+    from motioncomp.commands.scenes import constraint_request
+    from motioncomp.explore.server import start_explorer
+
+    goal = ",".join(repr(v) for v in TARGET)
+    server, app = start_explorer(tiny_runs, port=free_port(), weights=WEIGHTS, save_dir=tmp_path,
+                                 constraints=constraint_request(goal=goal))
+    try:
+        view, n = app.goal_view, app.result.request.n
+        assert tuple(view.control.position) == pytest.approx(TARGET) and not view.add_button.visible
+        assert app.result.request.goal_numbers == TARGET and f"on task {n}/{n}" in app.status.content
+        assert f"--goal={goal}" in app.engine.command(app.result.request, tmp_path / "c.npz")
+    finally:
+        app.close()
+        server.stop()

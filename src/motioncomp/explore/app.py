@@ -21,7 +21,7 @@ import numpy as np
 
 from motioncomp.commands.scenes import ConstraintRequest
 from motioncomp.explore.engine import START_KINDS, Engine, Request, Result, Start, home_qpos, joint_limits, load_fr3
-from motioncomp.explore.goal import GoalView, goal_numbers_of, median_end, placed_goal
+from motioncomp.explore.goal import GoalView, median_end, placed_goal, with_goal_numbers
 from motioncomp.explore.obstacles import SceneView
 from motioncomp.explore.saving import save_request, save_scene_file
 from motioncomp.explore.scene import PARENT_COLORS, RobotView, draw_paths, faded
@@ -66,8 +66,8 @@ class ExplorerApp:
         self.server.initial_camera.look_at = (0.4, 0.0, 0.42)
         if self.constraints is not None:
             self.scene_view = SceneView(self.server, self.constraints.scene, self.submit)
-        self.goal_view = GoalView(self.server, None if self.constraints is None else goal_numbers_of(self.constraints),
-                                  self.move_goal, self.add_goal)
+        self.constraints, numbers = with_goal_numbers(self.constraints)
+        self.goal_view = GoalView(self.server, numbers, self.move_goal, self.add_goal)
 
     def _build_controls(self, out: Path) -> None:
         gui, e = self.server.gui, self.engine

@@ -46,6 +46,13 @@ def placed_goal(c: ConstraintRequest, numbers: Sequence[float], scene: Scene | N
                    goal_rotation=None if pose.rotation is None else tuple(pose.rotation.ravel().tolist()))
 
 
+def with_goal_numbers(c: ConstraintRequest | None) -> tuple[ConstraintRequest | None, tuple[float, ...] | None]:
+    """``c`` with its goal as the ``--goal`` numbers of :func:`goal_numbers_of` parse (a rotation through its
+    quaternion, so the printed command reproduces it bit for bit), and those numbers (None without a goal)."""
+    numbers = None if c is None else goal_numbers_of(c)
+    return (c, None) if numbers is None else (placed_goal(c, numbers), numbers)
+
+
 def goal_arguments(c: ConstraintRequest, numbers: Sequence[float] | None = None) -> list[str]:
     """The ``--goal`` (from ``numbers``, default :func:`goal_numbers_of`), ``--end`` and ``--self-collision``
     arguments of ``c`` that ``compose`` needs (``--goal=...``: a value starting with a minus is not a flag)."""
