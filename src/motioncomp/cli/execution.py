@@ -37,7 +37,8 @@ def execute(
         out: Output .npz of per-trajectory records and the commanded and simulated joint streams.
         speed: Run at this multiple of the limits (velocity x speed, acceleration x speed^2).
         json: Also write the summary (fraction executable, medians) to this JSON file.
-        video: Render the first --video-count physics rollouts, in real time, to this MP4.
+        video: Render the first --video-count physics rollouts, in real time, to this MP4 (in a scene: its obstacles
+            drawn, and a rollout that touches one held at its first contact, marked red).
         video_count: Number of rollouts side by side in the video.
         settle: Seconds of holding the last state after each motion, included in tracking.
         limit_jerk: Smooth toppra's timing to the FR3's jerk limit (off: command toppra's timing as is).
@@ -66,7 +67,8 @@ def execute(
 
         result = load_result(out)
         write_physics_video(video, result.q_sim, result.length, result.dt, count=video_count,
-                            labels=stream_labels(result.length, result.dt))
+                            labels=stream_labels(result.length, result.dt), scene=physics_scene,
+                            collided=result.records["obstacle_collision"])
         print(f"wrote {video}")
 
 
