@@ -27,6 +27,7 @@ from motioncomp.explore.saving import save_request, save_scene_file
 from motioncomp.explore.scene import PARENT_COLORS, RobotView, draw_paths, faded
 from motioncomp.explore.status import refused_text, status_text
 from motioncomp.explore.worker import LatestWorker
+from motioncomp.runtime.errors import MotioncompError
 from motioncomp.scene import Scene
 
 DEFAULT_STEPS = 10  # respaced ddpm levels: a fraction of T, fast enough for a live slider
@@ -148,7 +149,7 @@ class ExplorerApp:
         base = self.constraints or ConstraintRequest(Scene(), None, 1.0)
         try:
             constraints = placed_goal(base, numbers, self.scene())
-        except Exception as e:  # a one-line MotioncompError; shown, the server keeps running
+        except MotioncompError as e:  # shown in one line, the server keeps running
             self._refuse(str(e), self.goal_view.numbers if base.goal is not None else None)
             return False
         self.constraints = constraints
