@@ -108,7 +108,7 @@ def test_obstacle_study_saves_its_scenes_and_judges_each_method_per_scene(smoke)
             assert len(scenes) == len(saved[fam]["starts"]) and all(r["n"] == len(scenes) for r in per.values())
             for r in per.values():
                 assert 0 <= r["referee_free"]["low"] <= r["referee_free"]["value"] <= r["referee_free"]["high"] <= 1
-    assert {r[0] for r in exp["tables"][0]["rows"]} == {"reach", "spiral"}
+    assert {r[0] for r in exp["tables"][0]["rows"]} == {"reach", "spiral", "product"}
 
 
 @pytest.mark.slow

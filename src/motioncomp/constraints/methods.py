@@ -29,7 +29,7 @@ from motioncomp.scene.shapes import Scene
 
 MPD_STEPS, MPD_LEVELS, MPD_INNER, MPD_OBSTACLE_WEIGHT = 15, 0.25, 4, 10.0
 REPAIR_FRACTION = 0.3  # of the levels the raw sample is noised back to (the levels the expert acts on)
-OURS_EXPERT = {"steps": 1}  # one inner gradient step per evaluation: the samplers' own steps iterate (docs/obstacles.md)
+OURS_EXPERT = {"steps": 1, "step_size": 3e-3}  # one inner step per evaluation, 1.5x the default step (docs/obstacles.md)
 
 
 @dataclass

@@ -54,3 +54,22 @@ def task_targets(draws: np.ndarray) -> np.ndarray:
 def task_success(q: np.ndarray, targets: np.ndarray, tolerance: float) -> np.ndarray:
     """Whether each trajectory of q (N, T, 7) ends within ``tolerance`` (m) of its scene's target (N, 3)."""
     return np.linalg.norm(end_points(q) - targets, axis=1) <= tolerance
+
+
+def median_interval(values, n_boot: int = 1000, seed: int = 0) -> dict:
+    """The median of ``values`` (NaN ignored) with its bootstrap interval over the entries."""
+    v = np.asarray(values, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    if len(v) == 0:
+        return {"value": None, "low": None, "high": None, "n": 0}
+    reps = np.median(v[_draws(len(v), n_boot, seed)], axis=1)
+    lo, hi = np.percentile(reps, [2.5, 97.5])
+    return {"value": float(np.median(v)), "low": float(lo), "high": float(hi), "n": int(len(v))}
+
+
+def median_ratio_interval(num, den, n_boot: int = 1000, seed: int = 0) -> dict:
+    """The median over scenes of num_i / den_i (where both are finite and den_i > 0) with its bootstrap interval: one
+    scene with a long detour does not dominate it, as it does a ratio of means."""
+    a, b = np.asarray(num, dtype=np.float64), np.asarray(den, dtype=np.float64)
+    ok = np.isfinite(a) & np.isfinite(b) & (b > 0)
+    return median_interval(a[ok] / b[ok], n_boot, seed)

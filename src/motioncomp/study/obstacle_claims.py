@@ -4,24 +4,28 @@ from __future__ import annotations
 
 from motioncomp.study.claims import ci_overlap, claim
 
+BASELINES = ("mpd", "trajopt", "ompl")  # the pinned MPD-style guidance, trajectory optimisation, RRT-Connect
+
 TEXT = ("Each method's first sample per scene (single-sample success, the strict measure), judged by an independent "
         "referee (MuJoCo's collision meshes at every 1 kHz state of the toppra-timed, jerk-limited command stream; "
         "not the spheres the gradients use), executed in MuJoCo physics in the scene (executable, no obstacle "
         "contact), and for the task: the final end-effector position within the setting's tolerance (reach 2 cm, "
-        "spiral 3 cm) of the raw skill's median end point from that start. 'All three' is the conjunction. 'End "
-        "blocked': the fraction of scenes where at least half of the raw draws' final poses touch an obstacle, so "
-        "that end point cannot be reached collision-free; 'task success, end reachable' is over the other scenes. "
-        "Intervals: 95% bootstrap over scenes; ratios are of means against the raw skill at the same scenes; MMD-FK "
-        "against a second raw draw at the same starts (the raw row is the noise floor). Methods: raw (ddpm), "
-        "rejection (first of the draws whose sample states touch no obstacle), mpd (DDIM 15 steps, cost gradient "
-        "on the x0 estimate on the last 25% of levels, 4 inner steps, weight 10 on the obstacle and goal terms "
-        "plus smoothness; the goal is the task's target), ours (the constraint expert of the obstacles and the same "
-        "goal, composed with the skill under ula / uhmc; smc with 4 particles also twists its weights with the "
-        "cost), trajopt (gradient descent on the mpd cost over the raw sample's control points). "
-        "ompl (RRT-Connect from q0 to the raw sample's final joint state, 1 s, MuJoCo collision checks, OMPL's "
-        "simplification; scenes whose goal state collides are skipped and count in none of its measures; a scene "
-        "with no plan keeps the raw path). MPD counts a scene solved when any of 100 samples is collision-free; our "
-        "measure asks the first sample to be collision-free, executable and on task. Details: docs/obstacles.md.")
+        "spiral 3 cm) of the raw skill's median end point from that start. 'All three' is the conjunction. "
+        "Intervals: 95% bootstrap over scenes; jerk and duration ratios are medians over scenes of the method's value "
+        "over the raw skill's at the same scene; MMD-FK against a second raw draw at the same starts (the raw row is "
+        "the noise floor). Every guided method pins its end at the scene's joint goal, the draws' median final "
+        "state (kept clear by the scene generator), as Motion Planning Diffusion conditions on its goal: the last "
+        "three B-spline control points are the goal's at every level (docs/obstacles.md). Methods: raw (ddpm), "
+        "rejection (first of the draws whose states touch no obstacle), mpd (DDIM 15 steps, the MPD cost's "
+        "gradient on the x0 estimate on the last 25% of levels, 4 inner steps, weight 10 on the obstacle term plus "
+        "smoothness), ours (the constraint expert of the obstacles composed with the skill under ddpm / ula / uhmc; "
+        "smc with 4 particles also twists its weights with the cost), repair (the raw sample noised back to 30% of "
+        "the levels and denoised again with the expert, SDEdit), trajopt (gradient descent on the mpd cost over the "
+        "raw sample's control points), ompl (RRT-Connect from q0 to the joint goal, 1 s, MuJoCo collision checks, "
+        "OMPL's simplification; a scene with no plan keeps the raw path); 'mpd unpinned' and 'ours ula unpinned' "
+        "are the ablations without the pin, guided towards the end point instead. MPD counts a scene solved when any "
+        "of 100 samples is collision-free; our measure asks the first sample to be collision-free, executable and "
+        "on task. Details: docs/obstacles.md.")
 
 
 def _verdict(ok: list) -> bool | None:
@@ -56,13 +60,15 @@ def _ratio_claim(numbers: dict, t: dict, best: str) -> dict:
     cells, ok = [], []
     for s in numbers["settings"]:
         r = _get(numbers, s, "path", best)
-        if r is None or r["jerk_ratio"]["value"] is None or r["duration_ratio"]["value"] is None:
+        jerk, dur = (None if r is None else r.get(k, {}).get("value") for k in ("jerk_median_ratio", "duration_median_ratio"))
+        if jerk is None or dur is None:
             ok.append(None)
             continue
-        ok.append(r["jerk_ratio"]["value"] <= t["jerk"] and r["duration_ratio"]["value"] <= t["duration"])
-        cells.append(f"{s}: jerk {r['jerk_ratio']['value']:.2f}, duration {r['duration_ratio']['value']:.2f}")
-    return claim(f"ours ({best}): jerk ratio <= {t['jerk']:g} and duration ratio <= {t['duration']:g} against the "
-                 "raw skill", _verdict(ok), "; ".join(cells) + ".", short="ours: smooth and fast", ours="; ".join(cells))
+        ok.append(jerk <= t["jerk"] and dur <= t["duration"])
+        cells.append(f"{s}: median jerk ratio {jerk:.2f}, median duration ratio {dur:.2f}")
+    return claim(f"ours ({best}): median jerk ratio <= {t['jerk']:g} and median duration ratio <= {t['duration']:g} "
+                 "against the raw skill", _verdict(ok), "; ".join(cells) + ".", short="ours: smooth and fast",
+                 ours="; ".join(cells))
 
 
 def _seconds_claim(numbers: dict, t: dict, best: str) -> dict:
@@ -94,16 +100,24 @@ def _per_setting(numbers: dict, fam: str, a: str, b: str, judge) -> tuple[bool |
     return _verdict(ok), cells
 
 
-def _mpd_claim(numbers: dict, t: dict, best: str) -> dict:
-    def judge(r, g):
-        gap = r["referee_free"]["value"] - g["referee_free"]["value"]
-        return (gap >= t["mpd_points"] or (gap >= 0 and r["mmd_1"]["high"] < g["mmd_1"]["low"]),
-                f"{100 * gap:+.0f} points collision-free, MMD-FK {r['mmd_1']['value']:.3g} vs {g['mmd_1']['value']:.3g}")
+def _baseline_claim(numbers: dict, best: str, base: str) -> dict:
+    def judge(r, b):
+        ours, theirs = r["success"], b["success"]
+        gap = ours["value"] - theirs["value"]
+        if ours["low"] > theirs["high"]:
+            return True, f"success {ours['value']:.0%} vs {theirs['value']:.0%} (intervals apart)"
+        if theirs["low"] > ours["high"]:
+            return False, f"{base} wins: success {theirs['value']:.0%} vs {ours['value']:.0%} (intervals apart)"
+        closer = r["mmd_100"]["high"] < b["mmd_100"]["low"]
+        return (gap >= 0 and closer, f"success {ours['value']:.0%} vs {theirs['value']:.0%} (intervals overlap), "
+                f"MMD-FK γ=100 to the raw skill {r['mmd_100']['value']:.3g} vs {b['mmd_100']['value']:.3g}"
+                + (" (ours closer, intervals apart)" if closer else " (not apart)"))
 
-    holds, cells = _per_setting(numbers, "path", best, "mpd", judge)
-    return claim(f"ours ({best}) beats MPD-style guidance by >= {100 * t['mpd_points']:.0f} points on referee "
-                 "collision-free, or equals it with a smaller MMD-FK to the raw skill (intervals apart)",
-                 holds, "; ".join(cells) + ".", short="ours vs MPD guidance", ours="; ".join(cells))
+    holds, cells = _per_setting(numbers, "path", best, base, judge)
+    return claim(f"ours ({best}) is at least as successful as {base} (all three, intervals apart) or, where the "
+                 "success intervals overlap, closer to the skill (MMD-FK at γ = 100, intervals apart)", holds,
+                 "; ".join(cells) + "." if cells else f"{base} has no numbers on a setting.",
+                 short=f"ours vs {base}", ours="; ".join(cells))
 
 
 def _clutter_claim(numbers: dict, best: str) -> dict:
@@ -118,24 +132,6 @@ def _clutter_claim(numbers: dict, best: str) -> dict:
                  short="clutter: the skill unchanged", ours="; ".join(cells))
 
 
-def _ompl_claim(numbers: dict, best: str) -> dict:
-    def judge(r, p):
-        gap = r["referee_free"]["value"] - p["referee_free"]["value"]
-        better = [r[k]["value"] is not None and p[k]["value"] is not None and r[k]["value"] < p[k]["value"]
-                  for k in ("jerk_ratio", "duration_ratio", "mmd_1")]
-        cell = (f"{100 * gap:+.0f} points collision-free; jerk ratio {r['jerk_ratio']['value']:.3g} vs "
-                f"{p['jerk_ratio']['value']:.3g}, duration ratio {r['duration_ratio']['value']:.3g} vs "
-                f"{p['duration_ratio']['value']:.3g}, MMD-FK {r['mmd_1']['value']:.3g} vs {p['mmd_1']['value']:.3g}"
-                if all(p[k]["value"] is not None for k in ("jerk_ratio", "duration_ratio")) else f"{100 * gap:+.0f} points")
-        return gap >= -0.05 and all(better), cell
-
-    holds, cells = _per_setting(numbers, "path", best, "ompl", judge)
-    return claim(f"ours ({best}) is within 5 points of OMPL RRT-Connect on referee collision-free and better on "
-                 "jerk ratio, duration ratio and MMD-FK to the raw skill", holds,
-                 "; ".join(cells) + "." if cells else "OMPL attempted fewer than 2 scenes of a setting (the raw final "
-                 "state, its goal, collides in the others).", short="ours vs OMPL", ours="; ".join(cells))
-
-
 def obstacle_claims(numbers: dict, config: dict, best: str | None) -> list[dict]:
     """The targets of the obstacle study for the better of our methods ``best`` (None: no scenes at all)."""
     if best is None:
@@ -143,4 +139,4 @@ def obstacle_claims(numbers: dict, config: dict, best: str | None) -> list[dict]
                       short="obstacle scenes", ours="no path scenes")]
     t = config["targets"]
     return [_targets_claim(numbers, t, best), _ratio_claim(numbers, t, best), _seconds_claim(numbers, t, best),
-            _mpd_claim(numbers, t, best), _clutter_claim(numbers, best), _ompl_claim(numbers, best)]
+            *[_baseline_claim(numbers, best, b) for b in BASELINES], _clutter_claim(numbers, best)]

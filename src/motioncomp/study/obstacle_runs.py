@@ -22,24 +22,29 @@ from motioncomp.metrics.obstacles import task_success, task_targets
 from motioncomp.metrics.smoothness import trajectory_jerk
 from motioncomp.robot.kinematics import default_fk
 from motioncomp.scene.collide import SceneChecker
-from motioncomp.scene.generate import scene_set
+from motioncomp.scene.sets import scene_set
 from motioncomp.scene.shapes import Scene
 
-SETTINGS = {"reach": (("reach+x",), (1.0,), 0.02), "spiral": (("reach+x", "circle-yz"), (0.5, 0.5), 0.03)}
-METHODS = ("raw", "rejection", "mpd", "ours ula", "ours uhmc", "ours smc", "trajopt", "ompl")
+SETTINGS = {"reach": (("reach+x",), (1.0,), 0.02, "blend"), "spiral": (("reach+x", "circle-yz"), (0.5, 0.5), 0.03, "blend"),
+            "product": (("reach+x|reach+y", "reach+x|reach-y"), (1.0, 1.0), 0.02, "product")}  # Table I's A·B
+# Guided methods pin their end at the scene's joint goal (the draws' median final state) unless named "unpinned".
+METHODS = ("raw", "rejection", "mpd", "ours ddpm", "ours ula", "ours uhmc", "ours smc", "repair", "trajopt", "ompl",
+           "mpd unpinned", "ours ula unpinned")
 OMPL_SECONDS = 1.0  # planning time per scene
-CLUTTER_METHODS = ("raw", "ours ula", "ours uhmc", "ours smc")
+CLUTTER_METHODS = ("raw", "ours ddpm", "ours ula", "ours uhmc", "ours smc")
+FAMILY_METHODS = ("raw", "rejection", "mpd", "ours ddpm", "ours ula", "ours uhmc", "repair", "trajopt", "ompl")
+FAMILIES = ("path", "shelf", "field", "wall", "clutter")  # path-like ones get obstacles in the way, clutter beside it
 SMC_OPTIONS = {"particles": 4}
 PHYSICS_CAP_S = 10.0
 
 
-def load_prior(runs: Sequence[Path], weights: Sequence[float]):
-    """The policy (one run) or the blend of the policies in ``runs`` at ``weights``."""
+def load_prior(runs: Sequence[Path], weights: Sequence[float], mode: str = "blend"):
+    """The policy (one run) or the composition (``mode`` blend or product) of the policies in ``runs`` at ``weights``."""
     from motioncomp.diffusion.checkpoint import load_policy
     from motioncomp.sampling.composition import Composition
 
     pols = [load_policy(Path(r)) for r in runs]
-    return pols[0] if len(pols) == 1 else Composition(pols, list(weights), "blend")
+    return pols[0] if len(pols) == 1 else Composition(pols, list(weights), mode)
 
 
 def raw_draws(prior, q0: np.ndarray, draws: int, seed: int, steps: int | None) -> m.MethodRun:
@@ -50,55 +55,85 @@ def raw_draws(prior, q0: np.ndarray, draws: int, seed: int, steps: int | None) -
     return run
 
 
+def _guided(prior, name: str, scenes, q0, draws: m.MethodRun, gen, steps, ula: dict, goals, q_goal) -> m.MethodRun:
+    """One of the prior-guided methods (mpd, ours SAMPLER, repair), pinned at q_goal unless named "unpinned"."""
+    pinned = not name.endswith(" unpinned")
+    pin, target = (q_goal, None) if pinned else (None, goals)
+    base = name.removesuffix(" unpinned")
+    if base == "mpd":
+        return m.mpd_guidance(prior, scenes, q0, gen, goals=target, q_goal=pin)
+    if base == "repair":
+        return m.repair(prior, draws.x[:, 0], scenes, q0, gen, q_goal=pin, steps=steps)
+    sampler = base.split()[1]
+    opts = dict(ula) if sampler == "ula" else dict(SMC_OPTIONS) if sampler == "smc" else {}
+    return m.constrained(prior, scenes, q0, gen, sampler, steps, opts, goals=target, q_goal=pin)
+
+
 def run_methods(prior, scenes: list[Scene], q0: np.ndarray, draws: m.MethodRun, names: Sequence[str], seed: int,
-                steps: int | None, ula: dict, goals: np.ndarray | None = None) -> dict[str, m.MethodRun]:
+                steps: int | None, ula: dict, goals: np.ndarray | None = None,
+                q_goal: np.ndarray | None = None) -> dict[str, m.MethodRun]:
     """Each named method's samples at the scenes' starts q0 (N, 7); ``draws`` the raw draws at those starts;
-    ``goals`` (N, 3) the end-effector goals the guided methods (mpd, ours, trajopt) add to their cost."""
+    ``goals`` (N, 3) the end-effector goals the unpinned guided methods add to their cost; ``q_goal`` (N, 7) the
+    joint goals the pinned ones (and trajopt and ompl) end at (default: the draws' median final state)."""
     gen = lambda k: torch.Generator().manual_seed(seed + k)  # noqa: E731
+    q_goal = np.median(draws.q[:, :, -1], axis=1) if q_goal is None else q_goal
     timed = m.raw(prior, q0, gen(-1), steps=steps)  # the raw skill's cost at the methods' batch size
     out = {"raw": m.MethodRun(draws.q[:, 0], timed.seconds, timed.eps_evals, 0.0, draws.x[:, 0])}
     for k, name in enumerate(names):
         if name == "rejection":
             q, _ = m.rejection(draws.q, scenes)
             out[name] = m.MethodRun(q, timed.seconds * draws.q.shape[1], timed.eps_evals * draws.q.shape[1], 0.0)
-        elif name == "mpd":
-            out[name] = m.mpd_guidance(prior, scenes, q0, gen(k), goals=goals)
-        elif name.startswith("ours "):
-            sampler = name.split()[1]
-            opts = dict(ula) if sampler == "ula" else dict(SMC_OPTIONS) if sampler == "smc" else {}
-            out[name] = m.constrained(prior, scenes, q0, gen(k), sampler, steps, opts, goals=goals)
         elif name == "ompl":
             from motioncomp.constraints.planner import rrt_connect
 
-            q, seconds, skipped, failed = rrt_connect(scenes, draws.q[:, 0], OMPL_SECONDS, seed)
+            ends = draws.q[:, 0].copy()
+            ends[:, -1] = q_goal  # plan to the same joint goal the pinned methods end at
+            q, seconds, skipped, failed = rrt_connect(scenes, ends, OMPL_SECONDS, seed)
             out[name] = m.MethodRun(q, seconds, 0.0, 0.0, skipped=skipped, failed=failed)
         elif name == "trajopt":
             rep = m.policies_of(prior)[0].representation
-            out[name] = m.trajectory_optimisation(rep, draws.x[:, 0], scenes, q0, goals=goals)
+            out[name] = m.trajectory_optimisation(rep, draws.x[:, 0], scenes, q0, q_goal=q_goal)
+        else:
+            out[name] = _guided(prior, name, scenes, q0, draws, gen(k), steps, ula, goals, q_goal)
     return out
 
 
-def judge(q: np.ndarray, scenes: list[Scene], targets: np.ndarray, tolerance: float) -> dict[str, list]:
-    """Per scene: referee collision-free, physics executable without obstacle contact, task success, minimum
-    clearance (m, arm spheres, every state), jerk and duration (the referee's timed stream) of each path of q (N, T, 7)."""
-    from motioncomp.constraints.sceneset import SceneSetCost
+def _physics(paths: np.ndarray, scene: Scene) -> list[tuple[bool, bool, float, str]]:
+    """(referee collision-free, executed without obstacle contact, duration, reasons) of each path (M, T, 7) in one
+    scene: one physics model and one referee model for all of them."""
+    res = execute_trajectories(paths, scene=scene, max_duration_s=PHYSICS_CAP_S)
+    checker, rec, out = SceneChecker(scene), res.records, []
+    for k, path in enumerate(paths):
+        n = int(res.length[k])
+        timed = np.isfinite(rec["duration"][k]) and n > 1  # simulated: its command stream is the referee's
+        verdict = referee_stream(scene, res.q_cmd[k, :n], checker=checker) if timed else referee(scene, path,
+                                                                                                  checker=checker)
+        duration = float(rec["duration"][k]) if timed else verdict["duration_s"]  # without the settle hold
+        out.append((bool(verdict["collision_free"]), bool(rec["executable"][k]) and not bool(rec["obstacle_collision"][k]),
+                    duration, str(rec["reasons"][k])))
+    return out
 
-    free, execd, duration, reasons = [], [], [], []
-    for path, s in zip(q, scenes):
-        res = execute_trajectories(path[None], scene=s, max_duration_s=PHYSICS_CAP_S)
-        rec, n = res.records, int(res.length[0])
-        timed = np.isfinite(rec["duration"][0]) and n > 1  # simulated: its command stream is the referee's
-        verdict = referee_stream(s, res.q_cmd[0, :n]) if timed else referee(s, path)
-        free.append(bool(verdict["collision_free"]))
-        duration.append(float(rec["duration"][0]) if timed else verdict["duration_s"])  # without the settle hold
-        execd.append(bool(rec["executable"][0]) and not bool(rec["obstacle_collision"][0]))
-        reasons.append(str(rec["reasons"][0]))
-    starts = q[:, 0]
-    clear = SceneSetCost(scenes, starts, states=None).distances(torch.as_tensor(q)).flatten(1).min(1).values
-    return {"referee_free": free, "physics_ok": execd,
-            "task_success": task_success(q, targets, tolerance).tolist(), "min_clearance": clear.tolist(),
-            "jerk": trajectory_jerk(q).tolist(), "duration": duration,
-            "obstacles": [len(s.obstacles) for s in scenes], "physics_reasons": reasons}
+
+def judge(runs: dict[str, np.ndarray], scenes: list[Scene], targets: np.ndarray, tolerance: float) -> dict[str, dict]:
+    """Per method of ``runs`` (name -> paths (N, T, 7), one per scene) and scene: referee collision-free, physics
+    executable without obstacle contact, task success, end-point error (mm), minimum clearance (m, arm spheres, every
+    state), jerk and duration (the referee's timed stream). Each scene's models are built once for every method."""
+    from motioncomp.constraints.sceneset import SceneSetCost
+    from motioncomp.metrics.obstacles import end_points
+
+    names = list(runs)
+    verdicts = [_physics(np.stack([runs[m][i] for m in names]), s) for i, s in enumerate(scenes)]
+    out = {}
+    for k, name in enumerate(names):
+        q = runs[name]
+        free, execd, duration, reasons = (list(v) for v in zip(*[per[k] for per in verdicts]))
+        clear = SceneSetCost(scenes, q[:, 0], states=None).distances(torch.as_tensor(q)).flatten(1).min(1).values
+        out[name] = {"referee_free": free, "physics_ok": execd,
+                     "task_success": task_success(q, targets, tolerance).tolist(), "min_clearance": clear.tolist(),
+                     "end_error_mm": (1000.0 * np.linalg.norm(end_points(q) - targets, axis=1)).tolist(),
+                     "jerk": trajectory_jerk(q).tolist(), "duration": duration,
+                     "obstacles": [len(s.obstacles) for s in scenes], "physics_reasons": reasons}
+    return out
 
 
 def ee_paths(q: np.ndarray) -> np.ndarray:
@@ -110,9 +145,11 @@ def run_setting(prior, q0: np.ndarray, family: str, n_scenes: int, draws: int, s
                 ula: dict, tolerance: float, names: Sequence[str],
                 goal: bool = True) -> tuple[list[Scene], np.ndarray, dict, dict]:
     """Scenes, their start indices into q0, each method's run and per-scene judgements for one family; with
-    ``goal`` the guided methods also pull the hand to the task's target (the draws' median end point)."""
+    ``goal`` the unpinned guided methods also pull the hand to the task's target (the draws' median end point).
+    The judgements carry ``candidates``: how many candidate scenes each kept scene cost."""
     d = raw_draws(prior, q0, draws, seed, steps)
-    starts, scenes = scene_set(d.q, ee_paths(d.q), family, n_scenes, seed)
+    candidates: list[int] = []
+    starts, scenes = scene_set(d.q, ee_paths(d.q), family, n_scenes, seed, candidates=candidates)
     idx = np.array(starts, dtype=int)
     if not scenes:
         return [], idx, {}, {}
@@ -120,7 +157,7 @@ def run_setting(prior, q0: np.ndarray, family: str, n_scenes: int, draws: int, s
     targets = task_targets(sub.q)
     runs = run_methods(prior, scenes, q0[idx], sub, [n for n in names if n != "raw"], seed + 1, steps, ula,
                        targets if goal else None)
-    judged = {name: judge(r.q, scenes, targets, tolerance) for name, r in runs.items()}
+    judged = judge({name: r.q for name, r in runs.items()}, scenes, targets, tolerance)
     for name, r in runs.items():
         if r.skipped is not None:  # scenes a method does not attempt count in none of its measures
             judged[name] = {k: [None if skip else v for v, skip in zip(vals, r.skipped)] if k != "obstacles" else vals
@@ -130,7 +167,7 @@ def run_setting(prior, q0: np.ndarray, family: str, n_scenes: int, draws: int, s
     # collision-free there, so task success (judged against it) is out of reach for any collision-free method.
     blocked = [bool(SceneChecker(s).collides(dq[:, -1:]).mean() >= 0.5) for s, dq in zip(scenes, sub.q)]
     for j in judged.values():
-        j["end_blocked"] = blocked
+        j["end_blocked"], j["candidates"] = blocked, candidates
     ref = sub.q[:, 1]
     return scenes, idx, runs, {"judged": judged, "reference": ref, "targets": targets}
 

@@ -8,7 +8,7 @@ import numpy as np
 from motioncomp.runtime.files import read_json
 from motioncomp.study.cache import Stage, StageContext
 from motioncomp.study.layout import Q0_FILE
-from motioncomp.study.obstacle_runs import CLUTTER_METHODS, METHODS, SETTINGS
+from motioncomp.study.obstacle_runs import CLUTTER_METHODS, FAMILY_METHODS, METHODS, SETTINGS
 from motioncomp.study.stagecode import code_hash
 
 NAME = "obstacles"
@@ -20,22 +20,25 @@ VIDEO_METHODS = ("raw", "ours ula")
 def setting_stage(study, setting: str) -> str:
     """The stage of one setting of a :class:`~motioncomp.study.plan.Study`: ``scenes.json``, ``q.npz``, ``judged.json``."""
     p = study.preset
-    specs, weights, tol = SETTINGS[setting]
+    specs, weights, tol, mode = SETTINGS[setting]
     q0, runs = study.initial_states(), [study.policy(s) for s in specs]
-    cfg = {"setting": setting, "specs": list(specs), "weights": list(weights), "tolerance": tol,
-           "scenes": p.obstacle_scenes, "clutter": p.clutter_scenes, "draws": p.obstacle_draws,
+    cfg = {"setting": setting, "specs": list(specs), "weights": list(weights), "mode": mode, "tolerance": tol,
+           "scenes": p.obstacle_scenes, "families": p.family_scenes, "clutter": p.clutter_scenes,
+           "draws": p.obstacle_draws,
            "steps": p.sampling_steps, "ula": dict(p.ula), "seed": study.seed(NAME, setting),
            "code": code_hash(*RUN_CODE)}
 
     def run(ctx: StageContext) -> dict:
         from motioncomp.study import obstacle_runs as o
 
-        prior = o.load_prior([ctx.path(r) for r in runs], weights)
+        prior = o.load_prior([ctx.path(r) for r in runs], weights, mode)
         starts = np.load(ctx.path(q0) / Q0_FILE)
         fams = {}
-        for fam, n, names in (("path", cfg["scenes"], METHODS), ("clutter", cfg["clutter"], CLUTTER_METHODS)):
-            fams[fam] = o.run_setting(prior, starts, fam, n, cfg["draws"], cfg["seed"] + (fam == "clutter"),
-                                      cfg["steps"], cfg["ula"], tol, names)
+        plan = [("path", cfg["scenes"], METHODS), ("clutter", cfg["clutter"], CLUTTER_METHODS)]
+        plan += [(fam, cfg["families"], FAMILY_METHODS) for fam in ("shelf", "field", "wall") if cfg["families"]]
+        for k, (fam, n, names) in enumerate(plan):
+            fams[fam] = o.run_setting(prior, starts, fam, n, cfg["draws"], cfg["seed"] + k, cfg["steps"], cfg["ula"],
+                                      tol, names)
         return {"scenes": o.save_setting(ctx.dir, fams)}
 
     return study.pipeline.add(Stage(f"{NAME}/{setting}", f"obstacle study {setting}", cfg, run,

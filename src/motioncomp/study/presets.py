@@ -54,7 +54,8 @@ class ReproducePreset:
     figure_paths: int = 40  # paths drawn per panel
     exec_paths: int = 20  # trajectories per set run in physics (executability)
     duration_paths: int | None = None  # trajectories per set timed (toppra) for the duration ratios; None: all
-    obstacle_scenes: int = 8  # path scenes per setting of the obstacle study (its cost: docs/obstacles.md)
+    obstacle_scenes: int = 50  # path scenes per setting of the obstacle study (its cost: docs/obstacles.md)
+    family_scenes: int = 12  # shelf, field and wall scenes each, per setting
     clutter_scenes: int = 4  # clutter scenes per setting of the obstacle study
     obstacle_draws: int = 16  # raw draws per start: the scene filter, rejection's pool and the task's target
     gen_workers: int = 1  # processes for demonstration generation (output does not depend on it)
@@ -69,7 +70,8 @@ PRESETS: dict[str, ReproducePreset] = {
     "smoke": ReproducePreset(
         "smoke", n_demos=16, model_preset="tiny", train_steps=30, n_eval=8, batch_size=16, sampling_steps=20,
         ula={"mcmc_steps": 2}, toy_n=100, n_boot=50, video_samples=1, video_size=(64, 48), video_stride=32,
-        videos_per_experiment=1, figure_paths=8, exec_paths=4, duration_paths=4, obstacle_scenes=2, clutter_scenes=1,
+        videos_per_experiment=1, figure_paths=8, exec_paths=4, duration_paths=4, obstacle_scenes=2, family_scenes=1,
+        clutter_scenes=1,
         obstacle_draws=4,
     ),
     "quick": ReproducePreset(
@@ -79,7 +81,7 @@ PRESETS: dict[str, ReproducePreset] = {
     "paper": ReproducePreset(
         "paper", n_demos=250, model_preset="paper", train_steps=30_000, n_eval=250, toy_n=100, n_boot=500,
         video_samples=3, video_size=(320, 240), video_stride=1, gen_workers=4, exec_paths=50, obstacle_scenes=100,
-        clutter_scenes=50,
+        family_scenes=50, clutter_scenes=50,
     ),
 }
 

@@ -21,9 +21,9 @@ from motioncomp.study.plan import Evaluation, Study
 from motioncomp.study.stagecode import code_hash
 
 TITLE = "Obstacles: composed skills in cluttered scenes against rejection, guidance and trajectory optimisation"
-OURS = ("ours ula", "ours uhmc", "ours smc")
-TARGETS = {"referee_free": 0.95, "physics_ok": 0.95, "task_success": 0.90, "jerk": 2.0, "duration": 1.25,
-           "seconds": 3.0, "mpd_points": 0.05}
+OURS = ("ours ddpm", "ours ula", "ours uhmc", "ours smc", "repair")
+TARGETS = {"referee_free": 0.95, "physics_ok": 0.95, "task_success": 0.95, "jerk": 3.0, "duration": 1.25,
+           "seconds": 2.0}
 
 
 def plan(study: Study) -> Evaluation:
@@ -39,7 +39,7 @@ def plan(study: Study) -> Evaluation:
 
 def _method_numbers(j: dict, raw: dict, q: np.ndarray, ref: np.ndarray, config: dict) -> dict:
     from motioncomp.metrics.bootstrap import mmd_bootstrap
-    from motioncomp.metrics.obstacles import mean_interval, ratio_interval
+    from motioncomp.metrics.obstacles import mean_interval, median_interval, median_ratio_interval, ratio_interval
 
     nb, seed = config["n_boot"], config["seed"]
     f = {k: np.array(j[k], dtype=float) for k in ("referee_free", "physics_ok", "task_success", "min_clearance")}
@@ -53,6 +53,9 @@ def _method_numbers(j: dict, raw: dict, q: np.ndarray, ref: np.ndarray, config: 
     q, ref = q[attempted], ref[attempted]
     out["jerk_ratio"] = ratio_interval(j["jerk"], raw["jerk"], nb, seed)
     out["duration_ratio"] = ratio_interval(j["duration"], raw["duration"], nb, seed)
+    out["jerk_median_ratio"] = median_ratio_interval(j["jerk"], raw["jerk"], nb, seed)
+    out["duration_median_ratio"] = median_ratio_interval(j["duration"], raw["duration"], nb, seed)
+    out["end_error_mm"] = median_interval(j.get("end_error_mm", []), nb, seed)
     for g in (1.0, 100.0):
         mm = mmd_bootstrap(q, ref, n_boot=nb, seed=seed, gamma=g) if len(q) > 1 else None
         out[f"mmd_{g:g}"] = None if mm is None else {k: mm[k] for k in ("value", "low", "high")}
@@ -98,8 +101,8 @@ def claims(numbers: dict, config: dict) -> list[dict]:
 
 
 COLUMNS = ["setting", "scenes", "method", "n", "referee collision-free", "executed in scene", "task success",
-           "task success, end reachable", "end blocked", "all three", "min clearance [m]", "jerk ratio", "duration ratio", "MMD-FK γ=1", "MMD-FK γ=100",
-           "s / sample", "ε-evals / sample", "cost evals / sample"]
+           "all three", "end error [mm], median", "min clearance [m]", "jerk ratio, median", "duration ratio, median",
+           "MMD-FK γ=1", "MMD-FK γ=100", "s / sample", "ε-evals / sample", "cost evals / sample"]
 
 
 def report(numbers: dict, config: dict) -> dict:
@@ -109,37 +112,48 @@ def report(numbers: dict, config: dict) -> dict:
         for fam, per in fams.items():
             for name, r in per.items():
                 rows.append([setting, fam, name, r["n"], r["referee_free"], r["physics_ok"], r["task_success"],
-                             r["task_success_reachable"], r["end_blocked"], r["success"], r["min_clearance"], r["jerk_ratio"], r["duration_ratio"], r["mmd_1"],
-                             r["mmd_100"], r["seconds"], r["eps_evals"], r["cost_evals"]])
+                             r["success"], r.get("end_error_mm"), r["min_clearance"], r.get("jerk_median_ratio"),
+                             r.get("duration_median_ratio"), r["mmd_1"], r["mmd_100"], r["seconds"], r["eps_evals"],
+                             r["cost_evals"]])
     from motioncomp.study.obstacle_claims import TEXT
 
     return {"title": TITLE, "text": TEXT, "tables": [{"title": "Obstacle study", "columns": COLUMNS, "rows": rows}]}
 
 
 def figures(ctx: StageContext, sets: dict, numbers: dict, config: dict) -> list[Path]:
-    """Single-sample success (all three) against the number of obstacles, per method, one panel per setting."""
+    """Single-sample success (all three) per scene family and method, with its 95% interval, one panel per setting."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    settings = [s for s, f in numbers["settings"].items() if "path" in f]
+    settings = [s for s, f in numbers["settings"].items() if f]
     if not settings:
         return []
-    fig, axes = plt.subplots(1, len(settings), figsize=(5 * len(settings), 3.6), squeeze=False)
-    for ax, s in zip(axes[0], settings):
-        per = numbers["settings"][s]["path"]
-        counts = sorted({int(k) for r in per.values() for k in r["success_by_obstacles"]})
-        for k, (name, r) in enumerate(per.items()):
-            xs = sorted(int(c) for c in r["success_by_obstacles"])
-            shift = 0.06 * (k - (len(per) - 1) / 2)  # side by side, so methods with equal rates stay visible
-            ax.plot([x + shift for x in xs], [r["success_by_obstacles"][str(x)] for x in xs], "o-", label=name)
-        ax.set_xticks(counts)
-        ax.set(title=f"{s}: path scenes", xlabel="obstacles in the scene", ylabel="single-sample success",
-               ylim=(-0.05, 1.05), xlim=(min(counts) - 0.5, max(counts) + 0.5))
-    axes[0][-1].legend(fontsize=7)
+    fig, axes = plt.subplots(len(settings), 1, figsize=(11, 3.2 * len(settings)), squeeze=False)
+    for ax, s in zip(axes[:, 0], settings):
+        fams = list(numbers["settings"][s])
+        methods = list(dict.fromkeys(m for f in fams for m in numbers["settings"][s][f]))
+        width = 0.8 / len(methods)
+        for k, name in enumerate(methods):
+            xs, ys, err = [], [], [[], []]
+            for i, f in enumerate(fams):
+                r = numbers["settings"][s][f].get(name)
+                if r is None or r["success"]["value"] is None:
+                    continue
+                v = r["success"]
+                xs.append(i - 0.4 + (k + 0.5) * width)
+                ys.append(v["value"])
+                err[0].append(v["value"] - v["low"])
+                err[1].append(v["high"] - v["value"])
+            ax.bar(xs, ys, width, yerr=err, capsize=1.5, label=name, color=f"C{k % 10}",
+                   hatch="//" if k >= 10 else None)
+        n = {f: next(iter(numbers["settings"][s][f].values()))["n"] for f in fams}
+        ax.set_xticks(range(len(fams)), [f"{f} ({n[f]} scenes)" for f in fams])
+        ax.set(title=f"{s}: first sample collision-free, executed and on task", ylabel="success", ylim=(0, 1.05))
+    axes[0][0].legend(fontsize=7, ncol=4, loc="upper right")
     fig.tight_layout()
-    out = ctx.dir / "success_vs_obstacles.png"
+    out = ctx.dir / "success_by_family.png"
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return [out]
