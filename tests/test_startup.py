@@ -33,6 +33,7 @@ def test_the_cli_and_the_sampling_modules_import_no_diffusers_dynamo_or_scipy_in
         "from motioncomp.cli.main import collect_commands\n"
         "collect_commands()\n"
         "import motioncomp.sampling.composition, motioncomp.diffusion.checkpoint, motioncomp.diffusion.policy\n"
+        "import motioncomp.explore.engine, motioncomp.explore.server  # what an explorer start imports\n"
         "from motioncomp.diffusion.schedule import Schedule\n"
         "from motioncomp.diffusion.bases import bspline_basis\n"
         "Schedule(), bspline_basis(64, 12)")
