@@ -64,7 +64,7 @@ def test_dragging_the_goal_marker_resolves_the_goal_and_refused_goals_keep_the_s
         assert (np.linalg.norm(ends - TARGET, axis=1) <= GOAL_TOLERANCE_M).all()
         assert f"on task {n}/{n}" in app.status.content
         for where, match in [((0.4, 0.0, -0.05), "not above the floor"),  # refused before sampling
-                             ((0.0, 0.0, 1.15), "out of the FR3's reach here")]:  # refused by the IK, in the worker
+                             ((0.02, 0.0, 0.05), "puts the arm into itself")]:  # refused by the IK, in the worker
             view.control.position = where
             view.on_gizmo(SimpleNamespace(phase="end"))
             assert app.worker.wait_idle(120)

@@ -54,9 +54,13 @@ def test_an_ik_goal_reaches_the_pose_and_is_the_solution_nearest_each_samples_en
 
 
 def test_an_unreachable_goal_names_the_distance():
+    """Straight above the base, hand pointing down: 0.82 m from the shoulder, but the IK ends 26 cm away. (Without
+    an orientation the same point is reached: the solve lets the hand's orientation go where it must.)"""
     ends = np.tile(home_qpos(), (2, 1))
     with pytest.raises(MotioncompError, match=r"out of the FR3's reach here: the closest IK solution .* ends \d+\.\d cm"):
-        solve_goal(GoalPose(np.array([0.0, 0.0, 1.15])), Scene(), ends)
+        solve_goal(goal_pose([0.0, 0.0, 1.15, np.pi, 0.0, 0.0]), Scene(), ends)
+    reached = solve_goal(goal_pose([0.0, 0.0, 1.15]), Scene(), ends)
+    assert np.linalg.norm(default_fk().ee(reached) - [0.0, 0.0, 1.15], axis=1).max() < 2e-3
 
 
 def test_kept_ends_move_off_an_obstacle_only_where_they_touch_it():
@@ -123,7 +127,8 @@ def test_sample_in_a_scene_keeps_each_samples_own_end_and_free_leaves_it(tiny_ru
     (["--goal", "0.4,0.0,0.5,1"], "got 4 numbers"),
     (["--goal", "0.4,x,0.5"], "comma-separated numbers"),
     (["--obstacle", "sphere:0.45,0.0,0.5,0.05", "--goal", "0.45,0.0,0.51"], "inside obstacle 'sphere_0'"),
-    (["--goal", "0.0,0.0,1.15"], "out of the FR3's reach here"),
+    (["--goal", "0.0,0.0,1.15,3.14159,0,0"], "out of the FR3's reach here"),
+    (["--goal", "0.02,0.0,0.05"], "puts the arm into itself"),  # the hand inside the base
     (["--sampler", "mala", "--goal", "0.4,0,0.5", "--end", "keep"], "cannot pin the end"),
 ])
 def test_bad_goals_fail_in_one_line_and_write_nothing(tiny_runs, tmp_path, capsys, args, match):  # noqa: F811

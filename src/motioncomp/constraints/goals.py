@@ -87,24 +87,29 @@ def _clearance_cost(scene: Scene, q: np.ndarray) -> np.ndarray:
 
 def ik_candidates(pose: GoalPose, seeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """IK solutions (K, 7) for ``pose`` from up to :data:`MAX_SEEDS` seed configurations (K, 7) and their position
-    errors (K,) in metres; without a rotation each solve keeps its seed's hand orientation."""
-    from motioncomp.robot.ik import DiffIK
+    errors (K,) in metres (inf outside the joint limits). Without a rotation each solve first keeps its seed's hand
+    orientation and, where that cannot reach the point, lets the orientation go (position only)."""
+    from motioncomp.robot.ik import DiffIK, IKConfig
 
-    ik = DiffIK()
+    ik, loose = DiffIK(), None
     seeds = np.asarray(seeds, dtype=np.float64)[:MAX_SEEDS]
     out, err = [], []
     for s in seeds:
         rot = ik.pose(s)[1] if pose.rotation is None else pose.rotation
         q, e = ik.solve(pose.position, rot, q_init=s, posture=s)
+        if pose.rotation is None and not (e < REACHED_M and ik.within_limits(q)):
+            loose = DiffIK(IKConfig(orientation_cost=0.0)) if loose is None else loose
+            q, e = loose.solve(pose.position, rot, q_init=s, posture=s)
         out.append(q)
         err.append(e if ik.within_limits(q) else np.inf)
     return np.array(out), np.array(err)
 
 
 def _free(scene: Scene, q: np.ndarray) -> tuple[np.ndarray, list[list[str]]]:
-    """Whether each configuration of q (K, 7) is clear of the scene's obstacles (MuJoCo meshes), and what each touches."""
+    """Whether each configuration of q (K, 7) is clear of the scene's obstacles and of itself (MuJoCo meshes), and
+    what each touches (``"itself"`` for the arm's own links)."""
     checker = SceneChecker(scene)
-    touched = [checker.touching(s) for s in q]
+    touched = [checker.touching(s) + (["itself"] if checker.self_touching(s) else []) for s in q]
     return np.array([not t for t in touched], dtype=bool), touched
 
 
@@ -132,8 +137,9 @@ def solve_goal(pose: GoalPose, scene: Scene, ends: np.ndarray) -> np.ndarray:
     q = q[reached]
     free, touched = _free(scene, q)
     if not free.any():
+        what = "itself" if touched[0][0] == "itself" else f"obstacle '{touched[0][0]}'"
         raise MotioncompError(f"every IK solution for goal ({', '.join(f'{c:.3f}' for c in pose.position)}) puts the "
-                              f"arm into obstacle '{touched[0][0]}'")
+                              f"arm into {what}")
     q = q[free]
     return _pick(q, _clearance_cost(scene, q), ends)
 

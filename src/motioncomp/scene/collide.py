@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from motioncomp.robot.fr3 import DOF, fr3_spec
-from motioncomp.scene.mjmodel import BASE_LINKS, PREFIX, obstacle_contacts, scene_geoms, scene_model
+from motioncomp.scene.mjmodel import BASE_LINKS, PREFIX, obstacle_contacts, scene_geoms, scene_model, self_contacts
 from motioncomp.scene.shapes import Box, Scene, Sphere
 
 PARK = (1000.0, 1000.0, 1000.0)  # where the probe geom not in use waits
@@ -33,6 +33,16 @@ class SceneChecker:
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_collision(self.model, self.data)
         return obstacle_contacts(self.model, self.data, self.geoms)
+
+    def self_touching(self, state: np.ndarray) -> bool:
+        """Whether the arm touches itself (two non-adjacent links' meshes) at the joint state (7,)."""
+        if self.model is None:
+            self.model = scene_model(Scene(), "fr3")
+            self.data = mujoco.MjData(self.model)
+        self.data.qpos[:DOF] = state
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_collision(self.model, self.data)
+        return self_contacts(self.model, self.data, self.geoms)
 
     def first_contact(self, path: np.ndarray) -> int | None:
         """Index of the first state of ``path`` (T, 7) that touches an obstacle, or None."""

@@ -102,3 +102,16 @@ def check_start(scene: Scene, q0) -> None:
         if hit:
             raise MotioncompError(f"obstacle '{hit[0]}' already intersects the arm at the start state "
                                   f"(q0 row {i}: {np.array2string(q, precision=3, separator=',')})")
+
+
+def self_contacts(model: mujoco.MjModel, data: mujoco.MjData, geoms: dict[int, str] | None = None) -> bool:
+    """Whether ``data``'s contacts include one between two robot bodies that are not parent and child (the scene's
+    geoms and the world left out): the arm touching itself."""
+    geoms = scene_geoms(model) if geoms is None else geoms
+    for c in data.contact[: data.ncon]:
+        a, b = int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])
+        if c.geom1 in geoms or c.geom2 in geoms or a == 0 or b == 0:
+            continue
+        if model.body_parentid[a] != b and model.body_parentid[b] != a:
+            return True
+    return False
