@@ -136,3 +136,30 @@ def test_bad_goals_fail_in_one_line_and_write_nothing(tiny_runs, tmp_path, capsy
     code, cap = run_cli(["sample", str(tiny_runs[0]), "--out", str(out), "--n", "2", "--no-progress", *args], capsys)
     assert code == 2 and match in cap.err and len(cap.err.strip().splitlines()) == 1, cap.err
     assert not out.exists()
+
+
+def test_best_of_keeps_each_starts_clear_candidate_then_the_lowest_cost():
+    from motioncomp.constraints.ends import best_of
+
+    q = np.tile(home_qpos(), (6, 2, 1))  # 3 starts x 2 candidates (rows i and i + 3)
+    q[3:, :, 0] += 0.8  # the second candidates turn away from the ball
+    ball = Scene((Sphere(tuple(default_fk().ee(home_qpos()) + np.array([0.0, 0.0, 0.09])), 0.03),))
+    pick, cost = best_of(ball, q, 2)
+    assert pick.tolist() == [3, 4, 5] and (cost >= 0).all()
+    assert best_of(Scene(), q, 2)[0].tolist() == [0, 1, 2]
+    with pytest.raises(MotioncompError, match="does not divide"):
+        best_of(ball, q[:5], 2)
+
+
+def test_sample_with_select_keeps_one_clear_sample_per_start(tiny_runs, tmp_path, capsys):  # noqa: F811
+    out = tmp_path / "s.npz"
+    code, cap = run_cli(["sample", str(tiny_runs[0]), "--out", str(out), "--n", "2", "--no-progress", "--select", "3",
+                         "--obstacle", "sphere:0.3,0.4,0.5,0.05"], capsys)
+    assert code == 0, cap.err
+    ts = load_trajectories(out)
+    sel = ts.meta["constraints"]["scene"] and ts.meta["select"]
+    assert len(ts) == 2 and sel["candidates"] == 3 and len(sel["chosen"]) == 2
+    assert all(i % 2 == r for r, i in enumerate(sel["chosen"]))  # each start's own candidate (rows r, r + 2, r + 4)
+    code, cap = run_cli(["sample", str(tiny_runs[0]), "--out", str(tmp_path / "b.npz"), "--n", "2", "--no-progress",
+                         "--select", "0", "--obstacle", "sphere:0.3,0.4,0.5,0.05"], capsys)
+    assert code == 2 and "--select must be a whole number from 1 to 64" in cap.err

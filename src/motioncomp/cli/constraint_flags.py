@@ -32,6 +32,8 @@ class ConstraintFlags:
     moved off an obstacle by IK only where it touches one, and pinned there while the guidance avoids the
     obstacles; with --goal, the IK goal is pinned instead. free: nothing pinned (a --goal only guides). auto
     (default): keep when a scene or goal is given."""
+    select: int = 1
+    """Draw this many candidates per start and keep the best: collision-free first, then the lowest clearance cost."""
     constraint_weight: float = 1.0
     """Weight (>= 0) of every constraint in the composition (1: the guided x0 estimate itself)."""
     self_collision: bool = False
@@ -42,4 +44,4 @@ class ConstraintFlags:
         from motioncomp.commands.scenes import constraint_request
 
         return constraint_request(self.scene, self.obstacle, self.table, self.goal, self.constraint_weight,
-                                  self.self_collision, self.end)
+                                  self.self_collision, self.end, self.select)

@@ -15,6 +15,7 @@ from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.values import warn
 from motioncomp.scene import Scene, check_start, scene_from_args, scene_to_dict
 
+MAX_SELECT = 64  # candidates per start
 
 @dataclass(frozen=True)
 class ConstraintRequest:
@@ -28,12 +29,14 @@ class ConstraintRequest:
     self_collision: bool = False
     end: str = "auto"
     goal_rotation: tuple[float, ...] | None = None
+    select: int = 1  # candidates per start; the best is kept (motioncomp.constraints.ends.best_of)
 
     def to_dict(self) -> dict:
         """What the output's metadata records of the request."""
         return {"scene": scene_to_dict(self.scene), "goal": None if self.goal is None else list(self.goal),
                 "goal_rotation": None if self.goal_rotation is None else list(self.goal_rotation),
-                "constraint_weight": self.weight, "self_collision": self.self_collision, "end": self.end}
+                "constraint_weight": self.weight, "self_collision": self.self_collision, "end": self.end,
+                "select": self.select}
 
     def pose(self):
         """The goal as a :class:`~motioncomp.constraints.goals.GoalPose`, or None."""
@@ -47,7 +50,7 @@ class ConstraintRequest:
 
 def constraint_request(scene_file: Path | None = None, obstacles: Sequence[str] = (), table: float | None = None,
                        goal: str | None = None, weight: float = 1.0, self_collision: bool = False,
-                       end: str = "auto") -> ConstraintRequest | None:
+                       end: str = "auto", select: int = 1) -> ConstraintRequest | None:
     """The checked request of the CLI's constraint flags (one-line errors), or None when none was given.
 
     ``goal``: ``x,y,z``, ``x,y,z,roll,pitch,yaw`` or ``x,y,z,qw,qx,qy,qz`` (m, rad; base frame); refused below the
@@ -60,6 +63,8 @@ def constraint_request(scene_file: Path | None = None, obstacles: Sequence[str] 
                               "(a negated constraint is an attractor)")
     if end not in END_MODES:
         raise MotioncompError(f"unknown --end '{end}' (valid: {', '.join(END_MODES)})")
+    if isinstance(select, bool) or not isinstance(select, int) or not 1 <= select <= MAX_SELECT:
+        raise MotioncompError(f"--select must be a whole number from 1 to {MAX_SELECT}, got {select!r}")
     scene = scene_from_args(scene_file, obstacles, table)
     pose = None if goal is None else goal_pose(_goal_numbers(goal))
     if pose is not None:
@@ -68,7 +73,26 @@ def constraint_request(scene_file: Path | None = None, obstacles: Sequence[str] 
         return None
     return ConstraintRequest(scene, None if pose is None else tuple(float(v) for v in pose.position), float(weight),
                              bool(self_collision), end,
-                             None if pose is None or pose.rotation is None else tuple(pose.rotation.ravel().tolist()))
+                             None if pose is None or pose.rotation is None else tuple(pose.rotation.ravel().tolist()),
+                             select)
+
+
+def candidate_starts(q0: np.ndarray, request: ConstraintRequest | None) -> np.ndarray:
+    """The starts to sample: q0 (n, 7) itself, or ``request.select`` copies of it (``np.tile``'s order)."""
+    return q0 if request is None or request.select == 1 else np.tile(q0, (request.select, 1))
+
+
+def keep_best(ts, request: ConstraintRequest | None):
+    """The trajectory set of :func:`candidate_starts`' samples reduced to the best candidate per start
+    (:func:`motioncomp.constraints.ends.best_of`), recording ``meta["select"]``; ``ts`` itself without selection."""
+    if request is None or request.select == 1:
+        return ts
+    from motioncomp.constraints.ends import best_of
+
+    pick, cost = best_of(request.scene, ts.q, request.select)
+    out = ts.subset(pick)
+    out.meta["select"] = {"candidates": request.select, "chosen": pick.tolist(), "cost": np.round(cost, 6).tolist()}
+    return out
 
 
 def _goal_numbers(goal: str) -> list[float]:
@@ -154,7 +178,7 @@ def request_from_meta(meta: dict) -> ConstraintRequest | None:
     return ConstraintRequest(scene_from_dict(c["scene"], "the input's constraints.scene"),
                              None if goal is None else tuple(float(v) for v in goal), float(c.get("constraint_weight", 1.0)),
                              bool(c.get("self_collision", False)), str(c.get("end", "free")),
-                             None if rot is None else tuple(float(v) for v in rot))
+                             None if rot is None else tuple(float(v) for v in rot), int(c.get("select", 1)))
 
 
 def scene_summary(meta: dict, q: np.ndarray) -> dict | None:

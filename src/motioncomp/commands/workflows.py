@@ -97,19 +97,21 @@ def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100,
     at ``out``; ``constraints``: sample the policy times them and record the scene (:mod:`motioncomp.commands.scenes`)."""
     from motioncomp.commands.backends import backend_device, load_expert
     from motioncomp.sampling.obs import resolve_obs
-    from motioncomp.commands.scenes import constrained, constrained_record
+    from motioncomp.commands.scenes import candidate_starts, constrained, constrained_record, keep_best
     from motioncomp.sampling.rollout import sample_policy
 
     _check_steps(n, steps)
     check_options(sampler, options or {})
     policy = load_expert(run_dir, backend_device(device, backend, precision), backend)
-    check_memory(sampling_bytes(n, policy.config["model"]), f"sampling --n {n}", "sample in smaller batches")
-    q0 = resolve_obs(obs, n, seed, dof=policy.representation.dof)
+    k = 1 if constraints is None else constraints.select
+    check_memory(sampling_bytes(n * k, policy.config["model"]), f"sampling --n {n}", "sample in smaller batches")
+    q0 = candidate_starts(resolve_obs(obs, n, seed, dof=policy.representation.dof), constraints)
     den, end = (None, None) if constraints is None else constrained(policy, policy, constraints, q0, seed, sampler)
     ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, options=options, progress=progress,
                        precision=precision, meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs}
                        | ({"backend": backend} if backend != "torch" else {}), denoiser=den)
     if constraints is not None:
+        ts = keep_best(ts, constraints)
         ts.meta["constraints"] = constrained_record(constraints, ts.q, end)
     record_limits(ts, "samples")
     save_trajectories(Path(out), ts)
@@ -177,7 +179,8 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
     weights = [1.0] * len(runs) if weights is None else list(weights)
     dev = backend_device(device, backend, precision)
     comp = Composition([load_expert(r, dev, backend) for r in runs], weights, mode, names=[str(r) for r in runs])
-    check_memory(sampling_bytes(n, comp.denoisers[0].config["model"], len(runs), int(options.get("particles", 1))),
+    k = 1 if constraints is None else constraints.select
+    check_memory(sampling_bytes(n * k, comp.denoisers[0].config["model"], len(runs), int(options.get("particles", 1))),
                  f"composing --n {n}", "sample in smaller batches")
     q0 = resolve_obs(obs, n, seed, dof=comp.denoisers[0].representation.dof)
     generator = torch.Generator().manual_seed(seed)
@@ -195,11 +198,12 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
     if constraints is None:
         return sample_composition(comp, q0, generator, meta, sampler=sampler, steps=steps, options=options,
                                   device=dev, progress=progress, precision=precision)
-    from motioncomp.commands.scenes import constrained, constrained_record
+    from motioncomp.commands.scenes import candidate_starts, constrained, constrained_record, keep_best
 
+    q0 = candidate_starts(q0, constraints)
     full, end = constrained(comp, comp.denoisers[0], constraints, q0, seed, sampler)
-    ts = sample_composition(full, q0, generator, meta, sampler=sampler, steps=steps, options=options,
-                            device=dev, progress=progress, precision=precision)
+    ts = keep_best(sample_composition(full, q0, generator, meta, sampler=sampler, steps=steps, options=options,
+                                      device=dev, progress=progress, precision=precision), constraints)
     ts.meta["constraints"] = constrained_record(constraints, ts.q, end)
     return ts
 

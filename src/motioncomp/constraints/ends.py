@@ -7,6 +7,9 @@ it touches an obstacle (:func:`~motioncomp.constraints.goals.keep_ends`). With a
 goal is solved by IK near those raw ends (:func:`~motioncomp.constraints.goals.solve_goal`). Either way the
 joint goals are pinned (:mod:`motioncomp.sampling.pin`), and the guidance acts on the interior only.
 ``end="free"`` pins nothing: a goal pose then only guides the last state, as before pinning existed.
+
+:func:`best_of` keeps, per start, the best of several constrained candidates (``--select K``; Motion Planning
+Diffusion counts a scene solved when one of its samples is collision-free).
 """
 
 from __future__ import annotations
@@ -73,3 +76,22 @@ def plan_end(prior, representation, q0: np.ndarray, scene: Scene, pose: GoalPose
             "moved_off_obstacles" if end == "keep" else "solved_by_ik": moved,
             "left_free": int((~active).sum()), "q_goal": np.round(goals, 6).tolist()}
     return end_pin(representation, goals, q0, active=active), info
+
+
+def best_of(scene: Scene, q: np.ndarray, k: int, margin: float = 0.02) -> tuple[np.ndarray, np.ndarray]:
+    """Per start, the index of the best of its ``k`` candidates in q (n·k, T, 7), candidates of start i at rows
+    i, i + n, ..., i + (k−1)·n (``np.tile``'s order): collision-free first (MuJoCo meshes), then the lowest clearance
+    cost (arm spheres, the table included). Returns the chosen rows (n,) and their costs (n,)."""
+    from motioncomp.constraints.costs import ClearanceCost
+    from motioncomp.scene.collide import SceneChecker
+
+    if k < 1 or len(q) % k:
+        raise MotioncompError(f"--select {k} does not divide the {len(q)} candidates")
+    n = len(q) // k
+    if scene.empty:
+        return np.arange(n), np.zeros(n)
+    cost = ClearanceCost(scene, margin)(torch.as_tensor(q, dtype=torch.float64)).numpy()
+    key = SceneChecker(scene).collides(q).astype(np.float64) * (1.0 + cost.max()) + cost  # any collision ranks last
+    rows = np.arange(n)[:, None] + n * np.arange(k)[None]
+    pick = rows[np.arange(n), key[rows].argmin(1)]
+    return pick, cost[pick]
