@@ -25,13 +25,11 @@ class ConstraintFlags:
     table: Optional[float] = None
     """Height (m) of a table plane the arm must stay above (replaces the scene's)."""
     goal: Optional[str] = None
-    """End-effector goal for the last state: x,y,z (m), x,y,z,roll,pitch,yaw (rad) or x,y,z,qw,qx,qy,qz, in the
-    FR3 base frame. Solved by IK near where the skill would end and pinned (see --end)."""
+    """End-effector goal of the last state, x,y,z (m), x,y,z,roll,pitch,yaw (rad) or x,y,z,qw,qx,qy,qz (base frame).
+    Solved by IK near where the skill would end, then pinned (see --end)."""
     end: Literal["auto", "keep", "free"] = "auto"
-    """Where samples end. keep: each keeps the end of the unconstrained skill from its start (a ddim-10 raw pass),
-    moved off an obstacle by IK only where it touches one, and pinned there while the guidance avoids the
-    obstacles; with --goal, the IK goal is pinned instead. free: nothing pinned (a --goal only guides). auto
-    (default): keep when a scene or goal is given."""
+    """Where samples end. keep: at the skill's own end from each start (moved clear where it touches an obstacle), or
+    at the --goal; free: nothing pinned, a --goal only guides; auto (default): keep when a scene or goal is given."""
     select: int = 1
     """Draw this many candidates per start and keep the best: collision-free first, then the lowest clearance cost."""
     constraint_weight: float = 1.0
