@@ -68,6 +68,7 @@ class ConstraintExpert:
         self.x0_bounds, self.device = info.x0_bounds, info.device
         self.steps, self.step_size, self.levels = steps, float(step_size), float(levels)
         self.max_step = None if max_step is None else float(max_step)
+        self.displacements: list[float] = []  # per guided evaluation: the mean over samples of max |x̂0 − x̂0_K|
         self.name = name or getattr(cost, "name", type(cost).__name__)
         self.t_max = levels * self.schedule.T
 
@@ -113,6 +114,7 @@ class ConstraintExpert:
         a = alpha_bar(self.schedule, level)
         x0 = self._pinned(self._x0(x, level, obs, prior_eps).double())  # pinned in float64, as guided_x0's steps
         moved = self.guided_x0(x0, obs)
+        self.displacements.append(float((x0 - moved).abs().flatten(1).amax(1).mean()))
         return ((math.sqrt(a) / math.sqrt(1.0 - a)) * (x0 - moved)).to(x.dtype)
 
     def eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:

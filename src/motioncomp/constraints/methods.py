@@ -43,6 +43,7 @@ class MethodRun:
     x: np.ndarray | None = None  # the representation's samples (N, rows, 7), where the method has them
     skipped: np.ndarray | None = None  # (N,) scenes the method did not attempt (a planner whose goal collides)
     failed: np.ndarray | None = None  # (N,) scenes where it found nothing
+    guidance_step: float | None = None  # rad: the median over guided evaluations of the largest x̂0 change per sample
 
 
 class Counter:
@@ -99,8 +100,9 @@ def _run(prior, q0: np.ndarray, generator: torch.Generator, sampler: str, steps:
         q = pols[0].representation.decode(x.double().cpu(), torch.as_tensor(q0, dtype=torch.float64)).numpy()
     finally:
         counter.close()
-    n = len(q0)
-    return MethodRun(q, time.perf_counter() - t0, counter.eps / n, counter.cost / n, x.cpu().numpy())
+    n, moves = len(q0), [v for e in experts for v in e.displacements]
+    step = float(np.median(moves)) * pols[0].representation.scale if moves else None
+    return MethodRun(q, time.perf_counter() - t0, counter.eps / n, counter.cost / n, x.cpu().numpy(), guidance_step=step)
 
 
 def raw(prior, q0: np.ndarray, generator: torch.Generator, sampler: str = "ddpm", steps: int | None = None,

@@ -187,6 +187,7 @@ def save_setting(out: Path, families: dict[str, tuple]) -> dict:
             continue
         arrays.update({f"{fam}/{k}": r.q for k, r in runs.items()} | {f"{fam}/reference": res["reference"]})
         judged[fam] = {k: {**res["judged"][k], "seconds": r.seconds / len(sc), "eps_evals": r.eps_evals,
+                           "guidance_step_rad": r.guidance_step,
                            "cost_evals": r.cost_evals} for k, r in runs.items()}
     atomic_write_json(out / "scenes.json", scenes)
     atomic_write_json(out / "judged.json", judged)

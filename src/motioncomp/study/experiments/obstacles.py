@@ -60,6 +60,7 @@ def _method_numbers(j: dict, raw: dict, q: np.ndarray, ref: np.ndarray, config: 
         mm = mmd_bootstrap(q, ref, n_boot=nb, seed=seed, gamma=g) if len(q) > 1 else None
         out[f"mmd_{g:g}"] = None if mm is None else {k: mm[k] for k in ("value", "low", "high")}
     out.update({k: float(j[k]) for k in ("seconds", "eps_evals", "cost_evals")})
+    out["guidance_step_rad"] = j.get("guidance_step_rad")
     by = {}
     for n, s in zip(j["obstacles"], ok):
         if np.isfinite(s):
@@ -102,7 +103,8 @@ def claims(numbers: dict, config: dict) -> list[dict]:
 
 COLUMNS = ["setting", "scenes", "method", "n", "referee collision-free", "executed in scene", "task success",
            "all three", "end error [mm], median", "min clearance [m]", "jerk ratio, median", "duration ratio, median",
-           "MMD-FK γ=1", "MMD-FK γ=100", "s / sample", "ε-evals / sample", "cost evals / sample"]
+           "MMD-FK γ=1", "MMD-FK γ=100", "guidance step [rad], median", "s / sample", "ε-evals / sample",
+           "cost evals / sample"]
 
 
 def report(numbers: dict, config: dict) -> dict:
@@ -113,8 +115,8 @@ def report(numbers: dict, config: dict) -> dict:
             for name, r in per.items():
                 rows.append([setting, fam, name, r["n"], r["referee_free"], r["physics_ok"], r["task_success"],
                              r["success"], r.get("end_error_mm"), r["min_clearance"], r.get("jerk_median_ratio"),
-                             r.get("duration_median_ratio"), r["mmd_1"], r["mmd_100"], r["seconds"], r["eps_evals"],
-                             r["cost_evals"]])
+                             r.get("duration_median_ratio"), r["mmd_1"], r["mmd_100"], r.get("guidance_step_rad"),
+                             r["seconds"], r["eps_evals"], r["cost_evals"]])
     from motioncomp.study.obstacle_claims import TEXT
 
     return {"title": TITLE, "text": TEXT, "tables": [{"title": "Obstacle study", "columns": COLUMNS, "rows": rows}]}
