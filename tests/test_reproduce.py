@@ -125,6 +125,17 @@ def test_report_files_exist(smoke):
     assert claims and all(c["short"] and c["ours"] is not None and "paper" in c for c in claims)
     assert html.count("class='badge ") == len(claims) + 3  # one per row, plus the three counts
     assert list((out / "videos").rglob("*.mp4"))
+    # After the experiments, each trained policy's loss curves: one figure, a row per policy the study trained.
+    from motioncomp.study.layout import slug
+
+    training = json.loads((out / "results.json").read_text())["training"]
+    figure = training["figures"][0]
+    assert (out / figure).is_file() and (out / figure).stat().st_size > 0
+    assert f"![training_curves]({figure})" in md and md.index("## Training") > md.index("## Table I")
+    assert "<section id='exp-training'><h2>Training</h2>" in html and figure in html
+    rows = training["tables"][0]["rows"]
+    assert sorted(slug(r[0]) for r in rows) == sorted(p.name for p in (out / "policies").iterdir())
+    assert all(r[1] > 0 and r[2] > 0 for r in rows)
 
 
 @pytest.mark.slow

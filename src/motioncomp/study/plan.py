@@ -119,7 +119,7 @@ class Study(VideoStages):
             return {k: out[k] for k in ("step", "loss", "val_loss", "seconds", "samples_per_s")} | {"seed": tc.seed}
 
         return self.pipeline.add(Stage(layout.policy_key(spec), f"train {spec}", cfg, run, deps=(data,),
-                                       resumable=True))
+                                       resumable=True, meta={"spec": spec}))
 
     # -- ground truths and samples at the held-out initial states -----------------------------------
     def ground_truth(self, spec: str, draw: int = 0) -> str:

@@ -7,7 +7,9 @@ The results hold one entry per experiment::
      "figures": ["fig.png", ...], "videos": ["clip.mp4", ...],   # relative to the report dir
      "claims": [{"claim", "holds": bool | None, "evidence", "short", "paper", "ours", "timed"?}]}
 
-plus top-level ``"meta"`` (preset, seeds, gamma, machine, timings). The renderer knows nothing
+plus top-level ``"meta"`` (preset, seeds, gamma, machine, timings) and, where the study trained policies,
+``"training"``: an entry of the same shape without claims (each policy's loss curves,
+:mod:`motioncomp.study.training`), shown after the experiments. The renderer knows nothing
 about any single experiment: the scoreboard that opens the report has one row per claim of
 every experiment in the results, in their order, so a new experiment's claims appear in it
 without any change here (see :mod:`motioncomp.study.claims` for the claim fields; older
@@ -23,7 +25,7 @@ from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.files import atomic_write_text, read_json
 from motioncomp.study.formatting import format_cell
 from motioncomp.study.scoreboard import (SCOREBOARD_COLUMNS, SCOREBOARD_HEADING, TITLE, VERDICTS, paper_beside,
-                                         scoreboard, verdict_counts)
+                                         scoreboard, sections, verdict_counts)
 
 
 def _md_cell(v) -> str:
@@ -57,7 +59,7 @@ def render_markdown(results: dict) -> str:
     meta = results.get("meta", {})
     out = [f"# {TITLE}", "", *_md_scoreboard(scoreboard(results)), "", "## Run settings", ""]
     out += [f"- {k}: {format_cell(v)}" for k, v in meta.items() if not isinstance(v, dict)]
-    for name, exp in results.get("experiments", {}).items():
+    for name, exp in sections(results):
         out += ["", f"## {exp.get('title', name)}", ""]
         if exp.get("text"):
             out += [exp["text"], ""]

@@ -2,7 +2,8 @@
 
 Layout: the scoreboard first (one row per claim with a coloured verdict badge; the full claim
 and its evidence fold out under the row), then each experiment's text and tables (the paper's
-columns beside ours, tinted), figures and videos, then the run's settings and timings.
+columns beside ours, tinted), figures and videos, the trained policies' loss curves ("training"), then the
+run's settings and timings.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from pathlib import Path
 
 from motioncomp.study.formatting import format_cell
 from motioncomp.study.scoreboard import (SCOREBOARD_COLUMNS, SCOREBOARD_HEADING, TITLE, VERDICTS, paper_beside,
-                                         scoreboard, verdict_counts)
+                                         scoreboard, sections, verdict_counts)
 
 MAX_EMBEDDED_VIDEO_BYTES = 4 * 2**20  # per video; larger ones are linked, not embedded
 SCOREBOARD_ID = "scoreboard"
@@ -134,10 +135,10 @@ def _subtitle(meta: dict) -> str:
 
 def render_html(results: dict, root: Path) -> str:
     """The report as one HTML page with PNG figures (and small videos) embedded as data URIs."""
-    meta, exps = results.get("meta", {}), results.get("experiments", {})
+    meta = results.get("meta", {})
     body = [f"<header><h1>{html.escape(TITLE)}</h1><p class='sub'>{_subtitle(meta)}</p></header>",
             *_scoreboard(results)]
-    for name, exp in exps.items():
+    for name, exp in sections(results):
         body += _experiment(name, exp, Path(root))
     body += _settings(meta)
     return ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"

@@ -24,13 +24,14 @@ from motioncomp.metrics import DEFAULT_GAMMA
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.runtime.files import atomic_write_json, read_json
 from motioncomp.runtime.threads import use_threads
-from motioncomp.study import formatting, report, report_html
+from motioncomp.study import formatting, report, report_html, scoreboard, training
 from motioncomp.study.cache import STAGE_FILE, Pipeline, Stage, StageContext, source_hash
 from motioncomp.study.executors import LocalExecutor, RayExecutor, make_executor
 from motioncomp.study.experiments import executability, fewshot, modes, obstacles, table1, table2, toy2d
 from motioncomp.study.layout import RESULT_FILE, RESULTS_FILE
 from motioncomp.study.plan import Study
 from motioncomp.study.presets import get_preset
+from motioncomp.viz import curves
 
 EXPERIMENTS = ("toy2d", "table1", "table2", "fig4", "fig5", "fewshot", "executability", "obstacles")
 ALIASES = {"table3": ("fig4", "fig5"), "fig2": ("toy2d",), "all": EXPERIMENTS}
@@ -112,11 +113,17 @@ def _report_stage(pipeline: Pipeline, study: Study, results: dict[str, str], mac
         "preset_config": p.to_dict(), "stage_seeds": _seeds(pipeline, used), "machine_info": machine,
         "timings": timings, "total_s": timings["total (compute, all stages)"],
     }
-    cfg = {"experiments": hashes, "meta": meta, "code": source_hash(report, report_html, formatting)}
+    # the policies' hashes are in the experiments' (they sample from them), so the training section needs no more
+    cfg = {"experiments": hashes, "meta": meta,
+           "code": source_hash(report, report_html, formatting, scoreboard, training, curves)}
 
     def run(ctx: StageContext) -> dict:
         exps = {name: read_json(ctx.path(key) / RESULT_FILE) for name, key in results.items()}
         doc = {"meta": meta, "experiments": exps}
+        runs = training.policy_runs(pipeline.stages, used, ctx.root)
+        section = training.training_section(runs, ctx.root, ctx.dir / training.FIGURE_NAME)
+        if section is not None:  # each trained policy's loss curves, after the experiments
+            doc[training.TRAINING_KEY] = section
         atomic_write_json(ctx.root / RESULTS_FILE, doc)
         md, html = report.write_report(doc, ctx.root)
         return {"results": RESULTS_FILE, "report_md": md.name, "report_html": html.name}

@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from motioncomp.runtime.errors import MotioncompError
+from motioncomp.study.scoreboard import TRAINING_KEY
 
 
 def _need(ok: bool, where: Path, field: str, expected: str, got) -> None:
@@ -33,7 +34,7 @@ def _check_interval(v, where: Path, field: str) -> None:
 
 
 def _check_experiment(name: str, exp, where: Path) -> None:
-    field = f"experiments.{name}"
+    field = name if name == TRAINING_KEY else f"experiments.{name}"
     _need(isinstance(exp, dict), where, field, "an object", exp)
     for key in ("title", "text"):
         _need(isinstance(exp.get(key, ""), str), where, f"{field}.{key}", "a string", exp.get(key))
@@ -69,4 +70,6 @@ def check_results(doc, where: Path) -> dict:
     _need(isinstance(experiments, dict), where, "experiments", "an object", experiments)
     for name, exp in experiments.items():
         _check_experiment(name, exp, where)
+    if TRAINING_KEY in doc:  # the trained policies' curves, in an experiment's shape
+        _check_experiment(TRAINING_KEY, doc[TRAINING_KEY], where)
     return doc

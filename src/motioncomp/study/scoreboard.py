@@ -1,7 +1,7 @@
 """The scoreboard that opens the report: one row per claim of every experiment, with its verdict.
 
 Shared by the Markdown and HTML renderers (:mod:`motioncomp.study.report`,
-:mod:`motioncomp.study.report_html`).
+:mod:`motioncomp.study.report_html`), with the order of the sections that follow it (:func:`sections`).
 """
 
 from __future__ import annotations
@@ -14,6 +14,14 @@ SCOREBOARD_HEADING = "What reproduced and what didn't"
 VERDICTS = {True: ("reproduced", "ok", "🟢"), False: ("did not reproduce", "bad", "🔴"),
             None: ("inconclusive", "meh", "🟡")}
 SCOREBOARD_COLUMNS = ("experiment", "claim", "paper", "ours (95% interval)", "verdict")
+
+TRAINING_KEY = "training"  # the results' section of the trained policies' curves
+
+
+def sections(results: dict) -> list[tuple[str, dict]]:
+    """The report's sections after the scoreboard, in order: every experiment, then the training section if any."""
+    out = list(results.get("experiments", {}).items())
+    return out + ([(TRAINING_KEY, results[TRAINING_KEY])] if TRAINING_KEY in results else [])
 
 
 def scoreboard(results: dict) -> list[dict]:
