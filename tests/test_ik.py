@@ -126,3 +126,15 @@ def test_tracking_adds_no_kink_to_the_primitive_path(ik):
     peak, own_peak = (np.abs(np.diff(x, 3, axis=0)).max() for x in (res.q, own))
     assert peak <= 1.1 * own_peak  # the kink made it 6.9x
     assert res.max_error < STEP_RESIDUAL
+
+
+def test_track_reports_how_close_the_path_came_to_the_singularity(ik):
+    from motioncomp.robot.jacobian import SiteJacobian
+
+    into = _reach(ik, STRETCH_Q0, 0.2411)  # drives into the stretched-arm singularity
+    clear = _reach(ik, home_qpos(), -0.15)
+    jac = SiteJacobian(ik.model)
+    for res in (into, clear):  # every state but the last starts a solve; the last is checked too
+        assert res.min_sigma <= jac.terms(res.q).sigma.min() + 1e-9
+    assert into.min_sigma < 0.01 < 0.03 < clear.min_sigma
+    assert _reach(DiffIK(IKConfig(singular_threshold=0.0)), home_qpos(), -0.15).min_sigma == np.inf  # damping off

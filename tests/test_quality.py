@@ -10,6 +10,7 @@ from motioncomp.data.primitives import primitive_names
 from motioncomp.data.quality import chatter, jerk_bound, jerk_norms, rejection_reason
 from motioncomp.metrics import trajectory_jerk
 from motioncomp.data.spec import parse_spec
+from motioncomp.robot import workspace
 from motioncomp.robot.jacobian import SiteJacobian
 
 PER_PRIMITIVE = 10  # x 30 primitives = 300 random initial states
@@ -80,7 +81,44 @@ def test_generate_counts_rejections_by_reason():
     # seed-0 reach+x demo 8 reaches a singularity (it chattered before the damping); it is redrawn
     ts = generate_demonstrations("reach+x", 9, seed=0, progress=False)
     rej = ts.meta["rejections"]
-    assert set(rej["per_reason"]) == {"tracking_error", "joint_limits", "near_singular", "ik_chatter", "jerk_bound"}
+    assert set(rej["per_reason"]) == {"tracking_error", "joint_limits", "near_singular", "ik_chatter", "jerk_bound",
+                                      "singular_band"}
     assert sum(rej["per_reason"].values()) == rej["count"]
     assert rej["per_reason"]["near_singular"] == 1
     assert not chatter(ts.q).any()
+
+
+def test_a_draw_that_enters_the_damping_band_is_redrawn_from_a_new_start():
+    # seed-0 reach+x demo 173's first draw passes every other check but comes to sigma 0.012 (band: < 0.03), where the
+    # damping kinked its path (docs/demo-quality.md); it is redrawn, from the same per-demo generator
+    from motioncomp.data.generate import make_demo
+    from motioncomp.robot.ik import DiffIK
+
+    ik, spec = DiffIK(), parse_spec("reach+x")
+    seq = np.random.SeedSequence(0).spawn(174)[173]
+    demo = make_demo(spec, np.random.default_rng(seq), ik, 64)
+    assert demo.reasons == ("singular_band",) and demo.min_sigma >= ik.config.singular_threshold
+    again = make_demo(spec, np.random.default_rng(seq), ik, 64)
+    np.testing.assert_array_equal(demo.q, again.q)  # deterministic from the seed
+    first = np.random.default_rng(seq)
+    spec.sample_label(first)
+    assert not np.allclose(demo.q[0], workspace.random_initial_state(first, ik))  # a new initial state
+
+
+def test_no_generated_demo_enters_the_band_and_meta_counts_the_redraws():
+    from motioncomp.robot.ik import IKConfig
+
+    # a band wider than the default (sigma < 0.15: the median demo's smallest sigma is ~0.14) forces redraws
+    config = IKConfig(singular_threshold=0.15, singular_damping=0.15**2)
+    ts = generate_demonstrations("reach+x|reach+y", 6, seed=5, progress=False, ik_config=config)
+    band, rej = ts.meta["singular_band"], ts.meta["rejections"]
+    assert band["threshold"] == 0.15 and band["redrawn"] == rej["per_reason"]["singular_band"] > 0
+    assert sum(rej["per_reason"].values()) == rej["count"]
+    jac = SiteJacobian()
+    sigma = min(jac.terms(q).sigma.min() for q in ts.q)
+    assert sigma >= band["min_sigma"] >= 0.15
+    again = generate_demonstrations("reach+x|reach+y", 6, seed=5, progress=False, ik_config=config, workers=2)
+    np.testing.assert_array_equal(ts.q, again.q)
+    assert again.meta["singular_band"] == band
+    default = generate_demonstrations("reach+x", 8, seed=0, progress=False)  # the default band, 0.03
+    assert default.meta["singular_band"]["min_sigma"] >= 0.03 and default.meta["singular_band"]["redrawn"] == 0

@@ -57,7 +57,8 @@ def generate(
     why = ", ".join(f"{k} {v}" for k, v in rej["per_reason"].items() if v)
     print(f"wrote {len(ts)} demonstrations of {ts.meta['spec']} to {out} (tracking error max "
           f"{err['max'] * 1e3:.2f} mm, p95 {err['p95'] * 1e3:.2f} mm; {rej['count']} rejected, {rej['rate']:.1%}"
-          f"{': ' + why if why else ''})")
+          f"{': ' + why if why else ''}); {ts.meta['singular_band']['redrawn']} redrawn for entering the IK's "
+          f"singularity-damping band (sigma < {ts.meta['singular_band']['threshold']:g})")
 
 
 def plot(

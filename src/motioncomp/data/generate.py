@@ -8,8 +8,13 @@ A demonstration is rejected, and redrawn with the same label, when its end-effec
 error exceeds ``max_error`` anywhere (reason ``tracking_error``), when it leaves the joint limits
 minus the IK margin (``joint_limits``), or when :func:`motioncomp.data.quality.rejection_reason`
 finds it unclean: it passes near a singularity (``near_singular``), a joint chatters
-(``ik_chatter``) or its jerk exceeds the bound the primitive implies (``jerk_bound``).
-With given initial states (``q0``) only the primitive parameters are redrawn.
+(``ik_chatter``) or its jerk exceeds the bound the primitive implies (``jerk_bound``). A draw that
+passes all of those but whose tracking entered the IK's singularity-damping band (the smallest
+singular value of the site Jacobian below ``IKConfig.singular_threshold`` at any QP solve or the last
+state, ``TrackResult.min_sigma``) is redrawn too (``singular_band``): the damping departs from the
+primitive's own joint path there, a single-step kink (docs/demo-quality.md), so no accepted
+demonstration enters the band; ``meta["singular_band"]`` records the threshold, the count and the
+smallest sigma left. With given initial states (``q0``) only the primitive parameters are redrawn.
 """
 
 from __future__ import annotations
@@ -53,6 +58,7 @@ class Demo:
     params: np.ndarray  # (P,)
     max_error: float  # m
     reasons: tuple[str, ...]  # one entry per rejected draw, in order
+    min_sigma: float = float("inf")  # smallest singular value of the site Jacobian the tracking met
 
     @property
     def rejected(self) -> int:
@@ -79,8 +85,10 @@ def make_demo(
         res = ik.track(start, targets[1:])
         reason = ("tracking_error" if res.max_error > max_error else "joint_limits" if not res.within_limits
                   else rejection_reason(res.q, targets, jac))
+        if reason is None and res.min_sigma < ik.config.singular_threshold:
+            reason = "singular_band"
         if reason is None:
-            return Demo(res.q, res.ee, label, params, res.max_error, tuple(reasons))
+            return Demo(res.q, res.ee, label, params, res.max_error, tuple(reasons), res.min_sigma)
         reasons.append(reason)
     where = "the given q0" if q0 is not None else "random initial states"
     counts = ", ".join(f"{r} {reasons.count(r)}" for r in REASONS if r in reasons)
@@ -226,6 +234,9 @@ def _assemble(spec: Spec, demos: list[Demo], seed: int, dt: float, horizon: int,
             "per_part": {name: int(rejected[labels == i].sum()) for i, name in enumerate(spec.names)},
             "per_reason": {r: sum(d.reasons.count(r) for d in demos) for r in REASONS},
         },
+        "singular_band": {"threshold": ik_config.singular_threshold,  # min_sigma None: damping (and band) off
+                          "min_sigma": float(sigma) if np.isfinite(sigma := min(d.min_sigma for d in demos)) else None,
+                          "redrawn": sum(d.reasons.count("singular_band") for d in demos)},
     }
     return TrajectorySet(
         q=np.stack([d.q for d in demos]), ee=np.stack([d.ee for d in demos]), label=labels,

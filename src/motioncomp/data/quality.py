@@ -36,7 +36,9 @@ CHATTER_AMPLITUDE = 2e-3  # rad per step; smooth motion cannot flip sign twice i
 CHATTER_FLIPS = 2  # consecutive sign flips of one joint's step
 SINGULAR_FLOOR = 0.01  # smallest singular value of the site Jacobian a demonstration may reach
 STEP_RESIDUAL = 1e-4  # m: the IK's per-step position residual the jerk bound allows for (ε)
-REASONS = ("tracking_error", "joint_limits", "near_singular", "ik_chatter", "jerk_bound")
+# the first five come from the checks here and in the generator; singular_band (the tracking entered the IK's
+# damping band, data.generate) is tested last, on draws that pass the others
+REASONS = ("tracking_error", "joint_limits", "near_singular", "ik_chatter", "jerk_bound", "singular_band")
 
 
 def jerk_norms(q: np.ndarray) -> np.ndarray:

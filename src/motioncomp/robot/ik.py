@@ -19,7 +19,8 @@ site Jacobian, the damping is ``singular_damping * (1 - (sigma / singular_thresh
 sigma is below the threshold and zero otherwise. Without it the QP's step along the weak direction
 grows like 1/sigma, overshoots, is clipped by the velocity bound and overshoots back: the joints
 chatter between two configurations (see docs/demo-quality.md). Paths that stay clear of the
-threshold are solved exactly as without it.
+threshold are solved exactly as without it. ``TrackResult.min_sigma`` says how close a path came, so a
+caller can tell a path that entered the band (``motioncomp.data.generate`` redraws those).
 """
 
 from __future__ import annotations
@@ -77,6 +78,9 @@ class TrackResult:
     position_error: np.ndarray  # (L+1,), |ee - target| per state (m)
     orientation_error: np.ndarray  # (L+1,), angle to the target orientation (rad)
     within_limits: bool  # every state inside the joint limits minus the margin
+    # smallest singular value of the site Jacobian at every configuration a QP solve started from and at the last
+    # state (inf when the singularity damping is off): below IKConfig.singular_threshold the path entered the band
+    min_sigma: float = float("inf")
 
     @property
     def max_error(self) -> float:
@@ -105,6 +109,7 @@ class DiffIK:
         lo, hi = joint_limits()
         self.lower, self.upper = lo + config.limit_margin, hi - config.limit_margin
         self._site = self.model.site(EE_SITE).id
+        self._min_sigma = np.inf  # smallest sigma the damping saw since track() started
 
     # -- helpers -------------------------------------------------------------------------------
     def _set(self, q: np.ndarray) -> None:
@@ -128,7 +133,9 @@ class DiffIK:
         cfg = self.config
         if not robust or cfg.singular_threshold <= 0:
             return cfg.damping
-        ratio = self.smallest_singular_value() / cfg.singular_threshold
+        sigma = self.smallest_singular_value()
+        self._min_sigma = min(self._min_sigma, sigma)
+        ratio = sigma / cfg.singular_threshold
         return cfg.damping + (cfg.singular_damping * (1.0 - ratio**2) if ratio < 1.0 else 0.0)
 
     def _step(self, target: mink.SE3, solves: int, bound: np.ndarray, robust: bool = False) -> None:
@@ -176,6 +183,7 @@ class DiffIK:
         targets = np.vstack([p0[None], positions])
         cfg = self.config
         bound = self.v_max * cfg.dt
+        self._min_sigma = np.inf
         for k in range(1, n):
             goal = mink.SO3.from_matrix(rot[k - 1]) if each else so3
             target = mink.SE3.from_rotation_and_translation(goal, targets[k])
@@ -188,7 +196,9 @@ class DiffIK:
             oerr = np.arccos(np.clip((np.einsum("nij,nij->n", rots, goals) - 1.0) / 2.0, -1.0, 1.0))
         else:
             oerr = _angle_between(rots, rot)
-        return TrackResult(q, ee, perr, oerr, self._within(q))
+        if cfg.singular_threshold > 0:  # the last state, which no solve starts from
+            self._min_sigma = min(self._min_sigma, self.smallest_singular_value())
+        return TrackResult(q, ee, perr, oerr, self._within(q), float(self._min_sigma))
 
     def solve(
         self, position: np.ndarray, rotation: np.ndarray, q_init: np.ndarray | None = None,
