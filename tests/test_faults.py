@@ -131,8 +131,14 @@ def test_a_fault_point_fires_at_its_nth_hit_with_its_signal(tmp_path, monkeypatc
     monkeypatch.setenv(faults.ENV, "dataset:between-writes@2!INT, atomic:elsewhere.npz")
     old, new = _small_set("reach+x", 0), _small_set("circle-yz", 1)
     save_trajectories(tmp_path / "a", old)  # the first hit passes
-    with pytest.raises(KeyboardInterrupt):
-        save_trajectories(tmp_path / "b", new)  # the second stops between episodes.npz and meta.json
+    # Python's own SIGINT handler raises KeyboardInterrupt; an earlier test in the same process (a local Ray, a
+    # training's interrupt handler) may have left another one installed
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            save_trajectories(tmp_path / "b", new)  # the second stops between episodes.npz and meta.json
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert not (tmp_path / "b" / "meta.json").exists() and (tmp_path / "b" / "episodes.npz").is_file()
     ts = load_trajectories(tmp_path / "b")  # as after a kill there: the new set, whole (its meta is inside)
     assert ts.meta == new.meta and np.array_equal(ts.q, new.q)

@@ -26,8 +26,11 @@ def test_sampler_output_equals_the_recorded_one(name):
     x, stats = run_case(energy_product(), sampler, steps, options)
     with np.load(REFERENCE) as ref:
         expected, expected_stats = ref[name], ref[f"{name}/stats"]
-    # Recorded on this code's machine class; 1e-5 absorbs another CPU's float32 summation order only
-    # (same machine: bit-equal).
+    # Recorded on an AMD EPYC; another CPU sums float32 in another order: on an Intel Xeon ddim and smc differ by
+    # up to 2.3e-5 at values near 80 (2.8e-7 relative, about 2 float32 ulps), so the bound is relative as well
+    # (8 ulps) as absolute (same machine: bit-equal).
     assert x.shape == expected.shape
-    np.testing.assert_allclose(x.numpy(), expected, rtol=0, atol=1e-5)
-    np.testing.assert_allclose(stat_floats(stats), expected_stats, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(x.numpy(), expected, rtol=1e-6, atol=1e-5)
+    # the statistics (ESS traces, acceptance) are float64 functions of those float32 values: up to 8.3e-7 relative
+    # on the Xeon, so 1e-5 relative
+    np.testing.assert_allclose(stat_floats(stats), expected_stats, rtol=1e-5, atol=1e-9)
