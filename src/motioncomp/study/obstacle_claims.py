@@ -52,7 +52,7 @@ def _targets_claim(numbers: dict, t: dict, best: str) -> dict:
     holds = _verdict(ok)
     return claim(f"the better of ours ({best}) is >= {t['referee_free']:.0%} referee collision-free, "
                  f">= {t['physics_ok']:.0%} executable in the scene and >= {t['task_success']:.0%} on task, single "
-                 "sample, on both settings", holds, "; ".join(cells) + ".", short="ours: free / executed / task",
+                 "sample, on every setting", holds, "; ".join(cells) + ".", short="ours: free / executed / task",
                  paper="MPD: 93% (any of 100 samples collision-free)", ours="; ".join(cells))
 
 

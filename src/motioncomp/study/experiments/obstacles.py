@@ -148,13 +148,13 @@ def figures(ctx: StageContext, sets: dict, numbers: dict, config: dict) -> list[
                 ys.append(v["value"])
                 err[0].append(v["value"] - v["low"])
                 err[1].append(v["high"] - v["value"])
-            ax.bar(xs, ys, width, yerr=err, capsize=1.5, label=name, color=f"C{k % 10}",
-                   hatch="//" if k >= 10 else None)
+            ax.bar(xs, ys, width, yerr=err, capsize=1.5, label=name, color=plt.cm.tab20(k % 20))
         n = {f: next(iter(numbers["settings"][s][f].values()))["n"] for f in fams}
         ax.set_xticks(range(len(fams)), [f"{f} ({n[f]} scenes)" for f in fams])
         ax.set(title=f"{s}: first sample collision-free, executed and on task", ylabel="success", ylim=(0, 1.05))
-    axes[0][0].legend(fontsize=7, ncol=4, loc="upper right")
-    fig.tight_layout()
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=8, loc="center right")
+    fig.tight_layout(rect=(0, 0, 0.85, 1))
     out = ctx.dir / "success_by_family.png"
     fig.savefig(out, dpi=110)
     plt.close(fig)
