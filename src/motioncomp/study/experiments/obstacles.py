@@ -61,6 +61,8 @@ def _method_numbers(j: dict, raw: dict, q: np.ndarray, ref: np.ndarray, config: 
         out[f"mmd_{g:g}"] = None if mm is None else {k: mm[k] for k in ("value", "low", "high")}
     out.update({k: float(j[k]) for k in ("seconds", "eps_evals", "cost_evals")})
     out["guidance_step_rad"] = j.get("guidance_step_rad")
+    kept = j.get("candidates") or []
+    out["candidates_per_scene"] = float(np.mean(kept)) if kept else None  # candidate scenes drawn per kept scene
     by = {}
     for n, s in zip(j["obstacles"], ok):
         if np.isfinite(s):
@@ -101,7 +103,7 @@ def claims(numbers: dict, config: dict) -> list[dict]:
     return obstacle_claims(numbers, config, _best(numbers))
 
 
-COLUMNS = ["setting", "scenes", "method", "n", "referee collision-free", "executed in scene", "task success",
+COLUMNS = ["setting", "scenes", "method", "n", "candidates / kept scene", "referee collision-free", "executed in scene", "task success",
            "all three", "end error [mm], median", "min clearance [m]", "jerk ratio, median", "duration ratio, median",
            "MMD-FK γ=1", "MMD-FK γ=100", "guidance step [rad], median", "s / sample", "ε-evals / sample",
            "cost evals / sample"]
@@ -113,8 +115,8 @@ def report(numbers: dict, config: dict) -> dict:
     for setting, fams in numbers["settings"].items():
         for fam, per in fams.items():
             for name, r in per.items():
-                rows.append([setting, fam, name, r["n"], r["referee_free"], r["physics_ok"], r["task_success"],
-                             r["success"], r.get("end_error_mm"), r["min_clearance"], r.get("jerk_median_ratio"),
+                rows.append([setting, fam, name, r["n"], r.get("candidates_per_scene"), r["referee_free"], r["physics_ok"],
+                             r["task_success"], r["success"], r.get("end_error_mm"), r["min_clearance"], r.get("jerk_median_ratio"),
                              r.get("duration_median_ratio"), r["mmd_1"], r["mmd_100"], r.get("guidance_step_rad"),
                              r["seconds"], r["eps_evals"], r["cost_evals"]])
     from motioncomp.study.obstacle_claims import TEXT
