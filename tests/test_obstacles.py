@@ -258,3 +258,13 @@ def test_the_recognisable_families_keep_their_shapes_and_the_paths_ends(family):
         assert lo[1] - 1e-9 <= y <= hi[1] + 1e-9
         # the board's thin side lies along the path: its local x axis is the path's direction
         assert abs(abs(board.rotation()[:, 0] @ np.array([0.0, 1.0, 0.0])) - 1.0) < 1e-9
+
+
+def test_median_ratios_are_not_dominated_by_one_scene():
+    from motioncomp.metrics.obstacles import median_interval, median_ratio_interval
+
+    num, den = [2.0, 4.0, 6.0, 1000.0, 8.0], [1.0, 2.0, 3.0, 1.0, 4.0]  # one scene with a 1000x detour
+    assert median_ratio_interval(num, den, n_boot=200)["value"] == 2.0
+    assert ratio_interval(num, den, n_boot=200)["value"] == pytest.approx(1020.0 / 11.0)
+    iv = median_interval([1.0, 2.0, np.nan, 3.0], n_boot=200)
+    assert iv["value"] == 2.0 and iv["n"] == 3 and 1.0 <= iv["low"] <= 2.0 <= iv["high"] <= 3.0

@@ -16,15 +16,19 @@ def _draws(n: int, n_boot: int, seed: int) -> np.ndarray:
     return np.random.default_rng(seed).integers(0, n, size=(n_boot, n))
 
 
-def mean_interval(values, n_boot: int = 1000, seed: int = 0) -> dict:
-    """The mean of ``values`` (NaN ignored) with its bootstrap interval over the entries."""
+def _interval(values, stat, n_boot: int, seed: int) -> dict:
+    """``stat`` (a numpy reduction taking ``axis``) of ``values`` (NaN ignored) with its bootstrap interval."""
     v = np.asarray(values, dtype=np.float64)
     v = v[np.isfinite(v)]
     if len(v) == 0:
         return {"value": None, "low": None, "high": None, "n": 0}
-    reps = v[_draws(len(v), n_boot, seed)].mean(1)
-    lo, hi = np.percentile(reps, [2.5, 97.5])
-    return {"value": float(v.mean()), "low": float(lo), "high": float(hi), "n": int(len(v))}
+    lo, hi = np.percentile(stat(v[_draws(len(v), n_boot, seed)], axis=1), [2.5, 97.5])
+    return {"value": float(stat(v)), "low": float(lo), "high": float(hi), "n": int(len(v))}
+
+
+def mean_interval(values, n_boot: int = 1000, seed: int = 0) -> dict:
+    """The mean of ``values`` (NaN ignored) with its bootstrap interval over the entries."""
+    return _interval(values, np.mean, n_boot, seed)
 
 
 def ratio_interval(num, den, n_boot: int = 1000, seed: int = 0) -> dict:
@@ -58,13 +62,7 @@ def task_success(q: np.ndarray, targets: np.ndarray, tolerance: float) -> np.nda
 
 def median_interval(values, n_boot: int = 1000, seed: int = 0) -> dict:
     """The median of ``values`` (NaN ignored) with its bootstrap interval over the entries."""
-    v = np.asarray(values, dtype=np.float64)
-    v = v[np.isfinite(v)]
-    if len(v) == 0:
-        return {"value": None, "low": None, "high": None, "n": 0}
-    reps = np.median(v[_draws(len(v), n_boot, seed)], axis=1)
-    lo, hi = np.percentile(reps, [2.5, 97.5])
-    return {"value": float(np.median(v)), "low": float(lo), "high": float(hi), "n": int(len(v))}
+    return _interval(values, np.median, n_boot, seed)
 
 
 def median_ratio_interval(num, den, n_boot: int = 1000, seed: int = 0) -> dict:
