@@ -125,7 +125,9 @@ def test_sample_in_a_scene_keeps_each_samples_own_end_and_free_leaves_it(tiny_ru
 @pytest.mark.parametrize("args,match", [
     (["--goal", "0.4,0,-0.05"], "not above the floor"),
     (["--goal", "0.4,0.0,0.5,1"], "got 4 numbers"),
-    (["--goal", "0.4,x,0.5"], "comma-separated numbers"),
+    (["--goal", "0.4,x,0.5"], "--goal must be numbers separated by ','"),
+    (["--goal", "0.4,nan,0.5"], "--goal must be finite numbers, got 0.4, nan, 0.5"),
+    (["--select", "3"], "--select chooses among constrained candidates"),
     (["--obstacle", "sphere:0.45,0.0,0.5,0.05", "--goal", "0.45,0.0,0.51"], "inside obstacle 'sphere_0'"),
     (["--goal", "0.0,0.0,1.15,3.14159,0,0"], "out of the FR3's reach here"),
     (["--goal", "0.02,0.0,0.05"], "puts the arm into itself"),  # the hand inside the base

@@ -66,10 +66,14 @@ def constraint_request(scene_file: Path | None = None, obstacles: Sequence[str] 
     if isinstance(select, bool) or not isinstance(select, int) or not 1 <= select <= MAX_SELECT:
         raise MotioncompError(f"--select must be a whole number from 1 to {MAX_SELECT}, got {select!r}")
     scene = scene_from_args(scene_file, obstacles, table)
-    pose = None if goal is None else goal_pose(_goal_numbers(goal))
+    from motioncomp.commands.workflows import parse_numbers
+
+    pose = None if goal is None else goal_pose(parse_numbers(goal, ",", "--goal"))
     if pose is not None:
         check_goal_point(scene, pose.position)
     if scene.empty and pose is None and not self_collision:
+        if select != 1:
+            raise MotioncompError("--select chooses among constrained candidates: give a scene, an obstacle or a goal")
         return None
     return ConstraintRequest(scene, None if pose is None else tuple(float(v) for v in pose.position), float(weight),
                              bool(self_collision), end,
@@ -95,19 +99,11 @@ def keep_best(ts, request: ConstraintRequest | None):
     return out
 
 
-def _goal_numbers(goal: str) -> list[float]:
-    try:
-        return [float(v) for v in goal.split(",")]
-    except ValueError:
-        raise MotioncompError(f"--goal must be comma-separated numbers (x,y,z[,...]), got '{goal}'") from None
-
-
 def constrained(prior, policy, request: ConstraintRequest, q0: np.ndarray, seed: int = 0, sampler: str = "ddpm"):
     """``prior`` (a policy or a composition of ``policy``'s family) times the request's constraint experts, with its
-    end pinned as ``request.end`` says for ``sampler`` (:func:`motioncomp.constraints.ends.plan_end`, raw pass
-    seeded by ``seed``),
-    after refusing a scene that already touches the arm at a start state q0 (N, 7). Returns the denoiser and
-    what the output records of the end."""
+    end pinned as ``request.end`` says for ``sampler`` (:func:`motioncomp.constraints.ends.plan_end`, raw pass seeded
+    by ``seed``), after refusing a scene that already touches the arm at a start state q0 (N, 7). Returns the
+    denoiser and what the output records of the end."""
     from motioncomp.constraints import constrain, scene_constraints
     from motioncomp.constraints.ends import plan_end
 

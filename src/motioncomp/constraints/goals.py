@@ -46,8 +46,10 @@ def goal_pose(values) -> GoalPose:
     from motioncomp.scene import parse_goal
 
     v = np.asarray([float(x) for x in values], dtype=np.float64)
-    if len(v) not in (3, 6, 7) or not np.all(np.isfinite(v)):
+    if len(v) not in (3, 6, 7):
         raise MotioncompError(f"--goal takes x,y,z, x,y,z,roll,pitch,yaw or x,y,z,qw,qx,qy,qz; got {len(v)} numbers")
+    if not np.all(np.isfinite(v)):
+        raise MotioncompError(f"--goal must be finite numbers, got {', '.join(f'{x:g}' for x in v)}")
     position = parse_goal(v[:3])
     if len(v) == 3:
         return GoalPose(position)
