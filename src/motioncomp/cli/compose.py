@@ -69,7 +69,8 @@ def compose(
     chosen = options.chosen(sampler)
     hold_outputs([("--out", out)], lambda: check_sampling(out, n, seed, steps, overwrite, runs, device, obs, weights_from,
                                                           chosen.get("particles"), constraints.scene))
-    from motioncomp.commands.workflows import compose_to_file, parse_numbers
+    from motioncomp.commands.workflows import compose_to_file
+    from motioncomp.runtime.values import parse_numbers
     from motioncomp.runtime.precision import resolve_precision
     from motioncomp.runtime.threads import threads_for
 

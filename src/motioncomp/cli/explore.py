@@ -59,7 +59,7 @@ def explore(
         constraint_weight: Weight (>= 0) of every constraint in the composition.
     """
     from motioncomp.commands.scenes import constraint_request
-    from motioncomp.commands.workflows import parse_numbers
+    from motioncomp.runtime.values import parse_numbers
 
     w = None if weights is None else parse_numbers(weights, ",", "--weights")
     constraints = constraint_request(scene, obstacle, table, goal, constraint_weight)

@@ -46,7 +46,7 @@ def toy2d(
     from motioncomp.runtime.errors import MotioncompError
 
     hold_outputs([("--out", out)], lambda: check_toy2d(out, n, seed, overwrite))
-    from motioncomp.commands.workflows import parse_numbers
+    from motioncomp.runtime.values import parse_numbers
 
     pairs = [parse_numbers(w, ":", "--weights") for w in weights.split(",")]
     if any(len(p) != 2 for p in pairs):

@@ -12,7 +12,7 @@ from typing import Sequence
 import numpy as np
 
 from motioncomp.runtime.errors import MotioncompError
-from motioncomp.runtime.values import warn
+from motioncomp.runtime.values import parse_numbers, warn
 from motioncomp.scene import Scene, check_start, scene_from_args, scene_to_dict
 
 MAX_SELECT = 64  # candidates per start
@@ -66,8 +66,6 @@ def constraint_request(scene_file: Path | None = None, obstacles: Sequence[str] 
     if isinstance(select, bool) or not isinstance(select, int) or not 1 <= select <= MAX_SELECT:
         raise MotioncompError(f"--select must be a whole number from 1 to {MAX_SELECT}, got {select!r}")
     scene = scene_from_args(scene_file, obstacles, table)
-    from motioncomp.commands.workflows import parse_numbers
-
     pose = None if goal is None else goal_pose(parse_numbers(goal, ",", "--goal"))
     if pose is not None:
         check_goal_point(scene, pose.position)

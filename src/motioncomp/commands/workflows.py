@@ -33,14 +33,6 @@ if TYPE_CHECKING:
     from motioncomp.sampling.composition import Composition
 
 
-def parse_numbers(text: str, sep: str, what: str) -> list[float]:
-    """``"0.5,0.5"`` -> [0.5, 0.5]; one-line error naming ``what`` otherwise."""
-    try:
-        return [float(v) for v in text.split(sep)]
-    except ValueError:
-        raise MotioncompError(f"{what} must be numbers separated by '{sep}', got '{text}'") from None
-
-
 def record_limits(ts: TrajectorySet, what: str) -> int:
     """Count ``ts``'s trajectories outside the joint limits into ``ts.meta["outside_joint_limits"]``; warn if any."""
     count, excess = ts.outside_limits()

@@ -52,3 +52,11 @@ def check_threads(threads: int | None, flag: str = "--threads") -> None:
 def warn(message: str) -> None:
     """Print ``motioncomp: warning: message`` on stderr."""
     print(f"motioncomp: warning: {message}", file=sys.stderr)
+
+
+def parse_numbers(text: str, sep: str, what: str) -> list[float]:
+    """``"0.5,0.5"`` -> [0.5, 0.5]; one-line error naming ``what`` otherwise."""
+    try:
+        return [float(v) for v in text.split(sep)]
+    except ValueError:
+        raise MotioncompError(f"{what} must be numbers separated by '{sep}', got '{text}'") from None
