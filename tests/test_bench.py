@@ -200,3 +200,21 @@ def test_bench_levels_outside_the_schedule_are_a_one_line_error(tmp_path, levels
 
     with pytest.raises(MotioncompError, match="--levels must be"):
         check_bench(tmp_path / "B.md", None, False, tmp_path / "run", levels)
+
+
+def test_the_backend_bench_times_every_choice_and_auto_picks_onnxruntime_for_one_policy_only():
+    from motioncomp.bench.backends import CHOICES, bench_backends
+    from motioncomp.bench.summary import summary_rows
+
+    out = bench_backends(batches=(2,), experts=(1, 2), steps=2, repeats=1)
+    assert [(r["experts"], r["auto_picks"]) for r in out["rows"]] == [(1, "onnxruntime"), (2, "torch")]
+    for r in out["rows"]:
+        assert set(r["median_s"]) == {name for name, _, _ in CHOICES} and min(r["median_s"].values()) > 0
+        assert r["auto_speedup"] == r["median_s"]["torch auto"] / r["median_s"]["auto"]
+    fake = {"peak": {"gflops": 1.0, "threads": 1}, "fk": {"points_configs_per_s": 1.0}, "generate": {"median_s": 1.0},
+            "mmd": {"mmd_fk_median_s": 1.0}, "training_cpu": {"samples_per_s": 1.0, "train_gflops": 1.0,
+                                                              "fraction_of_peak": 0.5, "projected_train_s": 1.0},
+            "eval_cost": {"N2_models_ratio": 1.0, "N3_models_ratio": 1.0}, "sampling": {"trajectories_per_s": {}},
+            "backends": out}
+    rows = [row for row in summary_rows(fake) if row[0].startswith("--backend auto")]
+    assert len(rows) == 2 and rows[0][1].startswith("onnxruntime: ")

@@ -75,7 +75,8 @@ def test_ula_and_interpolate_config(runs, capsys, tmp_path):
     # interpolate-config = the weighted mean of the policies sampled alone with the same seed stream
     base = tmp_path / "base.npz"
     code, cap = _run(["compose", str(runs["a"]), str(runs["b"]), "--sampler", "interpolate-config", "--weights",
-                      "3,1", "--steps", "10", "--n", "3", "--out", str(base), "--no-progress", "--device", "cpu"],
+                      "3,1", "--steps", "10", "--n", "3", "--out", str(base), "--no-progress", "--device", "cpu",
+                      "--precision", "fp32"],  # the reference below samples in fp32, whatever auto picks here
                      capsys)
     assert code == 0, cap.err
     ts = load_trajectories(base)
@@ -181,7 +182,7 @@ def test_compose_and_sample_run_and_record_the_precision_auto_resolves_to(runs, 
     monkeypatch.setattr(pr, "native_bf16", lambda device: native)  # the capability probe and benchmark, forced
     monkeypatch.setattr(pr, "bf16_slowdown", lambda device: slowdown)
     for cmd, run_dirs in (("compose", [str(runs["a"]), str(runs["b"])]), ("sample", [str(runs["a"])])):
-        common = [cmd, *run_dirs, "--n", "3", "--no-progress", "--device", "cpu", "--threads", "1"]
+        common = [cmd, *run_dirs, "--n", "3", "--no-progress", "--device", "cpu", "--threads", "1", "--backend", "torch"]
         ref, out = tmp_path / f"{cmd}_fp32.npz", tmp_path / f"{cmd}.npz"
         assert _run([*common, "--out", str(ref), "--precision", "fp32"], capsys)[0] == 0
         code, cap = _run([*common, "--out", str(out), *([] if asked is None else ["--precision", asked])], capsys)

@@ -222,8 +222,9 @@ def test_train_many_trains_three_skills_in_parallel_and_resumes(local_ray, tmp_p
     for spec in specs:
         rec = json.loads((tmp_path / keys[spec] / STAGE_FILE).read_text())
         assert rec["summary"]["step"] == STEPS and (tmp_path / keys[spec] / "model.safetensors").is_file()
-    # Two CPUs: two stages of the first run (datasets, trainings) ran at the same time for over a second.
-    assert _overlap(tmp_path, [*(f"data/{s}" for s in specs), keys["reach+x"], keys["reach+y"]]) > 1.0
+    # Two CPUs: two stages of the first run (datasets, trainings) ran at the same time (one after the other they
+    # would not overlap at all; a fast CPU finishes each smoke stage in about a second, so not by much more).
+    assert _overlap(tmp_path, [*(f"data/{s}" for s in specs), keys["reach+x"], keys["reach+y"]]) > 0.25
 
 
 @pytest.mark.slow

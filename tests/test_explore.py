@@ -92,7 +92,8 @@ def test_the_engine_resolves_the_precision_once_and_records_and_prints_it(tiny_r
 
 def test_a_parent_is_that_policy_composed_alone(engine, tiny_runs):  # noqa: F811
     r = engine.compose(Request(weights=(0.5, 0.5), n=4, seed=1))
-    alone = compose_policies([tiny_runs[1]], [1.0], sampler="ddpm", steps=10, n=4, obs="home", seed=1, device="cpu")
+    alone = compose_policies([tiny_runs[1]], [1.0], sampler="ddpm", steps=10, n=4, obs="home", seed=1, device="cpu",
+                             precision=engine.precision)
     assert np.array_equal(r.parents[1].q, alone.q)
 
 

@@ -87,3 +87,65 @@ def test_onnx_export_refusals_write_nothing(runs, capsys, tmp_path):
     code, cap = run_cli(["sample", str(runs["onnx_a"]), "--out", str(tmp_path / "s.npz"), "--backend", "onnxruntime",
                          "--precision", "bf16", "--n", "2", "--no-progress"], capsys)
     assert code == 2 and "fp32" in cap.err
+
+
+def _copy_run(runs, tmp_path, name="run"):
+    """A private copy of run a, so the export cache written into it is this test's alone."""
+    return shutil.copytree(runs["a"], tmp_path / name, ignore=shutil.ignore_patterns("onnx-cache"))
+
+
+def test_auto_exports_once_beside_the_weights_and_equals_torch(runs, capsys, tmp_path):
+    from motioncomp.deploy.onnx_cache import CACHE_DIR, weights_digest
+
+    run = _copy_run(runs, tmp_path)
+    args = ["sample", str(run), "--sampler", "ddim", "--steps", "4", "--n", "3", "--seed", "1", "--no-progress",
+            "--device", "cpu"]
+    assert run_cli([*args, "--out", str(tmp_path / "t.npz"), "--backend", "torch", "--precision", "fp32"],
+                   capsys)[0] == 0
+    assert run_cli([*args, "--out", str(tmp_path / "a.npz")], capsys)[0] == 0  # --backend auto is the default
+    cache = run / CACHE_DIR / weights_digest(run)
+    assert sorted(p.name for p in (run / CACHE_DIR).iterdir()) == [cache.name] and (cache / "model.onnx").is_file()
+    stamp = (cache / "model.onnx").stat().st_mtime_ns
+    assert run_cli([*args, "--out", str(tmp_path / "b.npz")], capsys)[0] == 0
+    assert (cache / "model.onnx").stat().st_mtime_ns == stamp  # the second call reuses the export
+    a, b, t = (load_trajectories(tmp_path / f) for f in ("a.npz", "b.npz", "t.npz"))
+    assert a.meta["backend"] == "onnxruntime" and a.meta["precision"] == "fp32" and "backend" not in t.meta
+    assert np.array_equal(a.q, b.q) and np.abs(a.q - t.q).max() <= 1e-4
+    assert a.meta["run_dir"] == t.meta["run_dir"]  # the run, not its cached export, is what the samples name
+
+
+def test_auto_exports_again_for_new_weights_and_elsewhere_for_a_read_only_run(runs, tmp_path, monkeypatch):
+    from motioncomp.commands.backends import settle_backend
+    from motioncomp.deploy import onnx_cache
+    from motioncomp.diffusion.checkpoint import WEIGHTS_FILE
+
+    run = _copy_run(runs, tmp_path)
+    cpu = torch.device("cpu")
+    auto = lambda r: settle_backend("auto", [load_policy(r)], [r], cpu)[1][0].directory  # noqa: E731
+    first = auto(run)
+    shutil.copyfile(runs["b"] / WEIGHTS_FILE, run / WEIGHTS_FILE)  # "retrained": b's weights under a's config
+    shutil.copyfile(runs["b"] / "config.json", run / "config.json")
+    second = auto(run)
+    assert first != second and first.parent == second.parent
+    inputs = example_inputs(load_policy(run), 4)
+    assert np.array_equal(OnnxPolicy(second).eps(*inputs), OnnxPolicy(runs["onnx_b"]).eps(*inputs))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.setattr(onnx_cache.os, "access", lambda path, mode: False)  # a run directory we may not write
+    other = _copy_run(runs, tmp_path, "other")
+    assert auto(other).is_relative_to(tmp_path / "cache") and not (other / onnx_cache.CACHE_DIR).exists()
+
+
+@pytest.mark.parametrize("case", ["composition", "constraints", "mala", "bf16", "gpu"])
+def test_auto_stays_with_torch_where_onnxruntime_does_not_win_or_cannot(runs, tmp_path, case):
+    from motioncomp.commands.backends import settle_backend
+
+    run = _copy_run(runs, tmp_path)
+    dev = torch.device("cuda" if case == "gpu" else "cpu")
+    kw = {"constrained": case == "constraints", "sampler": "mala" if case == "mala" else "ddpm",
+          "precision": "bf16" if case == "bf16" else "fp32"}
+    dirs = [run, runs["b"]] if case == "composition" else [run]
+    experts = [load_policy(r) for r in dirs]
+    backend, used, precision = settle_backend("auto", experts, dirs, dev, **kw)
+    assert backend == "torch" and used == experts and precision == kw["precision"]
+    assert not (run / "onnx-cache").exists()
+    assert settle_backend("torch", experts[:1], dirs[:1], torch.device("cpu"))[0] == "torch"

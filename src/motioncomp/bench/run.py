@@ -83,6 +83,7 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun
     from motioncomp.bench.metrics import bench_fk, bench_mmd
     from motioncomp.bench.obstacles import bench_obstacle_methods
     from motioncomp.bench.products import CONFIGS, QUICK_CONFIGS, bench_products
+    from motioncomp.bench.backends import bench_backends
     from motioncomp.bench.sampling import bench_eval_cost, bench_sampling
     from motioncomp.bench.training import bench_training
 
@@ -103,6 +104,7 @@ def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun
         ("composed_levels", lambda: bench_composed_levels(levels=levels, repeats=reps, device=device)),
         ("sampling", lambda: bench_sampling(n=50 if quick else 100, device=device, repeats=2 if quick else 3,
                                             experts=(1, 2) if quick else (1, 2, 3))),
+        ("backends", lambda: bench_backends(repeats=3 if quick else 15)),
         ("obstacle_methods", lambda: bench_obstacle_methods(n=8 if quick else 16, repeats=1 if quick else 3)),
         ("products", lambda: bench_products(n=4000 if quick else 20000, seeds=(0,) if quick else (0, 1),
                                             configs=QUICK_CONFIGS if quick else CONFIGS, log=log)),

@@ -54,6 +54,11 @@ def summary_rows(r: dict) -> list[tuple[str, str, str, str]]:
         rows.append((f"constrained sampling, 4 obstacles: {k}", f"{1e3 * v['s_per_sample']:.0f} ms/sample "
                      f"({v['vs_raw']:.1f}x raw)", "<= 3x raw (ours)" if k.startswith("ours") else "–",
                      ok(v["vs_raw"] <= 3.0) if k.startswith("ours") else "–"))
+    for row in r.get("backends", {}).get("rows", []):
+        m = row["median_s"]
+        rows.append((f"--backend auto, {row['experts']} polic{'y' if row['experts'] == 1 else 'ies'}, "
+                     f"n = {row['n']}, ddpm-{row['steps']}", f"{row['auto_picks']}: {m['auto']:.3f} s against torch "
+                     f"{m['torch auto']:.3f} s ({row['auto_speedup']:.2f}x)", "–", "–"))
     rep = r.get("reproduce")
     if rep and rep.get("total_s"):
         rows.append((f"reproduce --preset {rep['preset']}", f"{rep['total_s'] / 60:.1f} min", "< 20 min (quick)",

@@ -31,7 +31,7 @@ def compose(
     precision: Literal[PRECISION_CHOICES] = PRECISION_CHOICES[0],
     progress: bool = True,
     overwrite: bool = False,
-    backend: Literal["torch", "onnxruntime"] = "torch",
+    backend: Literal["auto", "torch", "onnxruntime"] = "auto",
     constraints: Annotated[ConstraintFlags, tyro.conf.arg(name="")] = ConstraintFlags(),
 ) -> None:
     """Sample N trajectories from a weighted composition of the policies in RUN_DIR... and save them.
@@ -60,7 +60,9 @@ def compose(
             check finds it faster, else fp32), fp32, or bf16 (autocast; several times slower without native bf16).
         progress: Show a progress bar.
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
-        backend: torch, or onnxruntime (CPU, fp32): then each RUN_DIR is an ONNX export (`export RUN --format onnx`).
+        backend: auto (default: ONNX Runtime where it is faster: one policy on the CPU in fp32, no constraints,
+            no mala/hmc; exported once into RUN_DIR/onnx-cache, keyed on the weights' hash; else torch), torch, or
+            onnxruntime (CPU, fp32): then each RUN_DIR is an ONNX export (`export RUN --format onnx`).
         constraints: --scene, --obstacle, --table, --goal, --constraint-weight, --self-collision (docs/constraints.md).
     """
     from motioncomp.commands.checks import check_sampling
@@ -71,12 +73,10 @@ def compose(
                                                           chosen.get("particles"), constraints.scene))
     from motioncomp.commands.workflows import compose_to_file
     from motioncomp.runtime.values import parse_numbers
-    from motioncomp.runtime.precision import resolve_precision
     from motioncomp.runtime.threads import threads_for
 
     request = constraints.request()
     with threads_for(threads, progress):
-        precision = resolve_precision(precision, device)  # the resolved one goes into the composition's meta
         ts = compose_to_file(runs, out, weights=None if weights is None else parse_numbers(weights, ",", "--weights"),
                              weights_from=weights_from, mode=mode, sampler=sampler, n=n, obs=obs, seed=seed,
                              steps=steps, options=chosen, device=device, progress=progress, precision=precision,

@@ -93,7 +93,7 @@ def sample(
     precision: Literal[PRECISION_CHOICES] = PRECISION_CHOICES[0],
     progress: bool = True,
     overwrite: bool = False,
-    backend: Literal["torch", "onnxruntime"] = "torch",
+    backend: Literal["auto", "torch", "onnxruntime"] = "auto",
     constraints: Annotated[ConstraintFlags, tyro.conf.arg(name="")] = ConstraintFlags(),
 ) -> None:
     """Sample N trajectories from the policy in RUN_DIR and save them as a trajectory-set .npz.
@@ -116,7 +116,9 @@ def sample(
             check finds it faster, else fp32), fp32, or bf16 (autocast; several times slower without native bf16).
         progress: Show a progress bar.
         overwrite: Replace an existing trajectory file (or dataset dir) at OUT.
-        backend: torch, or onnxruntime (CPU, fp32): then each RUN_DIR is an ONNX export (`export RUN --format onnx`).
+        backend: auto (default: ONNX Runtime where it is faster: one policy on the CPU in fp32, no constraints,
+            no mala/hmc; exported once into RUN_DIR/onnx-cache, keyed on the weights' hash; else torch), torch, or
+            onnxruntime (CPU, fp32): then each RUN_DIR is an ONNX export (`export RUN --format onnx`).
         constraints: --scene, --obstacle, --table, --goal, --constraint-weight, --self-collision (docs/constraints.md).
     """
     from motioncomp.commands.checks import check_sampling
@@ -126,12 +128,10 @@ def sample(
                                                                       scene=constraints.scene))
     chosen = options.chosen(sampler)
     from motioncomp.commands.workflows import sample_to_file
-    from motioncomp.runtime.precision import resolve_precision
     from motioncomp.runtime.threads import threads_for
 
     request = constraints.request()
     with threads_for(threads, progress):
-        precision = resolve_precision(precision, device)  # the resolved one goes into the samples' meta
         path = sample_to_file(run_dir, out, obs=obs, n=n, sampler=sampler, steps=steps, options=chosen, seed=seed,
                               device=device, progress=progress, precision=precision, backend=backend,
                               constraints=request)

@@ -87,17 +87,20 @@ def sample_to_file(run_dir: Path, out: Path, *, obs: str = "home", n: int = 100,
     """``motioncomp sample``: load a run (``backend``: see :mod:`motioncomp.commands.backends`), resolve ``obs``,
     sample with ``sampler`` and its ``options`` (the fields of its options dataclass) and save a trajectory set
     at ``out``; ``constraints``: sample the policy times them and record the scene (:mod:`motioncomp.commands.scenes`)."""
-    from motioncomp.commands.backends import backend_device, load_expert
+    from motioncomp.commands.backends import backend_device, load_expert, settle_backend
     from motioncomp.sampling.obs import resolve_obs
     from motioncomp.commands.scenes import candidate_starts, constrained, constrained_record, keep_best
     from motioncomp.sampling.rollout import sample_policy
 
     _check_steps(n, steps)
     check_options(sampler, options or {})
-    policy = load_expert(run_dir, backend_device(device, backend, precision), backend)
+    dev = backend_device(device, backend, precision)
+    policy = load_expert(run_dir, dev, backend)
     k = 1 if constraints is None else constraints.select
     check_memory(sampling_bytes(n * k, policy.config["model"]), f"sampling --n {n}", "sample in smaller batches")
     q0 = candidate_starts(resolve_obs(obs, n, seed, dof=policy.representation.dof), constraints)
+    backend, (policy,), precision = settle_backend(backend, [policy], [run_dir], dev, precision, sampler,
+                                                   constraints is not None)
     den, end = (None, None) if constraints is None else constrained(policy, policy, constraints, q0, seed, sampler)
     ts = sample_policy(policy, q0, sampler=sampler, steps=steps, seed=seed, options=options, progress=progress,
                        precision=precision, meta={"run_dir": str(Path(run_dir).resolve()), "obs": obs}
@@ -156,7 +159,7 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
     """
     import torch
 
-    from motioncomp.commands.backends import backend_device, load_expert
+    from motioncomp.commands.backends import backend_device, load_expert, settle_backend
     from motioncomp.sampling.composition import Composition
     from motioncomp.sampling.obs import resolve_obs
 
@@ -170,11 +173,17 @@ def compose_policies(runs: Sequence[Path], weights: Sequence[float] | None = Non
         weights, mode = weights_from_fit(weights_from, runs, weights, mode)
     weights = [1.0] * len(runs) if weights is None else list(weights)
     dev = backend_device(device, backend, precision)
-    comp = Composition([load_expert(r, dev, backend) for r in runs], weights, mode, names=[str(r) for r in runs])
+    names = [str(r) for r in runs]
+    comp = Composition([load_expert(r, dev, backend, len(runs) == 1) for r in runs], weights, mode, names=names)
     k = 1 if constraints is None else constraints.select
     check_memory(sampling_bytes(n * k, comp.denoisers[0].config["model"], len(runs), int(options.get("particles", 1))),
                  f"composing --n {n}", "sample in smaller batches")
     q0 = resolve_obs(obs, n, seed, dof=comp.denoisers[0].representation.dof)
+    chosen, experts, precision = settle_backend(backend, comp.denoisers, runs, dev, precision, sampler,
+                                                constraints is not None)
+    if any(a is not b for a, b in zip(experts, comp.denoisers)):  # auto swapped a run for its ONNX export
+        comp = Composition(experts, weights, mode, names=names)
+    backend = chosen
     generator = torch.Generator().manual_seed(seed)
     meta = composition_meta(comp, runs, weights, sampler=sampler, steps=steps, seed=seed, obs=obs, n=n)
     meta["precision"] = precision

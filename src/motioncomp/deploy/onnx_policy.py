@@ -31,7 +31,7 @@ class _Sizes(torch.nn.Module):
         self.parameterisation = parameterisation
 
 
-def _session(path: Path, threads: int):
+def _session(path: Path, threads: int, spinning: bool):
     try:
         import onnxruntime as ort
     except ImportError:
@@ -39,6 +39,8 @@ def _session(path: Path, threads: int):
     options = ort.SessionOptions()
     options.intra_op_num_threads = threads
     options.inter_op_num_threads = 1
+    # A composition's experts take turns: an idle session's spinning threads would steal the busy one's cores.
+    options.add_session_config_entry("session.intra_op.allow_spinning", "1" if spinning else "0")
     try:
         return ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
     except Exception as e:  # onnxruntime raises its own exception types for unreadable models
@@ -46,9 +48,10 @@ def _session(path: Path, threads: int):
 
 
 class OnnxPolicy(Policy):
-    """ε(x, t | q0) from ``model.onnx`` in ``directory`` (written by ``motioncomp export RUN --format onnx``)."""
+    """ε(x, t | q0) from ``model.onnx`` in ``directory`` (written by ``motioncomp export RUN --format onnx``);
+    ``spinning``: the session's threads wait busily between calls (fastest alone, not beside other sessions)."""
 
-    def __init__(self, directory: Path, threads: int | None = None):
+    def __init__(self, directory: Path, threads: int | None = None, spinning: bool = True):
         directory = Path(directory)
         if not is_onnx_dir(directory):
             raise MotioncompError(f"{directory} is not an ONNX export (write one with: motioncomp export RUN "
@@ -58,7 +61,7 @@ class OnnxPolicy(Policy):
         super().__init__(sizes, Schedule(ScheduleConfig.from_dict(config["schedule"])),
                          Representation.from_dict(config["representation"]), config, "cpu")
         self.directory = directory
-        self.session = _session(directory / MODEL_FILE, threads or torch.get_num_threads())
+        self.session = _session(directory / MODEL_FILE, threads or torch.get_num_threads(), spinning)
 
     def eps(self, x: torch.Tensor, t: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
         """Predicted noise for x (B, L, dof) at steps t (B,) (or a scalar) given q0 ``obs`` ((B, dof) or (1, dof))."""

@@ -203,7 +203,8 @@ class Engine:
                 "--weights", ",".join(repr(float(w)) for w in req.weights), "--mode", req.mode,
                 "--sampler", req.sampler, "--steps", str(req.steps), "--n", str(req.n), "--seed", str(req.seed),
                 "--obs", self.obs_argument(req, out), "--device", self.device, "--precision", self.precision,
-                "--threads", str(torch.get_num_threads()), *self.constraint_arguments(req, out)]
+                "--threads", str(torch.get_num_threads()), "--backend", "torch",  # the explorer samples in torch
+                *self.constraint_arguments(req, out)]
         return shlex.join(argv)
 
     def save(self, req: Request, out: Path) -> str:
