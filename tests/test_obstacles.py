@@ -17,8 +17,8 @@ from motioncomp.runtime.errors import MotioncompError
 from motioncomp.scene.arm import min_clearance
 from motioncomp.scene import Box, Scene, Sphere
 from motioncomp.scene.collide import SceneChecker
-from motioncomp.scene.generate import (BOX_HALF, SPHERE_RADIUS, ScenePlan, arc_point, clutter_scene, path_distance,
-                                       path_scene, surface_distance)
+from motioncomp.scene.generate import (BOX_HALF, MIN_INNER, SPHERE_RADIUS, ScenePlan, arc_point, clutter_scene,
+                                       path_distance, path_scene, surface_distance)
 
 H = 16  # test_constraints' horizon
 
@@ -39,10 +39,11 @@ def test_path_scenes_sit_on_the_path_between_30_and_80_percent_and_repeat_from_t
             c = np.asarray(o.center)
             assert path_distance(path, c) <= 0.02 + 1e-9
             assert lo[1] - 0.02 - 1e-9 <= c[1] <= hi[1] + 0.02 + 1e-9  # the line runs along y
-            if isinstance(o, Sphere):
-                assert SPHERE_RADIUS[0] <= o.radius <= SPHERE_RADIUS[1]
+            if isinstance(o, Sphere):  # as drawn, or shrunk to fit beside the arm, never below MIN_INNER
+                assert min(MIN_INNER, SPHERE_RADIUS[0]) - 1e-12 <= o.radius <= SPHERE_RADIUS[1]
             else:
-                assert all(BOX_HALF[0] <= h <= BOX_HALF[1] for h in o.half_extents)
+                assert min(o.half_extents) >= min(MIN_INNER, BOX_HALF[0]) - 1e-12
+                assert all(h <= BOX_HALF[1] for h in o.half_extents)
             assert not SceneChecker(Scene((o,))).touching(q0)
 
 
@@ -268,3 +269,26 @@ def test_median_ratios_are_not_dominated_by_one_scene():
     assert ratio_interval(num, den, n_boot=200)["value"] == pytest.approx(1020.0 / 11.0)
     iv = median_interval([1.0, 2.0, np.nan, 3.0], n_boot=200)
     assert iv["value"] == 2.0 and iv["n"] == 3 and 1.0 <= iv["low"] <= 2.0 <= iv["high"] <= 3.0
+
+
+def test_a_short_path_gets_obstacles_shrunk_to_fit_beside_the_hand_at_its_start_and_end():
+    """A 14 cm hand path (a base-joint swing) leaves no room for the drawn sizes between the start and end poses;
+    shrunk ones fit, stay on the path and free at both poses, and none is below MIN_INNER."""
+    from motioncomp.scene import generate as gen
+    from motioncomp.scene.arm import min_clearance
+
+    q0 = home_qpos()
+    q = q0 + np.linspace(0, 1, 40)[:, None] * np.array([0.25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    path = default_fk().ee(q)
+    scenes = [path_scene(np.random.default_rng(seed), path, q0, q_end=q[-1]) for seed in range(4)]
+    assert all(s.obstacles for s in scenes)
+    for s in scenes:
+        assert not SceneChecker(Scene(s.obstacles)).touching(q0)
+        assert float(min_clearance(Scene(s.obstacles), torch.as_tensor(q[-1]))) > 0
+        for o in s.obstacles:
+            inner = o.radius if isinstance(o, Sphere) else min(o.half_extents)
+            assert inner >= MIN_INNER - 1e-12 and path_distance(path, np.asarray(o.center)) <= 0.02 + 1e-9
+    import unittest.mock
+
+    with unittest.mock.patch.object(gen, "SHRINK", (1.0,)):  # without shrinking: nothing fits
+        assert not any(path_scene(np.random.default_rng(seed), path, q0, q_end=q[-1]).obstacles for seed in range(4))

@@ -1,6 +1,7 @@
 """Seeded scenes around a skill's path: obstacles on its median end-effector path, or clutter beside it.
 
-``path_scene``: 1 to 3 obstacles (spheres of radius 3 to 6 cm, axis-aligned boxes of half-extent 2 to 5 cm)
+``path_scene``: 1 to 3 obstacles (spheres of radius 3 to 6 cm, axis-aligned boxes of half-extent 2 to 5 cm,
+each shrunk by steps of 0.8 while it touches the arm at the start or end pose, down to :data:`MIN_INNER`)
 whose centres lie within ``offset`` of the median end-effector path between 30% and 80% of its arc length,
 plus a table plane below the start. ``clutter_scene``: 4 to 8 such obstacles whose surfaces stay between
 ``gap`` and ``gap + 0.12`` m from every point of that path (near it, not on it). Neither checks collisions
@@ -22,6 +23,8 @@ SPHERE_RADIUS = (0.03, 0.06)
 BOX_HALF = (0.02, 0.05)
 PATH_SPAN = (0.3, 0.8)  # fraction of the median path's arc length where path obstacles sit
 END_GAP = 0.02  # an obstacle's surface stays this far from the path's start and end points
+SHRINK = (1.0, 0.8, 0.64, 0.512, 0.4096)  # scales a drawn path obstacle tries before it is rejected
+MIN_INNER = 0.015  # m: no path obstacle shrinks below this inner radius
 MIN_PATH = 0.05  # m: a start whose median path is shorter gets no scene (the skill barely moves there)
 TABLE_BELOW = 0.05  # the table sits this far below the lowest point of the median path (never above z = 0)
 
@@ -54,6 +57,13 @@ def _shape(rng: np.random.Generator, center: np.ndarray, name: str):
     if rng.random() < 0.5:
         return Sphere(tuple(center), float(rng.uniform(*SPHERE_RADIUS)), name=name)
     return Box(tuple(center), tuple(float(h) for h in rng.uniform(*BOX_HALF, size=3)), name=name)
+
+
+def _scaled(o, factor: float):
+    """The obstacle ``o`` with its radius or half-extents times ``factor``, about the same centre."""
+    if isinstance(o, Sphere):
+        return Sphere(o.center, o.radius * factor, name=o.name)
+    return Box(o.center, tuple(h * factor for h in o.half_extents), name=o.name)
 
 
 def _size(o) -> float:
@@ -108,9 +118,12 @@ def path_scene(rng: np.random.Generator, path: np.ndarray, q0: np.ndarray, plan:
             break
         direction = rng.normal(size=3)
         centre = arc_point(path, rng.uniform(*PATH_SPAN)) + plan.offset * rng.random() * direction / np.linalg.norm(direction)
-        o = _shape(rng, centre, f"obstacle_{len(out)}")
-        if ends_clear(o, path) and (q_end is None or free_at(o, q_end, spheres=True)) and free_at(o, q0):
-            out.append(o)
+        drawn = _shape(rng, centre, f"obstacle_{len(out)}")
+        # A short path leaves little room between the hand at its start and end poses: shrink before rejecting.
+        for o in (_scaled(drawn, f) for f in SHRINK if _inner(drawn) * f >= MIN_INNER or f == 1.0):
+            if ends_clear(o, path) and (q_end is None or free_at(o, q_end, spheres=True)) and free_at(o, q0):
+                out.append(o)
+                break
     return Scene(tuple(out), table_below(path))
 
 
