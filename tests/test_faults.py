@@ -123,6 +123,27 @@ def _write_in_child(path: Path, spec: str, seed: int, fault: str) -> int:
                           env=env, timeout=120).returncode
 
 
+def test_a_stopped_pools_manager_thread_race_is_dropped_and_other_thread_errors_still_reported(monkeypatch):
+    """stop_pool kills the workers and cancels the queue; CPython's manager thread may then try to fail a cancelled
+    future (InvalidStateError, a traceback after Ctrl-C in one CI run). That one error of that thread is dropped."""
+    import threading
+    from concurrent.futures import InvalidStateError, ProcessPoolExecutor
+
+    from motioncomp.runtime import workers
+
+    pool = ProcessPoolExecutor(1)
+    pool.submit(time.sleep, 30)
+    manager = pool._executor_manager_thread
+    workers.stop_pool(pool)
+    reported = []
+    monkeypatch.setattr(workers, "_previous_hook", lambda args: reported.append((args.thread, args.exc_type)))
+    for thread, exc in ((manager, InvalidStateError("CANCELLED")), (manager, ValueError("a real bug")),
+                        (threading.current_thread(), InvalidStateError("elsewhere"))):
+        threading.excepthook(threading.ExceptHookArgs((type(exc), exc, None, thread)))
+    assert threading.excepthook is workers._quiet_stopped_managers
+    assert reported == [(manager, ValueError), (threading.current_thread(), InvalidStateError)]
+
+
 def test_a_fault_point_fires_at_its_nth_hit_with_its_signal(tmp_path, monkeypatch):
     """In-process and fast: SIGINT (Python's KeyboardInterrupt) instead of a kill, on the second dataset write only."""
     from motioncomp.runtime import faults

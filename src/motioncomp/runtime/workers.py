@@ -15,6 +15,8 @@ import signal
 import sys
 import threading
 import time
+import weakref
+from concurrent.futures import InvalidStateError
 
 PR_SET_PDEATHSIG = 1
 POLL_S = 0.5
@@ -40,8 +42,29 @@ def guard_worker(parent: int) -> None:
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
 
 
+_STOPPED: "weakref.WeakSet[threading.Thread]" = weakref.WeakSet()  # manager threads of the pools stop_pool ended
+_previous_hook = threading.excepthook
+
+
+def _quiet_stopped_managers(args) -> None:
+    """``threading.excepthook`` that drops the ``InvalidStateError`` a stopped pool's manager thread can raise.
+
+    CPython's manager thread, finding the killed workers, sets an exception on every pending future, and one that
+    ``shutdown(cancel_futures=True)`` cancelled a moment earlier refuses it (a race in concurrent.futures.process,
+    seen as a traceback after Ctrl-C). Those futures are gone with the pool; any other error still prints."""
+    if args.thread in _STOPPED and issubclass(args.exc_type, InvalidStateError):
+        return
+    _previous_hook(args)
+
+
 def stop_pool(pool) -> None:
     """Kill a ``ProcessPoolExecutor``'s workers and drop its queued work, without waiting for it."""
+    global _previous_hook
+    manager = getattr(pool, "_executor_manager_thread", None)
+    if manager is not None:
+        _STOPPED.add(manager)
+        if threading.excepthook is not _quiet_stopped_managers:
+            _previous_hook, threading.excepthook = threading.excepthook, _quiet_stopped_managers
     processes = list(getattr(pool, "_processes", {}).values())
     for p in processes:
         if p.is_alive():
