@@ -3,9 +3,9 @@
 ``torch`` loads a run directory (``motioncomp train``); ``onnxruntime`` loads an ONNX export
 directory (``motioncomp export RUN --format onnx``) as an
 :class:`~motioncomp.deploy.onnx_policy.OnnxPolicy`, on the CPU, in fp32. ``auto`` takes run directories
-and evaluates them in ONNX Runtime where that is faster (:func:`resolve_backend`: on the CPU, in fp32, without
-constraints, for samplers that need no energy, with onnxruntime installed), from an export cached beside the
-weights (:mod:`motioncomp.deploy.onnx_cache`); anywhere else in torch.
+and evaluates them in ONNX Runtime where that is faster (:func:`settle_backend`: one policy, on the CPU, in
+fp32, without constraints, for samplers that need no energy, with onnxruntime installed), from an export cached
+beside the weights (:mod:`motioncomp.deploy.onnx_cache`); anywhere else in torch.
 """
 
 from __future__ import annotations
