@@ -77,6 +77,7 @@ def reproduce(
     address: str | None = None,
     ray_cpus: int | None = None,
     train_cpus: int = 1,
+    jobs: int | None = None,
     plan_only: bool = False,
 ) -> None:
     """Reproduce the paper: generate the datasets, train the policies, compose, evaluate, plot, render, report.
@@ -92,15 +93,19 @@ def reproduce(
         out: Output directory.
         only: Run only these experiments (comma-separated: toy2d, table1, table2, fig4, fig5; table3 = fig4,fig5).
         device: auto (cuda, then mps, then cpu), cpu, cuda, ...
-        progress: Show progress bars inside the stages.
-        threads: torch CPU threads (default: OMP_NUM_THREADS if set, else the cores other processes leave free).
+        progress: Show progress bars inside the stages (with --jobs 1; side by side, a stage logs its start and end).
+        threads: torch CPU threads of stages run one after another (--jobs 1; default: OMP_NUM_THREADS if set, else
+            the cores other processes leave free).
         samplers: Samplers of the compositions, comma-separated (default: the preset's, ddpm,ula), from ddpm, ddim,
             ula, uhmc, smc; each with its defaults (docs/samplers.md). Stages already run are reused.
         report_only: Only re-render report.md and report.html from OUT/results.json; runs no stage.
-        executor: local (stages one after another in this process) or ray (stages in parallel as Ray tasks).
+        executor: local (this machine: stages side by side, --jobs at once) or ray (stages as Ray tasks).
         address: The Ray cluster to use (host:port from `ray start --head`, or auto); default: a local Ray.
         ray_cpus: CPUs of the local Ray (default: all cores).
         train_cpus: CPUs and torch threads per training task on Ray without a GPU.
+        jobs: Stages at once on the local executor, each in its own process with one torch thread (default: one a
+            core on a CPU, so two policies train side by side on 2 cores; 1 on a GPU or with --threads). 1: one
+            after another in this process, with --threads.
         plan_only: Print the plan's critical path and speed-up bounds for 1-16 workers from the stage times
             recorded in OUT (a finished run); runs no stage.
     """
@@ -123,7 +128,7 @@ def reproduce(
 
     result = run(preset=preset, out=out, only=only, device=device, progress=progress,
                  threads=threads, samplers=samplers, executor=executor, address=address, ray_cpus=ray_cpus,
-                 train_cpus=train_cpus)
+                 train_cpus=train_cpus, jobs=jobs)
     ran = sum(s == "ran" for s in result["stages"].values())
     print(f"report: {result['report_md']} and {result['report_html']} (results: {result['results']}); "
           f"{ran} stages ran, {len(result['stages']) - ran} reused, {result['seconds']:.1f} s")
@@ -139,12 +144,14 @@ def train_many(
     address: str | None = None,
     ray_cpus: int | None = None,
     train_cpus: int = 1,
+    jobs: int | None = None,
     progress: bool = True,
 ) -> None:
     """Train a skill library: a policy per primitive spec (demonstrations generated) or dataset directory.
 
     Each skill's run directory is OUT/policies/<spec or dataset name> (its demonstrations: OUT/data/...). A rerun
-    skips finished skills and resumes interrupted ones; with --executor ray they train in parallel.
+    skips finished skills and resumes interrupted ones. Skills train side by side, one a core (--jobs), or as Ray
+    tasks (--executor ray).
 
     Args:
         specs: Primitive specs (e.g. reach+x circle-yz) or dataset directories (copied, named by their folder).
@@ -152,10 +159,12 @@ def train_many(
         preset: The reproduce preset whose demonstrations, model and training steps each skill gets.
         steps: Training steps instead of the preset's.
         device: auto (cuda, then mps, then cpu), cpu, cuda, ...
-        executor: local (one skill after another in this process) or ray (in parallel as Ray tasks).
+        executor: local (this machine, --jobs skills at once) or ray (in parallel as Ray tasks).
         address: The Ray cluster to use (host:port from `ray start --head`, or auto); default: a local Ray.
         ray_cpus: CPUs of the local Ray (default: all cores).
         train_cpus: CPUs and torch threads per training task on Ray without a GPU.
+        jobs: Stages at once on the local executor, one torch thread each (default: one a core on a CPU, 1 on a GPU;
+            1: one after another in this process).
         progress: Show progress bars inside the stages.
     """
     from motioncomp.commands.outputs import hold_outputs
@@ -164,7 +173,7 @@ def train_many(
     hold_outputs([("--out", out)], lambda: check_train_many(specs, out))  # a stage cache, as reproduce's
     from motioncomp.study.skills import train_many as run
 
-    result = run(specs, out, preset, steps, device, executor, address, ray_cpus, train_cpus, progress)
+    result = run(specs, out, preset, steps, device, executor, address, ray_cpus, train_cpus, progress, jobs=jobs)
     ran = sum(s == "ran" for s in result["stages"].values())
     print(f"{len(result['runs'])} skills in {out}/policies; {ran} stages ran, "
           f"{len(result['stages']) - ran} reused, {result['seconds']:.1f} s")

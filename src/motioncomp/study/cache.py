@@ -89,6 +89,12 @@ def _read(path: Path) -> dict | None:
         return None
 
 
+def read_record(d: Path, h: str) -> dict | None:
+    """The ``stage.json`` in stage directory ``d`` if it exists and records hash ``h``, else None."""
+    rec = _read(Path(d) / STAGE_FILE)
+    return rec if rec is not None and rec.get("hash") == h else None
+
+
 class Pipeline:
     """Runs stages in order under ``root``, reusing those whose hash matches their record."""
 
@@ -136,8 +142,7 @@ class Pipeline:
 
     def record(self, key: str) -> dict | None:
         """The ``stage.json`` of ``key`` if it exists AND matches the current hash, else None."""
-        rec = _read(self.root / key / STAGE_FILE)
-        return rec if rec is not None and rec.get("hash") == self.hash(key) else None
+        return read_record(self.root / key, self.hash(key))
 
     # -- running -------------------------------------------------------------------------------
     def _append_log(self, **entry) -> None:

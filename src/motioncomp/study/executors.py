@@ -19,23 +19,30 @@ continues from the cache). Ray does not retry a task whose worker died: the stag
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Iterable, Literal
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.study.cache import Pipeline, Stage, execute_stage, resumes
+from motioncomp.study.lanes import ForkLanes, default_jobs
 from motioncomp.study.raycluster import check_cluster_storage, import_ray, probe_address, start_ray
+from motioncomp.study.scheduler import Backend, is_generation, one_line, run_ready  # noqa: F401 (one_line: re-exported)
 
 EXECUTORS = ("local", "ray")
 ExecutorName = Literal["local", "ray"]
-GENERATION_PREFIXES = ("data/", "gt/")
 DEVICE_PREFIXES = ("samples/", "fewshot/")  # stages that run policies on the study's device
 SHARED_GPU = 0.25  # of one GPU for such a stage on CUDA: Ray hides the GPUs from a task that asks for none
 
 
 class LocalExecutor:
-    """Runs the stages one after another in this process (the pipeline's own order)."""
+    """Runs the stages on this machine: one after another in this process (``jobs`` 1), or ``jobs`` at once in
+    forked processes of one torch thread each (:mod:`motioncomp.study.lanes`)."""
 
     device: str = "cpu"  # unused: the stages run wherever this process runs
+
+    def __init__(self, jobs: int = 1, gen_cpus: int = 1):
+        if jobs <= 0:
+            raise MotioncompError(f"--jobs must be > 0, got {jobs}")
+        self.jobs, self.gen_cpus = jobs, gen_cpus
 
     def __enter__(self) -> LocalExecutor:
         return self
@@ -44,8 +51,10 @@ class LocalExecutor:
         return None
 
     def run(self, pipeline: Pipeline, tags: dict[str, str]) -> dict[str, dict]:
-        """Run (or reuse) the stages named by ``tags`` in order; returns their records."""
-        return pipeline.run_in_order(tags)
+        """Run (or reuse) the stages named by ``tags``: in order, or side by side where the dependencies allow."""
+        if self.jobs == 1:
+            return pipeline.run_in_order(tags)
+        return run_ready(pipeline, tags, ForkLanes(self.jobs, self.gen_cpus))
 
 
 def stage_resources(st: Stage, device: str, train_cpus: int, gen_cpus: int) -> tuple[dict[str, float], int]:
@@ -54,7 +63,7 @@ def stage_resources(st: Stage, device: str, train_cpus: int, gen_cpus: int) -> t
         if device.startswith("cuda"):
             return {"num_cpus": 1, "num_gpus": 1}, 1
         return {"num_cpus": train_cpus}, train_cpus
-    if st.key.startswith(GENERATION_PREFIXES):
+    if is_generation(st.key):
         return {"num_cpus": gen_cpus}, 1
     if st.key.startswith(DEVICE_PREFIXES) and device.startswith("cuda"):
         return {"num_cpus": 1, "num_gpus": SHARED_GPU}, 1
@@ -66,18 +75,6 @@ def _run_remote(root: str, st: Stage, h: str, resume: bool, progress: bool, summ
 
     torch.set_num_threads(threads)
     return execute_stage(Path(root), st, h, resume, progress, summaries)
-
-
-def one_line(error: BaseException) -> str:
-    """A task's error as one line: the stage's own exception, or what happened to its worker."""
-    cause = getattr(error, "cause", None)
-    if isinstance(cause, BaseException):
-        error = cause
-    name = type(error).__name__
-    if name in ("WorkerCrashedError", "NodeDiedError", "OutOfMemoryError", "TaskCancelledError"):
-        return f"its Ray worker died ({name}: killed, out of memory or node lost)"
-    text = (str(error).strip().splitlines() or [""])[0]
-    return text if isinstance(error, MotioncompError) else f"{name}: {text}"
 
 
 class RayExecutor:
@@ -113,67 +110,66 @@ class RayExecutor:
 
     def run(self, pipeline: Pipeline, tags: dict[str, str]) -> dict[str, dict]:
         """Run (or reuse) the stages named by ``tags``, in parallel where the dependencies allow."""
-        ray = import_ray()
-        task = ray.remote(max_retries=0)(_run_remote)
-        records: dict[str, dict] = {}
-        failed: dict[str, str] = {}
-        todo: list[str] = []
-        for key, tag in tags.items():
-            rec = pipeline.record(key)
-            if rec is not None:
-                pipeline.reuse(key, tag)
-                records[key] = rec
-            else:
-                todo.append(key)
-        running: dict[Any, str] = {}
-        blocked: set[str] = set()
-        try:
-            while todo or running:
-                for key in list(todo):
-                    deps = pipeline.stages[key].deps
-                    if any(d in failed or d in blocked for d in deps):
-                        todo.remove(key)
-                        blocked.add(key)
-                    elif all(d in records for d in deps):
-                        todo.remove(key)
-                        running[self._submit(task, pipeline, key, tags[key], records)] = key
-                if not running:
-                    break
-                ready, _ = ray.wait(list(running), num_returns=1)
-                for ref in ready:
-                    key = running.pop(ref)
-                    try:
-                        records[key] = ray.get(ref)
-                        pipeline.finish(records[key], tags[key])
-                    except Exception as e:  # the stage's own error or its worker's death, reported per stage
-                        failed[key] = one_line(e)
-                        pipeline.fail(key, tags[key], failed[key])
-        finally:
-            for ref in running:
-                ray.cancel(ref, force=True)
-        if failed:
-            names = "; ".join(f"'{pipeline.stages[k].label}': {err}" for k, err in failed.items())
-            raise MotioncompError(f"{len(failed)} stage(s) failed ({names}); {len(blocked)} stage(s) depending on them "
-                                  f"did not run; the others finished: rerun to continue from the cache")
-        return {k: records[k] for k in tags}
+        return run_ready(pipeline, tags, _RayTasks(self))
 
-    def _submit(self, task: Any, pipeline: Pipeline, key: str, tag: str, records: dict[str, dict]) -> Any:
-        st, h = pipeline.stages[key], pipeline.hash(key)
+
+class _RayTasks(Backend):
+    """The scheduler's backend on Ray: one task a stage, Ray's resources decide what runs at once."""
+
+    def __init__(self, executor: RayExecutor):
+        self.ex, self.ray = executor, import_ray()
+        self.task = self.ray.remote(max_retries=0)(_run_remote)
+
+    def fits(self, key: str, running: Iterable[str]) -> bool:
+        """Always: Ray queues a task until its resources are free."""
+        return True
+
+    def start(self, pipeline: Pipeline, key: str, tag: str, summaries: dict[str, dict]) -> Any:
+        """Submit stage ``key`` as a Ray task with its resource request."""
+        st, h, ex = pipeline.stages[key], pipeline.hash(key), self.ex
         resume = resumes(pipeline.root, st, h)
         pipeline.begin(st, h, tag, resume)
-        resources, threads = stage_resources(st, self.device, self.train_cpus, self.gen_cpus)
-        summaries = {d: records[d].get("summary") or {} for d in st.deps}
-        return task.options(**resources).remote(str(pipeline.root), st, h, resume, pipeline.progress, summaries,
-                                                threads)
+        resources, threads = stage_resources(st, ex.device, ex.train_cpus, ex.gen_cpus)
+        return self.task.options(**resources).remote(str(pipeline.root), st, h, resume, pipeline.progress, summaries,
+                                                     threads)
+
+    def wait(self, handles: list[Any]) -> list[tuple[Any, dict | None, str | None]]:
+        """The first task to end, with its record or its one-line error."""
+        ready, _ = self.ray.wait(handles, num_returns=1)
+        out = []
+        for ref in ready:
+            try:
+                out.append((ref, self.ray.get(ref), None))
+            except Exception as e:  # the stage's own error or its worker's death, reported per stage
+                out.append((ref, None, one_line(e)))
+        return out
+
+    def cancel(self, handles: list[Any]) -> None:
+        """Cancel the tasks still running."""
+        for ref in handles:
+            self.ray.cancel(ref, force=True)
 
 
 def make_executor(name: str, address: str | None = None, cpus: int | None = None, device: str = "cpu",
-                  train_cpus: int = 1, gen_cpus: int = 1, root: Path | None = None) -> LocalExecutor | RayExecutor:
-    """The executor called ``name`` (``local`` or ``ray``); a context manager that starts and stops Ray."""
+                  train_cpus: int = 1, gen_cpus: int = 1, root: Path | None = None, jobs: int | None = None,
+                  threads: int | None = None) -> LocalExecutor | RayExecutor:
+    """The executor called ``name`` (``local`` or ``ray``); a context manager that starts and stops Ray.
+
+    ``local``: ``jobs`` stages at once in processes of one torch thread (None: one a usable core on a CPU under
+    Linux, :func:`~motioncomp.study.lanes.default_jobs`; 1, and whenever ``threads`` is given: in this process).
+    """
     if name == "local":
         if address is not None:
             raise MotioncompError("--address needs --executor ray")
-        return LocalExecutor()
+        if jobs is not None and jobs <= 0:
+            raise MotioncompError(f"--jobs must be > 0, got {jobs}")
+        if jobs is not None and jobs > 1 and threads is not None:
+            raise MotioncompError("--threads sets the threads of stages run one after another: pass --jobs 1 with it "
+                                  "(side by side, each stage has one thread)")
+        jobs = (1 if threads is not None else default_jobs(device)) if jobs is None else jobs
+        return LocalExecutor(jobs, gen_cpus)
+    if jobs is not None:
+        raise MotioncompError("--jobs needs --executor local (Ray decides what runs at once)")
     if name == "ray":
         return RayExecutor(address, cpus, device, train_cpus, gen_cpus, root)
     raise MotioncompError(f"unknown executor '{name}' (valid: {', '.join(EXECUTORS)})")

@@ -175,9 +175,6 @@ def run_setting(prior, q0: np.ndarray, family: str, n_scenes: int, draws: int, s
 def save_setting(out: Path, families: dict[str, tuple]) -> dict:
     """Write each family's scenes (``scenes.json``: starts and scene files), samples (``q.npz``: per method, plus
     the reference draw) and judgements (``judged.json``: per method, with seconds and evaluations per sample)."""
-    import io
-
-    from motioncomp.runtime.files import atomic_write_bytes, atomic_write_json
     from motioncomp.scene.files import scene_to_dict
 
     scenes, arrays, judged = {}, {}, {}
@@ -189,6 +186,27 @@ def save_setting(out: Path, families: dict[str, tuple]) -> dict:
         judged[fam] = {k: {**res["judged"][k], "seconds": r.seconds / len(sc), "eps_evals": r.eps_evals,
                            "guidance_step_rad": r.guidance_step,
                            "cost_evals": r.cost_evals} for k, r in runs.items()}
+    return _write_setting(out, scenes, judged, arrays)
+
+
+def join_settings(out: Path, dirs: Sequence[Path]) -> dict:
+    """Join the files :func:`save_setting` wrote into each of ``dirs`` (one family each) into ``out``, in order."""
+    from motioncomp.runtime.files import read_json
+
+    scenes, judged, arrays = {}, {}, {}
+    for d in dirs:
+        scenes.update(read_json(Path(d) / "scenes.json"))
+        judged.update(read_json(Path(d) / "judged.json"))
+        with np.load(Path(d) / "q.npz") as q:
+            arrays.update({k: q[k] for k in q.files})
+    return _write_setting(out, scenes, judged, arrays)
+
+
+def _write_setting(out: Path, scenes: dict, judged: dict, arrays: dict) -> dict:
+    import io
+
+    from motioncomp.runtime.files import atomic_write_bytes, atomic_write_json
+
     atomic_write_json(out / "scenes.json", scenes)
     atomic_write_json(out / "judged.json", judged)
     buf = io.BytesIO()

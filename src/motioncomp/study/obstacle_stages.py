@@ -1,5 +1,5 @@
-"""The obstacle study's stages: one per setting (scenes, every method's samples, judgements) and its physics
-videos in the scenes (see :mod:`motioncomp.study.experiments.obstacles`)."""
+"""The obstacle study's stages: one per setting and scene family (scenes, every method's samples, judgements),
+one per setting joining its families, and its physics videos in the scenes (see :mod:`motioncomp.study.experiments.obstacles`)."""
 
 from __future__ import annotations
 
@@ -17,15 +17,20 @@ RUN_CODE = ("motioncomp.study.obstacle_runs", "motioncomp.constraints", "motionc
 VIDEO_METHODS = ("raw", "ours ula")
 
 
-def setting_stage(study, setting: str) -> str:
-    """The stage of one setting of a :class:`~motioncomp.study.plan.Study`: ``scenes.json``, ``q.npz``, ``judged.json``."""
+def family_plan(p) -> list[tuple[str, int, tuple[str, ...]]]:
+    """``(family, scenes, methods)`` of every scene family a setting runs under preset ``p``, in the report's order."""
+    plan = [("path", p.obstacle_scenes, METHODS), ("clutter", p.clutter_scenes, CLUTTER_METHODS)]
+    return plan + [(fam, p.family_scenes, FAMILY_METHODS) for fam in ("shelf", "field", "wall") if p.family_scenes]
+
+
+def _family_stage(study, setting: str, k: int, family: str, n: int, names: tuple[str, ...]) -> str:
+    """The stage of one family of one setting: its scenes, every method's samples and the judgements."""
     p = study.preset
     specs, weights, tol, mode = SETTINGS[setting]
     q0, runs = study.initial_states(), [study.policy(s) for s in specs]
-    cfg = {"setting": setting, "specs": list(specs), "weights": list(weights), "mode": mode, "tolerance": tol,
-           "scenes": p.obstacle_scenes, "families": p.family_scenes, "clutter": p.clutter_scenes,
-           "draws": p.obstacle_draws,
-           "steps": p.sampling_steps, "ula": dict(p.ula), "seed": study.seed(NAME, setting),
+    cfg = {"setting": setting, "family": family, "specs": list(specs), "weights": list(weights), "mode": mode,
+           "tolerance": tol, "scenes": n, "methods": list(names), "draws": p.obstacle_draws,
+           "steps": p.sampling_steps, "ula": dict(p.ula), "seed": study.seed(NAME, setting) + k,
            "code": code_hash(*RUN_CODE)}
 
     def run(ctx: StageContext) -> dict:
@@ -33,16 +38,26 @@ def setting_stage(study, setting: str) -> str:
 
         prior = o.load_prior([ctx.path(r) for r in runs], weights, mode)
         starts = np.load(ctx.path(q0) / Q0_FILE)
-        fams = {}
-        plan = [("path", cfg["scenes"], METHODS), ("clutter", cfg["clutter"], CLUTTER_METHODS)]
-        plan += [(fam, cfg["families"], FAMILY_METHODS) for fam in ("shelf", "field", "wall") if cfg["families"]]
-        for k, (fam, n, names) in enumerate(plan):
-            fams[fam] = o.run_setting(prior, starts, fam, n, cfg["draws"], cfg["seed"] + k, cfg["steps"], cfg["ula"],
-                                      tol, names)
-        return {"scenes": o.save_setting(ctx.dir, fams)}
+        result = o.run_setting(prior, starts, family, n, cfg["draws"], cfg["seed"], cfg["steps"], cfg["ula"], tol,
+                               names)
+        return {"scenes": o.save_setting(ctx.dir, {family: result})}
 
-    return study.pipeline.add(Stage(f"{NAME}/{setting}", f"obstacle study {setting}", cfg, run,
+    return study.pipeline.add(Stage(f"{NAME}/{setting}-{family}", f"obstacle study {setting} ({family})", cfg, run,
                                     deps=(q0, *runs)))
+
+
+def setting_stage(study, setting: str) -> str:
+    """The stage of one setting of a :class:`~motioncomp.study.plan.Study`: ``scenes.json``, ``q.npz``,
+    ``judged.json`` of all its families, joined from one stage a family (so the families run side by side)."""
+    fams = [_family_stage(study, setting, k, fam, n, names) for k, (fam, n, names) in enumerate(family_plan(study.preset))]
+    cfg = {"setting": setting, "code": code_hash("motioncomp.study.obstacle_runs")}
+
+    def run(ctx: StageContext) -> dict:
+        from motioncomp.study import obstacle_runs as o
+
+        return {"scenes": o.join_settings(ctx.dir, [ctx.path(f) for f in fams])}
+
+    return study.pipeline.add(Stage(f"{NAME}/{setting}", f"obstacle study {setting}", cfg, run, deps=tuple(fams)))
 
 
 def video_stage(study, setting: str, key: str, k: int) -> str:

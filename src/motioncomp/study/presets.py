@@ -24,7 +24,7 @@ from pathlib import Path
 from motioncomp.runtime.errors import MotioncompError
 
 # Training steps per policy in the quick preset (docs/presets.md).
-QUICK_TRAINING = 2000
+QUICK_TRAINING = 1400
 
 # Annealed ULA options of the quick preset (docs/presets.md).
 QUICK_ULA = {"mcmc_steps": 4}

@@ -134,7 +134,7 @@ def _report_stage(pipeline: Pipeline, study: Study, results: dict[str, str], mac
 def reproduce(preset: str = "quick", out: str | Path = "runs/paper", only: str | None = None,
               device: str = "auto", progress: bool = True, threads: int | None = None, log=None,
               samplers: str | None = None, executor: str = "local", address: str | None = None,
-              ray_cpus: int | None = None, train_cpus: int = 1) -> dict:
+              ray_cpus: int | None = None, train_cpus: int = 1, jobs: int | None = None) -> dict:
     """Run (or resume) the study with ``preset`` into ``out``; returns paths, per-stage status and seconds.
 
     ``only`` restricts the run to some experiments (comma-separated: toy2d, table1, table2, fig4,
@@ -142,17 +142,21 @@ def reproduce(preset: str = "quick", out: str | Path = "runs/paper", only: str |
     replaces the preset's samplers of the compositions; stages of samplers already run are reused. ``threads`` sets torch's CPU threads for the run (restored
     afterwards; None: the cores other processes leave free, :func:`motioncomp.runtime.threads.use_threads`).
     ``log`` receives the per-stage progress lines (default stderr). ``executor`` runs the stages:
-    ``local`` in this process, in order; ``ray`` as Ray tasks in parallel, on the cluster at
-    ``address`` or on a local Ray with ``ray_cpus`` CPUs, training with ``train_cpus`` CPUs and
-    threads per policy (:mod:`motioncomp.study.executors`).
+    ``local`` on this machine, ``jobs`` stages at once (None: one a usable core on a CPU, one on a GPU;
+    1: in this process, in order); ``ray`` as Ray tasks in parallel, on the cluster at ``address`` or on a
+    local Ray with ``ray_cpus`` CPUs, training with ``train_cpus`` CPUs and threads per policy
+    (:mod:`motioncomp.study.executors`).
     """
+    from motioncomp.runtime.device import resolve_device
+
     import torch
 
     if threads is not None and threads <= 0:
         raise MotioncompError(f"threads must be > 0, got {threads}")
     chosen = select_experiments(only)
     p = get_preset(preset, samplers)  # bad names fail before anything runs
-    runner = make_executor(executor, address, ray_cpus, device, train_cpus, p.gen_workers, Path(out))
+    dev = str(resolve_device(device))
+    runner = make_executor(executor, address, ray_cpus, dev, train_cpus, p.gen_workers, Path(out), jobs, threads)
     before = torch.get_num_threads()
     use_threads(threads, progress)
     try:

@@ -118,11 +118,12 @@ def _check_args(specs: list[str], steps: int | None) -> None:
 
 def train_many(specs: list[str], out: str | Path, preset: str = "quick", steps: int | None = None,
                device: str = "auto", executor: str = "local", address: str | None = None,
-               ray_cpus: int | None = None, train_cpus: int = 1, progress: bool = True, log=None) -> dict:
+               ray_cpus: int | None = None, train_cpus: int = 1, progress: bool = True, log=None,
+               jobs: int | None = None) -> dict:
     """Generate and train one policy per spec of ``specs`` under ``out`` (resumable); returns the run dirs.
 
     ``preset`` (a reproduce preset) sets the demonstrations, the model and the training steps
-    (``steps`` overrides them); ``executor``, ``address``, ``ray_cpus`` and ``train_cpus`` are
+    (``steps`` overrides them); ``executor``, ``address``, ``ray_cpus``, ``train_cpus`` and ``jobs`` are
     :func:`motioncomp.study.reproduce.reproduce`'s.
     """
     from motioncomp.runtime.device import resolve_device
@@ -131,7 +132,8 @@ def train_many(specs: list[str], out: str | Path, preset: str = "quick", steps: 
     t0 = time.perf_counter()
     dev = str(resolve_device(device))
     pipeline = Pipeline(Path(out), progress=progress, log=log)
-    runner = make_executor(executor, address, ray_cpus, dev, train_cpus, get_preset(preset).gen_workers, Path(out))
+    runner = make_executor(executor, address, ray_cpus, dev, train_cpus, get_preset(preset).gen_workers, Path(out),
+                           jobs)
     with runner:  # Ray connects (or fails) before the planning
         keys = plan_skills(pipeline, specs, preset, dev, steps)
         pipeline.run(list(keys.values()), executor=runner)
