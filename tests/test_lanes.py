@@ -78,13 +78,10 @@ def test_a_child_that_dies_is_named_with_its_exit_code(tmp_path):
     assert p.status["d"] == "ran" and not (tmp_path / "b" / STAGE_FILE).exists()
 
 
-def test_generation_stages_take_their_workers_lanes_and_a_lone_stage_always_fits():
-    lanes = ForkLanes(jobs=2, gen_cpus=2)
-    assert lanes.lanes("data/reach+x") == 2 and lanes.lanes("gt/reach+x/draw0") == 2
-    assert lanes.lanes("policies/reach+x") == 1
-    assert lanes.fits("data/reach+x", []) and not lanes.fits("data/reach+x", ["policies/a"])
-    assert lanes.fits("policies/b", ["policies/a"]) and not lanes.fits("policies/c", ["policies/a", "policies/b"])
-    assert ForkLanes(jobs=1, gen_cpus=4).lanes("data/x") == 1
+def test_every_stage_takes_one_lane():
+    lanes = ForkLanes(jobs=2)
+    assert lanes.fits("data/reach+x", []) and lanes.fits("data/reach+x", ["policies/a"])  # generation too
+    assert not lanes.fits("policies/c", ["policies/a", "gt/b/draw0"])
 
 
 def test_jobs_default_to_the_cores_on_a_cpu_and_one_elsewhere(monkeypatch):
@@ -132,3 +129,14 @@ def test_ctrl_c_saves_both_side_by_side_trainings_and_the_rerun_resumes_them(tmp
         steps = [json.loads(line)["step"] for line in f.read_text().splitlines()]
         assert steps == sorted(set(steps)) and steps[-1] == STEPS  # one log, no step twice
         assert json.loads((f.parent / STAGE_FILE).read_text())["summary"]["step"] == STEPS
+
+
+def test_the_scheduler_starts_training_inputs_then_trainings_then_the_costliest():
+    from motioncomp.study.scheduler import _priority
+
+    p = Pipeline(Path("/nonexistent"), progress=False, log=lambda s: None)
+    for st in (_stage("cheap"), Stage("big", "big", {}, lambda ctx: {}, meta={"cost": 50}),
+               Stage("mid", "mid", {}, lambda ctx: {}, meta={"cost": 5}), _stage("data/x"),
+               Stage("policies/x", "train x", {}, lambda ctx: {}, deps=("data/x",), resumable=True)):
+        p.add(st)
+    assert sorted(p.stages, key=_priority(p, list(p.stages))) == ["data/x", "policies/x", "big", "mid", "cheap"]

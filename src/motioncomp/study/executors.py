@@ -25,9 +25,10 @@ from motioncomp.runtime.errors import MotioncompError
 from motioncomp.study.cache import Pipeline, Stage, execute_stage, resumes
 from motioncomp.study.lanes import ForkLanes, default_jobs
 from motioncomp.study.raycluster import check_cluster_storage, import_ray, probe_address, start_ray
-from motioncomp.study.scheduler import Backend, is_generation, one_line, run_ready  # noqa: F401 (one_line: re-exported)
+from motioncomp.study.scheduler import Backend, one_line, run_ready  # noqa: F401 (one_line: re-exported)
 
 EXECUTORS = ("local", "ray")
+GENERATION_PREFIXES = ("data/", "gt/")  # stages that run worker processes of their own
 ExecutorName = Literal["local", "ray"]
 DEVICE_PREFIXES = ("samples/", "fewshot/")  # stages that run policies on the study's device
 SHARED_GPU = 0.25  # of one GPU for such a stage on CUDA: Ray hides the GPUs from a task that asks for none
@@ -39,10 +40,10 @@ class LocalExecutor:
 
     device: str = "cpu"  # unused: the stages run wherever this process runs
 
-    def __init__(self, jobs: int = 1, gen_cpus: int = 1):
+    def __init__(self, jobs: int = 1):
         if jobs <= 0:
             raise MotioncompError(f"--jobs must be > 0, got {jobs}")
-        self.jobs, self.gen_cpus = jobs, gen_cpus
+        self.jobs = jobs
 
     def __enter__(self) -> LocalExecutor:
         return self
@@ -54,7 +55,7 @@ class LocalExecutor:
         """Run (or reuse) the stages named by ``tags``: in order, or side by side where the dependencies allow."""
         if self.jobs == 1:
             return pipeline.run_in_order(tags)
-        return run_ready(pipeline, tags, ForkLanes(self.jobs, self.gen_cpus))
+        return run_ready(pipeline, tags, ForkLanes(self.jobs))
 
 
 def stage_resources(st: Stage, device: str, train_cpus: int, gen_cpus: int) -> tuple[dict[str, float], int]:
@@ -63,7 +64,7 @@ def stage_resources(st: Stage, device: str, train_cpus: int, gen_cpus: int) -> t
         if device.startswith("cuda"):
             return {"num_cpus": 1, "num_gpus": 1}, 1
         return {"num_cpus": train_cpus}, train_cpus
-    if is_generation(st.key):
+    if st.key.startswith(GENERATION_PREFIXES):
         return {"num_cpus": gen_cpus}, 1
     if st.key.startswith(DEVICE_PREFIXES) and device.startswith("cuda"):
         return {"num_cpus": 1, "num_gpus": SHARED_GPU}, 1
@@ -167,7 +168,7 @@ def make_executor(name: str, address: str | None = None, cpus: int | None = None
             raise MotioncompError("--threads sets the threads of stages run one after another: pass --jobs 1 with it "
                                   "(side by side, each stage has one thread)")
         jobs = (1 if threads is not None else default_jobs(device)) if jobs is None else jobs
-        return LocalExecutor(jobs, gen_cpus)
+        return LocalExecutor(jobs)
     if jobs is not None:
         raise MotioncompError("--jobs needs --executor local (Ray decides what runs at once)")
     if name == "ray":

@@ -3,8 +3,9 @@
 The local executor's parallel mode (:class:`ForkLanes`, a :class:`~motioncomp.study.scheduler.Backend`).
 ``jobs`` lanes run at once, each stage in a child forked from this process (so it sees the planned
 pipeline as it is, with no pickling) with one torch thread (GNU OpenMP deadlocks in a forked child
-that starts a pool of threads once its parent has had one); a generation stage, which runs
-its own worker processes, takes ``gen_cpus`` lanes. The study's networks are small, so a second
+that starts a pool of threads once its parent has had one). Every stage takes one lane, a generation
+stage too, though it runs worker processes of its own: those stages are short, and one that waited for
+two free lanes would wait for the end of the run. The study's networks are small, so a second
 thread buys a stage little and a second lane nearly doubles the work done (docs/presets.md,
 "Stages side by side"). A child reports its stage's
 one-line error through a pipe; one that dies without a word (killed, out of memory) is reported
@@ -28,7 +29,7 @@ from typing import Any, Iterable
 from motioncomp.runtime.threads import usable_cores
 from motioncomp.runtime.workers import guard_worker
 from motioncomp.study.cache import Pipeline, execute_stage, read_record, resumes
-from motioncomp.study.scheduler import Backend, is_generation, one_line
+from motioncomp.study.scheduler import Backend, one_line
 
 GRACE_S = 30.0  # for a child to save and leave after SIGTERM, before it is killed
 # Imported once here before the first fork, so that no child pays for them: torch._dynamo alone takes 2.3 s, and
@@ -71,21 +72,16 @@ def _message(conn: Any) -> str | None:
 class ForkLanes(Backend):
     """``jobs`` lanes of forked children with one torch thread each (see the module docstring)."""
 
-    def __init__(self, jobs: int, gen_cpus: int = 1):
+    def __init__(self, jobs: int):
         for name in WARM:
             importlib.import_module(name)
-        self.jobs, self.gen_cpus = jobs, gen_cpus
+        self.jobs = jobs
         self.ctx = multiprocessing.get_context("fork")
         self.children: dict[int, tuple[Any, Any, Pipeline, str, str]] = {}  # sentinel -> process, pipe, ...
 
-    def lanes(self, key: str) -> int:
-        """The lanes stage ``key`` takes: its worker processes for a generation stage, else one."""
-        return min(self.gen_cpus, self.jobs) if is_generation(key) else 1
-
     def fits(self, key: str, running: Iterable[str]) -> bool:
-        """Whether ``key``'s lanes are free beside ``running`` (a stage alone always fits)."""
-        used = sum(self.lanes(k) for k in running)
-        return used == 0 or used + self.lanes(key) <= self.jobs
+        """Whether a lane is free beside the stages ``running``."""
+        return len(list(running)) < self.jobs
 
     def start(self, pipeline: Pipeline, key: str, tag: str, summaries: dict[str, dict]) -> Any:
         """Fork a child that runs stage ``key``; its process sentinel is the handle."""

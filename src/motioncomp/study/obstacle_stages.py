@@ -42,8 +42,9 @@ def _family_stage(study, setting: str, k: int, family: str, n: int, names: tuple
                                names)
         return {"scenes": o.save_setting(ctx.dir, {family: result})}
 
+    # the cost hint starts the biggest families first when stages run side by side (study.scheduler)
     return study.pipeline.add(Stage(f"{NAME}/{setting}-{family}", f"obstacle study {setting} ({family})", cfg, run,
-                                    deps=(q0, *runs)))
+                                    deps=(q0, *runs), meta={"cost": n * len(names)}))
 
 
 def setting_stage(study, setting: str) -> str:

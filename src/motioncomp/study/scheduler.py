@@ -17,14 +17,6 @@ from motioncomp.runtime.errors import MotioncompError
 from motioncomp.study.cache import Pipeline
 
 
-GENERATION_PREFIXES = ("data/", "gt/")  # stages that run their own worker processes
-
-
-def is_generation(key: str) -> bool:
-    """Whether stage ``key`` generates demonstrations (with worker processes of its own)."""
-    return key.startswith(GENERATION_PREFIXES)
-
-
 def one_line(error: BaseException) -> str:
     """A task's error as one line: the stage's own exception, or what happened to its worker."""
     cause = getattr(error, "cause", None)
@@ -58,12 +50,18 @@ class Backend(ABC):
 
 
 def _priority(pipeline: Pipeline, keys: list[str]):
-    """Sort key: what the training stages need, then the trainings (the longest stages), then the rest; each in
-    planning order (inputs first, so a generation stage, which takes several lanes, is not held up by a training)."""
+    """Sort key: what the training stages need, then the trainings (the longest stages), then the rest, the
+    costliest first (a stage's ``meta["cost"]``, a relative estimate; 0 without), then in planning order. Inputs
+    come before the trainings, so a generation stage, which takes several lanes, is not held up by a training."""
     order = {k: i for i, k in enumerate(keys)}
     training = [k for k in keys if pipeline.stages[k].resumable]
     first = set(training) | {d for k in training for d in pipeline.closure([k])}
-    return lambda key: (key not in first, pipeline.stages[key].resumable, order[key])
+
+    def key_of(key: str) -> tuple:
+        st = pipeline.stages[key]
+        return key not in first, st.resumable, -float(st.meta.get("cost", 0)), order[key]
+
+    return key_of
 
 
 def run_ready(pipeline: Pipeline, tags: dict[str, str], backend: Backend) -> dict[str, dict]:
