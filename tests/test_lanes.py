@@ -140,3 +140,17 @@ def test_the_scheduler_starts_training_inputs_then_trainings_then_the_costliest(
                Stage("policies/x", "train x", {}, lambda ctx: {}, deps=("data/x",), resumable=True)):
         p.add(st)
     assert sorted(p.stages, key=_priority(p, list(p.stages))) == ["data/x", "policies/x", "big", "mid", "cheap"]
+
+
+def test_a_lane_runs_its_native_thread_pools_at_one_thread(tmp_path):
+    def run(ctx):
+        import threadpoolctl
+        import torch
+
+        return {"pools": sorted({p["num_threads"] for p in threadpoolctl.threadpool_info()}),
+                "torch": torch.get_num_threads()}
+
+    p = Pipeline(tmp_path, progress=False, log=lambda s: None)
+    p.add(Stage("a", "a", {}, run))
+    summary = p.run(executor=LocalExecutor(jobs=2))["a"]["summary"]
+    assert summary == {"pools": [1], "torch": 1}  # two OpenBLAS threads in each of two lanes ran 8x slower

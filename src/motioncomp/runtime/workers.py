@@ -3,8 +3,9 @@
 :func:`guard_worker` runs first in every pool worker: on Linux it asks the kernel to SIGKILL the
 worker when its parent dies (``prctl(PR_SET_PDEATHSIG)``), elsewhere (and as a back-up) a daemon
 thread polls the parent's pid; the worker ignores SIGINT, which the terminal sends to the whole
-process group, so only the parent handles Ctrl-C. :func:`stop_pool` ends a pool's workers now
-instead of waiting for their queued work, for the parent's error and interrupt paths.
+process group, so only the parent handles Ctrl-C; and its native thread pools run at one thread.
+:func:`stop_pool` ends a pool's workers now instead of waiting for their queued work, for the parent's
+error and interrupt paths.
 """
 
 from __future__ import annotations
@@ -29,8 +30,22 @@ def _watch_parent(parent: int) -> None:
         time.sleep(POLL_S)
 
 
+def one_thread() -> None:
+    """Limit this process's native thread pools (OpenBLAS, OpenMP; torch's too, when imported) to one thread.
+
+    A worker is one of several processes sharing the cores: two processes whose OpenBLAS each spins two threads
+    on 2 cores ran small matrix products 8 times slower than one alone (docs/presets.md, "Stages side by side")."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(1)
+
+
 def guard_worker(parent: int) -> None:
-    """Make this worker process exit when process ``parent`` dies, and leave SIGINT to the parent."""
+    """Make this worker process exit when process ``parent`` dies, leave SIGINT to the parent, and run its native
+    thread pools at one thread (:func:`one_thread`)."""
+    one_thread()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
         try:

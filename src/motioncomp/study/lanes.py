@@ -48,10 +48,7 @@ def default_jobs(device: str) -> int:
 def _child(root: str, pipeline: Pipeline, key: str, h: str, resume: bool, summaries: dict, conn: Any,
            parent: int) -> None:
     os.setpgrp()  # out of the terminal's group: Ctrl-C reaches the parent only, whose SIGTERM is then the one signal
-    guard_worker(parent)  # die with the parent
-    import torch
-
-    torch.set_num_threads(1)
+    guard_worker(parent)  # die with the parent; one thread for torch, OpenBLAS and OpenMP
     try:
         execute_stage(Path(root), pipeline.stages[key], h, resume, False, summaries)
         conn.send(None)
