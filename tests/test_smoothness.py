@@ -139,3 +139,26 @@ def test_study_durations_time_every_path_once():
     assert row["reference"] == "g"
     assert row["duration_ratio"] == pytest.approx(np.median(other) / np.median(first))
     assert smoothness.note({"duration_paths": None}).endswith("all trajectories of each.")
+
+
+def test_study_durations_kept_in_a_store_are_read_by_a_later_process(tmp_path, monkeypatch):
+    from motioncomp.study import smoothness
+
+    q = polynomial_paths(np.random.default_rng(3).uniform(-0.2, 0.2, (4, 7)), states=17)
+    monkeypatch.setattr(smoothness, "_MEMO", type(smoothness._MEMO)())
+    first = smoothness.set_durations(TrajectorySet(q=q), None, tmp_path)
+    (stored,) = tmp_path.glob("*.npy")
+    np.testing.assert_array_equal(np.load(stored), first)
+    monkeypatch.setattr(smoothness, "_MEMO", type(smoothness._MEMO)())  # a fresh process: only the file is left
+
+    def not_again(q):
+        raise AssertionError("timed again")
+
+    monkeypatch.setattr(smoothness, "time_optimal_durations", not_again)
+    np.testing.assert_array_equal(smoothness.set_durations(TrajectorySet(q=q.copy()), None, tmp_path), first)
+    with pytest.raises(AssertionError, match="timed again"):  # another set, or the same under other code: timed
+        smoothness.set_durations(TrajectorySet(q=q[:2]), None, tmp_path)
+    stored.write_bytes(b"torn")  # a damaged file is timed anew, not trusted
+    monkeypatch.setattr(smoothness, "_MEMO", type(smoothness._MEMO)())
+    with pytest.raises(AssertionError, match="timed again"):
+        smoothness.set_durations(TrajectorySet(q=q), None, tmp_path)

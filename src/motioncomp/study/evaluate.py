@@ -25,7 +25,7 @@ from typing import Sequence
 from motioncomp.runtime.files import atomic_write_json
 from motioncomp.study.cache import StageContext, source_hash
 from motioncomp.study.layout import RESULT_FILE, load_set
-from motioncomp.study.smoothness import smoothness_rows
+from motioncomp.study.smoothness import STORE, smoothness_rows
 
 
 def evaluation_code(module: ModuleType) -> str:
@@ -44,7 +44,8 @@ def evaluate(ctx: StageContext, module: ModuleType, config: dict, sets: dict[str
     files = [f for v in videos if (f := ctx.summary(v)["file"]) is not None]  # None: a video with nothing to show
     numbers = module.measure(ctx, loaded, config)
     if hasattr(module, "pairs"):
-        numbers["smoothness"] = smoothness_rows(loaded, module.pairs(config), config["duration_paths"])
+        numbers["smoothness"] = smoothness_rows(loaded, module.pairs(config), config["duration_paths"],
+                                                ctx.root / STORE)
     entry = {
         **module.report(numbers, config),
         "figures": [ctx.rel(Path(p)) for p in module.figures(ctx, loaded, numbers, config)],

@@ -19,7 +19,8 @@ from motioncomp.study.claims import claim
 from motioncomp.study.experiments import modes, table1, table2
 from motioncomp.study.figures import ratio_bars
 from motioncomp.study.plan import Evaluation, Study
-from motioncomp.study.smoothness import note as ratio_note, smoothness_rows
+from motioncomp.study.smoothness import STORE, smoothness_rows
+from motioncomp.study.smoothness import note as ratio_note
 
 NAME = "executability"
 TITLE = "Executability: smoothness, time-optimal duration and physics execution of every sampled set"
@@ -74,7 +75,7 @@ def measure(ctx: StageContext, sets: dict, config: dict) -> dict:
     paths = config["exec_paths"]
     labels = [f"{row['experiment']}: {row['set']}" for row in config["rows"]]
     smooth = smoothness_rows(sets, {lab: row["refs"] for lab, row in zip(labels, config["rows"])},
-                             config["duration_paths"])
+                             config["duration_paths"], ctx.root / STORE)
     out = []
     for lab, row in zip(labels, config["rows"]):
         sm = smooth[lab]
