@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any, Iterable, Literal
 
 from motioncomp.runtime.errors import MotioncompError
-from motioncomp.study.cache import Pipeline, Stage, execute_stage, resumes
+from motioncomp.study.cache import Pipeline, Stage, execute_stage
 from motioncomp.study.lanes import ForkLanes, default_jobs
 from motioncomp.study.raycluster import check_cluster_storage, import_ray, probe_address, start_ray
 from motioncomp.study.scheduler import Backend, one_line, run_ready  # noqa: F401 (one_line: re-exported)
@@ -125,11 +125,9 @@ class _RayTasks(Backend):
         """Always: Ray queues a task until its resources are free."""
         return True
 
-    def start(self, pipeline: Pipeline, key: str, tag: str, summaries: dict[str, dict]) -> Any:
+    def start(self, pipeline: Pipeline, key: str, h: str, resume: bool, summaries: dict[str, dict]) -> Any:
         """Submit stage ``key`` as a Ray task with its resource request."""
-        st, h, ex = pipeline.stages[key], pipeline.hash(key), self.ex
-        resume = resumes(pipeline.root, st, h)
-        pipeline.begin(st, h, tag, resume)
+        st, ex = pipeline.stages[key], self.ex
         resources, threads = stage_resources(st, ex.device, ex.train_cpus, ex.gen_cpus)
         return self.task.options(**resources).remote(str(pipeline.root), st, h, resume, pipeline.progress, summaries,
                                                      threads)
@@ -162,8 +160,6 @@ def make_executor(name: str, address: str | None = None, cpus: int | None = None
     if name == "local":
         if address is not None:
             raise MotioncompError("--address needs --executor ray")
-        if jobs is not None and jobs <= 0:
-            raise MotioncompError(f"--jobs must be > 0, got {jobs}")
         if jobs is not None and jobs > 1 and threads is not None:
             raise MotioncompError("--threads sets the threads of stages run one after another: pass --jobs 1 with it "
                                   "(side by side, each stage has one thread)")

@@ -1,4 +1,4 @@
-"""Stages side by side on one machine: each in a forked process with its own torch threads.
+"""Stages side by side on one machine: each in a forked process with one thread.
 
 The local executor's parallel mode (:class:`ForkLanes`, a :class:`~motioncomp.study.scheduler.Backend`).
 ``jobs`` lanes run at once, each stage in a child forked from this process (so it sees the planned
@@ -28,7 +28,7 @@ from typing import Any, Iterable
 
 from motioncomp.runtime.threads import usable_cores
 from motioncomp.runtime.workers import guard_worker
-from motioncomp.study.cache import Pipeline, execute_stage, read_record, resumes
+from motioncomp.study.cache import Pipeline, execute_stage, read_record
 from motioncomp.study.scheduler import Backend, one_line
 
 GRACE_S = 30.0  # for a child to save and leave after SIGTERM, before it is killed
@@ -80,11 +80,8 @@ class ForkLanes(Backend):
         """Whether a lane is free beside the stages ``running``."""
         return len(list(running)) < self.jobs
 
-    def start(self, pipeline: Pipeline, key: str, tag: str, summaries: dict[str, dict]) -> Any:
+    def start(self, pipeline: Pipeline, key: str, h: str, resume: bool, summaries: dict[str, dict]) -> Any:
         """Fork a child that runs stage ``key``; its process sentinel is the handle."""
-        st, h = pipeline.stages[key], pipeline.hash(key)
-        resume = resumes(pipeline.root, st, h)
-        pipeline.begin(st, h, tag, resume)
         mine, theirs = self.ctx.Pipe(duplex=False)
         proc = self.ctx.Process(target=_child, name=f"stage {key}", daemon=False,
                                 args=(str(pipeline.root), pipeline, key, h, resume, summaries, theirs, os.getpid()))

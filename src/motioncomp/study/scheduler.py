@@ -14,7 +14,7 @@ from abc import ABC, abstractmethod
 from typing import Any, Iterable
 
 from motioncomp.runtime.errors import MotioncompError
-from motioncomp.study.cache import Pipeline
+from motioncomp.study.cache import Pipeline, resumes
 
 
 def one_line(error: BaseException) -> str:
@@ -37,8 +37,9 @@ class Backend(ABC):
         """Whether stage ``key`` may start beside the stages ``running`` (the backend's room)."""
 
     @abstractmethod
-    def start(self, pipeline: Pipeline, key: str, tag: str, summaries: dict[str, dict]) -> Any:
-        """Start stage ``key`` (its dependencies' summaries given); returns a handle for :meth:`wait`."""
+    def start(self, pipeline: Pipeline, key: str, h: str, resume: bool, summaries: dict[str, dict]) -> Any:
+        """Start stage ``key`` of hash ``h`` (resuming its partial output or not; its dependencies' summaries
+        given); returns a handle for :meth:`wait`."""
 
     @abstractmethod
     def wait(self, handles: list[Any]) -> list[tuple[Any, dict | None, str | None]]:
@@ -89,7 +90,10 @@ def run_ready(pipeline: Pipeline, tags: dict[str, str], backend: Backend) -> dic
                 elif all(d in records for d in deps) and backend.fits(key, running.values()):
                     todo.remove(key)
                     summaries = {d: records[d].get("summary") or {} for d in deps}
-                    running[backend.start(pipeline, key, tags[key], summaries)] = key
+                    h = pipeline.hash(key)
+                    resume = resumes(pipeline.root, pipeline.stages[key], h)
+                    pipeline.begin(pipeline.stages[key], h, tags[key], resume)
+                    running[backend.start(pipeline, key, h, resume, summaries)] = key
             if not running:
                 break
             for handle, rec, error in backend.wait(list(running)):
