@@ -125,7 +125,8 @@ def _write_in_child(path: Path, spec: str, seed: int, fault: str) -> int:
 
 def test_a_stopped_pools_manager_thread_race_is_dropped_and_other_thread_errors_still_reported(monkeypatch):
     """stop_pool kills the workers and cancels the queue; CPython's manager thread may then try to fail a cancelled
-    future (InvalidStateError, a traceback after Ctrl-C in one CI run). That one error of that thread is dropped."""
+    future (InvalidStateError, a traceback after Ctrl-C in one CI run). That one error of that thread is dropped,
+    and the thread is joined before stop_pool returns (at exit CPython writes to its wakeup pipe, which it closes)."""
     import threading
     from concurrent.futures import InvalidStateError, ProcessPoolExecutor
 
@@ -135,6 +136,7 @@ def test_a_stopped_pools_manager_thread_race_is_dropped_and_other_thread_errors_
     pool.submit(time.sleep, 30)
     manager = pool._executor_manager_thread
     workers.stop_pool(pool)
+    assert not manager.is_alive()  # joined: interpreter exit cannot race it for its wakeup pipe
     reported = []
     monkeypatch.setattr(workers, "_previous_hook", lambda args: reported.append((args.thread, args.exc_type)))
     for thread, exc in ((manager, InvalidStateError("CANCELLED")), (manager, ValueError("a real bug")),

@@ -73,7 +73,11 @@ def _quiet_stopped_managers(args) -> None:
 
 
 def stop_pool(pool) -> None:
-    """Kill a ``ProcessPoolExecutor``'s workers and drop its queued work, without waiting for it."""
+    """Kill a ``ProcessPoolExecutor``'s workers and drop its queued work, without waiting for it.
+
+    The pool's manager thread is joined (it ends as soon as it sees the killed workers): at interpreter exit
+    CPython wakes every manager through a pipe that a still-running one may close between the check and the
+    write (``OSError: [Errno 9] Bad file descriptor`` after Ctrl-C in one CI run)."""
     global _previous_hook
     manager = getattr(pool, "_executor_manager_thread", None)
     if manager is not None:
@@ -87,3 +91,5 @@ def stop_pool(pool) -> None:
     pool.shutdown(wait=False, cancel_futures=True)
     for p in processes:
         p.join(timeout=1.0)
+    if manager is not None and manager is not threading.current_thread():
+        manager.join(timeout=1.0)
