@@ -214,7 +214,7 @@ def test_a_path_toppra_cannot_time_is_tried_once_more_slower(monkeypatch):
     from motioncomp.robot.limits import fr3_limits
 
     ref = importlib.import_module("motioncomp.execution.reference")
-    real, speeds = ref.time_optimal, []
+    real, speeds = ref.optimal_timing, []
 
     def flaky(path, limits, **kw):
         speeds.append(float(limits.velocity[0] / fr3_limits().velocity[0]))
@@ -222,7 +222,7 @@ def test_a_path_toppra_cannot_time_is_tried_once_more_slower(monkeypatch):
             raise MotioncompError("toppra found no feasible timing for the path under the given limits")
         return real(path, limits, **kw)
 
-    monkeypatch.setattr(ref, "time_optimal", flaky)
+    monkeypatch.setattr(ref, "optimal_timing", flaky)
     path = home_qpos() + np.linspace(0, 0.3, 17)[:, None]
     fails_always = False
     stream, _ = ref.reference(path, fr3_limits(), 1.0)

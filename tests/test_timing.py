@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from motioncomp.robot.limits import FR3_VELOCITY, JointLimits, fr3_limits
-from motioncomp.robot.timing import bang_bang_time, time_optimal, time_optimal_duration
+from motioncomp.robot.timing import bang_bang_time, optimal_timing, time_optimal, time_optimal_duration
 from motioncomp.runtime.errors import MotioncompError
 
 
@@ -43,6 +43,23 @@ def test_speed_scales_duration():
     path = np.linspace(0.0, 0.5, 65)[:, None] * np.ones(7) + (lim.lower + lim.upper) / 2
     t1 = time_optimal_duration(path, lim)
     assert time_optimal_duration(path, lim.scaled(0.5)) == pytest.approx(2 * t1, rel=0.01)
+
+
+def test_a_timing_run_slower_is_toppras_timing_under_the_scaled_limits():
+    """Timing.sample(rate=k) reuses one solve for the limits scaled by k (velocity) and k² (acceleration): the same
+    duration / k and the same states as toppra solved again under them, and within those limits."""
+    lim, k = fr3_limits(), 0.8
+    rng = np.random.default_rng(1)
+    path = (lim.lower + lim.upper) / 2 + np.cumsum(rng.normal(0, 0.02, (33, 7)), axis=0)
+    timing = optimal_timing(path, lim)
+    slow, again = timing.sample(1e-3, k), time_optimal(path, lim.scaled(k), dt=1e-3)
+    assert slow.duration == pytest.approx(timing.duration / k, rel=1e-9)
+    assert slow.duration == pytest.approx(again.duration, rel=1e-6)
+    n = min(len(slow.t), len(again.t))
+    assert np.abs(slow.q[:n] - again.q[:n]).max() < 1e-5
+    assert np.all(np.abs(slow.qd) <= k * lim.velocity * (1 + 1e-3))
+    assert np.all(np.abs(slow.qdd) <= k**2 * lim.acceleration * (1 + 1e-2))
+    assert np.allclose(slow.q[[0, -1]], path[[0, -1]], atol=1e-6)
 
 
 def test_still_path_and_bad_input():

@@ -9,6 +9,7 @@ from motioncomp.execution.reference import stream_jerk
 from motioncomp.execution.rollout import Rollout
 from motioncomp.robot.kinematics import default_fk
 from motioncomp.robot.limits import LIMIT_TOLERANCE, JointLimits
+from motioncomp.scene.mjmodel import contact_pairs
 
 TRACKING_TOLERANCE_M = 5e-3  # largest end-effector tracking error of an executable motion
 WORLD_BODY = 0  # the floor (and anything else fixed in the scene) belongs to the world body
@@ -23,10 +24,10 @@ def contact_kinds(model: mujoco.MjModel, data: mujoco.MjData, obstacles: dict[in
     the geoms ``obstacles`` (a scene's, :func:`motioncomp.scene.mjmodel.scene_geoms`) are neither.
     """
     self_hit = floor_hit = False
-    for c in data.contact[: data.ncon]:
-        if obstacles and (c.geom1 in obstacles or c.geom2 in obstacles):
+    for g1, g2 in contact_pairs(data):
+        if obstacles and (g1 in obstacles or g2 in obstacles):
             continue
-        a, b = model.geom_bodyid[c.geom1], model.geom_bodyid[c.geom2]
+        a, b = model.geom_bodyid[g1], model.geom_bodyid[g2]
         if (a == WORLD_BODY) != (b == WORLD_BODY):
             floor_hit = True
         elif a != WORLD_BODY and model.body_parentid[a] != b and model.body_parentid[b] != a:

@@ -1,6 +1,6 @@
 """The commanded joint stream: a time-optimal timing of a path, made jerk-limited for a 1 kHz controller.
 
-toppra's timing (``motioncomp.robot.timing.time_optimal``) has piecewise-constant path
+toppra's timing (``motioncomp.robot.timing.optimal_timing``) has piecewise-constant path
 acceleration, so its joint accelerations jump: measured on reach+x demonstrations, a peak jerk of
 2·10⁴ to 3·10⁴ rad/s³ in the 1 kHz stream, where the FR3 allows 5000. ``jerk_limited`` averages the
 stream over a window of n control periods: an average of samples within the velocity, acceleration
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from motioncomp.robot.limits import LIMIT_TOLERANCE, JointLimits
-from motioncomp.robot.timing import TimedTrajectory, TimingTooLong, time_optimal
+from motioncomp.robot.timing import TimedTrajectory, Timing, TimingTooLong, optimal_timing
 from motioncomp.runtime.errors import MotioncompError
 
 RETIMINGS = 4  # slower timings tried when a stream overshoots the limits between toppra's grid points
@@ -57,17 +57,16 @@ def overshoot(s: TimedTrajectory, limits: JointLimits, dt: float) -> tuple[float
     return float(v), float(a)
 
 
-def _time_optimal_or_slower(path: np.ndarray, limits: JointLimits, speed: float, dt: float,
-                            max_duration: float | None) -> TimedTrajectory:
-    """:func:`time_optimal` under ``limits.scaled(speed)``; where toppra finds no timing (its LP failed on every
+def _timing_or_slower(path: np.ndarray, limits: JointLimits, speed: float, max_duration: float | None) -> Timing:
+    """:func:`optimal_timing` under ``limits.scaled(speed)``; where toppra finds no timing (its LP failed on every
     grid and knot choice), once more at a speed :data:`FAILURE_SLOWDOWN` lower before the path is called untimeable."""
     try:
-        return time_optimal(path, limits.scaled(speed), dt=dt, max_duration=max_duration)
+        return optimal_timing(path, limits.scaled(speed), max_duration=max_duration)
     except TimingTooLong:
         raise
     except MotioncompError as first:
         try:
-            return time_optimal(path, limits.scaled(speed * (1 - FAILURE_SLOWDOWN)), dt=dt, max_duration=max_duration)
+            return optimal_timing(path, limits.scaled(speed * (1 - FAILURE_SLOWDOWN)), max_duration=max_duration)
         except MotioncompError:
             raise first from None
 
@@ -78,17 +77,20 @@ def reference(path: np.ndarray, limits: JointLimits, speed: float = 1.0, dt: flo
 
     Time-optimal under ``limits.scaled(speed)`` (velocity × s, acceleration × s²), then, with
     ``limit_jerk``, jerk-limited to the scaled jerk limit (× s³). toppra keeps the limits at its grid points
-    only, so a stream that still overshoots them between (by parts per million, or more on a zigzag) is timed
-    again a little slower, up to :data:`RETIMINGS` times, until it keeps them within ``LIMIT_TOLERANCE``; a path
-    toppra cannot time is tried once more a little slower (:func:`_time_optimal_or_slower`). The
-    second value is the peak jerk [rad/s³] of the timing before the jerk limiting, for the record.
-    ``max_duration`` is :func:`~motioncomp.robot.timing.time_optimal`'s.
+    only, so a stream that still overshoots them between (by parts per million, or more on a zigzag) is slowed
+    a little (the same timing run slower, :meth:`Timing.sample`), up to :data:`RETIMINGS` times, until it keeps
+    them within ``LIMIT_TOLERANCE``; a path toppra cannot time is tried once more a little slower
+    (:func:`_timing_or_slower`). The second value is the peak jerk [rad/s³] of the timing before the jerk
+    limiting, for the record. ``max_duration`` is :func:`~motioncomp.robot.timing.optimal_timing`'s.
     """
     if not (np.isfinite(dt) and dt > 0):
         raise MotioncompError(f"the control period must be positive, got {dt}")
     scaled, factor = limits.scaled(speed), 1.0
+    timing = _timing_or_slower(path, limits, speed, max_duration)
     for _ in range(RETIMINGS + 1):
-        timed = _time_optimal_or_slower(path, limits, speed * factor, dt, max_duration)
+        if max_duration is not None and timing.duration / factor > max_duration:
+            raise TimingTooLong(timing.duration / factor, max_duration, timed=True)
+        timed = timing.sample(dt, factor)
         stream = jerk_limited(timed, scaled.jerk, dt) if limit_jerk else timed
         v, a = overshoot(stream, scaled, dt)
         worst = max(v, np.sqrt(a))  # the speed factor that brings both back: velocity ∝ s, acceleration ∝ s²

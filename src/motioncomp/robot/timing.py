@@ -111,28 +111,57 @@ def _toppra(path: np.ndarray, limits: JointLimits, grid_points: int):
     raise MotioncompError("toppra found no feasible timing for the path under the given limits")
 
 
-def time_optimal(path: np.ndarray, limits: JointLimits, dt: float = 1e-3,
-                 grid_points: int = GRID_POINTS, max_duration: float | None = None) -> TimedTrajectory:
-    """The fastest rest-to-rest timing of ``path`` (L+1, dof) under ``limits``, sampled every ``dt`` seconds.
+@dataclass(frozen=True)
+class Timing:
+    """toppra's fastest timing of one path, not yet sampled: ``at(t)`` gives the path's state at time t (None for a
+    path that does not move, which stays at ``rest``) and ``duration`` its length in seconds."""
 
-    A path that does not move gives a single-sample trajectory of duration 0. With ``max_duration``,
-    a path whose timing would last longer raises :class:`TimingTooLong` before it is sampled (and
-    before toppra runs when :func:`duration_lower_bound` already exceeds it).
-    """
+    at: object | None  # toppra's trajectory: at(t), at(t, 1), at(t, 2) are q, qd, qdd
+    rest: np.ndarray
+    duration: float
+
+    def sample(self, dt: float, rate: float = 1.0) -> TimedTrajectory:
+        """The timing sampled every ``dt`` seconds, run at ``rate`` times its speed.
+
+        ``rate`` k < 1 gives the fastest timing under the limits scaled by k (velocity) and k² (acceleration):
+        toppra's problem in (ṡ², s̈) scales by k², so the optimal s(t) becomes s(k t), with no new solve."""
+        if self.at is None:
+            zero = np.zeros((1, len(self.rest)))
+            return TimedTrajectory(np.zeros(1), self.rest[None].copy(), zero, zero.copy())
+        duration = self.duration / rate
+        n = int(np.ceil(duration / dt)) + 1
+        t = np.minimum(np.arange(n) * dt, duration)
+        s = np.minimum(t * rate, self.duration)
+        return TimedTrajectory(t, self.at(s), rate * self.at(s, 1), rate**2 * self.at(s, 2))
+
+
+def optimal_timing(path: np.ndarray, limits: JointLimits, grid_points: int = GRID_POINTS,
+                   max_duration: float | None = None) -> Timing:
+    """The fastest rest-to-rest :class:`Timing` of ``path`` (L+1, dof) under ``limits``.
+
+    With ``max_duration``, a path whose timing would last longer raises :class:`TimingTooLong` (before toppra
+    runs when :func:`duration_lower_bound` already exceeds it)."""
     path = _check_path(path, limits)
-    if not (np.isfinite(dt) and dt > 0):
-        raise MotioncompError(f"the sampling period dt must be positive, got {dt}")
     if np.abs(path - path[0]).max() < 1e-12:
-        zero = np.zeros((1, path.shape[1]))
-        return TimedTrajectory(np.zeros(1), path[:1].copy(), zero, zero.copy())
+        return Timing(None, path[0].copy(), 0.0)
     if max_duration is not None and (bound := duration_lower_bound(path, limits)) > max_duration:
         raise TimingTooLong(bound, max_duration, timed=False)
     traj = _toppra(path, limits, grid_points)
     if max_duration is not None and traj.duration > max_duration:
         raise TimingTooLong(traj.duration, max_duration, timed=True)
-    n = int(np.ceil(traj.duration / dt)) + 1
-    t = np.minimum(np.arange(n) * dt, traj.duration)
-    return TimedTrajectory(t, traj(t), traj(t, 1), traj(t, 2))
+    return Timing(traj, path[0].copy(), float(traj.duration))
+
+
+def time_optimal(path: np.ndarray, limits: JointLimits, dt: float = 1e-3,
+                 grid_points: int = GRID_POINTS, max_duration: float | None = None) -> TimedTrajectory:
+    """The fastest rest-to-rest timing of ``path`` (L+1, dof) under ``limits``, sampled every ``dt`` seconds.
+
+    A path that does not move gives a single-sample trajectory of duration 0. ``max_duration`` is
+    :func:`optimal_timing`'s.
+    """
+    if not (np.isfinite(dt) and dt > 0):
+        raise MotioncompError(f"the sampling period dt must be positive, got {dt}")
+    return optimal_timing(path, limits, grid_points, max_duration).sample(dt)
 
 
 def time_optimal_duration(path: np.ndarray, limits: JointLimits, grid_points: int = GRID_POINTS) -> float:

@@ -71,12 +71,22 @@ def scene_geoms(model: mujoco.MjModel) -> dict[int, str]:
     return out
 
 
+def contact_pairs(data: mujoco.MjData) -> list[tuple[int, int]]:
+    """The geom ids ``(geom1, geom2)`` of each of ``data``'s contacts.
+
+    Read from the contact arrays: iterating ``data.contact[:ncon]`` builds a view per contact and cost 65 us a
+    state even without contacts, 18 times MuJoCo's kinematics and collision of the FR3 scene together."""
+    n = data.ncon
+    if n == 0:
+        return []
+    return list(zip(data.contact.geom1[:n].tolist(), data.contact.geom2[:n].tolist()))
+
+
 def obstacle_contacts(model: mujoco.MjModel, data: mujoco.MjData, geoms: dict[int, str] | None = None) -> list[str]:
     """Names of the obstacles that ``data``'s contacts show touching a robot geom (an empty list: none)."""
     geoms = scene_geoms(model) if geoms is None else geoms
     hit = []
-    for c in data.contact[: data.ncon]:
-        a, b = int(c.geom1), int(c.geom2)
+    for a, b in contact_pairs(data):
         if (a in geoms) == (b in geoms):
             continue
         obstacle, other = (a, b) if a in geoms else (b, a)
@@ -108,9 +118,9 @@ def self_contacts(model: mujoco.MjModel, data: mujoco.MjData, geoms: dict[int, s
     """Whether ``data``'s contacts include one between two robot bodies that are not parent and child (the scene's
     geoms and the world left out): the arm touching itself."""
     geoms = scene_geoms(model) if geoms is None else geoms
-    for c in data.contact[: data.ncon]:
-        a, b = int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])
-        if c.geom1 in geoms or c.geom2 in geoms or a == 0 or b == 0:
+    for g1, g2 in contact_pairs(data):
+        a, b = int(model.geom_bodyid[g1]), int(model.geom_bodyid[g2])
+        if g1 in geoms or g2 in geoms or a == 0 or b == 0:
             continue
         if model.body_parentid[a] != b and model.body_parentid[b] != a:
             return True
