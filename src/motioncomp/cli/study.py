@@ -72,6 +72,7 @@ def reproduce(
     progress: bool = True,
     threads: int | None = None,
     samplers: str | None = None,
+    levels: int | None = None,
     report_only: bool = False,
     executor: Literal["local", "ray"] = "local",
     address: str | None = None,
@@ -98,6 +99,8 @@ def reproduce(
             the cores other processes leave free).
         samplers: Samplers of the compositions, comma-separated (default: the preset's, ddpm,ula), from ddpm, ddim,
             ula, uhmc, smc; each with its defaults (docs/samplers.md). Stages already run are reused.
+        levels: Levels of every composition's reverse chain (default: the preset's, which the report names; fewer
+            are cheaper, docs/presets.md "Levels").
         report_only: Only re-render report.md and report.html from OUT/results.json; runs no stage.
         executor: local (this machine: stages side by side, --jobs at once) or ray (stages as Ray tasks).
         address: The Ray cluster to use (host:port from `ray start --head`, or auto); default: a local Ray.
@@ -123,12 +126,12 @@ def reproduce(
     from motioncomp.commands.outputs import hold_outputs
     from motioncomp.study.presets import check_reproduce
 
-    hold_outputs([("--out", out)], lambda: check_reproduce(out, threads, device, samplers))
+    hold_outputs([("--out", out)], lambda: check_reproduce(out, threads, device, samplers, levels))
     from motioncomp.study.reproduce import reproduce as run
 
     result = run(preset=preset, out=out, only=only, device=device, progress=progress,
                  threads=threads, samplers=samplers, executor=executor, address=address, ray_cpus=ray_cpus,
-                 train_cpus=train_cpus, jobs=jobs)
+                 train_cpus=train_cpus, jobs=jobs, levels=levels)
     ran = sum(s == "ran" for s in result["stages"].values())
     print(f"report: {result['report_md']} and {result['report_html']} (results: {result['results']}); "
           f"{ran} stages ran, {len(result['stages']) - ran} reused, {result['seconds']:.1f} s")

@@ -30,7 +30,7 @@ def _family_stage(study, setting: str, k: int, family: str, n: int, names: tuple
     q0, runs = study.initial_states(), [study.policy(s) for s in specs]
     cfg = {"setting": setting, "family": family, "specs": list(specs), "weights": list(weights), "mode": mode,
            "tolerance": tol, "scenes": n, "methods": list(names), "draws": p.obstacle_draws,
-           "steps": p.sampling_steps, "ula": dict(p.ula), "seed": study.seed(NAME, setting) + k,
+           "steps": p.levels("obstacles"), "ula": dict(p.ula), "seed": study.seed(NAME, setting) + k,
            "code": code_hash(*RUN_CODE)}
 
     def run(ctx: StageContext) -> dict:

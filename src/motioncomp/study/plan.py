@@ -139,20 +139,26 @@ class Study(VideoStages):
         return self.pipeline.add(Stage(layout.ground_truth_key(spec, draw), f"ground truth {spec} (draw {draw})", cfg,
                                        run, deps=(q0,)))
 
-    def samples(self, name: str, specs: Sequence[str], weights: Sequence[float], mode: str, sampler: str) -> str:
+    def samples(self, name: str, specs: Sequence[str], weights: Sequence[float], mode: str, sampler: str,
+                part: str = "tables") -> str:
         """Samples at the held-out initial states from the composition of the policies of ``specs``.
 
         ``sampler`` is a registered sampler (:data:`~motioncomp.sampling.registry.SAMPLERS`; ula takes the
         preset's options) or ``interpolate-config`` (the joint-space baseline, which averages independent
         ddpm samples and needs ``mode="blend"``). One policy with weight 1 is
-        that policy's own samples. ``name`` names the output directory.
+        that policy's own samples. ``name`` names the output directory; ``part`` picks the preset's levels
+        (:meth:`~motioncomp.study.presets.ReproducePreset.levels`), and levels other than the tables' name a
+        stage of their own.
         """
         p = self.preset
+        steps, seed = p.levels(part), self.seed("samples", name, sampler)  # the seed of the name, at any levels
+        if steps != p.levels("tables"):
+            name = f"{name} {steps or 'all'} levels"
         q0 = self.initial_states()
         runs = [self.policy(s) for s in specs]
         options = dict(p.ula) if sampler == "ula" else {}
         cfg = {"specs": list(specs), "weights": [float(w) for w in weights], "mode": mode, "sampler": sampler,
-               "steps": p.sampling_steps, "ula": options, "n": p.n_eval, "seed": self.seed("samples", name, sampler),
+               "steps": steps, "ula": options, "n": p.n_eval, "seed": seed,
                "code": stage_code("sample")}
         if self.precision != "fp32":  # so fp32 stages keep the configs, and cache keys, they had before bf16 existed
             cfg["precision"] = self.precision

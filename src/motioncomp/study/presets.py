@@ -5,8 +5,9 @@
   about a minute and is what the test suite runs.
 - ``quick``: the default, for a 2-core CPU. 250 demonstrations per policy as in the paper, the
   ``cpu`` model preset trained for ``QUICK_TRAINING`` steps (its own default is 1500), 100 held-out
-  initial states per composition, a 50-level sampling grid, a lighter annealed ULA (``QUICK_ULA``)
-  and one sample per sampler in each video, 320x240 tiles.
+  initial states per composition, a ``QUICK_LEVELS``-level sampling grid for the tables (50 for the
+  few-shot and obstacle studies), a lighter annealed ULA (``QUICK_ULA``) and one sample per sampler in each video,
+  320x240 tiles.
 - ``paper``: the DiT-S ``paper`` model preset with long training and the samplers' full default
   settings, 250 evaluation states; meant for a GPU.
 
@@ -28,6 +29,7 @@ QUICK_TRAINING = 1400
 
 # Annealed ULA options of the quick preset (docs/presets.md).
 QUICK_ULA = {"mcmc_steps": 4}
+QUICK_LEVELS = 10  # every table's MMD-FK inside its 50-level interval (docs/presets.md, "Levels")
 
 
 @dataclass(frozen=True)
@@ -41,7 +43,9 @@ class ReproducePreset:
     n_eval: int  # held-out initial states = samples per composition
     batch_size: int | None = None  # None: the model preset's
     samplers: tuple[str, ...] = ("ddpm", "ula")
-    sampling_steps: int | None = None  # levels of the reverse chain (None: all T)
+    sampling_steps: int | None = None  # levels of the reverse chain of the tables' compositions (None: all T)
+    fewshot_steps: int | None = None  # levels of the few-shot study's samples and checks (None: sampling_steps)
+    obstacle_steps: int | None = None  # levels of the obstacle study's samplers (None: sampling_steps)
     ula: dict = field(default_factory=dict)  # options for the ula sampler (empty: its defaults)
     table2_weights: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0)
     mode_weights: tuple[float, float] = (0.5, 0.5)  # fig4/fig5 blend (multi-modal policy, circle)
@@ -61,6 +65,12 @@ class ReproducePreset:
     gen_workers: int = 1  # processes for demonstration generation (output does not depend on it)
     seed: int = 0
 
+    def levels(self, part: str = "tables") -> int | None:
+        """Levels of the reverse chain of one part of the study (``tables``, ``fewshot`` or ``obstacles``): its own
+        field when set, else ``sampling_steps``; None: all T."""
+        own = {"tables": None, "fewshot": self.fewshot_steps, "obstacles": self.obstacle_steps}[part]
+        return self.sampling_steps if own is None else own
+
     def to_dict(self) -> dict:
         """The preset's fields as a JSON-able dict."""
         return dataclasses.asdict(self)
@@ -75,7 +85,8 @@ PRESETS: dict[str, ReproducePreset] = {
         obstacle_draws=4,
     ),
     "quick": ReproducePreset(
-        "quick", n_demos=250, model_preset="cpu", train_steps=QUICK_TRAINING, n_eval=100, sampling_steps=50,
+        "quick", n_demos=250, model_preset="cpu", train_steps=QUICK_TRAINING, n_eval=100, sampling_steps=QUICK_LEVELS,
+        fewshot_steps=50, obstacle_steps=50,
         ula=dict(QUICK_ULA), gen_workers=2, video_samples=1, video_size=(320, 240), video_stride=4,
     ),
     "paper": ReproducePreset(
@@ -106,24 +117,36 @@ def parse_samplers(text: str) -> tuple[str, ...]:
     return names
 
 
-def get_preset(name: str, samplers: str | None = None) -> ReproducePreset:
-    """The preset called ``name`` (with ``samplers``, comma-separated, instead of its own when given);
-    a one-line error lists the valid names."""
+def get_preset(name: str, samplers: str | None = None, levels: int | None = None) -> ReproducePreset:
+    """The preset called ``name``, with ``samplers`` (comma-separated) and ``levels`` (of every composition's reverse
+    chain) instead of its own when given; a one-line error lists the valid names."""
     try:
         preset = PRESETS[name]
     except KeyError:
         raise MotioncompError(f"unknown reproduce preset '{name}' (valid: {', '.join(PRESETS)})") from None
-    return preset if samplers is None else dataclasses.replace(preset, samplers=parse_samplers(samplers))
+    if samplers is not None:
+        preset = dataclasses.replace(preset, samplers=parse_samplers(samplers))
+    if levels is not None:
+        from motioncomp.diffusion.schedule import ScheduleConfig  # the study's policies train on its default T
+
+        T = ScheduleConfig().num_train_timesteps
+        if isinstance(levels, bool) or not isinstance(levels, int) or not 1 <= levels <= T:
+            raise MotioncompError(f"--levels must be a whole number from 1 to {T} (the policies' T), got {levels}")
+        preset = dataclasses.replace(preset, sampling_steps=levels, fewshot_steps=levels, obstacle_steps=levels)
+    return preset
 
 
-def check_reproduce(out: Path, threads: int | None, device: str = "auto", samplers: str | None = None) -> None:
-    """``motioncomp reproduce``: OUT is new, empty or an earlier reproduce output (which it updates); --samplers known."""
+def check_reproduce(out: Path, threads: int | None, device: str = "auto", samplers: str | None = None,
+                    levels: int | None = None) -> None:
+    """``motioncomp reproduce``: OUT is new, empty or an earlier reproduce output (which it updates); --samplers
+    known, --levels a positive whole number."""
     from motioncomp.commands.checks import check_device_name
     from motioncomp.commands.outputs import STUDY, check_out
     from motioncomp.runtime.values import check_threads
 
     if samplers is not None:
         parse_samplers(samplers)
+    get_preset("quick", None, levels)
     check_out(out, STUDY, reuse=True)
     check_threads(threads)
     check_device_name(device)

@@ -64,11 +64,11 @@ def select_experiments(only: str | None) -> list[str]:
     return [e for e in EXPERIMENTS if e in chosen]
 
 
-def plan_study(pipeline: Pipeline, preset: str, device: str,
-               samplers: str | None = None) -> tuple[Study, dict[str, str]]:
-    """Plan every experiment of the study into ``pipeline`` (``samplers``: comma-separated, instead of the
-    preset's); returns the study and each experiment's result key."""
-    study = Study(pipeline, get_preset(preset, samplers), device)
+def plan_study(pipeline: Pipeline, preset: str, device: str, samplers: str | None = None,
+               levels: int | None = None) -> tuple[Study, dict[str, str]]:
+    """Plan every experiment of the study into ``pipeline`` (``samplers``: comma-separated, and ``levels``, instead
+    of the preset's); returns the study and each experiment's result key."""
+    study = Study(pipeline, get_preset(preset, samplers, levels), device)
     study.initial_states()
     return study, {name: study.result(name, PLANS[name][0], PLANS[name][1](study)) for name in EXPERIMENTS}
 
@@ -99,7 +99,8 @@ def _report_stage(pipeline: Pipeline, study: Study, results: dict[str, str], mac
         "preset": p.name, "model preset": p.model_preset, "demonstrations per policy": p.n_demos,
         "training steps per policy": p.train_steps, "network output": f"{parameterisation}-prediction",
         "held-out initial states (samples per composition)": p.n_eval,
-        "samplers": ", ".join(p.samplers), "sampling steps": p.sampling_steps or "T (all levels)",
+        "samplers": ", ".join(p.samplers), "levels (Tables I-III, executability)": p.levels("tables") or "T (all)",
+        "levels (few-shot)": p.levels("fewshot") or "T (all)", "levels (obstacle study)": p.levels("obstacles") or "T (all)",
         "ULA options": ", ".join(f"{k}={v}" for k, v in p.ula.items()) or "sampler defaults",
         "gamma (1/m^2)": DEFAULT_GAMMA,
         "MMD protocol": "paired: every ground truth and noise floor drawn at the samples' own initial states",
@@ -134,12 +135,14 @@ def _report_stage(pipeline: Pipeline, study: Study, results: dict[str, str], mac
 def reproduce(preset: str = "quick", out: str | Path = "runs/paper", only: str | None = None,
               device: str = "auto", progress: bool = True, threads: int | None = None, log=None,
               samplers: str | None = None, executor: str = "local", address: str | None = None,
-              ray_cpus: int | None = None, train_cpus: int = 1, jobs: int | None = None) -> dict:
+              ray_cpus: int | None = None, train_cpus: int = 1, jobs: int | None = None,
+              levels: int | None = None) -> dict:
     """Run (or resume) the study with ``preset`` into ``out``; returns paths, per-stage status and seconds.
 
     ``only`` restricts the run to some experiments (comma-separated: toy2d, table1, table2, fig4,
     fig5, or table3 for fig4+fig5). ``samplers`` (comma-separated registry names, e.g. ``ddpm,ula,smc``)
-    replaces the preset's samplers of the compositions; stages of samplers already run are reused. ``threads`` sets torch's CPU threads for the run (restored
+    replaces the preset's samplers of the compositions; stages of samplers already run are reused. ``levels``
+    replaces the preset's levels of every composition's reverse chain (the report names them). ``threads`` sets torch's CPU threads for the run (restored
     afterwards; None: the cores other processes leave free, :func:`motioncomp.runtime.threads.use_threads`).
     ``log`` receives the per-stage progress lines (default stderr). ``executor`` runs the stages:
     ``local`` on this machine, ``jobs`` stages at once (None: one a usable core on a CPU, one on a GPU;
@@ -154,26 +157,26 @@ def reproduce(preset: str = "quick", out: str | Path = "runs/paper", only: str |
     if threads is not None and threads <= 0:
         raise MotioncompError(f"threads must be > 0, got {threads}")
     chosen = select_experiments(only)
-    p = get_preset(preset, samplers)  # bad names fail before anything runs
+    p = get_preset(preset, samplers, levels)  # bad names fail before anything runs
     dev = str(resolve_device(device))
     runner = make_executor(executor, address, ray_cpus, dev, train_cpus, p.gen_workers, Path(out), jobs, threads)
     before = torch.get_num_threads()
     use_threads(threads, progress)
     try:
         with runner:  # Ray connects (or fails) before the planning
-            return _reproduce(preset, Path(out), chosen, device, progress, log, samplers, runner)
+            return _reproduce(preset, Path(out), chosen, device, progress, log, samplers, runner, levels)
     finally:
         torch.set_num_threads(before)
 
 
 def _reproduce(preset: str, out: Path, chosen: list[str], device: str, progress: bool, log,
-               samplers: str | None, runner: LocalExecutor | RayExecutor) -> dict:
+               samplers: str | None, runner: LocalExecutor | RayExecutor, levels: int | None = None) -> dict:
     from motioncomp.runtime.device import machine_info, resolve_device
 
     t0 = time.perf_counter()
     dev = str(resolve_device(device))
     pipeline = Pipeline(out, progress=progress, log=log)
-    study, result_keys = plan_study(pipeline, preset, dev, samplers)
+    study, result_keys = plan_study(pipeline, preset, dev, samplers, levels)
     keys = [result_keys[e] for e in chosen]
     total = len(pipeline.closure(keys)) + 1
     runner.device = dev

@@ -62,7 +62,7 @@ def plan(study: Study) -> Evaluation:
         keys[f"{tag} gt"], keys[f"{tag} gt2"] = study.ground_truth(spec, 0), study.ground_truth(spec, 1)
         keys[f"{tag} demos"] = fs.demos(study, spec, sizes["k_max"])
         for b in bases:
-            keys[f"policy {b}"] = study.samples(f"policy {b}", [b], [1.0], "product", "ddpm")
+            keys[f"policy {b}"] = study.samples(f"policy {b}", [b], [1.0], "product", "ddpm", part="fewshot")
         if len(bases) == 2:
             oracles[tag] = fs.oracle(study, spec, bases, sizes)
             keys[f"{tag} e"] = fs.method_samples(study, f"fewshot {tag} oracle", oracles[tag], "e", bases)

@@ -69,7 +69,7 @@ def fit(study: Study, target: str, bases: Sequence[str], k: int, draw: int, size
     cfg = _precision(study, {"target": target, "bases": list(bases), "k": k, "draw": draw,
                              "samples_per_state": per_state, "steps": sizes["steps"], "budget": sizes["budget"],
                              "finetune_steps": sizes["finetune_steps"], "scratch": dict(sizes["scratch"]),
-                             "seed": seed, "check": check, "check_steps": study.preset.sampling_steps,
+                             "seed": seed, "check": check, "check_steps": study.preset.levels("fewshot"),
                              "code": _code()})
 
     def run(ctx: StageContext) -> dict:
@@ -93,7 +93,7 @@ def fit(study: Study, target: str, bases: Sequence[str], k: int, draw: int, size
         out["scratch"] = train_from_scratch(paths[0], ts, ctx.dir / SCRATCH_DIR, scratch, study.device)
         out["scratch"] |= scratch.to_dict()
         if check:
-            out["check"] = sampler_check(paths, ts, settings, out["c"]["weights"][0], study.preset.sampling_steps,
+            out["check"] = sampler_check(paths, ts, settings, out["c"]["weights"][0], study.preset.levels("fewshot"),
                                          study.device)
         return out
 
@@ -145,7 +145,7 @@ def oracle(study: Study, target: str, bases: Sequence[str], sizes: dict) -> str:
 def method_samples(study: Study, name: str, source: str, method: str, bases: Sequence[str]) -> str:
     """Samples at the held-out states of method ``method`` (a, s = a', c, d from a fit stage; e from an oracle stage)."""
     p, q0, runs = study.preset, study.initial_states(), [study.policy(b) for b in bases]
-    cfg = _precision(study, {"method": method, "n": p.n_eval, "steps": p.sampling_steps,
+    cfg = _precision(study, {"method": method, "n": p.n_eval, "steps": p.levels("fewshot"),
                              "seed": study.seed("samples", name), "code": stage_code("sample")})
 
     def run(ctx: StageContext) -> dict:
