@@ -2,6 +2,7 @@
 peak is sane."""
 
 import itertools
+import json
 
 import pytest
 
@@ -218,3 +219,27 @@ def test_the_backend_bench_times_every_choice_and_auto_picks_onnxruntime_for_one
             "backends": out}
     rows = [row for row in summary_rows(fake) if row[0].startswith("--backend auto")]
     assert len(rows) == 2 and rows[0][1].startswith("onnxruntime: ")
+
+
+def test_the_reproduce_row_is_the_wall_time_of_the_last_whole_run_from_an_empty_directory(tmp_path):
+    """Stages run side by side, so the stage seconds overstate the wall time; a rerun or an --only run is no
+    measurement of the whole study."""
+    from motioncomp.bench.run import reproduce_timings
+    from motioncomp.bench.summary import summary_rows
+
+    (tmp_path / "results.json").write_text(json.dumps({"meta": {"preset": "quick", "timings": {}, "total_s": 1200.0}}))
+    assert "wall_s" not in reproduce_timings(tmp_path / "results.json")
+    runs = [{"preset": "quick", "whole": True, "reused": 0, "ran": 220, "wall_s": 800.0},
+            {"preset": "quick", "whole": True, "reused": 0, "ran": 220, "wall_s": 650.0},
+            {"preset": "quick", "whole": True, "reused": 220, "ran": 0, "wall_s": 3.0},
+            {"preset": "quick", "whole": False, "reused": 0, "ran": 30, "wall_s": 100.0}]
+    (tmp_path / "runs.jsonl").write_text("".join(json.dumps(r) + "\n" for r in runs))
+    rep = reproduce_timings(tmp_path / "results.json")
+    assert rep["wall_s"] == 650.0 and rep["total_s"] == 1200.0
+    fake = {"peak": {"gflops": 1.0, "threads": 1}, "fk": {"points_configs_per_s": 1.0}, "generate": {"median_s": 1.0},
+            "mmd": {"mmd_fk_median_s": 1.0}, "training_cpu": {"samples_per_s": 1.0, "train_gflops": 1.0,
+                                                              "fraction_of_peak": 0.5, "projected_train_s": 1.0},
+            "eval_cost": {"N2_models_ratio": 1.0, "N3_models_ratio": 1.0}, "sampling": {"trajectories_per_s": {}},
+            "reproduce": rep}
+    row = [r for r in summary_rows(fake) if r[0].startswith("reproduce")][0]
+    assert row[1:] == ("10.8 min (20.0 min of stage time)", "<= 15 min (quick)", "yes")

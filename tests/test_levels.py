@@ -31,8 +31,16 @@ def test_every_interval_of_a_table_is_found_and_checked_against_the_base_runs(tm
     assert (r["cells"], r["inside"]) == (4, 3)
     assert r["outside"] == [("/rows[0]/mmd/B", 0.35, (0.1, 0.3))]  # 0.35 lies above the base interval's 0.3
     assert r["claims"] == 2 and r["claims_changed"] == [("x beats y", True, False)]
-    table = markdown({10: {"table1": r}}, {10: {"sampling_s": 1.5}}, 50)
-    assert "| table1 | 10 | 3 / 4 | x beats y: True -> False | 1.5 |" in table and "50-level" in table
+    table = markdown({10: {"table1": r}}, {10: {"stages_s": 4.0, "sampling_s": 1.5}}, {"table1": 50})
+    assert "| table1 | 50 | 10 | 3 / 4 | x beats y: True -> False | 4.0 (1.5) |" in table
+
+
+def test_the_base_levels_are_the_runs_own_for_each_part(tmp_path):
+    from motioncomp.study.levels import base_levels
+
+    cfg = {"sampling_steps": 10, "fewshot_steps": 50, "obstacle_steps": None}
+    (tmp_path / "results.json").write_text(json.dumps({"meta": {"preset_config": cfg}}))
+    assert [base_levels(tmp_path, e) for e in ("table2", "fewshot", "obstacles")] == [10, 50, 10]
 
 
 def test_levels_reach_every_composition_stage_and_bad_levels_fail_in_one_line(tmp_path):

@@ -157,6 +157,9 @@ def test_second_run_reuses_everything(smoke):
     assert statuses and set(statuses.values()) == {"reused"}
     assert all(p.stat().st_mtime_ns == t for p, t in smoke["mtimes"].items()) and smoke["mtimes"]
     assert smoke["second_s"] < 0.5 * smoke["first_s"]
+    runs = [json.loads(line) for line in (smoke["out"] / "runs.jsonl").read_text().splitlines()]
+    assert [(r["whole"], r["reused"] == 0, r["ran"] == 0) for r in runs] == [(True, True, False), (True, False, True)]
+    assert abs(runs[0]["wall_s"] - smoke["first_s"]) < 0.5 and runs[1]["wall_s"] <= smoke["second_s"]
 
 
 def test_changed_config_reruns_only_downstream(tmp_path):

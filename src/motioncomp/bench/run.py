@@ -30,7 +30,8 @@ COMPOSED_250_TARGET_S = 8.0
 COMPOSED_LEVELS_TARGET_S = 3.0
 EVAL_RATIO_TARGET = 1.15
 TRAIN_PEAK_TARGET = 0.45
-REPRODUCE_TARGET_S = 20 * 60
+REPRODUCE_TARGET_S = 15 * 60  # the quick preset, wall, from an empty run directory
+RUNS_FILE = "runs.jsonl"  # study.layout.RUNS_FILE: the bench reads a run's files without importing the study
 
 
 def bench_composed_250(n: int = 250, preset: str = "cpu", repeats: int = 3, device: str = "cpu",
@@ -61,12 +62,19 @@ def bench_composed_250(n: int = 250, preset: str = "cpu", repeats: int = 3, devi
 
 
 def reproduce_timings(results_file: Path) -> dict | None:
-    """Per-stage wall times recorded by the last ``motioncomp reproduce`` in its ``results_file``, if any."""
+    """Per-stage seconds recorded by the last ``motioncomp reproduce`` in its ``results_file``, if any, and the wall
+    time of the last whole run of every experiment from an empty run directory (``runs.jsonl`` beside it)."""
     path = Path(results_file)
     if not path.is_file():
         return None
     meta = json.loads(path.read_text()).get("meta", {})
-    return {"preset": meta.get("preset"), "timings": meta.get("timings", {}), "total_s": meta.get("total_s")}
+    out = {"preset": meta.get("preset"), "timings": meta.get("timings", {}), "total_s": meta.get("total_s")}
+    runs = path.parent / RUNS_FILE
+    lines = [json.loads(line) for line in runs.read_text().splitlines() if line.strip()] if runs.is_file() else []
+    whole = [r for r in lines if r.get("whole") and r.get("reused") == 0 and r.get("preset") == out["preset"]]
+    if whole:
+        out["wall_s"] = whole[-1]["wall_s"]
+    return out
 
 
 def run_benchmarks(quick: bool = False, device: str = "cpu", reproduce: StudyRun | None = None,

@@ -60,9 +60,13 @@ def summary_rows(r: dict) -> list[tuple[str, str, str, str]]:
                      f"n = {row['n']}, ddpm-{row['steps']}", f"{row['auto_picks']}: {m['auto']:.3f} s against torch "
                      f"{m['torch auto']:.3f} s ({row['auto_speedup']:.2f}x)", "–", "–"))
     rep = r.get("reproduce")
-    if rep and rep.get("total_s"):
-        rows.append((f"reproduce --preset {rep['preset']}", f"{rep['total_s'] / 60:.1f} min", "< 20 min (quick)",
-                     ok(rep["total_s"] < REPRODUCE_TARGET_S) if rep["preset"] == "quick" else "–"))
+    if rep and rep.get("wall_s"):
+        rows.append((f"reproduce --preset {rep['preset']}, wall from an empty run directory",
+                     f"{rep['wall_s'] / 60:.1f} min ({rep['total_s'] / 60:.1f} min of stage time)", "<= 15 min (quick)",
+                     ok(rep["wall_s"] <= REPRODUCE_TARGET_S) if rep["preset"] == "quick" else "–"))
+    elif rep and rep.get("total_s"):
+        rows.append((f"reproduce --preset {rep['preset']}, stage time (no whole run from empty logged)",
+                     f"{rep['total_s'] / 60:.1f} min", "–", "–"))
     return rows
 
 

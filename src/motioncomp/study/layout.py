@@ -20,6 +20,7 @@ SET_FILE = "set.npz"
 Q0_FILE = "q0.npy"
 RESULT_FILE = "result.json"
 RESULTS_FILE = "results.json"
+RUNS_FILE = "runs.jsonl"  # a line per `reproduce` invocation: its wall time and stage counts
 
 
 def slug(text: str) -> str:

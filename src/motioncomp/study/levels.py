@@ -24,6 +24,7 @@ from motioncomp.study.layout import RESULT_FILE
 
 INTERVAL = ("value", "low", "high")
 TABLES = ("table1", "table2", "fig4", "fig5")
+PART_FIELDS = {"fewshot": "fewshot_steps", "obstacles": "obstacle_steps"}  # experiments off the tables' levels
 
 
 def mmd_cells(numbers, path: str = "") -> Iterator[tuple[str, dict]]:
@@ -74,18 +75,28 @@ def run_at_levels(base: Path, out: Path, levels: int, only: Sequence[str] = TABL
                     log=lambda *a, **k: None)
     records = [json.loads(line) for line in (out / "stages.jsonl").read_text().splitlines()]
     ran = {r["stage"]: r["seconds"] for r in records if r["status"] == "ran" and r["time"] >= time.time() - res["seconds"] - 1}
-    return {"levels": levels, "wall_s": time.perf_counter() - t0,
+    return {"levels": levels, "wall_s": time.perf_counter() - t0, "stages_s": sum(ran.values()),
             "sampling_s": sum(s for k, s in ran.items() if k.startswith("samples/"))}
 
 
-def markdown(rows: dict[int, dict], timings: dict[int, dict], base_levels: int) -> str:
-    """The per-table comparison as a markdown table: a row per experiment and K."""
-    lines = [f"| table | levels | MMD-FK inside the {base_levels}-level interval | claims changed | sampling stages s |",
-             "|---|---|---|---|---|"]
+def base_levels(run: Path, exp: str) -> int | None:
+    """The levels the run ``run`` used for experiment ``exp`` (its preset's field for that part of the study)."""
+    cfg = json.loads((run / "results.json").read_text())["meta"]["preset_config"]
+    own = cfg.get(PART_FIELDS.get(exp, ""))
+    return cfg["sampling_steps"] if own is None else own
+
+
+def markdown(rows: dict[int, dict], timings: dict[int, dict], base: dict[str, int | None]) -> str:
+    """The per-table comparison as a markdown table: a row per experiment and K (``base``: the base run's levels
+    per experiment)."""
+    lines = ["| table | base levels | levels | values inside the base interval | claims changed | stages s (sampling) |",
+             "|---|---|---|---|---|---|"]
     for k in sorted(rows):
+        t = timings[k]
         for exp, r in rows[k].items():
             changed = "; ".join(f"{c[0][:60]}: {c[1]} -> {c[2]}" for c in r["claims_changed"]) or "none"
-            lines.append(f"| {exp} | {k} | {r['inside']} / {r['cells']} | {changed} | {timings[k]['sampling_s']:.1f} |")
+            lines.append(f"| {exp} | {base[exp]} | {k} | {r['inside']} / {r['cells']} | {changed} "
+                         f"| {t.get('stages_s', 0):.1f} ({t['sampling_s']:.1f}) |")
     return "\n".join(lines)
 
 
@@ -98,14 +109,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
     only = [e for e in a.only.split(",") if e]
-    base_levels = json.loads((a.run / "results.json").read_text())["meta"]["preset_config"]["sampling_steps"]
+    base = {exp: base_levels(a.run, exp) for exp in only}
     rows, timings = {}, {}
     for k in (int(x) for x in a.levels.split(",")):
         timings[k] = run_at_levels(a.run, a.out / f"levels{k}", k, only)
         rows[k] = compare_results(a.run, a.out / f"levels{k}", only)
         (a.out / "levels.json").write_text(json.dumps({"rows": rows, "timings": timings}, indent=1))
-        print(markdown({k: rows[k]}, timings, base_levels), flush=True)
-    print(markdown(rows, timings, base_levels))
+        print(markdown({k: rows[k]}, timings, base), flush=True)
+    print(markdown(rows, timings, base))
 
 
 if __name__ == "__main__":

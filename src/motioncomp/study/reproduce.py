@@ -17,6 +17,7 @@ directory.
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 
@@ -28,7 +29,7 @@ from motioncomp.study import formatting, report, report_html, scoreboard, traini
 from motioncomp.study.cache import STAGE_FILE, Pipeline, Stage, StageContext, source_hash
 from motioncomp.study.executors import LocalExecutor, RayExecutor, make_executor
 from motioncomp.study.experiments import executability, fewshot, modes, obstacles, table1, table2, toy2d
-from motioncomp.study.layout import RESULT_FILE, RESULTS_FILE
+from motioncomp.study.layout import RESULT_FILE, RESULTS_FILE, RUNS_FILE
 from motioncomp.study.plan import Study
 from motioncomp.study.presets import get_preset
 from motioncomp.viz import curves
@@ -188,6 +189,18 @@ def _reproduce(preset: str, out: Path, chosen: list[str], device: str, progress:
     if any(not (out / f).is_file() for f in REPORT_FILES):
         (out / report_key / STAGE_FILE).unlink(missing_ok=True)
     pipeline.run([report_key], start=total - 1, total=total)
-    return {"out": str(out), "results": str(out / RESULTS_FILE), "report_md": str(out / "report.md"),
-            "report_html": str(out / "report.html"), "experiments": list(fresh), "stages": dict(pipeline.status),
-            "seconds": time.perf_counter() - t0}
+    res = {"out": str(out), "results": str(out / RESULTS_FILE), "report_md": str(out / "report.md"),
+           "report_html": str(out / "report.html"), "experiments": list(fresh), "stages": dict(pipeline.status),
+           "seconds": time.perf_counter() - t0}
+    _log_run(out, preset, chosen, res)
+    return res
+
+
+def _log_run(out: Path, preset: str, chosen: list[str], res: dict) -> None:
+    """Append this invocation's wall time and stage counts to ``out/runs.jsonl`` (read by ``motioncomp bench``)."""
+    ran = sum(s == "ran" for s in res["stages"].values())
+    entry = {"time": round(time.time(), 3), "preset": preset, "experiments": chosen,
+             "whole": set(chosen) == set(EXPERIMENTS), "wall_s": round(res["seconds"], 1), "ran": ran,
+             "reused": len(res["stages"]) - ran}
+    with open(out / RUNS_FILE, "a") as f:
+        f.write(json.dumps(entry) + "\n")
