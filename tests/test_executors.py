@@ -195,6 +195,24 @@ def test_killed_training_worker_leaves_no_record_and_the_rerun_completes(local_r
     assert rec["summary"]["step"] == 400 and not (tmp_path / key / PENDING_FILE).exists()
 
 
+def test_a_kill_between_the_first_state_and_its_weights_restarts_the_training(tmp_path):
+    """A training killed right after its step-0 state but before its weights leaves a state alone beside a pending
+    mark of the same hash: the rerun cannot resume it (no config to check it against) and trains from the start,
+    to the same weights as an uninterrupted run."""
+    p, keys = _skills(tmp_path / "a", ["reach+x"], 20)
+    p.run()
+    key = keys["reach+x"]
+    clean = (tmp_path / "a" / key / "model.safetensors").read_bytes()
+    d = tmp_path / "a" / key
+    for name in (STAGE_FILE, "config.json", "model.safetensors", "log.jsonl"):
+        (d / name).unlink()
+    (d / PENDING_FILE).write_text(json.dumps({"hash": p.hash(key), "key": key, "pid": 0}))
+    again, _ = _skills(tmp_path / "a", ["reach+x"], 20)
+    again.run()
+    assert again.status[key] == "ran" and json.loads((d / STAGE_FILE).read_text())["summary"]["step"] == 20
+    assert (d / "model.safetensors").read_bytes() == clean and not (d / PENDING_FILE).exists()
+
+
 def _overlap(root: Path, keys) -> float:
     """The longest time two of the stages ``keys`` ran at once (from their records)."""
     recs = [json.loads((root / k / STAGE_FILE).read_text()) for k in keys]

@@ -74,6 +74,20 @@ def _drag_first_weight(page, fraction: float) -> None:
     page.mouse.up()
 
 
+def _drag_until_it_moves(page, fraction: float, value: str | None, tries: int = 3) -> None:
+    """Drag the first weight slider until its value leaves ``value``: a drag made while the page is still attaching
+    its handlers is lost (seen once in a CI run), and the redraw is what the test is about, not that first input."""
+    slider = page.get_by_role("slider").first
+    for _ in range(tries):
+        _drag_first_weight(page, fraction)
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline:
+            if slider.get_attribute("aria-valuenow") != value:
+                return
+            page.wait_for_timeout(100)
+    raise AssertionError(f"the slider stayed at {value} after {tries} drags")
+
+
 def _green(png: bytes) -> int:
     """Pixels of the goal marker's green (its ball and its gizmo's y arrow), far greener than the faded parents."""
     import imageio.v3 as iio
@@ -127,7 +141,7 @@ def test_dragging_a_weight_slider_redraws_the_paths_without_console_errors(explo
             page.locator("canvas").first.wait_for(timeout=30_000)
             before = paths_digest(page)
             value = page.get_by_role("slider").first.get_attribute("aria-valuenow")
-            _drag_first_weight(page, 0.3)
+            _drag_until_it_moves(page, 0.3, value)
             t0 = time.perf_counter()
             sync_api.expect(page.get_by_text("paths digest:")).not_to_contain_text(before, timeout=30_000)
             seconds = time.perf_counter() - t0

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import default_sigint
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.trajectories import TrajectorySet, load_trajectories, save_trajectories
@@ -55,17 +56,11 @@ def _alive(pid: int) -> bool:
     return state not in ("Z", "X")
 
 
-def _default_sigint() -> None:
-    # A shell starts background jobs with SIGINT ignored, and an ignored signal stays ignored across exec
-    # (Python then installs no KeyboardInterrupt handler): give the child the terminal's default back.
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def _start_generate(tmp_path: Path) -> tuple[subprocess.Popen, list[int]]:
     """``generate --workers 2`` on far more demonstrations than it will finish; returns it once both workers run."""
     p = subprocess.Popen([*EXE, "generate", "--primitive", "reach+x", "--n", "2000", "--workers", "2",
                           "--out", str(tmp_path / "ds"), "--no-progress"], env=ENV, start_new_session=True,
-                         stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
+                         stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and len(_children(p.pid)) < 2:
         assert p.poll() is None, p.stderr.read()

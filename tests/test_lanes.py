@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+from cli_helpers import default_sigint
 
 from motioncomp.runtime.errors import MotioncompError
 from motioncomp.study.cache import PENDING_FILE, STAGE_FILE, Pipeline, Stage
@@ -104,7 +105,8 @@ STEPS = 3000  # a few seconds of smoke training a skill: the interrupt lands ins
 def _train_many(out: Path) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "motioncomp.cli.main", "train-many", "reach+x", "reach+y", "--preset", "smoke",
            "--steps", str(STEPS), "--out", str(out), "--no-progress", "--device", "cpu", "--jobs", "2"]
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=default_sigint)
 
 
 @pytest.mark.slow

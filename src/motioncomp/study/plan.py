@@ -114,8 +114,9 @@ class Study(VideoStages):
             from motioncomp.diffusion.train import train_policy
 
             resume = ctx.resume and (ctx.dir / STATE_FILE).is_file() and (ctx.dir / CONFIG_FILE).is_file()
+            # not resuming, a kill between the first state and its weights may have left a state alone: start over
             out = train_policy(ctx.path(data), ctx.dir, dataclasses.replace(tc, device=self.device),
-                               resume=resume, progress=ctx.progress)
+                               resume=resume, overwrite=not resume, progress=ctx.progress)
             return {k: out[k] for k in ("step", "loss", "val_loss", "seconds", "samples_per_s")} | {"seed": tc.seed}
 
         return self.pipeline.add(Stage(layout.policy_key(spec), f"train {spec}", cfg, run, deps=(data,),
