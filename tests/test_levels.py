@@ -5,7 +5,7 @@ import json
 import pytest
 
 from motioncomp.runtime.errors import MotioncompError
-from motioncomp.study.levels import compare_results, markdown, mmd_cells
+from motioncomp.study.levels import compare_results, markdown, interval_cells
 
 
 def _ci(value: float, low: float, high: float) -> dict:
@@ -24,7 +24,7 @@ def test_every_interval_of_a_table_is_found_and_checked_against_the_base_runs(tm
                      {"mmd": {"A": _ci(0.0, -0.01, 0.02)}}], "floor": _ci(0.01, 0.0, 0.03), "n": 100}
     fewer = {"rows": [{"mmd": {"A": _ci(0.14, 0.1, 0.2), "B": _ci(0.35, 0.3, 0.4)}, "jerk": 1.3},
                       {"mmd": {"A": _ci(0.0, -0.01, 0.02)}}], "floor": _ci(0.01, 0.0, 0.03), "n": 100}
-    assert [p for p, _ in mmd_cells(base)] == ["/rows[0]/mmd/A", "/rows[0]/mmd/B", "/rows[1]/mmd/A", "/floor"]
+    assert [p for p, _ in interval_cells(base)] == ["/rows[0]/mmd/A", "/rows[0]/mmd/B", "/rows[1]/mmd/A", "/floor"]
     _write(tmp_path / "base", "table1", base, [("x beats y", True), ("z", None)])
     _write(tmp_path / "k10", "table1", fewer, [("x beats y", False), ("z", None)])
     r = compare_results(tmp_path / "base", tmp_path / "k10", ["table1"])["table1"]

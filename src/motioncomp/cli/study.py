@@ -86,7 +86,7 @@ def reproduce(
     Writes report.md, a self-contained report.html, results.json (every number in the report),
     PNG figures and MP4 videos into OUT. Each stage is reused when its output exists and its
     recorded config matches, so a second run, or one after an interruption, skips finished work
-    (training resumes). Presets: quick (default, a 2-core CPU, about 22 minutes), paper (DiT-S,
+    (training resumes). Presets: quick (default, a 2-core CPU, 11 to 14 minutes), paper (DiT-S,
     long training, for a GPU), smoke (tiny, about a minute, meaningless numbers).
 
     Args:

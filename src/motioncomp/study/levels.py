@@ -3,9 +3,9 @@
 :func:`run_at_levels` copies a finished ``motioncomp reproduce`` run (its datasets, policies and ground
 truths are reused) and reruns the chosen experiments with every composition's reverse chain at K levels
 (``reproduce --levels K``, the samplers' own seeds). :func:`compare_results` then reads each experiment's
-``result.json`` from both runs and checks every MMD-FK the table holds (a value with its 95% bootstrap
-interval, wherever it sits in the numbers) against the base run's: the K-level value must lie inside the
-base value's interval, on every row. Claims whose verdict changed are listed beside.
+``result.json`` from both runs and checks every value with a 95% interval the experiment holds (MMD-FK cells,
+rates, reductions, wherever they sit in the numbers) against the base run's: the K-level value must lie inside
+the base value's interval, on every row. Claims whose verdict changed are listed beside.
 
 ``python -m motioncomp.study.levels RUN --levels 10,15,20 --only table1,table2,fig4,fig5 --out DIR`` prints
 the table as markdown (docs/presets.md, "Levels").
@@ -20,14 +20,16 @@ import time
 from pathlib import Path
 from typing import Iterator, Sequence
 
-from motioncomp.study.layout import RESULT_FILE
+from motioncomp.runtime.files import read_json
+from motioncomp.study.cache import LOG_FILE
+from motioncomp.study.layout import RESULT_FILE, RESULTS_FILE
 
 INTERVAL = ("value", "low", "high")
 TABLES = ("table1", "table2", "fig4", "fig5")
 PART_FIELDS = {"fewshot": "fewshot_steps", "obstacles": "obstacle_steps"}  # experiments off the tables' levels
 
 
-def mmd_cells(numbers, path: str = "") -> Iterator[tuple[str, dict]]:
+def interval_cells(numbers, path: str = "") -> Iterator[tuple[str, dict]]:
     """Every value with a bootstrap interval (a dict with ``value``, ``low`` and ``high``) in an experiment's
     numbers, with its path of keys and indices."""
     if isinstance(numbers, dict):
@@ -35,14 +37,14 @@ def mmd_cells(numbers, path: str = "") -> Iterator[tuple[str, dict]]:
             yield path, numbers
             return
         for k, v in numbers.items():
-            yield from mmd_cells(v, f"{path}/{k}")
+            yield from interval_cells(v, f"{path}/{k}")
     elif isinstance(numbers, list):
         for i, v in enumerate(numbers):
-            yield from mmd_cells(v, f"{path}[{i}]")
+            yield from interval_cells(v, f"{path}[{i}]")
 
 
 def _result(run: Path, exp: str) -> dict:
-    return json.loads((run / "results" / exp / RESULT_FILE).read_text())
+    return read_json(run / "results" / exp / RESULT_FILE)
 
 
 def compare_results(base: Path, other: Path, experiments: Sequence[str] = TABLES) -> dict[str, dict]:
@@ -51,8 +53,8 @@ def compare_results(base: Path, other: Path, experiments: Sequence[str] = TABLES
     out = {}
     for exp in experiments:
         a, b = _result(base, exp), _result(other, exp)
-        ref = dict(mmd_cells(a["data"]))
-        cells = [(p, c["value"], ref[p]) for p, c in mmd_cells(b["data"]) if p in ref]
+        ref = dict(interval_cells(a["data"]))
+        cells = [(p, c["value"], ref[p]) for p, c in interval_cells(b["data"]) if p in ref]
         outside = [(p, v, (r["low"], r["high"])) for p, v, r in cells
                    if v is not None and r["low"] is not None and not r["low"] <= v <= r["high"]]
         verdicts = {c["claim"]: c["holds"] for c in a["claims"]}
@@ -73,15 +75,16 @@ def run_at_levels(base: Path, out: Path, levels: int, only: Sequence[str] = TABL
     t0 = time.perf_counter()
     res = reproduce(preset="quick", out=out, only=",".join(only), progress=False, levels=levels,
                     log=lambda *a, **k: None)
-    records = [json.loads(line) for line in (out / "stages.jsonl").read_text().splitlines()]
-    ran = {r["stage"]: r["seconds"] for r in records if r["status"] == "ran" and r["time"] >= time.time() - res["seconds"] - 1}
+    rerun = {k for k, status in res["stages"].items() if status == "ran"}
+    records = [json.loads(line) for line in (out / LOG_FILE).read_text().splitlines()]
+    ran = {r["stage"]: r["seconds"] for r in records if r["status"] == "ran" and r["stage"] in rerun}  # the last
     return {"levels": levels, "wall_s": time.perf_counter() - t0, "stages_s": sum(ran.values()),
             "sampling_s": sum(s for k, s in ran.items() if k.startswith("samples/"))}
 
 
 def base_levels(run: Path, exp: str) -> int | None:
     """The levels the run ``run`` used for experiment ``exp`` (its preset's field for that part of the study)."""
-    cfg = json.loads((run / "results.json").read_text())["meta"]["preset_config"]
+    cfg = read_json(run / RESULTS_FILE)["meta"]["preset_config"]
     own = cfg.get(PART_FIELDS.get(exp, ""))
     return cfg["sampling_steps"] if own is None else own
 
